@@ -1,0 +1,178 @@
+"""The NSGA-II runner on pymoo's own test problems, with the real pymoo."""
+
+import pickle
+
+import numpy as np
+import pytest
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.problem import Problem
+from pymoo.indicators.hv import HV
+from pymoo.optimize import minimize
+from pymoo.problems import get_problem
+from pymoo.termination.default import DefaultMultiObjectiveTermination
+
+from wheelchair.optimise import OptimisationResult, Progress, optimise
+
+ZDT1 = get_problem("zdt1")
+SMALL = dict(pop_size=40, n_gen=60, seed=1)
+
+
+def zdt1(X):
+    return ZDT1.evaluate(X)
+
+
+def run_zdt1(**kwargs):
+    return optimise(zdt1, ZDT1.xl, ZDT1.xu, 2, **{**SMALL, **kwargs})
+
+
+def two_parabolas(X):
+    """Bi-objective toy with a known front: x on the segment from 0 to 1."""
+    return np.column_stack([(X**2).sum(axis=1), ((X - 1) ** 2).sum(axis=1)])
+
+
+def test_same_seed_gives_identical_front():
+    a, b = run_zdt1(), run_zdt1()
+    assert np.array_equal(a.F, b.F) and np.array_equal(a.X, b.X)
+    assert a.hypervolume == b.hypervolume
+    assert not np.array_equal(a.F, run_zdt1(seed=2).F)
+
+
+def test_result_counts_generations_and_evaluations():
+    result = run_zdt1()
+    assert isinstance(result, OptimisationResult)
+    assert (result.n_gen, result.n_eval, result.stopped) == (60, 60 * 40, False)
+    assert len(result.hypervolume) == 60
+    assert result.X.shape[1] == ZDT1.n_var and result.F.shape == (len(result.X), 2)
+
+
+def test_not_weaker_than_plain_nsga2_on_zdt1():
+    ref_point = np.array([1.1, 1.1])
+    plain = minimize(ZDT1, NSGA2(pop_size=40), ("n_gen", 60), seed=1)
+    ours = run_zdt1(ref_point=ref_point)
+    expected = HV(ref_point=ref_point)(plain.F)
+    assert ours.hypervolume[-1] == pytest.approx(expected, rel=0.01)
+    np.testing.assert_array_equal(ours.ref_point, ref_point)
+
+
+@pytest.mark.parametrize("termination", ["n_gen", "tolerance"])
+def test_resumed_run_ends_like_an_uninterrupted_one(termination):
+    states = []
+    first = run_zdt1(termination=termination, checkpoint=states.append,
+                     should_stop=lambda: len(states) >= 25)
+    assert first.stopped and first.n_gen == 25 and len(states) == 25
+    resumed = run_zdt1(termination=termination, resume=states[-1])
+    whole = run_zdt1(termination=termination)
+    assert np.array_equal(resumed.F, whole.F) and np.array_equal(resumed.X, whole.X)
+    assert resumed.hypervolume == whole.hypervolume
+    assert (resumed.n_gen, resumed.n_eval) == (whole.n_gen, whole.n_eval)
+    np.testing.assert_array_equal(resumed.ref_point, whole.ref_point)
+
+
+def test_resume_rejects_a_checkpoint_of_another_problem():
+    states = []
+    run_zdt1(n_gen=2, checkpoint=states.append)
+    with pytest.raises(ValueError):
+        optimise(zdt1, ZDT1.xl, ZDT1.xu + 1, 2, **SMALL, resume=states[-1])
+
+
+def test_checkpoint_is_bytes_and_holds_the_chosen_operators():
+    states = []
+    run_zdt1(n_gen=3, checkpoint=states.append, crossover_prob=0.8, crossover_eta=10,
+             mutation_prob=0.5, mutation_eta=30)
+    assert len(states) == 3 and all(isinstance(s, bytes) for s in states)
+    mating = pickle.loads(states[-1])["algorithm"].mating
+    assert (mating.crossover.prob.value, mating.crossover.eta.value) == (0.8, 10)
+    assert (mating.mutation.prob.value, mating.mutation.eta.value) == (0.5, 30)
+
+
+def test_progress_once_per_generation():
+    reports = []
+    result = run_zdt1(n_gen=10, progress=reports.append)
+    assert all(isinstance(p, Progress) for p in reports)
+    assert [p.generation for p in reports] == list(range(1, 11))
+    assert [p.n_eval for p in reports] == [40 * k for k in range(1, 11)]
+    assert all(p.n_gen == 10 for p in reports) and reports[-1].eta == 0
+    assert all(b.elapsed >= a.elapsed for a, b in zip(reports, reports[1:]))
+    assert [p.hypervolume for p in reports] == result.hypervolume
+    assert np.array_equal(reports[-1].F, result.F) and np.array_equal(reports[-1].X, result.X)
+
+
+def test_should_stop_ends_the_run_with_what_it_has():
+    calls = []
+    result = run_zdt1(should_stop=lambda: calls.append(1) or len(calls) >= 5)
+    assert result.stopped and result.n_gen == 5 and result.n_eval == 5 * 40
+    assert len(result.F) > 0 and len(result.hypervolume) == 5
+
+
+def test_evaluate_sees_the_whole_population_in_physical_units():
+    xl, xu = np.array([10.0, -5.0]), np.array([20.0, 5.0])
+    seen = []
+
+    def evaluate(X):
+        seen.append(X.copy())
+        return two_parabolas((X - xl) / (xu - xl))
+
+    result = optimise(evaluate, xl, xu, 2, pop_size=20, n_gen=5, seed=1)
+    assert seen[0].shape == (20, 2)
+    X = np.vstack(seen)
+    assert np.all(X >= xl) and np.all(X <= xu) and np.ptp(X[:, 0]) > 5
+    assert np.all((result.X >= xl) & (result.X <= xu))
+
+
+def test_failed_designs_stay_out_of_the_front():
+    def fragile(X):
+        F = two_parabolas(X)
+        F[X[:, 0] > 0.5, 0] = np.nan
+        F[X[:, 1] > 0.5, 1] = np.inf
+        return F
+
+    result = optimise(fragile, [0, 0], [1, 1], 2, pop_size=20, n_gen=15, seed=1)
+    assert len(result.F) > 0 and np.all(np.isfinite(result.F))
+    assert np.all(result.X <= 0.5)
+    assert np.all(np.isfinite(result.hypervolume))
+
+
+def test_all_failed_designs_give_an_empty_front():
+    result = optimise(lambda X: np.full((len(X), 2), np.nan), [0, 0], [1, 1], 2,
+                      pop_size=10, n_gen=3, seed=1)
+    assert result.F.shape == (0, 2) and result.X.shape == (0, 2)
+    assert result.hypervolume == [0.0, 0.0, 0.0] and result.ref_point is None
+
+
+def test_reference_point_comes_from_the_first_generation_and_stays():
+    evaluated, states = [], []
+
+    def evaluate(X):
+        evaluated.append(zdt1(X))
+        return evaluated[-1]
+
+    result = optimise(evaluate, ZDT1.xl, ZDT1.xu, 2, **SMALL, checkpoint=states.append)
+    expected = 1.1 * evaluated[0].max(axis=0) + 1e-9  # generation 1 = initial sample
+    np.testing.assert_allclose(result.ref_point, expected)
+    np.testing.assert_array_equal(pickle.loads(states[0])["ref_point"], result.ref_point)
+
+
+class TwoParabolas(Problem):
+    def __init__(self):
+        super().__init__(n_var=2, n_obj=2, xl=0.0, xu=1.0)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = two_parabolas(X)
+
+
+def test_tolerance_termination_stops_where_plain_pymoo_stops():
+    termination = DefaultMultiObjectiveTermination(ftol=0.1, n_max_gen=1000, n_max_evals=None)
+    plain = minimize(TwoParabolas(), NSGA2(pop_size=20), termination, seed=1)
+    ours = optimise(two_parabolas, [0, 0], [1, 1], 2, pop_size=20, n_gen=1000, seed=1,
+                    termination="tolerance", ftol=0.1)
+    assert ours.n_gen < 1000 and not ours.stopped
+    assert ours.n_gen == plain.algorithm.n_gen - 1  # pymoo counts one past the last
+    assert np.array_equal(ours.F, plain.F)
+
+
+def test_bad_arguments_are_rejected():
+    with pytest.raises(ValueError):
+        optimise(two_parabolas, [0, 0], [1, 1], 2, pop_size=10, n_gen=2, seed=1,
+                 termination="forever")
+    with pytest.raises(ValueError):
+        optimise(two_parabolas, [0, 1], [1, 1], 2, pop_size=10, n_gen=2, seed=1)
