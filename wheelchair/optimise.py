@@ -32,7 +32,9 @@ algorithms are not identical, so the mapping is approximate:
   stall generations, falls below the tolerance; pymoo's
   DefaultMultiObjectiveTermination stops when the movement of the normalised
   front (and of the design space) stays below its tolerances over a sliding
-  window. Same intent, different measure; `n_gen` remains the cap.
+  window. Same intent, different measure; `n_gen` remains the cap. pymoo's
+  measure is noisier, so a tolerance as small as 1e-4 seldom stops a run
+  before the cap (on ZDT1 with 20 individuals, not even 1e-2 does).
 
 Hypervolume. Measured per generation on the feasible non-dominated set, in
 the units of F, against one reference point kept for the whole study (and in
@@ -68,7 +70,13 @@ CHECKPOINT_VERSION = 1
 
 @dataclass(frozen=True)
 class Progress:
-    """What a running study reports after each generation."""
+    """What a running study reports after each generation.
+
+    `elapsed` counts the time of earlier sessions too (it is checkpointed);
+    `eta` extrapolates this session's time per generation up to `n_gen`, which
+    under tolerance termination is the cap, so there it is an upper bound.
+    X (physical) and F are the current feasible non-dominated set.
+    """
 
     generation: int
     n_gen: int
@@ -186,9 +194,10 @@ class _Run:
                    saved["hypervolume"], saved["elapsed"])
 
     def dump(self, elapsed):
+        """Everything `load` needs; the problem pickles without its function."""
         return pickle.dumps({"version": CHECKPOINT_VERSION, "algorithm": self.algorithm,
-                             "n_gen": self.n_gen, "ref_point": self.ref_point, "hypervolume": self.hypervolume,
-                             "elapsed": elapsed})
+                             "n_gen": self.n_gen, "ref_point": self.ref_point,
+                             "hypervolume": self.hypervolume, "elapsed": elapsed})
 
     def loop(self, progress, checkpoint, should_stop):
         """Advance one generation at a time, reporting and saving after each."""
@@ -207,6 +216,7 @@ class _Run:
                 progress(Progress(generation, self.n_gen, algorithm.evaluator.n_eval,
                                   self.elapsed_before + session, eta, X, F,
                                   self.hypervolume[-1]))
+            # a run that has just finished is complete, not stopped
             if should_stop is not None and algorithm.has_next() and should_stop():
                 stopped = True
                 break

@@ -60,7 +60,9 @@ def test_resumed_run_ends_like_an_uninterrupted_one(termination):
     first = run_zdt1(termination=termination, checkpoint=states.append,
                      should_stop=lambda: len(states) >= 25)
     assert first.stopped and first.n_gen == 25 and len(states) == 25
-    resumed = run_zdt1(termination=termination, resume=states[-1])
+    reports = []
+    resumed = run_zdt1(termination=termination, resume=states[-1], progress=reports.append)
+    assert reports[0].generation == 26 and reports[0].elapsed >= 0
     whole = run_zdt1(termination=termination)
     assert np.array_equal(resumed.F, whole.F) and np.array_equal(resumed.X, whole.X)
     assert resumed.hypervolume == whole.hypervolume
