@@ -1,0 +1,271 @@
+"""The NL2D-EWC: the planar four-body wheelchair of MODEL.md §2-5.
+
+Coordinates y = (z, gamma, beta, phi): sprung-mass heave, control-arm angle,
+front-tyre spin, rear-tyre spin; speeds v = y'. Inputs u = (U_f, U_r): the road
+(or actuator) heights under the front and rear tyres.
+
+Two forms of the same equations live here:
+- `engine_model()`: the chair declared through the generic Jourdain engine
+  (bodies and forces only, M and q derived symbolically);
+- the closed form (`mass_matrix`, `forcing`, `accelerations`, ...): M and q
+  expanded by hand, for speed. These functions take the parameter vector `p` of
+  `vector(params)` and work on floats or numpy arrays alike; `batch.py` compiles
+  the very same source with numba. Tests hold the two forms equal to round-off.
+
+Hand expansion (see MODEL.md §2 for the paper's misprints it avoids):
+    M = [[m_tot, m_arm cos g, 0, 0], [m_arm cos g, I_arm, 0, 0], [0, 0, Th_ft, 0], [0, 0, 0, Th_rt]]
+    m_tot = m_s + m_c + m_ft + m_rt, m_arm = l m_c + d m_rt, I_arm = Th_c + m_c l^2 + m_rt d^2
+    q_z   = -g m_tot + F_zf + F_zr + m_arm sin g g'^2
+    q_g   = -T dL/dg - g m_arm cos g + F_zr d cos g + F_xr d sin g
+    q_b   = -r_sf F_xf,   q_p = -r_sr F_xr
+The spring length L = |r_DE| depends on gamma only, so the spring does no work
+on z: its generalised force is -T dL/dy.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import sympy as sp
+from scipy.optimize import brentq, root
+
+from .jourdain import Body, MultibodyModel, PointForce
+from .parameters import INDEX, L0, PARAMETER_INFO, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
+
+__all__ = [
+    "Parameters", "ParameterError", "PARAMETER_INFO", "PARAMETER_NAMES", "USER_MASS",
+    "vector", "design_spring_length", "equilibrium", "Equilibrium", "engine_model",
+]
+
+# Indices into the parameter vector, named as in the paper, for the closed form.
+M_S, M_C, M_FT, M_RT = INDEX["m_s"], INDEX["m_c"], INDEX["m_ft"], INDEX["m_rt"]
+TH_C, TH_RT, TH_FT = INDEX["theta_c"], INDEX["theta_rt"], INDEX["theta_ft"]
+K_S, N_S = INDEX["K_s"], INDEX["N_s"]
+C_XR, D_XR, C_ZR = INDEX["c_xr"], INDEX["d_xr"], INDEX["c_zr"]
+C_XF, D_XF, C_ZF = INDEX["c_xf"], INDEX["d_xf"], INDEX["c_zf"]
+R0_R, R0_F = INDEX["r0_r"], INDEX["r0_f"]
+LA, D, A, B, N, H, F, D2, E, G = (INDEX[k] for k in ("l", "d", "a", "b", "n", "h", "f", "d2", "e", "g"))
+
+KAPPA_F, KAPPA_R = 0.6, 0.4  # weights of the front and rear tyre loads in f_2 (MODEL.md §7)
+
+
+# --------------------------------------------------------------------------- closed form
+def spring_length(gam, p):
+    """|r_DE| and its derivative with respect to gamma (E on the arm, D on the sprung mass)."""
+    cg, sg = np.cos(gam), np.sin(gam)
+    dx = p[F] - p[E] * cg
+    dz = p[E] * sg - p[A] - p[H]
+    length = np.sqrt(dx * dx + dz * dz)
+    return length, p[E] * (p[F] * sg - (p[A] + p[H]) * cg) / length
+
+
+def loaded_radii(z, gam, u_f, u_r, p):
+    """Heights r_sf, r_sr of the tyre centres above the road under them (Eqs 38-40)."""
+    return p[B] + z - p[N] - u_f, p[B] + z - p[A] + p[D] * np.sin(gam) - u_r
+
+
+def tyre_forces(z, gam, beta, phi, gd, bd, pd, u_f, u_r, p):
+    """F_zf, F_zr (unilateral: a tyre never pulls) and F_xf, F_xr (slip spring and damper)."""
+    r_sf, r_sr = loaded_radii(z, gam, u_f, u_r, p)
+    F_zf = p[C_ZF] * np.maximum(0.0, p[R0_F] - r_sf)
+    F_zr = p[C_ZR] * np.maximum(0.0, p[R0_R] - r_sr)
+    F_xf = p[C_XF] * r_sf * beta + p[D_XF] * r_sf * bd  # s_f = -r_sf beta (sign of MODEL.md §3)
+    s_r = p[D] * (1.0 - np.cos(gam)) - r_sr * phi
+    sd_r = p[D] * np.sin(gam) * gd - r_sr * pd
+    F_xr = -p[C_XR] * s_r - p[D_XR] * sd_r
+    return F_zf, F_zr, F_xf, F_xr
+
+
+def spring_tension(gam, gd, p):
+    """T = K_s (L - l_0) + N_s dL/dt; T > 0 pulls E and D together."""
+    length, dL = spring_length(gam, p)
+    return p[K_S] * (length - p[L0]) + p[N_S] * dL * gd
+
+
+def mass_matrix(gam, p):
+    """The non-zero entries M11, M12 (= M21), M22, M33, M44 of M(y)."""
+    m_tot = p[M_S] + p[M_C] + p[M_FT] + p[M_RT]
+    m_arm = p[LA] * p[M_C] + p[D] * p[M_RT]
+    I_arm = p[TH_C] + p[M_C] * p[LA] ** 2 + p[M_RT] * p[D] ** 2
+    return m_tot, m_arm * np.cos(gam), I_arm, p[TH_FT], p[TH_RT]
+
+
+def forcing(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p):
+    """q(y, v) of M v' = q, component by component."""
+    F_zf, F_zr, F_xf, F_xr = tyre_forces(z, gam, beta, phi, gd, bd, pd, u_f, u_r, p)
+    r_sf, r_sr = loaded_radii(z, gam, u_f, u_r, p)
+    length, dL = spring_length(gam, p)
+    T = p[K_S] * (length - p[L0]) + p[N_S] * dL * gd
+    cg, sg = np.cos(gam), np.sin(gam)
+    m_tot = p[M_S] + p[M_C] + p[M_FT] + p[M_RT]
+    m_arm = p[LA] * p[M_C] + p[D] * p[M_RT]
+    q_z = -p[G] * m_tot + F_zf + F_zr + m_arm * sg * gd * gd
+    q_g = -T * dL - p[G] * m_arm * cg + F_zr * p[D] * cg + F_xr * p[D] * sg
+    return q_z, q_g, -r_sf * F_xf, -r_sr * F_xr
+
+
+def accelerations(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p):
+    """v' = M^-1 q: the 2x2 (z, gamma) block solved by hand, the spins are diagonal."""
+    q_z, q_g, q_b, q_p = forcing(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p)
+    M11, M12, M22, M33, M44 = mass_matrix(gam, p)
+    det = M11 * M22 - M12 * M12
+    return (M22 * q_z - M12 * q_g) / det, (M11 * q_g - M12 * q_z) / det, q_b / M33, q_p / M44
+
+
+def wheelbase(gam, p):
+    """Distance along the road from the rear to the front contact point, d2 + d cos(gamma)."""
+    return p[D2] + p[D] * np.cos(gam)
+
+
+def mechanical_energy(y, v, u_f, u_r, p):
+    """Kinetic plus potential energy (gravity, suspension spring, tyre springs).
+
+    Conserved only with N_s = d_xf = d_xr = 0 and c_xf = c_xr = 0: the slip
+    springs use the momentary loaded radius and are not conservative (MODEL.md §3).
+    """
+    z, gam, beta, phi = y
+    zd, gd, bd, pd = v
+    M11, M12, M22, M33, M44 = mass_matrix(gam, p)
+    kinetic = 0.5 * (M11 * zd**2 + 2 * M12 * zd * gd + M22 * gd**2 + M33 * bd**2 + M44 * pd**2)
+    r_sf, r_sr = loaded_radii(z, gam, u_f, u_r, p)
+    length, _ = spring_length(gam, p)
+    heights = p[M_S] * z + p[M_C] * (z + p[LA] * np.sin(gam)) + p[M_FT] * z + p[M_RT] * (z + p[D] * np.sin(gam))
+    potential = (
+        p[G] * heights
+        + 0.5 * p[K_S] * (length - p[L0]) ** 2
+        + 0.5 * p[C_ZF] * np.maximum(0.0, p[R0_F] - r_sf) ** 2
+        + 0.5 * p[C_ZR] * np.maximum(0.0, p[R0_R] - r_sr) ** 2
+    )
+    return kinetic + potential
+
+
+# --------------------------------------------------------------------------- l_0 and equilibrium
+def nominal_arm_angle(params: Parameters) -> float:
+    """gamma_c: the arm angle that puts the rear wheel centre r0_r above the road at z = 0."""
+    return float(np.arcsin((params.r0_r - (params.b - params.a)) / params.d))
+
+
+@lru_cache(maxsize=256)
+def design_spring_length(params: Parameters) -> float:
+    """l_0 from the design condition of MODEL.md §3 (0.532286 m for the paper's chair).
+
+    The unladen nominal chair (Tab. 1 masses and stiffnesses, m_s = 50 kg) on flat
+    ground rests with the arm at gamma_c: find the heave z that carries its weight
+    at that angle, then the spring tension that balances the arm, hence l_0. Only
+    the geometry of `params` is used: masses and stiffnesses never change l_0.
+    """
+    geometry = {k: getattr(params, k) for k in ("r0_r", "r0_f", "l", "d", "a", "b", "n", "h", "f", "d2", "e", "g")}
+    nominal = Parameters(**geometry)
+    gam = nominal_arm_angle(nominal)
+    p = vector(nominal, l0=0.0)
+    weight = nominal.total_mass * nominal.g
+
+    def heave_residual(z):
+        F_zf, F_zr, _, _ = tyre_forces(z, gam, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
+        return F_zf + F_zr - weight
+
+    z = brentq(heave_residual, -0.5, 0.5, xtol=1e-15)
+    length, dL = spring_length(gam, p)
+    # With l_0 = length the spring is slack, so q_gamma is all the other loads on
+    # the arm; the spring must supply T dL/dgamma equal to it.
+    p[L0] = length
+    _, q_g_without_spring, _, _ = forcing(z, gam, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
+    return float(length - q_g_without_spring / dL / nominal.K_s)
+
+
+def vector(params: Parameters, l0: float | None = None) -> np.ndarray:
+    """The parameter vector read by the closed form: PARAMETER_NAMES order, then l_0."""
+    return np.append(params.array(), design_spring_length(params) if l0 is None else l0)
+
+
+class Equilibrium:
+    """A static rest state: coordinates, tyre loads and spring deformation."""
+
+    def __init__(self, z: float, gamma: float, p: np.ndarray, u_f: float, u_r: float):
+        self.z, self.gamma = z, gamma
+        F_zf, F_zr, _, _ = tyre_forces(z, gamma, 0.0, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
+        self.F_zf, self.F_zr = float(F_zf), float(F_zr)
+        self.spring_deformation = float(spring_length(gamma, p)[0] - p[L0])
+
+    def as_dict(self) -> dict[str, float]:
+        return {"z": self.z, "gamma": self.gamma, "F_zf": self.F_zf, "F_zr": self.F_zr,
+                "spring_deformation": self.spring_deformation}
+
+
+def equilibrium(params: Parameters, inputs=lambda gamma: (0.0, 0.0)) -> Equilibrium:
+    """Static equilibrium (MODEL.md §5): q_z = q_gamma = 0 at rest with beta = phi = 0.
+
+    `inputs(gamma)` gives the road heights (U_f, U_r) under the tyres at t = 0; the
+    rear one may depend on gamma through the wheelbase. Solved by scipy's hybrid
+    Powell method from the design pose (z from the weight, gamma_c).
+    """
+    p = vector(params)
+
+    def residual(x):
+        z, gam = x
+        u_f, u_r = inputs(gam)
+        q_z, q_g, _, _ = forcing(z, gam, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
+        return [q_z / (params.total_mass * max(params.g, 1.0)), q_g]
+
+    u_f0, _ = inputs(nominal_arm_angle(params))
+    z0 = u_f0 - params.total_mass * params.g / (params.c_zf + params.c_zr)
+    sol = root(residual, [z0, nominal_arm_angle(params)], method="hybr", tol=1e-13)
+    # hybr may report "no progress" at round-off: judge by the residual itself.
+    if np.max(np.abs(residual(sol.x))) > 1e-8:
+        raise ParameterError("m_s", f"no static equilibrium found for these parameters ({sol.message})")
+    z, gam = (float(v) for v in sol.x)
+    return Equilibrium(z, gam, p, *inputs(gam))
+
+
+# --------------------------------------------------------------------------- the same chair through the engine
+@lru_cache(maxsize=1)
+def engine_model() -> MultibodyModel:
+    """The NL2D-EWC declared through the generic Jourdain engine (bodies and forces only).
+
+    Parameters are the symbols PARAMETER_NAMES followed by l_0, inputs (U_f, U_r).
+    """
+    z, gam, beta, phi = sp.symbols("z gamma beta phi")
+    zd, gd, bd, pd = sp.symbols("zd gammad betad phid")
+    P = sp.symbols(" ".join(PARAMETER_NAMES) + " l_0")
+    s = dict(zip(PARAMETER_NAMES + ("l_0",), P))
+    u_f, u_r = sp.symbols("U_f U_r")
+    arm_dir = sp.Matrix([-sp.cos(gam), sp.sin(gam)])
+    joint = sp.Matrix([0, s["b"] + z - s["a"]])
+    sprung_pos = sp.Matrix([0, s["b"] + z])
+    arm_pos = joint + s["l"] * arm_dir
+    rear_pos = joint + s["d"] * arm_dir
+    bodies = [
+        Body("sprung", s["m_s"], sp.Integer(0), tuple(sprung_pos)),
+        Body("arm", s["m_c"], s["theta_c"], tuple(arm_pos), gam),
+        Body("front_tyre", s["m_ft"], s["theta_ft"], (s["d2"], s["b"] + z - s["n"]), beta),
+        Body("rear_tyre", s["m_rt"], s["theta_rt"], tuple(rear_pos), phi),
+    ]
+    model_partial = MultibodyModel([z, gam, beta, phi], [zd, gd, bd, pd], bodies, [], P, (u_f, u_r))
+
+    # Spring-damper between D (sprung mass) and E (arm), along u = r_DE / |r_DE|.
+    r_D = sprung_pos + sp.Matrix([-s["f"], s["h"]])
+    r_E = joint + s["e"] * arm_dir
+    r_DE = r_E - r_D
+    length = sp.sqrt(r_DE.dot(r_DE))
+    tension = s["K_s"] * (length - s["l_0"]) + s["N_s"] * model_partial.rate(length)
+    u = r_DE / length
+    spring = [
+        PointForce("arm", tuple(-tension * u), tuple(r_E - arm_pos)),
+        PointForce("sprung", tuple(tension * u), tuple(r_D - sprung_pos)),
+    ]
+    # Tyres: forces at the contact point r_s below each centre, on the tyre as a material point.
+    r_sf = s["b"] + z - s["n"] - u_f
+    r_sr = rear_pos[1] - u_r
+    F_zf = s["c_zf"] * sp.Max(0, s["r0_f"] - r_sf)
+    F_zr = s["c_zr"] * sp.Max(0, s["r0_r"] - r_sr)
+    s_f = -r_sf * beta
+    s_r = (rear_pos[0] + s["d"]) - r_sr * phi
+    sd_f = -r_sf * bd  # contact-point velocity, as the paper: the rate of r_s is left out
+    sd_r = sp.diff(rear_pos[0], gam) * gd - r_sr * pd
+    F_xf = -s["c_xf"] * s_f - s["d_xf"] * sd_f
+    F_xr = -s["c_xr"] * s_r - s["d_xr"] * sd_r
+    tyres = [
+        PointForce("front_tyre", (F_xf, F_zf), (0, -r_sf)),
+        PointForce("rear_tyre", (F_xr, F_zr), (0, -r_sr)),
+    ]
+    return MultibodyModel([z, gam, beta, phi], [zd, gd, bd, pd], bodies, spring + tyres, P, (u_f, u_r), gravity=s["g"])

@@ -1,0 +1,91 @@
+"""The objectives of MODEL.md §7 and the ISO 2631-1 comfort weighting.
+
+f_1 = RMS(z''_S), f_2 = sqrt(kappa_f^2 RMS(F_zf)^2 + kappa_r^2 RMS(F_zr)^2),
+f_3 = RMS(|r_DE| - l_0); RMS is the continuous time average over the run. The
+simulators integrate the squares along with the motion, so these functions only
+combine mean squares.
+
+The W_k weighting (ISO 2631-1:1997, Annex A, vertical seat acceleration) is the
+product of a band limit (2nd-order Butterworth high pass at f1 = 0.4 Hz and low
+pass at f2 = 100 Hz), an acceleration-velocity transition (f3 = f4 = 12.5 Hz,
+Q4 = 0.63) and an upward step (f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91).
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from scipy import signal
+
+from .model import KAPPA_F, KAPPA_R
+
+OBJECTIVES: dict[str, str] = {
+    "f1": "ride comfort: RMS sprung-mass vertical acceleration, m/s^2",
+    "f2": "road holding: weighted RMS tyre load sqrt(0.36 RMS(F_zf)^2 + 0.16 RMS(F_zr)^2), N",
+    "f3": "suspension travel: RMS spring deformation, m",
+    "f1w": "ride comfort, ISO 2631-1 W_k weighted RMS sprung-mass acceleration, m/s^2",
+}
+
+_WK = dict(f1=0.4, f2=100.0, f3=12.5, f4=12.5, Q4=0.63, f5=2.37, Q5=0.91, f6=3.35, Q6=0.91)
+
+# ISO 2631-1 Annex C: likely reactions to a weighted RMS acceleration (m/s^2). The
+# standard's bands overlap; each label here holds up to the upper edge of its band.
+COMFORT_LABELS = (
+    (0.315, "not uncomfortable"),
+    (0.63, "a little uncomfortable"),
+    (1.0, "fairly uncomfortable"),
+    (1.6, "uncomfortable"),
+    (2.5, "very uncomfortable"),
+    (np.inf, "extremely uncomfortable"),
+)
+
+
+def road_holding(ms_front, ms_rear, kappa_f=KAPPA_F, kappa_r=KAPPA_R):
+    """f_2 from the mean squares of the front and rear tyre loads."""
+    return np.sqrt(kappa_f**2 * ms_front + kappa_r**2 * ms_rear)
+
+
+def wk_transfer() -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator (in s) of the W_k weighting."""
+    w = {k: 2 * np.pi * v for k, v in _WK.items() if k.startswith("f")}
+    q1 = 1 / np.sqrt(2)
+    parts = [
+        ([1, 0, 0], [1, w["f1"] / q1, w["f1"] ** 2]),  # high pass
+        ([w["f2"] ** 2], [1, w["f2"] / q1, w["f2"] ** 2]),  # low pass
+        ([w["f4"] ** 2 / w["f3"], w["f4"] ** 2], [1, w["f4"] / _WK["Q4"], w["f4"] ** 2]),  # a-v transition
+        ([1, w["f5"] / _WK["Q5"], w["f5"] ** 2], [1, w["f6"] / _WK["Q6"], w["f6"] ** 2]),  # upward step
+    ]
+    num, den = np.array([1.0]), np.array([1.0])
+    for b, a in parts:
+        num, den = np.polymul(num, b), np.polymul(den, a)
+    return num, den
+
+
+def wk_magnitude(frequency_hz) -> np.ndarray:
+    """|W_k(j 2 pi f)|."""
+    num, den = wk_transfer()
+    s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
+    return np.abs(np.polyval(num, s) / np.polyval(den, s))
+
+
+@lru_cache(maxsize=16)
+def _wk_sos(dt: float) -> np.ndarray:
+    # First-order hold is exact for a piecewise-linear input; second-order sections keep the
+    # 0.4 Hz poles, which sit very close to z = 1, numerically sound.
+    z, p, k = signal.tf2zpk(*wk_transfer())
+    zd, pd, kd, _ = signal.cont2discrete((z, p, k), dt, method="foh")
+    return signal.zpk2sos(zd, pd, kd)
+
+
+def weighted_rms(acceleration, dt: float, axis: int = -1):
+    """RMS of the W_k-weighted acceleration sampled uniformly every dt seconds (dt <= 2 ms advised)."""
+    weighted = signal.sosfilt(_wk_sos(float(dt)), np.asarray(acceleration, dtype=float), axis=axis)
+    return np.sqrt(np.mean(weighted**2, axis=axis))
+
+
+def comfort_label(weighted_acceleration: float) -> str:
+    """The ISO 2631-1 Annex C comfort reaction to a W_k-weighted RMS acceleration."""
+    for limit, label in COMFORT_LABELS:
+        if weighted_acceleration < limit:
+            return label
+    return COMFORT_LABELS[-1][1]  # NaN lands here too

@@ -1,0 +1,122 @@
+"""Excitations (MODEL.md §6): actuator inputs in time and road profiles in distance.
+
+Every excitation answers `inputs(t, wheelbase) -> (U_f, U_r)`, the heights under
+the front and rear tyres. Actuator inputs (the paper's test rig) ignore the
+wheelbase. On a road the front contact is at s_f = v t and the rear follows at
+s_r = s_f - wheelbase, wheelbase = d2 + d cos(gamma), so the rear input depends on
+the arm angle (the paper's time delay, exactly).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Protocol
+
+import numpy as np
+
+# ISO 8608 class means of Phi_0 at Omega_0 = 1 rad/m, m^2/(rad/m) (MODEL.md §6).
+ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCDEFGH")}
+
+
+class Excitation(Protocol):
+    def inputs(self, t, wheelbase) -> tuple: ...
+
+
+def cubic_step(x, x0, h0, x1, h1):
+    """STEP(x, x0, h0, x1, h1) of ADAMS and RecurDyn: a cubic from h0 to h1, clamped outside [x0, x1]."""
+    delta = np.clip((np.asarray(x, dtype=float) - x0) / (x1 - x0), 0.0, 1.0)
+    return h0 + (h1 - h0) * delta**2 * (3.0 - 2.0 * delta)
+
+
+def pulse(t, t0, height=0.02, rise=0.1, hold=0.3):
+    """The paper's bump input: up in `rise`, held for `hold`, down in `rise` (MODEL.md §6)."""
+    up = cubic_step(t, t0, 0.0, t0 + rise, height)
+    down = cubic_step(t, t0 + rise + hold, 0.0, t0 + 2 * rise + hold, height)
+    return up - down
+
+
+@dataclass(frozen=True)
+class ActuatorInputs:
+    """Heights imposed directly in time under each tyre (the test rig of Fig. 5b)."""
+
+    front: Callable = lambda t: 0.0 * np.asarray(t, dtype=float)
+    rear: Callable = lambda t: 0.0 * np.asarray(t, dtype=float)
+
+    def inputs(self, t, wheelbase=None):
+        return self.front(t), self.rear(t)
+
+
+def step_inputs(t_step=1.5, rise=0.01, height=0.05) -> ActuatorInputs:
+    """The paper's step case: the rear actuator rises 5 cm in 10 ms at t = 1.5 s."""
+    return ActuatorInputs(rear=lambda t: cubic_step(t, t_step, 0.0, t_step + rise, height))
+
+
+def bump_inputs(t_front=0.25, t_rear=0.75, height=0.02) -> ActuatorInputs:
+    """The paper's bump case: a 2 cm pulse under the front at 0.25 s and under the rear at 0.75 s."""
+    return ActuatorInputs(front=lambda t: pulse(t, t_front, height), rear=lambda t: pulse(t, t_rear, height))
+
+
+@dataclass(frozen=True)
+class RandomRoad:
+    """A random road as a sum of sines with an ISO 8608 spectrum (Eqs 53-58).
+
+    Phi(Omega) = phi0 (Omega / omega0)^-w on N frequencies linspace(omega_min,
+    omega_max, N), both ends included; A_i = sqrt(2 Phi(Omega_i) dOmega) and
+    phases psi_i uniform on [0, 2 pi) from numpy's default_rng(seed).
+    """
+
+    phi0: float = 5e-6
+    n_sines: int = 200
+    omega_min: float = 0.05
+    omega_max: float = 32.83
+    omega0: float = 1.0
+    w: float = 2.0
+    seed: int = 0
+    omega: np.ndarray = field(init=False, repr=False, compare=False)
+    amplitude: np.ndarray = field(init=False, repr=False, compare=False)
+    phase: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        omega = np.linspace(self.omega_min, self.omega_max, self.n_sines)
+        d_omega = (self.omega_max - self.omega_min) / (self.n_sines - 1)
+        object.__setattr__(self, "omega", omega)
+        object.__setattr__(self, "amplitude", np.sqrt(2.0 * self.psd(omega) * d_omega))
+        object.__setattr__(self, "phase", np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, self.n_sines))
+
+    def psd(self, omega):
+        """Phi(Omega), m^2/(rad/m)."""
+        return self.phi0 * (np.asarray(omega) / self.omega0) ** (-self.w)
+
+    def variance(self) -> float:
+        """The discrete variance sum(A_i^2 / 2) = sum Phi(Omega_i) dOmega that the road realises."""
+        return float(np.sum(self.amplitude**2) / 2.0)
+
+    def height(self, s):
+        """U(s) = sum_i A_i sin(Omega_i s - psi_i), for a scalar or an array of distances."""
+        s = np.asarray(s, dtype=float)
+        return np.sin(np.multiply.outer(s, self.omega) - self.phase) @ self.amplitude
+
+
+@dataclass(frozen=True)
+class RoadBump:
+    """A cosine bump of `length` (m) rising to `peak` (m), starting at distance `start`; flat elsewhere."""
+
+    start: float = 2.0
+    length: float = 0.5
+    peak: float = 0.02
+
+    def height(self, s):
+        x = (np.asarray(s, dtype=float) - self.start) / self.length
+        inside = (x >= 0.0) & (x <= 1.0)
+        return np.where(inside, 0.5 * self.peak * (1.0 - np.cos(2.0 * np.pi * x)), 0.0)
+
+
+@dataclass(frozen=True)
+class RoadExcitation:
+    """A road profile driven over at constant speed (m/s); the rear tyre follows by the wheelbase."""
+
+    profile: RandomRoad | RoadBump
+    speed: float
+
+    def inputs(self, t, wheelbase):
+        s_front = self.speed * np.asarray(t, dtype=float)
+        return self.profile.height(s_front), self.profile.height(s_front - wheelbase)

@@ -1,0 +1,186 @@
+"""One design, accurately: scipy's solve_ivp on the closed-form equations.
+
+The state is y, v (eight values) and four running integrals of squares (of the
+acceleration, the two tyre loads and the spring deformation, each scaled to order
+one), so f_1..f_3 are continuous-time RMS values under the integrator's own error
+control rather than sums over samples. Lift-off and touch-down of each tyre are
+located by solve_ivp's event detection. Time histories are taken from the dense
+output at `sample_rate` and every derived quantity is recomputed from the state
+there (z''_S from M^-1 q, never by differencing samples).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import model
+from .model import L0, Parameters
+from .objectives import comfort_label, road_holding, weighted_rms
+from .scenarios import Scenario
+
+STATE_NAMES = ("z", "gamma", "beta", "phi", "zd", "gammad", "betad", "phid")
+# Scales of the integrated squares: acceleration m/s^2, tyre load N, deformation m.
+_SCALE_ACC, _SCALE_LOAD, _SCALE_DEFL = 1.0, 1000.0, 0.01
+
+
+class SimulationError(RuntimeError):
+    """The integration failed (a diverging design or an impossible state)."""
+
+
+@dataclass
+class SimulationResult:
+    """Time histories and summary figures of one run."""
+
+    params: Parameters
+    duration: float
+    histories_: dict[str, np.ndarray]
+    objectives: dict[str, float]
+    equilibrium: dict[str, float] | None
+    lift_off: dict[str, list[list[float]]]
+    scenario: Scenario | None = None
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def peak_acceleration(self) -> float:
+        return float(np.max(np.abs(self.histories_["zdd"])))
+
+    def summary(self) -> dict:
+        """JSON-ready figures: objectives, comfort label, equilibrium, peak acceleration, lift-off."""
+        f1w = self.objectives.get("f1w")
+        return {
+            "objectives": dict(self.objectives),
+            "comfort": comfort_label(f1w) if f1w is not None else None,
+            "equilibrium": self.equilibrium,
+            "peak_acceleration": self.peak_acceleration,
+            "lift_off": self.lift_off,
+            "parameters": self.params.as_dict(),
+            "l_0": model.design_spring_length(self.params),
+            "scenario": self.scenario.as_dict() if self.scenario else None,
+            "solver": self.stats,
+        }
+
+    def histories(self, max_points: int | None = None) -> dict[str, list[float]]:
+        """The time histories as lists, thinned to at most `max_points` samples (every k-th)."""
+        n = len(self.histories_["t"])
+        step = 1 if not max_points or max_points >= n else int(np.ceil(n / max_points))
+        return {k: v[::step].tolist() for k, v in self.histories_.items()}
+
+
+def initial_state(params: Parameters, excitation, start: str = "equilibrium"):
+    """(x0, equilibrium or None): rest at static equilibrium, or the paper's y = 0."""
+    if start == "zero":
+        return np.zeros(8), None
+    if start != "equilibrium":
+        raise ValueError(f"start must be 'equilibrium' or 'zero', got {start!r}")
+    p = model.vector(params)
+    eq = model.equilibrium(params, lambda gam: excitation.inputs(0.0, model.wheelbase(gam, p)))
+    return np.array([eq.z, eq.gamma, 0, 0, 0, 0, 0, 0], dtype=float), eq.as_dict()
+
+
+def _contacts(x, t, excitation, p):
+    """r0 - r_s of each tyre (> 0 while it touches the road)."""
+    u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
+    r_sf, r_sr = model.loaded_radii(x[0], x[1], u_f, u_r, p)
+    return p[model.R0_F] - r_sf, p[model.R0_R] - r_sr
+
+
+def _rhs(excitation, p):
+    def rhs(t, x):
+        y_v = x[:8]
+        u_f, u_r = excitation.inputs(t, model.wheelbase(y_v[1], p))
+        acc = model.accelerations(*y_v, u_f, u_r, p)
+        F_zf, F_zr, _, _ = model.tyre_forces(*y_v[:4], *y_v[5:8], u_f, u_r, p)
+        deformation = model.spring_length(y_v[1], p)[0] - p[L0]
+        return [*y_v[4:], *acc, (acc[0] / _SCALE_ACC) ** 2, (F_zf / _SCALE_LOAD) ** 2,
+                (F_zr / _SCALE_LOAD) ** 2, (deformation / _SCALE_DEFL) ** 2]
+    return rhs
+
+
+def _events(excitation, p):
+    def front(t, x):
+        return _contacts(x, t, excitation, p)[0]
+
+    def rear(t, x):
+        return _contacts(x, t, excitation, p)[1]
+    return [front, rear]
+
+
+def _lift_off_intervals(in_contact_at_start: bool, crossings, directions, duration) -> list[list[float]]:
+    """[[t_off, t_on], ...] from the event times; a tyre still up at the end lands at `duration`."""
+    intervals, off = [], None if in_contact_at_start else 0.0
+    for t, direction in zip(crossings, directions):
+        if direction < 0 and off is None:
+            off = float(t)
+        elif direction > 0 and off is not None:
+            intervals.append([off, float(t)])
+            off = None
+    if off is not None:
+        intervals.append([off, float(duration)])
+    return intervals
+
+
+def derived_histories(t, states, excitation, p) -> dict[str, np.ndarray]:
+    """Every output channel, recomputed from the states (8 x n) at times t."""
+    y_v = list(states)
+    u_f, u_r = excitation.inputs(t, model.wheelbase(states[1], p))
+    u_f, u_r = np.broadcast_to(u_f, t.shape), np.broadcast_to(u_r, t.shape)
+    acc = model.accelerations(*y_v, u_f, u_r, p)
+    F_zf, F_zr, F_xf, F_xr = model.tyre_forces(*y_v[:4], *y_v[5:8], u_f, u_r, p)
+    length, _ = model.spring_length(states[1], p)
+    out = {"t": t} | dict(zip(STATE_NAMES, states))
+    out |= {"zdd": acc[0], "gammadd": acc[1], "F_zf": F_zf, "F_zr": F_zr, "F_xf": F_xf, "F_xr": F_xr,
+            "spring_length": length, "spring_deformation": length - p[L0],
+            "spring_force": model.spring_tension(states[1], states[5], p), "U_f": u_f, "U_r": u_r}
+    return out
+
+
+def simulate(params: Parameters, excitation, duration: float, *, start: str = "equilibrium",
+             initial=None, rtol: float = 1e-9, atol: float = 1e-10, method: str = "DOP853",
+             sample_rate: float = 1000.0, weighted: bool = True, scenario: Scenario | None = None) -> SimulationResult:
+    """Simulate one design over `duration` seconds; `initial` (8 values) overrides `start`."""
+    p = model.vector(params)
+    x0, eq = initial_state(params, excitation, start) if initial is None else (np.asarray(initial, float), None)
+    events = _events(excitation, p)
+    sol = solve_ivp(_rhs(excitation, p), (0.0, duration), np.concatenate([x0, np.zeros(4)]), method=method,
+                    rtol=rtol, atol=atol, dense_output=True, events=events)
+    if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
+        raise SimulationError(f"integration failed at t = {sol.t[-1]:.4g} s: {sol.message}")
+    t = np.linspace(0.0, duration, int(round(duration * sample_rate)) + 1)
+    hist = derived_histories(t, sol.sol(t)[:8], excitation, p)
+    ms_acc, ms_front, ms_rear, ms_defl = sol.y[8:, -1] / duration
+    objectives = {
+        "f1": float(np.sqrt(ms_acc) * _SCALE_ACC),
+        "f2": float(road_holding(ms_front * _SCALE_LOAD**2, ms_rear * _SCALE_LOAD**2)),
+        "f3": float(np.sqrt(ms_defl) * _SCALE_DEFL),
+    }
+    if weighted:
+        objectives["f1w"] = float(weighted_rms(hist["zdd"], 1.0 / sample_rate))
+    contact0 = _contacts(x0, 0.0, excitation, p)
+    lift_off = {
+        name: _lift_off_intervals(contact0[i] > 0, sol.t_events[i], np.sign(_event_slopes(sol, i, events[i])), duration)
+        for i, name in enumerate(("front", "rear"))
+    }
+    stats = {"method": method, "rtol": rtol, "atol": atol, "nfev": int(sol.nfev), "steps": int(len(sol.t) - 1)}
+    return SimulationResult(params, duration, hist, objectives, eq, lift_off, scenario, stats)
+
+
+def _event_slopes(sol, i, event, h=1e-7):
+    """The sign of each crossing's slope: > 0 touch-down (contact growing), < 0 lift-off."""
+    return [event(t + h, sol.sol(t + h)) - event(t - h, sol.sol(t - h)) for t in sol.t_events[i]]
+
+
+def scenario_parameters(scenario: Scenario, overrides: dict[str, float] | None = None,
+                        user_mass: bool = False) -> Parameters:
+    """The paper's chair for this scenario (its m_s), with overrides, plus the user's 80 kg on request."""
+    params = Parameters(m_s=scenario.default_mass()).replace(**(overrides or {}))
+    return params.with_user() if user_mass else params
+
+
+def simulate_design(scenario: Scenario, overrides: dict[str, float] | None = None, user_mass: bool = False,
+                    start: str = "equilibrium", weighted: bool = True, **integrator) -> SimulationResult:
+    """Simulate a design (parameter overrides by name) on a named scenario."""
+    params = scenario_parameters(scenario, overrides, user_mass)
+    return simulate(params, scenario.excitation(), scenario.run_time, start=start, weighted=weighted,
+                    scenario=scenario, **integrator)
