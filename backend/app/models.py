@@ -77,6 +77,7 @@ class Optimisation(Base):
     n_eval: Mapped[int] = mapped_column(Integer, default=0)
     elapsed: Mapped[float | None] = mapped_column(Float)
     eta: Mapped[float | None] = mapped_column(Float)
+    hypervolume: Mapped[float | None] = mapped_column(Float)
     checkpoint: Mapped[bytes | None] = mapped_column(LargeBinary)
     checkpoint_generation: Mapped[int | None] = mapped_column(Integer)
     live_front: Mapped[dict[str, Any] | None]

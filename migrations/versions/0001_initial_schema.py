@@ -2,7 +2,7 @@
 
 Revision ID: 0001
 Revises: 
-Create Date: 2026-12-13 18:42:41.449788
+Create Date: 2026-12-13
 """
 
 from collections.abc import Sequence
@@ -33,6 +33,7 @@ def upgrade() -> None:
     sa.Column('n_eval', sa.Integer(), nullable=False),
     sa.Column('elapsed', sa.Float(), nullable=True),
     sa.Column('eta', sa.Float(), nullable=True),
+    sa.Column('hypervolume', sa.Float(), nullable=True),
     sa.Column('checkpoint', sa.LargeBinary(), nullable=True),
     sa.Column('checkpoint_generation', sa.Integer(), nullable=True),
     sa.Column('live_front', sa.JSON(), nullable=True),

@@ -1,0 +1,59 @@
+"""Defaults a client needs to build its forms: parameters, design variables, objectives, scenarios."""
+
+import dataclasses
+from typing import Any
+
+from fastapi import APIRouter
+
+from wheelchair.model import PARAMETER_INFO, Parameters
+from wheelchair.scenarios import ROAD_CLASSES, SCENARIOS, Scenario
+from wheelchair.study import DESIGN_VARIABLES, OBJECTIVES, StudySpec
+
+router = APIRouter(prefix="/defaults", tags=["defaults"])
+
+
+@router.get("/parameters")
+def read_parameters() -> list[dict[str, Any]]:
+    """Every model parameter with its unit, description and default value."""
+    nominal = Parameters()
+    return [
+        {"name": name, "unit": unit, "description": description, "default": getattr(nominal, name)}
+        for name, (unit, description) in PARAMETER_INFO.items()
+    ]
+
+
+@router.get("/design-variables")
+def read_design_variables() -> list[dict[str, Any]]:
+    """Design variables with units and default bounds."""
+    return [{"name": name, "unit": unit, "lb": lb, "ub": ub} for name, (unit, lb, ub) in DESIGN_VARIABLES.items()]
+
+
+@router.get("/objectives")
+def read_objectives() -> list[dict[str, str]]:
+    """Objectives that can be minimised."""
+    return [{"name": name, "description": description} for name, description in OBJECTIVES.items()]
+
+
+@router.get("/scenarios")
+def read_scenarios() -> dict[str, Any]:
+    """Scenario kinds (with the paper's mass and default duration), ISO 8608 road classes, defaults."""
+    kinds = []
+    for kind, description in SCENARIOS.items():
+        scenario = Scenario(kind=kind)
+        kinds.append(
+            {"kind": kind, "description": description, "default_mass": scenario.default_mass(), "default_duration": scenario.run_time}
+        )
+    fields = {f.name: f.default for f in dataclasses.fields(Scenario)}
+    return {"kinds": kinds, "road_classes": ROAD_CLASSES, "defaults": fields}
+
+
+@router.get("/")
+def read_defaults() -> dict[str, Any]:
+    """Everything above in one response, plus the default study settings."""
+    return {
+        "parameters": read_parameters(),
+        "design_variables": read_design_variables(),
+        "objectives": read_objectives(),
+        "scenarios": read_scenarios(),
+        "study": StudySpec().to_dict(),
+    }

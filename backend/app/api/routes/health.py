@@ -1,0 +1,44 @@
+"""Health: API, database (and its migration revision) and broker reachability."""
+
+from typing import Any
+
+from fastapi import APIRouter, Request, Response
+from sqlalchemy import text
+
+from backend.app.api.deps import CeleryDep, SettingsDep
+from backend.app.core.migrate import current_revision, head_revision
+
+router = APIRouter(prefix="/health", tags=["health"])
+
+
+def _redact(url: str) -> str:
+    """URL without a password."""
+    if "@" in url and "://" in url:
+        scheme, rest = url.split("://", 1)
+        credentials, host = rest.rsplit("@", 1)
+        return f"{scheme}://{credentials.split(':', 1)[0]}:***@{host}" if ":" in credentials else url
+    return url
+
+
+@router.get("/")
+def read_health(request: Request, response: Response, settings: SettingsDep, celery: CeleryDep) -> dict[str, Any]:
+    """200 when the database and the broker answer, 503 otherwise; details per component."""
+    database: dict[str, Any] = {"url": _redact(settings.DATABASE_URL)}
+    try:
+        engine = request.app.state.engine
+        with engine.connect() as conn:
+            conn.execute(text("SELECT 1"))
+        database.update(ok=True, revision=current_revision(engine), head=head_revision())
+        database["ok"] = database["revision"] == database["head"]
+    except Exception as exc:  # reported, not raised: this is the health check
+        database.update(ok=False, error=f"{type(exc).__name__}: {exc}")
+    broker: dict[str, Any] = {"url": _redact(settings.broker_url)}
+    try:
+        with celery.connection_for_write() as conn:
+            conn.ensure_connection(max_retries=1, timeout=3)
+        broker["ok"] = True
+    except Exception as exc:
+        broker.update(ok=False, error=f"{type(exc).__name__}: {exc}")
+    ok = database["ok"] and broker["ok"]
+    response.status_code = 200 if ok else 503
+    return {"status": "ok" if ok else "degraded", "api": {"ok": True}, "database": database, "broker": broker}

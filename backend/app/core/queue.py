@@ -1,0 +1,53 @@
+"""Celery configuration shared by the API (which only sends tasks by name) and the worker."""
+
+from typing import Any
+
+from celery import Celery
+from kombu import Queue
+
+from backend.app.core.config import Settings, ensure_sqlite_dirs
+
+OPTIMISATION_TASK = "wheelchair.run_optimisation"
+SIMULATION_TASK = "wheelchair.run_simulation"
+
+
+def celery_config(settings: Settings) -> dict[str, Any]:
+    """Broker, routing and reliability settings: late acks, requeue on worker loss, prefetch 1."""
+    transport_options: dict[str, Any] = {}
+    if settings.broker_url.startswith(("redis://", "rediss://")):
+        transport_options["visibility_timeout"] = settings.BROKER_VISIBILITY_TIMEOUT
+    return {
+        "broker_url": settings.broker_url,
+        "broker_transport_options": transport_options,
+        "broker_connection_retry_on_startup": True,
+        "task_ignore_result": True,
+        "task_store_errors_even_if_ignored": False,
+        "task_acks_late": True,
+        "task_reject_on_worker_lost": True,
+        "worker_prefetch_multiplier": 1,
+        "task_serializer": "json",
+        "accept_content": ["json"],
+        "task_default_queue": settings.queue_simulations,
+        # a worker started without -Q consumes both queues
+        "task_queues": (Queue(settings.queue_simulations), Queue(settings.queue_optimisations)),
+        "task_routes": {
+            OPTIMISATION_TASK: {"queue": settings.queue_optimisations},
+            SIMULATION_TASK: {"queue": settings.queue_simulations},
+        },
+        "worker_hijack_root_logger": False,
+        "worker_send_task_events": False,
+        "enable_utc": True,
+    }
+
+
+def create_celery(settings: Settings, include: list[str] | None = None) -> Celery:
+    """A Celery app for `settings`; the worker passes include=["worker.tasks"]."""
+    ensure_sqlite_dirs(settings)
+    app = Celery("wheelchair", include=include or [])
+    app.conf.update(celery_config(settings))
+    return app
+
+
+def queue_for(settings: Settings, task_name: str) -> str:
+    """The queue a task name is routed to."""
+    return settings.queue_optimisations if task_name == OPTIMISATION_TASK else settings.queue_simulations
