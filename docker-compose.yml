@@ -1,0 +1,90 @@
+# The service on PostgreSQL and Redis:
+#   docker compose up --build                 # API on http://127.0.0.1:8000/docs
+#   docker compose up --build --scale worker=4
+# `migrate` runs `alembic upgrade head` once; api and worker start after it succeeded.
+name: wheelchair
+
+x-app: &app
+  build: .
+  image: wheelchair-suspension:latest
+  environment: &app-env
+    DATABASE_URL: postgresql+psycopg://wheelchair:wheelchair@postgres:5432/wheelchair
+    REDIS_URL: redis://redis:6379/0
+    AUTO_MIGRATE: "false"
+  restart: unless-stopped
+
+services:
+  postgres:
+    image: postgres:16-alpine
+    environment:
+      POSTGRES_USER: wheelchair
+      POSTGRES_PASSWORD: wheelchair
+      POSTGRES_DB: wheelchair
+    volumes:
+      - pgdata:/var/lib/postgresql/data
+    healthcheck:
+      test: ["CMD-SHELL", "pg_isready -U wheelchair -d wheelchair"]
+      interval: 5s
+      timeout: 5s
+      retries: 10
+    restart: unless-stopped
+
+  redis:
+    image: redis:7-alpine
+    command: ["redis-server", "--appendonly", "yes"]
+    volumes:
+      - redisdata:/data
+    healthcheck:
+      test: ["CMD", "redis-cli", "ping"]
+      interval: 5s
+      timeout: 3s
+      retries: 10
+    restart: unless-stopped
+
+  migrate:
+    <<: *app
+    command: ["alembic", "-c", "alembic.ini", "upgrade", "head"]
+    restart: "no"
+    depends_on:
+      postgres:
+        condition: service_healthy
+
+  api:
+    <<: *app
+    command: ["uvicorn", "backend.app.main:app", "--host", "0.0.0.0", "--port", "8000"]
+    ports:
+      - "127.0.0.1:8000:8000"
+    depends_on:
+      migrate:
+        condition: service_completed_successfully
+      redis:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD", "python", "-c", "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/api/v1/health/', timeout=5)"]
+      interval: 10s
+      timeout: 10s
+      retries: 5
+      start_period: 20s
+
+  worker:
+    <<: *app
+    # One task at a time per container; scale out with --scale worker=N.
+    command: ["celery", "-A", "worker.celery_app", "worker", "-Q", "simulations,optimisations", "--concurrency", "1", "--loglevel", "INFO"]
+    depends_on:
+      migrate:
+        condition: service_completed_successfully
+      redis:
+        condition: service_healthy
+    healthcheck:
+      test: ["CMD-SHELL", "celery -A worker.celery_app inspect ping -d celery@$$HOSTNAME --timeout 10"]
+      interval: 30s
+      timeout: 20s
+      retries: 3
+      start_period: 30s
+    # A study in progress is checkpointed every generation; a stopped worker's task is
+    # redelivered (Redis visibility timeout, see BROKER_VISIBILITY_TIMEOUT) and resumes.
+    stop_grace_period: 30s
+
+volumes:
+  pgdata:
+  redisdata:

@@ -1,0 +1,67 @@
+"""`make run`: migrate the database, then run the API and one Celery worker until Ctrl-C.
+
+Reads the same settings as the service (environment, .env): with nothing set it uses
+SQLite under ./data and the embedded SQLite broker, so neither Redis nor PostgreSQL is needed.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from backend.app.core.config import ensure_sqlite_dirs, get_settings  # noqa: E402
+from backend.app.core.migrate import upgrade  # noqa: E402
+
+
+def commands(settings) -> dict[str, list[str]]:
+    """The API and worker command lines."""
+    python = sys.executable
+    queues = f"{settings.queue_simulations},{settings.queue_optimisations}"
+    return {
+        "api": [python, "-m", "uvicorn", "backend.app.main:app", "--host", settings.API_HOST, "--port", str(settings.API_PORT)],
+        "worker": [
+            python, "-m", "celery", "-A", "worker.celery_app", "worker", "-Q", queues,
+            "--concurrency", str(settings.WORKER_CONCURRENCY), "--loglevel", "INFO",
+        ],
+    }
+
+
+def main() -> int:
+    """Start everything; stop everything when one part exits or on SIGINT/SIGTERM."""
+    os.chdir(REPO)
+    settings = get_settings()
+    ensure_sqlite_dirs(settings)
+    print(f"database {settings.DATABASE_URL}: upgrading to head", flush=True)
+    upgrade(settings.DATABASE_URL)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])))
+    procs = {name: subprocess.Popen(cmd, env=env) for name, cmd in commands(settings).items()}
+    print(f"API on http://{settings.API_HOST}:{settings.API_PORT}/docs (Ctrl-C stops)", flush=True)
+    stopping = False
+
+    def stop(*_):
+        nonlocal stopping
+        stopping = True
+
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    while not stopping and all(p.poll() is None for p in procs.values()):
+        time.sleep(0.5)
+    for p in procs.values():
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+    deadline = time.monotonic() + 20
+    for p in procs.values():
+        try:
+            p.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+    return max((p.returncode or 0) for p in procs.values()) if not stopping else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
