@@ -1,0 +1,87 @@
+"""Routes that need no worker: defaults, health, docs, and the queued-job life cycle (both DBs)."""
+
+from fastapi.testclient import TestClient
+
+from backend.app.main import create_app
+from wheelchair.model import PARAMETER_INFO
+from wheelchair.study import DESIGN_VARIABLES, OBJECTIVES
+
+API = "/api/v1"
+SMALL = {"pop_size": 12, "n_gen": 4, "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}}
+
+
+def test_defaults(client):
+    body = client.get(f"{API}/defaults/").json()
+    assert {p["name"] for p in body["parameters"]} == set(PARAMETER_INFO)
+    assert all(p["unit"] for p in body["parameters"])
+    assert {v["name"]: (v["lb"], v["ub"]) for v in body["design_variables"]} == {
+        name: (lb, ub) for name, (_unit, lb, ub) in DESIGN_VARIABLES.items()
+    }
+    assert {o["name"] for o in body["objectives"]} == set(OBJECTIVES)
+    assert "B" in body["scenarios"]["road_classes"]
+    assert {k["kind"] for k in body["scenarios"]["kinds"]} >= {"random", "step", "bump"}
+    assert body["study"]["pop_size"] == 250
+    for part in ("parameters", "design-variables", "objectives", "scenarios"):
+        assert client.get(f"{API}/defaults/{part}").status_code == 200
+
+
+def test_health(client):
+    r = client.get(f"{API}/health/")
+    assert r.status_code == 200, r.text
+    body = r.json()
+    assert body["database"]["ok"] and body["broker"]["ok"] and body["api"]["ok"]
+    assert body["database"]["revision"] == body["database"]["head"]
+
+
+def test_health_reports_unreachable_broker(make_settings, tmp_path):
+    settings = make_settings(f"sqlite:///{tmp_path / 'h.db'}", CELERY_BROKER_URL="redis://127.0.0.1:1/0")
+    with TestClient(create_app(settings)) as client:
+        r = client.get(f"{API}/health/")
+    assert r.status_code == 503
+    assert r.json()["broker"]["ok"] is False and r.json()["database"]["ok"] is True
+
+
+def test_docs_and_openapi(client):
+    assert client.get("/docs").status_code == 200
+    paths = client.get(f"{API}/openapi.json").json()["paths"]
+    assert f"{API}/optimisations/{{job_id}}/events" in paths
+
+
+def test_queued_job_life_cycle(make_settings, db_url):
+    with TestClient(create_app(make_settings(db_url))) as client:
+        r = client.post(f"{API}/optimisations/", json=SMALL | {"name": "first"})
+        assert r.status_code == 202, r.text
+        job = r.json()
+        assert job["status"] == "queued" and job["n_gen"] == 4 and job["generation"] == 0
+        assert r.headers["location"].endswith(job["id"])
+        second = client.post(f"{API}/optimisations/", json=SMALL).json()
+
+        page = client.get(f"{API}/optimisations/", params={"limit": 1}).json()
+        assert page["count"] == 2 and len(page["data"]) == 1
+        assert page["data"][0]["id"] == second["id"]  # newest first
+
+        r = client.post(f"{API}/optimisations/{job['id']}/cancel")
+        assert r.status_code == 202 and r.json()["status"] == "cancelled"
+        cancelled = client.get(f"{API}/optimisations/", params={"status": "cancelled"}).json()
+        assert [j["id"] for j in cancelled["data"]] == [job["id"]]
+
+        front = client.get(f"{API}/optimisations/{job['id']}/front").json()
+        assert front["final"] is False and front["X"] == []
+        events = client.get(f"{API}/optimisations/{job['id']}/events").text
+        assert "event: status" in events and "event: end" in events and "cancelled" in events
+
+        assert client.delete(f"{API}/optimisations/{job['id']}").status_code == 204
+        assert client.get(f"{API}/optimisations/{job['id']}").status_code == 404
+        assert client.get(f"{API}/optimisations/{job['id']}/events").status_code == 404
+        assert client.get(f"{API}/optimisations/", params={"status": "queued"}).json()["count"] == 1
+
+
+def test_simulation_is_queued(client):
+    r = client.post(f"{API}/simulations/", json={"scenario": {"kind": "step", "duration": 1.0}, "overrides": {"K_s": 12000}})
+    assert r.status_code == 202, r.text
+    sim = r.json()
+    assert sim["status"] == "queued" and sim["request"]["overrides"] == {"K_s": 12000.0}
+    assert client.get(f"{API}/simulations/{sim['id']}/histories").status_code == 409
+    assert client.get(f"{API}/simulations/").json()["count"] == 1
+    assert client.delete(f"{API}/simulations/{sim['id']}").status_code == 204
+    assert client.get(f"{API}/simulations/{sim['id']}").status_code == 404
