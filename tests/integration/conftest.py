@@ -1,0 +1,209 @@
+"""A real service per test module: uvicorn + a Celery worker subprocess, on Redis or the embedded broker.
+
+Redis: a dedicated db number (TEST_REDIS_DB, default 15) and a per-session queue prefix, so
+parallel runs do not collide. PostgreSQL: a throwaway database per session.
+"""
+
+import contextlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import httpx
+import psycopg
+import pytest
+import redis
+
+REPO = Path(__file__).resolve().parents[2]
+PG_ADMIN_URL = os.environ.get("TEST_PG_ADMIN_URL", "postgresql://postgres@127.0.0.1:5432/postgres")
+REDIS_BASE = os.environ.get("TEST_REDIS_URL", "redis://127.0.0.1:6379")
+REDIS_DB = int(os.environ.get("TEST_REDIS_DB", "15"))
+SESSION_PREFIX = f"t{uuid.uuid4().hex[:8]}-"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def redis_url():
+    """URL of the test Redis db; skips when Redis is down. Removes this session's keys at the end."""
+    url = f"{REDIS_BASE}/{REDIS_DB}"
+    client = redis.Redis.from_url(url, socket_timeout=3)
+    try:
+        client.ping()
+    except redis.RedisError as exc:
+        pytest.skip(f"Redis not reachable at {url}: {exc}")
+    yield url
+    for key in client.scan_iter(match=f"*{SESSION_PREFIX}*"):
+        client.delete(key)
+    client.close()
+
+
+@pytest.fixture(scope="session")
+def pg_factory():
+    """Creates PostgreSQL databases; drops them at the end of the session."""
+    try:
+        psycopg.connect(PG_ADMIN_URL, connect_timeout=3).close()
+    except psycopg.Error as exc:
+        pytest.skip(f"PostgreSQL not reachable at {PG_ADMIN_URL}: {exc}")
+    created: list[str] = []
+    base = PG_ADMIN_URL.rsplit("/", 1)[0].replace("postgresql://", "postgresql+psycopg://", 1)
+
+    def create() -> str:
+        name = f"wc_it_{uuid.uuid4().hex[:12]}"
+        with psycopg.connect(PG_ADMIN_URL, autocommit=True) as conn:
+            conn.execute(f'CREATE DATABASE "{name}"')
+        created.append(name)
+        return f"{base}/{name}"
+
+    yield create
+    with psycopg.connect(PG_ADMIN_URL, autocommit=True) as conn:
+        for name in created:
+            conn.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+
+
+class Service:
+    """A running API + worker pair and helpers to talk to them."""
+
+    def __init__(self, env: dict[str, str], logs: Path):
+        self.env, self.logs = env, logs
+        self.port = _free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.api_url = f"{self.url}/api/v1"
+        self.procs: dict[str, subprocess.Popen] = {}
+        self.http = httpx.Client(base_url=self.api_url, timeout=30)
+
+    def _spawn(self, name: str, cmd: list[str]) -> None:
+        log = open(self.logs / f"{name}.log", "ab")
+        self.procs[name] = subprocess.Popen(cmd, cwd=REPO, env=self.env, stdout=log, stderr=subprocess.STDOUT)
+
+    def start_worker(self) -> None:
+        """`celery -A worker.celery_app worker`, prefork with one child (so a lost child is detectable)."""
+        queues = f"{self.env['QUEUE_PREFIX']}simulations,{self.env['QUEUE_PREFIX']}optimisations"
+        self._spawn(
+            "worker",
+            [sys.executable, "-m", "celery", "-A", "worker.celery_app", "worker", "--pool=prefork",
+             "--concurrency=1", "-Q", queues, "-n", f"{self.env['QUEUE_PREFIX']}{uuid.uuid4().hex[:6]}@%h",
+             "--without-gossip", "--without-mingle", "--loglevel=INFO"],
+        )
+
+    def start_api(self) -> None:
+        self._spawn(
+            "api",
+            [sys.executable, "-m", "uvicorn", "backend.app.main:app", "--host", "127.0.0.1", "--port", str(self.port)],
+        )
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if self.procs["api"].poll() is not None:
+                raise RuntimeError(f"API exited:\n{self.log('api')}")
+            with contextlib.suppress(httpx.HTTPError):
+                if self.http.get("/health/").status_code == 200:
+                    return
+            time.sleep(0.3)
+        raise RuntimeError(f"API not healthy:\n{self.log('api')}")
+
+    def log(self, name: str) -> str:
+        path = self.logs / f"{name}.log"
+        return path.read_text(errors="replace")[-6000:] if path.exists() else ""
+
+    def worker_children(self) -> list[int]:
+        """PIDs of the worker's pool processes."""
+        pid = self.procs["worker"].pid
+        text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+        return [int(p) for p in text.split()]
+
+    def wait(self, job_path: str, predicate, timeout: float = 300.0) -> dict:
+        """Poll GET job_path until predicate(body) holds."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            body = self.http.get(job_path).json()
+            if predicate(body):
+                return body
+            if self.procs["worker"].poll() is not None:
+                raise RuntimeError(f"worker exited:\n{self.log('worker')}")
+            time.sleep(0.2)
+        raise TimeoutError(f"{job_path}: {body}\nworker log:\n{self.log('worker')}")
+
+    def follow_events(self, job_id: str, timeout: float = 300.0) -> list[tuple[str, dict]]:
+        """Read the SSE stream of a job to its `end` event; returns (event, data) pairs."""
+        events, event, data = [], "message", []
+        with self.http.stream("GET", f"/optimisations/{job_id}/events", timeout=timeout) as response:
+            assert response.status_code == 200
+            assert response.headers["content-type"].startswith("text/event-stream")
+            for line in response.iter_lines():
+                if line.startswith(":"):
+                    continue
+                if line == "":
+                    if data:
+                        events.append((event, json.loads("\n".join(data))))
+                        if event == "end":
+                            return events
+                    event, data = "message", []
+                elif line.startswith("event:"):
+                    event = line[6:].strip()
+                elif line.startswith("data:"):
+                    data.append(line[5:].strip())
+        return events
+
+    def stop(self) -> None:
+        self.http.close()
+        for proc in self.procs.values():
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGTERM)
+        for proc in self.procs.values():
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+@contextlib.contextmanager
+def running_service(tmp: Path, database_url: str, redis_url: str | None):
+    """Start API + worker on the given database and broker; stop them afterwards."""
+    prefix = f"{SESSION_PREFIX}{uuid.uuid4().hex[:4]}-"
+    env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "DATABASE_URL"}}
+    env.update(
+        DATABASE_URL=database_url,
+        EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'broker.db'}",
+        QUEUE_PREFIX=prefix,
+        FRONTEND_DIR=str(tmp / "no-frontend"),
+        SSE_POLL_INTERVAL="0.1",
+        PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
+        PYTHONUNBUFFERED="1",
+    )
+    if redis_url:
+        env["REDIS_URL"] = redis_url
+    service = Service(env, tmp)
+    try:
+        service.start_api()  # migrates the empty database (AUTO_MIGRATE default)
+        service.start_worker()
+        yield service
+    finally:
+        service.stop()
+
+
+@pytest.fixture(scope="module", params=["sqlite", "postgresql"])
+def service(request, tmp_path_factory, redis_url):
+    """API + real worker on Redis, once with SQLite and once with PostgreSQL."""
+    tmp = tmp_path_factory.mktemp(f"service-{request.param}")
+    db = f"sqlite:///{tmp / 'wheelchair.db'}" if request.param == "sqlite" else request.getfixturevalue("pg_factory")()
+    with running_service(tmp, db, redis_url) as svc:
+        yield svc
+
+
+@pytest.fixture(scope="module")
+def embedded_service(tmp_path_factory):
+    """API + real worker with no Redis and no PostgreSQL: SQLite database, SQLite broker."""
+    tmp = tmp_path_factory.mktemp("service-embedded")
+    with running_service(tmp, f"sqlite:///{tmp / 'wheelchair.db'}", None) as svc:
+        yield svc

@@ -1,0 +1,30 @@
+"""The embedded default: SQLite database and kombu's SQLAlchemy transport on SQLite; no Redis, no PostgreSQL."""
+
+import numpy as np
+
+SMALL = {
+    "variables": {"K_s": [10000, 20000], "m_s": [46, 80]},
+    "scenario": {"kind": "random", "duration": 1.0},
+    "pop_size": 12,
+    "n_gen": 4,
+}
+
+
+def test_embedded_broker_runs_an_optimisation(embedded_service):
+    health = embedded_service.http.get("/health/").json()
+    assert health["broker"]["url"].startswith("sqla+sqlite:///")
+    assert health["database"]["url"].startswith("sqlite:///")
+    job = embedded_service.http.post("/optimisations/", json=SMALL).json()
+    events = embedded_service.follow_events(job["id"])
+    assert events[-1][0] == "end" and events[-1][1]["status"] == "succeeded", events[-1]
+    assert len([e for e, _ in events if e == "progress"]) == SMALL["n_gen"]
+    front = embedded_service.http.get(f"/optimisations/{job['id']}/front").json()
+    X = np.array(front["X"])
+    assert len(X) > 0 and np.all(X >= [10000, 46]) and np.all(X <= [20000, 80])
+
+
+def test_embedded_broker_runs_a_simulation(embedded_service):
+    sim = embedded_service.http.post("/simulations/", json={"scenario": {"kind": "bump"}}).json()
+    done = embedded_service.wait(f"/simulations/{sim['id']}", lambda b: b["status"] in {"succeeded", "failed"}, 120)
+    assert done["status"] == "succeeded", done["error"]
+    assert done["summary"]["objectives"]["f1"] > 0

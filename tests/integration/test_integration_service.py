@@ -1,0 +1,118 @@
+"""End to end through HTTP, a real Celery worker and real Redis, on SQLite and on PostgreSQL."""
+
+import csv
+import io
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from wheelchair.study import StudySpec, run_study
+
+SMALL = {
+    "name": "small",
+    "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]},
+    "scenario": {"kind": "random", "road_class": "B", "duration": 1.0},
+    "pop_size": 12,
+    "n_gen": 4,
+    "seed": 7,
+}
+
+
+def non_dominated(F: np.ndarray) -> bool:
+    for i in range(len(F)):
+        dominated = np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1)
+        if dominated.any():
+            return False
+    return True
+
+
+def test_optimisation_end_to_end(service):
+    r = service.http.post("/optimisations/", json=SMALL)
+    assert r.status_code == 202, r.text
+    job = r.json()
+    events = service.follow_events(job["id"])
+    kinds = [e for e, _ in events]
+    assert kinds[-1] == "end" and events[-1][1]["status"] == "succeeded", events[-1]
+    generations = [d["generation"] for e, d in events if e == "progress"]
+    assert generations == sorted(set(generations)) and len(generations) == SMALL["n_gen"]
+    assert all(d["n_gen"] == SMALL["n_gen"] for e, d in events if e == "progress")
+
+    done = service.http.get(f"/optimisations/{job['id']}").json()
+    assert done["status"] == "succeeded" and done["generation"] == SMALL["n_gen"] and done["fraction"] == 1.0
+    progress = service.http.get(f"/optimisations/{job['id']}/progress").json()
+    assert [p["generation"] for p in progress["history"]] == generations
+
+    front = service.http.get(f"/optimisations/{job['id']}/front").json()
+    assert front["final"] is True and front["variables"] == ["K_s", "N_s"]
+    X, F = np.array(front["X"], float), np.array(front["F"], float)
+    assert len(X) > 0 and F.shape == (len(X), 3)
+    assert non_dominated(F)
+    lb, ub = np.array([10000, 1000]), np.array([20000, 2500])
+    assert np.all(X >= lb) and np.all(X <= ub)
+    assert set(front["norms"]) >= {"1", "2", "inf"}
+    assert 0 <= front["compromise"]["index"] < len(X)
+    assert set(front["best"]) == {"f1", "f2", "f3"}
+
+    direct = run_study(StudySpec.from_dict(done["spec"])).to_dict()
+    np.testing.assert_allclose(F, np.asarray(direct["F"]), rtol=1e-9)
+    np.testing.assert_allclose(X, np.asarray(direct["X"]), rtol=1e-9)
+
+    r = service.http.get(f"/optimisations/{job['id']}/front.csv")
+    assert r.headers["content-type"].startswith("text/csv") and "attachment" in r.headers["content-disposition"]
+    rows = list(csv.DictReader(io.StringIO(r.text)))
+    assert len(rows) == len(X)
+    assert [float(rows[i]["K_s"]) for i in range(len(X))] == pytest.approx(X[:, 0].tolist())
+    assert [float(rows[i]["f2"]) for i in range(len(X))] == pytest.approx(F[:, 1].tolist())
+    assert sum(int(row["compromise"]) for row in rows) == 1
+    r = service.http.get(f"/optimisations/{job['id']}/front.json")
+    assert r.json()["X"] == front["X"]
+
+
+def test_cancel_mid_run_keeps_what_it_has(service):
+    long = SMALL | {"name": "long", "n_gen": 300}
+    job = service.http.post("/optimisations/", json=long).json()
+    service.wait(f"/optimisations/{job['id']}", lambda b: b["generation"] >= 2)
+    r = service.http.post(f"/optimisations/{job['id']}/cancel")
+    assert r.status_code == 202 and r.json()["cancel_requested"] is True
+    done = service.wait(f"/optimisations/{job['id']}", lambda b: b["status"] in {"cancelled", "succeeded", "failed"})
+    assert done["status"] == "cancelled", done
+    assert 2 <= done["generation"] < long["n_gen"]
+    front = service.http.get(f"/optimisations/{job['id']}/front").json()
+    assert front["final"] is True and front["stopped"] is True and len(front["X"]) > 0
+    assert service.http.post(f"/optimisations/{job['id']}/cancel").json()["status"] == "cancelled"
+    listed = service.http.get("/optimisations/", params={"status": "cancelled"}).json()
+    assert job["id"] in [j["id"] for j in listed["data"]]
+
+
+def test_simulation_end_to_end(service):
+    r = service.http.post(
+        "/simulations/", json={"scenario": {"kind": "step", "duration": 2.0}, "overrides": {"K_s": 12000.0}}
+    )
+    assert r.status_code == 202, r.text
+    sim = service.wait(f"/simulations/{r.json()['id']}", lambda b: b["status"] in {"succeeded", "failed"}, 120)
+    assert sim["status"] == "succeeded", sim["error"]
+    assert {"f1", "f2", "f3"} <= set(sim["summary"]["objectives"])
+    assert sim["summary"]["parameters"]["K_s"] == 12000.0
+    body = service.http.get(f"/simulations/{sim['id']}", params={"max_points": 50}).json()
+    series = body["histories"]
+    assert {"t", "z", "zdd", "F_zf", "F_zr", "spring_deformation"} <= set(series)
+    assert 2 <= len(series["t"]) <= 50 and series["t"][-1] == pytest.approx(2.0, abs=0.05)
+    full = service.http.get(f"/simulations/{sim['id']}/histories").json()
+    assert len(full["t"]) >= len(series["t"])
+
+
+def test_worker_lost_mid_run_resumes_from_checkpoint(service):
+    job = service.http.post("/optimisations/", json=SMALL | {"name": "killed", "n_gen": 12}).json()
+    service.wait(f"/optimisations/{job['id']}", lambda b: b["generation"] >= 3)
+    for pid in service.worker_children():
+        os.kill(pid, signal.SIGKILL)  # the pool child dies; the message is rejected and requeued
+    done = service.wait(f"/optimisations/{job['id']}", lambda b: b["status"] in {"succeeded", "failed", "cancelled"})
+    assert done["status"] == "succeeded", done
+    assert done["attempts"] == 2
+    history = service.http.get(f"/optimisations/{job['id']}/progress").json()["history"]
+    generations = [p["generation"] for p in history]
+    assert generations == sorted(set(generations)) and generations[-1] == 12
+    front = service.http.get(f"/optimisations/{job['id']}/front").json()
+    assert front["n_gen"] == 12 and len(front["X"]) > 0
