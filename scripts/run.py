@@ -16,6 +16,7 @@ sys.path.insert(0, str(REPO))
 
 from backend.app.core.config import ensure_sqlite_dirs, get_settings  # noqa: E402
 from backend.app.core.migrate import upgrade  # noqa: E402
+from backend.app.core.queue import create_celery, prepare_broker  # noqa: E402
 
 
 def commands(settings) -> dict[str, list[str]]:
@@ -38,6 +39,7 @@ def main() -> int:
     ensure_sqlite_dirs(settings)
     print(f"database {settings.DATABASE_URL}: upgrading to head", flush=True)
     upgrade(settings.DATABASE_URL)
+    prepare_broker(create_celery(settings), settings)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])))
     procs = {name: subprocess.Popen(cmd, env=env) for name, cmd in commands(settings).items()}
     print(f"API on http://{settings.API_HOST}:{settings.API_PORT}/docs (Ctrl-C stops)", flush=True)

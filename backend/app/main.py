@@ -12,7 +12,7 @@ from backend.app.api.main import api_router
 from backend.app.core.config import Settings, ensure_sqlite_dirs, get_settings
 from backend.app.core.db import create_db_engine
 from backend.app.core.migrate import check_or_migrate
-from backend.app.core.queue import create_celery
+from backend.app.core.queue import create_celery, prepare_broker
 
 logger = logging.getLogger(__name__)
 
@@ -31,6 +31,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.engine = engine
         app.state.sessionmaker = sessionmaker(bind=engine, expire_on_commit=False)
         app.state.celery = create_celery(settings)
+        prepare_broker(app.state.celery, settings)
         try:
             yield
         finally:

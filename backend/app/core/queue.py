@@ -16,6 +16,8 @@ def celery_config(settings: Settings) -> dict[str, Any]:
     transport_options: dict[str, Any] = {}
     if settings.broker_url.startswith(("redis://", "rediss://")):
         transport_options["visibility_timeout"] = settings.BROKER_VISIBILITY_TIMEOUT
+    elif settings.broker_url.startswith("sqla+"):
+        transport_options["polling_interval"] = 0.5  # the SQL transport polls its table
     return {
         "broker_url": settings.broker_url,
         "broker_transport_options": transport_options,
@@ -51,3 +53,10 @@ def create_celery(settings: Settings, include: list[str] | None = None) -> Celer
 def queue_for(settings: Settings, task_name: str) -> str:
     """The queue a task name is routed to."""
     return settings.queue_optimisations if task_name == OPTIMISATION_TASK else settings.queue_simulations
+
+
+def prepare_broker(app: Celery, settings: Settings) -> None:
+    """Embedded broker only: create its tables now, so the API and a worker do not race to."""
+    if settings.broker_url.startswith("sqla+"):
+        with app.connection_for_write() as connection:
+            connection.default_channel  # noqa: B018 (opening the channel creates the tables)

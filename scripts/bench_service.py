@@ -1,0 +1,192 @@
+"""Benchmark the service (not a test): submission latency and API-vs-direct study wall time.
+
+    python scripts/bench_service.py --spawn                      # own API + worker (embedded default)
+    python scripts/bench_service.py --url http://127.0.0.1:8000  # a running service
+    python scripts/bench_service.py --spawn --pop 24 --gen 10    # a quick study instead of 250 x 400
+
+1. Submission latency: `--clients` threads (default 20) each POST `--submissions` small
+   optimisations; each job is cancelled while still queued (the worker then skips it) and deleted.
+   Prints p50 / p99 / max in ms and the throughput.
+2. Study wall time: one study (default paper scale, 250 x 400, all eight variables) submitted
+   through the API and followed to the end, then the same StudySpec run in this process with
+   wheelchair.study.run_study. Prints both wall times and the overhead.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import httpx
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from wheelchair.study import StudySpec, run_study  # noqa: E402
+
+
+def percentile(values: list[float], q: float) -> float:
+    """Nearest-rank percentile."""
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, max(0, round(q / 100 * len(ordered)) - 1))]
+
+
+def bench_submissions(api: str, clients: int, per_client: int) -> dict:
+    """POST optimisations from `clients` threads; cancel and delete each afterwards."""
+    body = {"name": "bench-submit", "pop_size": 8, "n_gen": 1, "variables": {"K_s": [10000, 20000]}}
+    latencies: list[float] = []
+    ids: list[str] = []
+    lock = threading.Lock()
+    errors: list[str] = []
+    start_gate = threading.Barrier(clients)
+
+    def client() -> None:
+        with httpx.Client(base_url=api, timeout=60) as http:
+            start_gate.wait()
+            for _ in range(per_client):
+                t0 = time.perf_counter()
+                r = http.post("/optimisations/", json=body)
+                dt = time.perf_counter() - t0
+                with lock:
+                    if r.status_code == 202:
+                        latencies.append(dt)
+                        ids.append(r.json()["id"])
+                    else:
+                        errors.append(f"{r.status_code} {r.text[:200]}")
+                http.post(f"/optimisations/{r.json()['id']}/cancel") if r.status_code == 202 else None
+
+    threads = [threading.Thread(target=client) for _ in range(clients)]
+    t0 = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    wall = time.perf_counter() - t0
+    with httpx.Client(base_url=api, timeout=60) as http:
+        for job_id in ids:
+            http.delete(f"/optimisations/{job_id}")
+    ms = [v * 1000 for v in latencies]
+    return {
+        "clients": clients,
+        "submissions": len(latencies),
+        "errors": len(errors),
+        "p50_ms": statistics.median(ms) if ms else None,
+        "p99_ms": percentile(ms, 99) if ms else None,
+        "max_ms": max(ms) if ms else None,
+        "throughput_per_s": len(latencies) / wall if wall else None,
+    }
+
+
+def bench_study(api: str, spec_body: dict, timeout: float) -> dict:
+    """Wall time of one study through the API (submit -> succeeded) and run directly."""
+    with httpx.Client(base_url=api, timeout=60) as http:
+        t0 = time.perf_counter()
+        job = http.post("/optimisations/", json=spec_body)
+        job.raise_for_status()
+        job = job.json()
+        last = -1
+        while True:
+            state = http.get(f"/optimisations/{job['id']}").json()
+            if state["generation"] != last and state["generation"] % 10 == 0:
+                last = state["generation"]
+                print(f"  via API: generation {state['generation']}/{state['n_gen']}, eta {state['eta']}", flush=True)
+            if state["status"] in {"succeeded", "failed", "cancelled"}:
+                break
+            if time.perf_counter() - t0 > timeout:
+                http.post(f"/optimisations/{job['id']}/cancel")
+                raise TimeoutError(f"study not done after {timeout} s")
+            time.sleep(0.5)
+        api_wall = time.perf_counter() - t0
+        if state["status"] != "succeeded":
+            raise RuntimeError(f"study {state['status']}: {state['error']}")
+    spec = StudySpec.from_dict(state["spec"])
+    t0 = time.perf_counter()
+    direct = run_study(spec)
+    direct_wall = time.perf_counter() - t0
+    return {
+        "pop_size": spec.pop_size,
+        "n_gen": spec.n_gen,
+        "n_var": len(spec.variables),
+        "api_wall_s": api_wall,
+        "api_optimiser_elapsed_s": state["elapsed"],
+        "direct_wall_s": direct_wall,
+        "overhead_s": api_wall - direct_wall,
+        "overhead_pct": 100 * (api_wall - direct_wall) / direct_wall if direct_wall else None,
+        "n_eval": state["n_eval"],
+        "direct_n_eval": direct.to_dict()["n_eval"],
+    }
+
+
+def spawn_service(tmp: Path, port: int) -> list[subprocess.Popen]:
+    """API + one worker with this environment's settings (embedded default unless set)."""
+    env = dict(os.environ, PYTHONPATH=str(REPO), API_PORT=str(port))
+    env.setdefault("DATABASE_URL", f"sqlite:///{tmp / 'bench.db'}")
+    env.setdefault("EMBEDDED_BROKER_URL", f"sqla+sqlite:///{tmp / 'broker.db'}")
+    log = open(tmp / "service.log", "ab")
+    proc = subprocess.Popen([sys.executable, str(REPO / "scripts" / "run.py")], cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)
+    api = f"http://127.0.0.1:{port}/api/v1"
+    for _ in range(240):
+        try:
+            if httpx.get(f"{api}/health/", timeout=2).status_code == 200:
+                return [proc]
+        except httpx.HTTPError:
+            pass
+        time.sleep(0.5)
+    proc.terminate()
+    raise RuntimeError(f"service did not start; see {tmp / 'service.log'}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--url", default="http://127.0.0.1:8000", help="service root (ignored with --spawn)")
+    parser.add_argument("--spawn", action="store_true", help="start an API + worker for the benchmark")
+    parser.add_argument("--port", type=int, default=8765, help="port for --spawn")
+    parser.add_argument("--clients", type=int, default=20)
+    parser.add_argument("--submissions", type=int, default=10, help="per client")
+    parser.add_argument("--pop", type=int, default=250)
+    parser.add_argument("--gen", type=int, default=400)
+    parser.add_argument("--duration", type=float, default=None, help="scenario duration, s (default: scenario's)")
+    parser.add_argument("--skip-study", action="store_true")
+    parser.add_argument("--timeout", type=float, default=7 * 24 * 3600)
+    parser.add_argument("--json", type=Path, help="also write the figures here")
+    args = parser.parse_args()
+
+    procs: list[subprocess.Popen] = []
+    tmp = Path(tempfile.mkdtemp(prefix="bench-service-"))
+    api = f"{args.url.rstrip('/')}/api/v1"
+    if args.spawn:
+        procs = spawn_service(tmp, args.port)
+        api = f"http://127.0.0.1:{args.port}/api/v1"
+    figures: dict = {"api": api}
+    try:
+        print(f"submission latency: {args.clients} clients x {args.submissions} submissions", flush=True)
+        sub = figures["submission"] = bench_submissions(api, args.clients, args.submissions)
+        print(f"  p50 {sub['p50_ms']:.1f} ms, p99 {sub['p99_ms']:.1f} ms, max {sub['max_ms']:.1f} ms, "
+              f"{sub['throughput_per_s']:.1f} submissions/s, {sub['errors']} errors", flush=True)
+        if not args.skip_study:
+            body = {"name": "bench-study", "pop_size": args.pop, "n_gen": args.gen, "seed": 1}
+            if args.duration is not None:
+                body["scenario"] = {"kind": "random", "duration": args.duration}
+            print(f"study {args.pop} x {args.gen} through the API, then directly", flush=True)
+            st = figures["study"] = bench_study(api, body, args.timeout)
+            print(f"  API {st['api_wall_s']:.1f} s (optimiser {st['api_optimiser_elapsed_s']:.1f} s), "
+                  f"direct {st['direct_wall_s']:.1f} s, overhead {st['overhead_s']:+.1f} s "
+                  f"({st['overhead_pct']:+.1f} %)", flush=True)
+    finally:
+        for proc in procs:
+            proc.terminate()
+            proc.wait(timeout=30)
+    print(json.dumps(figures, indent=1))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(figures, indent=1))
+
+
+if __name__ == "__main__":
+    main()
