@@ -59,7 +59,8 @@ def bench_submissions(api: str, clients: int, per_client: int) -> dict:
                         ids.append(r.json()["id"])
                     else:
                         errors.append(f"{r.status_code} {r.text[:200]}")
-                http.post(f"/optimisations/{r.json()['id']}/cancel") if r.status_code == 202 else None
+                if r.status_code == 202:
+                    http.post(f"/optimisations/{r.json()['id']}/cancel")
 
     threads = [threading.Thread(target=client) for _ in range(clients)]
     t0 = time.perf_counter()

@@ -43,11 +43,6 @@ class Settings(BaseSettings):
     # Time histories stored per simulation are capped at this many samples (downsampled on write).
     SIMULATION_STORE_MAX_POINTS: int = 20_000
 
-    # Limits on what one request may ask for.
-    MAX_POP_SIZE: int = 5_000
-    MAX_N_GEN: int = 10_000
-    MAX_DURATION: float = 600.0
-
     # Static dashboard directory served at "/" when it exists.
     FRONTEND_DIR: Path = REPO_ROOT / "frontend"
 
