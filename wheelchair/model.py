@@ -50,66 +50,77 @@ KAPPA_F, KAPPA_R = 0.6, 0.4  # weights of the front and rear tyre loads in f_2 (
 
 
 # --------------------------------------------------------------------------- closed form
-def spring_length(gam, p):
+# The helpers take cos(gamma) and sin(gamma) rather than gamma, so that `response`
+# computes them once per evaluation (this is the inner loop of the optimiser).
+def spring_geometry(cg, sg, p):
     """|r_DE| and its derivative with respect to gamma (E on the arm, D on the sprung mass)."""
-    cg, sg = np.cos(gam), np.sin(gam)
     dx = p[F] - p[E] * cg
     dz = p[E] * sg - p[A] - p[H]
     length = np.sqrt(dx * dx + dz * dz)
     return length, p[E] * (p[F] * sg - (p[A] + p[H]) * cg) / length
 
 
-def loaded_radii(z, gam, u_f, u_r, p):
+def loaded_radii(z, sg, u_f, u_r, p):
     """Heights r_sf, r_sr of the tyre centres above the road under them (Eqs 38-40)."""
-    return p[B] + z - p[N] - u_f, p[B] + z - p[A] + p[D] * np.sin(gam) - u_r
+    return p[B] + z - p[N] - u_f, p[B] + z - p[A] + p[D] * sg - u_r
 
 
-def tyre_forces(z, gam, beta, phi, gd, bd, pd, u_f, u_r, p):
+def tyre_forces(z, cg, sg, beta, phi, gd, bd, pd, u_f, u_r, p):
     """F_zf, F_zr (unilateral: a tyre never pulls) and F_xf, F_xr (slip spring and damper)."""
-    r_sf, r_sr = loaded_radii(z, gam, u_f, u_r, p)
+    r_sf, r_sr = loaded_radii(z, sg, u_f, u_r, p)
     F_zf = p[C_ZF] * np.maximum(0.0, p[R0_F] - r_sf)
     F_zr = p[C_ZR] * np.maximum(0.0, p[R0_R] - r_sr)
     F_xf = p[C_XF] * r_sf * beta + p[D_XF] * r_sf * bd  # s_f = -r_sf beta (sign of MODEL.md §3)
-    s_r = p[D] * (1.0 - np.cos(gam)) - r_sr * phi
-    sd_r = p[D] * np.sin(gam) * gd - r_sr * pd
+    s_r = p[D] * (1.0 - cg) - r_sr * phi
+    sd_r = p[D] * sg * gd - r_sr * pd
     F_xr = -p[C_XR] * s_r - p[D_XR] * sd_r
     return F_zf, F_zr, F_xf, F_xr
 
 
-def spring_tension(gam, gd, p):
-    """T = K_s (L - l_0) + N_s dL/dt; T > 0 pulls E and D together."""
-    length, dL = spring_length(gam, p)
-    return p[K_S] * (length - p[L0]) + p[N_S] * dL * gd
-
-
-def mass_matrix(gam, p):
+def mass_matrix(cg, p):
     """The non-zero entries M11, M12 (= M21), M22, M33, M44 of M(y)."""
     m_tot = p[M_S] + p[M_C] + p[M_FT] + p[M_RT]
     m_arm = p[LA] * p[M_C] + p[D] * p[M_RT]
     I_arm = p[TH_C] + p[M_C] * p[LA] ** 2 + p[M_RT] * p[D] ** 2
-    return m_tot, m_arm * np.cos(gam), I_arm, p[TH_FT], p[TH_RT]
+    return m_tot, m_arm * cg, I_arm, p[TH_FT], p[TH_RT]
+
+
+def response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p):
+    """Everything the equations of motion give at one state.
+
+    Returns q (4 components of M v' = q), v' = M^-1 q (the 2x2 (z, gamma) block
+    solved by hand, the spins are diagonal), the tyre loads (F_zf, F_zr, F_xf,
+    F_xr), the spring length and the spring tension
+    T = K_s (L - l_0) + N_s dL/dt (T > 0 pulls E and D together).
+    """
+    cg, sg = np.cos(gam), np.sin(gam)
+    F_zf, F_zr, F_xf, F_xr = tyre_forces(z, cg, sg, beta, phi, gd, bd, pd, u_f, u_r, p)
+    r_sf, r_sr = loaded_radii(z, sg, u_f, u_r, p)
+    length, dL = spring_geometry(cg, sg, p)
+    T = p[K_S] * (length - p[L0]) + p[N_S] * dL * gd
+    M11, M12, M22, M33, M44 = mass_matrix(cg, p)
+    m_arm = p[LA] * p[M_C] + p[D] * p[M_RT]
+    q_z = -p[G] * M11 + F_zf + F_zr + m_arm * sg * gd * gd
+    q_g = -T * dL - p[G] * m_arm * cg + F_zr * p[D] * cg + F_xr * p[D] * sg
+    q_b, q_p = -r_sf * F_xf, -r_sr * F_xr
+    det = M11 * M22 - M12 * M12
+    acc = ((M22 * q_z - M12 * q_g) / det, (M11 * q_g - M12 * q_z) / det, q_b / M33, q_p / M44)
+    return (q_z, q_g, q_b, q_p), acc, (F_zf, F_zr, F_xf, F_xr), length, T
 
 
 def forcing(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p):
     """q(y, v) of M v' = q, component by component."""
-    F_zf, F_zr, F_xf, F_xr = tyre_forces(z, gam, beta, phi, gd, bd, pd, u_f, u_r, p)
-    r_sf, r_sr = loaded_radii(z, gam, u_f, u_r, p)
-    length, dL = spring_length(gam, p)
-    T = p[K_S] * (length - p[L0]) + p[N_S] * dL * gd
-    cg, sg = np.cos(gam), np.sin(gam)
-    m_tot = p[M_S] + p[M_C] + p[M_FT] + p[M_RT]
-    m_arm = p[LA] * p[M_C] + p[D] * p[M_RT]
-    q_z = -p[G] * m_tot + F_zf + F_zr + m_arm * sg * gd * gd
-    q_g = -T * dL - p[G] * m_arm * cg + F_zr * p[D] * cg + F_xr * p[D] * sg
-    return q_z, q_g, -r_sf * F_xf, -r_sr * F_xr
+    return response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p)[0]
 
 
 def accelerations(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p):
-    """v' = M^-1 q: the 2x2 (z, gamma) block solved by hand, the spins are diagonal."""
-    q_z, q_g, q_b, q_p = forcing(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p)
-    M11, M12, M22, M33, M44 = mass_matrix(gam, p)
-    det = M11 * M22 - M12 * M12
-    return (M22 * q_z - M12 * q_g) / det, (M11 * q_g - M12 * q_z) / det, q_b / M33, q_p / M44
+    """v' = M^-1 q."""
+    return response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p)[1]
+
+
+def spring_length(gam, p):
+    """|r_DE| and d|r_DE|/d(gamma) at arm angle gamma."""
+    return spring_geometry(np.cos(gam), np.sin(gam), p)
 
 
 def wheelbase(gam, p):
@@ -125,9 +136,9 @@ def mechanical_energy(y, v, u_f, u_r, p):
     """
     z, gam, beta, phi = y
     zd, gd, bd, pd = v
-    M11, M12, M22, M33, M44 = mass_matrix(gam, p)
+    M11, M12, M22, M33, M44 = mass_matrix(np.cos(gam), p)
     kinetic = 0.5 * (M11 * zd**2 + 2 * M12 * zd * gd + M22 * gd**2 + M33 * bd**2 + M44 * pd**2)
-    r_sf, r_sr = loaded_radii(z, gam, u_f, u_r, p)
+    r_sf, r_sr = loaded_radii(z, np.sin(gam), u_f, u_r, p)
     length, _ = spring_length(gam, p)
     heights = p[M_S] * z + p[M_C] * (z + p[LA] * np.sin(gam)) + p[M_FT] * z + p[M_RT] * (z + p[D] * np.sin(gam))
     potential = (
@@ -161,7 +172,7 @@ def design_spring_length(params: Parameters) -> float:
     weight = nominal.total_mass * nominal.g
 
     def heave_residual(z):
-        F_zf, F_zr, _, _ = tyre_forces(z, gam, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
+        F_zf, F_zr, _, _ = tyre_forces(z, np.cos(gam), np.sin(gam), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
         return F_zf + F_zr - weight
 
     z = brentq(heave_residual, -0.5, 0.5, xtol=1e-15)
@@ -183,7 +194,7 @@ class Equilibrium:
 
     def __init__(self, z: float, gamma: float, p: np.ndarray, u_f: float, u_r: float):
         self.z, self.gamma = z, gamma
-        F_zf, F_zr, _, _ = tyre_forces(z, gamma, 0.0, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
+        F_zf, F_zr, _, _ = tyre_forces(z, np.cos(gamma), np.sin(gamma), 0.0, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
         self.F_zf, self.F_zr = float(F_zf), float(F_zr)
         self.spring_deformation = float(spring_length(gamma, p)[0] - p[L0])
 

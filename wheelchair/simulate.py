@@ -82,18 +82,16 @@ def initial_state(params: Parameters, excitation, start: str = "equilibrium"):
 def _contacts(x, t, excitation, p):
     """r0 - r_s of each tyre (> 0 while it touches the road)."""
     u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
-    r_sf, r_sr = model.loaded_radii(x[0], x[1], u_f, u_r, p)
+    r_sf, r_sr = model.loaded_radii(x[0], np.sin(x[1]), u_f, u_r, p)
     return p[model.R0_F] - r_sf, p[model.R0_R] - r_sr
 
 
 def _rhs(excitation, p):
     def rhs(t, x):
-        y_v = x[:8]
-        u_f, u_r = excitation.inputs(t, model.wheelbase(y_v[1], p))
-        acc = model.accelerations(*y_v, u_f, u_r, p)
-        F_zf, F_zr, _, _ = model.tyre_forces(*y_v[:4], *y_v[5:8], u_f, u_r, p)
-        deformation = model.spring_length(y_v[1], p)[0] - p[L0]
-        return [*y_v[4:], *acc, (acc[0] / _SCALE_ACC) ** 2, (F_zf / _SCALE_LOAD) ** 2,
+        u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
+        _, acc, (F_zf, F_zr, _, _), length, _ = model.response(*x[:8], u_f, u_r, p)
+        deformation = length - p[L0]
+        return [*x[4:8], *acc, (acc[0] / _SCALE_ACC) ** 2, (F_zf / _SCALE_LOAD) ** 2,
                 (F_zr / _SCALE_LOAD) ** 2, (deformation / _SCALE_DEFL) ** 2]
     return rhs
 
@@ -123,16 +121,13 @@ def _lift_off_intervals(in_contact_at_start: bool, crossings, directions, durati
 
 def derived_histories(t, states, excitation, p) -> dict[str, np.ndarray]:
     """Every output channel, recomputed from the states (8 x n) at times t."""
-    y_v = list(states)
     u_f, u_r = excitation.inputs(t, model.wheelbase(states[1], p))
     u_f, u_r = np.broadcast_to(u_f, t.shape), np.broadcast_to(u_r, t.shape)
-    acc = model.accelerations(*y_v, u_f, u_r, p)
-    F_zf, F_zr, F_xf, F_xr = model.tyre_forces(*y_v[:4], *y_v[5:8], u_f, u_r, p)
-    length, _ = model.spring_length(states[1], p)
+    _, acc, (F_zf, F_zr, F_xf, F_xr), length, tension = model.response(*states, u_f, u_r, p)
     out = {"t": t} | dict(zip(STATE_NAMES, states))
     out |= {"zdd": acc[0], "gammadd": acc[1], "F_zf": F_zf, "F_zr": F_zr, "F_xf": F_xf, "F_xr": F_xr,
-            "spring_length": length, "spring_deformation": length - p[L0],
-            "spring_force": model.spring_tension(states[1], states[5], p), "U_f": u_f, "U_r": u_r}
+            "spring_length": length, "spring_deformation": length - p[L0], "spring_force": tension,
+            "U_f": u_f, "U_r": u_r}
     return out
 
 
