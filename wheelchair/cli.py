@@ -9,9 +9,14 @@ import argparse
 import json
 import sys
 
+from pathlib import Path
+
+from . import bench
+from .objectives import OBJECTIVES
 from .parameters import PARAMETER_INFO, PARAMETER_NAMES, ParameterError
 from .scenarios import SCENARIOS, Scenario, ScenarioError
 from .simulate import SimulationError, simulate_design
+from .study import DESIGN_VARIABLES, StudyError, StudySpec, run_study
 
 _SCENARIO_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0", "speed_kmh": "--speed-kmh",
                    "duration": "--duration", "road_seed": "--road-seed", "n_sines": "--n-sines"}
@@ -103,10 +108,143 @@ def _readable(s: dict) -> str:
     return "\n".join(lines)
 
 
+_STUDY_FLAGS = {"pop_size": "--pop-size", "n_gen": "--generations", "seed": "--seed", "objectives": "--objectives",
+                "crossover_prob": "--crossover-prob", "crossover_eta": "--crossover-eta",
+                "mutation_prob": "--mutation-prob", "mutation_eta": "--mutation-eta", "ftol": "--ftol",
+                "termination": "--termination"}
+
+
+def _bound(text: str) -> tuple[str, tuple[float, float]]:
+    name, sep, rest = text.partition("=")
+    low, sep2, high = rest.partition(":")
+    if not (sep and sep2):
+        raise argparse.ArgumentTypeError(f"expected NAME=LOWER:UPPER, got {text!r}")
+    try:
+        return name, (float(low), float(high))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{name}: bounds {rest!r} are not numbers") from None
+
+
+def _add_optimise(sub) -> None:
+    p = sub.add_parser("optimise", help="NSGA-II over the suspension design variables")
+    p.add_argument("--scenario", choices=list(SCENARIOS), default="random", help="load case (default random)")
+    p.add_argument("--variables", default=",".join(DESIGN_VARIABLES),
+                   help=f"comma-separated design variables (default all: {','.join(DESIGN_VARIABLES)})")
+    p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
+                   help="bounds of a design variable (default: the paper's Tab. 5)")
+    p.add_argument("--objectives", default="f1,f2,f3", help=f"two or three of {','.join(OBJECTIVES)} (default f1,f2,f3)")
+    p.add_argument("--pop-size", type=int, default=250, help="population (default 250, the paper's)")
+    p.add_argument("--generations", type=int, default=400, help="generations (default 400, the paper's)")
+    p.add_argument("--seed", type=int, default=1, help="seed of the genetic algorithm (default 1)")
+    p.add_argument("--crossover-prob", type=float, help="SBX probability (pymoo default 0.9; the paper's 0.8)")
+    p.add_argument("--crossover-eta", type=float, help="SBX distribution index (pymoo default 15)")
+    p.add_argument("--mutation-prob", type=float, help="polynomial mutation probability (pymoo default 0.9)")
+    p.add_argument("--mutation-eta", type=float, help="polynomial mutation distribution index (pymoo default 20)")
+    p.add_argument("--termination", choices=["n_gen", "tolerance"], default="n_gen",
+                   help="stop after --generations, or earlier by pymoo's tolerance (--ftol)")
+    p.add_argument("--ftol", type=float, default=1e-4, help="objective-space tolerance (default 1e-4)")
+    add_road_flags(p)
+    p.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint here after every generation")
+    p.add_argument("--resume", metavar="FILE", help="continue the run saved in this checkpoint")
+    p.add_argument("--out", metavar="FRONT.json", help="write the front (X, F, norms, compromise) as JSON")
+    p.add_argument("--csv", metavar="FRONT.csv", help="write the front as CSV")
+    p.add_argument("--json", action="store_true", help="print the front as one JSON object")
+    p.set_defaults(run=run_optimise)
+
+
+def study_from_args(parser, args) -> StudySpec:
+    scenario = scenario_from_args(parser, args, args.scenario)
+    names = [n for n in args.variables.split(",") if n]
+    bounds = dict(args.bounds)
+    for name in bounds:
+        if name not in names:
+            parser.error(f"--bounds {name}: not among --variables")
+    variables = {n: bounds.get(n, DESIGN_VARIABLES.get(n, (None, 0.0, 0.0))[1:]) for n in names}
+    try:
+        return StudySpec(variables=variables, objectives=tuple(o for o in args.objectives.split(",") if o),
+                         scenario=scenario, user_mass=args.user_mass, pop_size=args.pop_size, n_gen=args.generations,
+                         seed=args.seed, crossover_prob=args.crossover_prob, crossover_eta=args.crossover_eta,
+                         mutation_prob=args.mutation_prob, mutation_eta=args.mutation_eta,
+                         termination=args.termination, ftol=args.ftol)
+    except StudyError as err:
+        if err.name.startswith("variables"):
+            variable = err.name.partition(".")[2]
+            flag = f"--bounds {variable}" if variable in bounds else "--variables"
+            parser.error(f"{flag}: {variable + ': ' if flag == '--variables' and variable else ''}{err.reason}")
+        parser.error(f"{_STUDY_FLAGS.get(err.name, err.name)}: {err.reason}")
+
+
+def _progress_bar(p) -> None:
+    width = 30
+    done = int(width * p.generation / p.n_gen)
+    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] gen {p.generation}/{p.n_gen}  evals {p.n_eval}  "
+                     f"HV {p.hypervolume:.4g}  {p.elapsed:.1f} s, ~{p.eta:.0f} s left ")
+    sys.stderr.flush()
+
+
+def run_optimise(parser, args) -> int:
+    spec = study_from_args(parser, args)
+    resume = None
+    if args.resume:
+        try:
+            resume = Path(args.resume).read_bytes()
+        except OSError as err:
+            parser.error(f"--resume: cannot read {args.resume}: {err.strerror}")
+    checkpoint = (lambda state: Path(args.checkpoint).write_bytes(state)) if args.checkpoint else None
+    try:
+        result = run_study(spec, progress=_progress_bar if sys.stderr.isatty() else None,
+                           checkpoint=checkpoint, resume=resume)
+    except ValueError as err:  # a checkpoint that does not belong to this study
+        parser.error(f"--resume: {err}")
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
+    front = result.to_dict() | {"spec": spec.to_dict()}
+    if args.out:
+        Path(args.out).write_text(json.dumps(front, indent=1))
+    if args.csv:
+        Path(args.csv).write_text(result.to_csv())
+    print(json.dumps(front) if args.json else _front_summary(front))
+    return 0
+
+
+def _front_summary(front: dict) -> str:
+    """The paper's Tab. 8: compromise and best design per criterion, variables included."""
+    table = front["table"]
+    if table is None:
+        return "no feasible design found"
+    rows = table["rows"]
+    names = table["variables"] + table["objectives"]
+    lines = [f"{len(front['F'])} non-dominated designs after {front['n_gen']} generations, "
+             f"{front['n_eval']} evaluations, hypervolume {front['hypervolume'][-1]:.5g}",
+             f"{'':>12}" + "".join(f"{r['label']:>14}" for r in rows)]
+    for name in names:
+        values = [r["x"].get(name, r["f"].get(name)) for r in rows]
+        lines.append(f"{name:>12}" + "".join(f"{v:>14.6g}" for v in values))
+    return "\n".join(lines)
+
+
+def _add_bench(sub) -> None:
+    p = sub.add_parser("bench", help="speed and accuracy of the batched evaluator; the paper-scale study")
+    p.add_argument("--designs", type=int, default=50, help="random designs compared with the accurate simulator")
+    p.add_argument("--pop-size", type=int, default=250, help="population of the timed study (default 250)")
+    p.add_argument("--generations", type=int, default=400, help="generations of the timed study (default 400)")
+    p.set_defaults(run=run_bench)
+
+
+def run_bench(parser, args) -> int:
+    for name in ("designs", "pop_size", "generations"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')}: must be >= 1")
+    bench.run(args.designs, args.pop_size, args.generations)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m wheelchair", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     _add_simulate(sub)
+    _add_optimise(sub)
+    _add_bench(sub)
     return parser
 
 

@@ -140,3 +140,8 @@ class Parameters:
     def array(self) -> np.ndarray:
         """The values in PARAMETER_NAMES order (no l_0)."""
         return np.array([getattr(self, k) for k in PARAMETER_NAMES])
+
+    @classmethod
+    def from_array(cls, values) -> "Parameters":
+        """The inverse of `array` (extra trailing entries, such as l_0, are ignored)."""
+        return cls(**{k: float(v) for k, v in zip(PARAMETER_NAMES, values)})

@@ -1,0 +1,33 @@
+# Two commands on a fresh machine with Python 3.11+: `make run` and `make test`.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: install test test-fast bench bench-service run clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)  ## create .venv and install the project with its test tools
+
+test: install  ## the whole test suite (needs Redis and PostgreSQL on 127.0.0.1; see README)
+	$(BIN)/python -m pytest
+
+test-fast: install  ## the science package only
+	$(BIN)/python -m pytest tests/wheelchair
+
+bench: install  ## speed and accuracy figures of the science package (README, Performance)
+	$(BIN)/python -m wheelchair bench
+
+bench-service: install  ## submission latency and service overhead (README, Performance)
+	$(BIN)/python scripts/bench_service.py
+
+run: install  ## API + one worker on http://127.0.0.1:8000 (SQLite and an embedded broker by default)
+	$(BIN)/python scripts/run.py
+
+clean:
+	rm -rf $(VENV) data *.egg-info .pytest_cache
