@@ -1,0 +1,58 @@
+"""Objectives and the ISO 2631-1 W_k weighting."""
+
+import numpy as np
+import pytest
+
+from wheelchair.objectives import COMFORT_LABELS, comfort_label, road_holding, weighted_rms, wk_magnitude, wk_transfer
+
+
+@pytest.mark.parametrize("frequency, expected", [(0.5, 0.418), (2.0, 0.531), (5.0, 1.039), (16.0, 0.769)])
+def test_wk_magnitude_matches_iso_2631(frequency, expected):
+    assert wk_magnitude(frequency) == pytest.approx(expected, abs=0.002)
+
+
+def test_wk_is_band_limited():
+    assert wk_magnitude(0.01) < 1e-3  # high pass at 0.4 Hz
+    assert wk_magnitude(1000.0) < 0.01  # low pass at 100 Hz
+    num, den = wk_transfer()
+    assert np.all(np.real(np.roots(den)) < 0)  # a stable filter
+    assert wk_magnitude(np.array([1.0, 2.0])).shape == (2,)
+
+
+@pytest.mark.parametrize("frequency", [0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 31.5])
+def test_weighted_rms_of_a_sine(frequency):
+    dt = 1e-3
+    t = np.arange(0, 60, dt)
+    x = 1.7 * np.sin(2 * np.pi * frequency * t + 0.3)
+    assert weighted_rms(x, dt) == pytest.approx(wk_magnitude(frequency) * 1.7 / np.sqrt(2), rel=0.01)
+
+
+def test_weighted_rms_along_an_axis():
+    dt = 1e-3
+    t = np.arange(0, 20, dt)
+    X = np.array([np.sin(2 * np.pi * 2 * t), 2 * np.sin(2 * np.pi * 8 * t)])
+    both = weighted_rms(X, dt, axis=1)
+    assert both == pytest.approx([weighted_rms(X[0], dt), weighted_rms(X[1], dt)], rel=1e-12)
+    assert both[1] / both[0] == pytest.approx(2 * wk_magnitude(8) / wk_magnitude(2), rel=0.01)
+
+
+def test_comfort_labels_at_the_thresholds():
+    """ISO 2631-1 Annex C bands; a value on an edge belongs to the band above (as "0.315 to 0.63")."""
+    labels = [label for _, label in COMFORT_LABELS]
+    assert labels == ["not uncomfortable", "a little uncomfortable", "fairly uncomfortable", "uncomfortable",
+                      "very uncomfortable", "extremely uncomfortable"]
+    edges = [0.315, 0.63, 1.0, 1.6, 2.5]
+    assert comfort_label(0.0) == labels[0]
+    for i, edge in enumerate(edges):
+        assert comfort_label(edge * 0.999) == labels[i]
+        assert comfort_label(edge) == labels[i + 1]
+        assert comfort_label(edge * 1.001) == labels[i + 1]
+    assert comfort_label(50.0) == labels[-1]
+
+
+def test_road_holding_weights():
+    """f_2 = sqrt(0.36 RMS(F_zf)^2 + 0.16 RMS(F_zr)^2), static load included."""
+    assert road_holding(313.92**2, 313.92**2) == pytest.approx(313.92 * np.sqrt(0.52))
+    assert road_holding(100.0**2, 0.0) == pytest.approx(60.0)
+    assert road_holding(0.0, 100.0**2) == pytest.approx(40.0)
+    np.testing.assert_allclose(road_holding(np.array([1.0, 4.0]), np.array([0.0, 0.0])), [0.6, 1.2])
