@@ -4,10 +4,14 @@ import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI
+from fastapi import FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from sqlalchemy.orm import sessionmaker
 
+from backend.app import crud
 from backend.app.api.main import api_router
 from backend.app.core.config import Settings, ensure_sqlite_dirs, get_settings
 from backend.app.core.db import create_db_engine
@@ -15,6 +19,11 @@ from backend.app.core.migrate import check_or_migrate
 from backend.app.core.queue import create_celery, prepare_broker
 
 logger = logging.getLogger(__name__)
+
+
+async def validation_error_handler(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    """422 with the errors made JSON-safe (a rejected NaN or inf is echoed back as null)."""
+    return JSONResponse(status_code=422, content={"detail": crud.to_jsonable(jsonable_encoder(exc.errors()))})
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -43,6 +52,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         docs_url="/docs",
         lifespan=lifespan,
     )
+    app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.include_router(api_router, prefix=settings.API_V1_STR)
     if settings.FRONTEND_DIR.is_dir():
         app.mount("/", StaticFiles(directory=settings.FRONTEND_DIR, html=True), name="frontend")

@@ -65,7 +65,7 @@ class OptimisationCreate(RequestModel):
     variables: dict[VariableName, Bounds] | None = Field(
         None, description="design variable -> [lb, ub] in physical units; None = all eight at their bounds"
     )
-    objectives: list[ObjectiveName] = Field(default_factory=lambda: ["f1", "f2", "f3"], min_length=1)
+    objectives: list[ObjectiveName] = Field(default_factory=lambda: ["f1", "f2", "f3"], min_length=2, max_length=3)
     scenario: ScenarioIn = Field(default_factory=ScenarioIn)
     user_mass: bool = False
     pop_size: int = Field(250, ge=4, le=5000)

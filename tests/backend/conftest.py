@@ -6,6 +6,15 @@ import uuid
 import psycopg
 import pytest
 
+# In CI (.ci/run sets REQUIRE_SERVICES=1) a missing Redis or PostgreSQL is a failure, not a skip.
+REQUIRE_SERVICES = os.environ.get("REQUIRE_SERVICES") == "1"
+
+
+def _unavailable(message: str):
+    if REQUIRE_SERVICES:
+        pytest.fail(message)
+    pytest.skip(message)
+
 PG_ADMIN_URL = os.environ.get("TEST_PG_ADMIN_URL", "postgresql://postgres@127.0.0.1:5432/postgres")
 
 
@@ -15,7 +24,7 @@ def pg_factory():
     try:
         psycopg.connect(PG_ADMIN_URL, connect_timeout=3).close()
     except psycopg.Error as exc:
-        pytest.skip(f"PostgreSQL not reachable at {PG_ADMIN_URL}: {exc}")
+        _unavailable(f"PostgreSQL not reachable at {PG_ADMIN_URL}: {exc}")
     created: list[str] = []
     base = PG_ADMIN_URL.rsplit("/", 1)[0].replace("postgresql://", "postgresql+psycopg://", 1)
 
@@ -46,16 +55,15 @@ def make_settings(tmp_path):
     from backend.app.core.config import Settings
 
     def make(db_url: str, **extra):
-        return Settings(
-            _env_file=None,
+        values = dict(
             DATABASE_URL=db_url,
             REDIS_URL=None,
             CELERY_BROKER_URL=None,
             EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp_path / 'broker.db'}",
             FRONTEND_DIR=tmp_path / "no-frontend",
             SSE_POLL_INTERVAL=0.05,
-            **extra,
         )
+        return Settings(_env_file=None, **(values | extra))
 
     return make
 

@@ -18,6 +18,15 @@ from pathlib import Path
 import httpx
 import psycopg
 import pytest
+
+# In CI (.ci/run sets REQUIRE_SERVICES=1) a missing Redis or PostgreSQL is a failure, not a skip.
+REQUIRE_SERVICES = os.environ.get("REQUIRE_SERVICES") == "1"
+
+
+def _unavailable(message: str):
+    if REQUIRE_SERVICES:
+        pytest.fail(message)
+    pytest.skip(message)
 import redis
 
 REPO = Path(__file__).resolve().parents[2]
@@ -41,7 +50,7 @@ def redis_url():
     try:
         client.ping()
     except redis.RedisError as exc:
-        pytest.skip(f"Redis not reachable at {url}: {exc}")
+        _unavailable(f"Redis not reachable at {url}: {exc}")
     yield url
     for key in client.scan_iter(match=f"*{SESSION_PREFIX}*"):
         client.delete(key)
@@ -54,7 +63,7 @@ def pg_factory():
     try:
         psycopg.connect(PG_ADMIN_URL, connect_timeout=3).close()
     except psycopg.Error as exc:
-        pytest.skip(f"PostgreSQL not reachable at {PG_ADMIN_URL}: {exc}")
+        _unavailable(f"PostgreSQL not reachable at {PG_ADMIN_URL}: {exc}")
     created: list[str] = []
     base = PG_ADMIN_URL.rsplit("/", 1)[0].replace("postgresql://", "postgresql+psycopg://", 1)
 

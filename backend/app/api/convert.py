@@ -26,7 +26,7 @@ def science_errors() -> Iterator[None]:
     except ParameterError as exc:
         raise _error(("body", "overrides", exc.name), exc.reason) from exc
     except StudyError as exc:
-        raise _error(("body", exc.name), exc.reason) from exc
+        raise _error(("body", *exc.name.split(".")), exc.reason) from exc
 
 
 def build_spec(body: OptimisationCreate) -> StudySpec:

@@ -16,8 +16,6 @@ def celery_config(settings: Settings) -> dict[str, Any]:
     transport_options: dict[str, Any] = {}
     if settings.broker_url.startswith(("redis://", "rediss://")):
         transport_options["visibility_timeout"] = settings.BROKER_VISIBILITY_TIMEOUT
-    elif settings.broker_url.startswith("sqla+"):
-        transport_options["polling_interval"] = 0.5  # the SQL transport polls its table
     return {
         "broker_url": settings.broker_url,
         "broker_transport_options": transport_options,
