@@ -1,0 +1,159 @@
+"""`python -m wheelchair simulate`: the paper's three cases from the command line, flags and their errors.
+
+The three scenarios run as real subprocesses (in parallel); the flag checks call `cli.main` in-process, which
+is the same code without paying the interpreter start-up for every case.
+"""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wheelchair import cli, model
+from wheelchair.parameters import Parameters
+from wheelchair.road import RandomRoad
+
+ROOT = Path(__file__).resolve().parents[2]
+# MODEL.md §5
+UNLADEN = dict(z=-0.0031805, gamma=-0.0677209, F_zf=313.92, F_zr=313.92)
+LADEN = dict(z=-0.0104050, gamma=-0.0432559, F_zf=1026.97, F_zr=385.67)
+
+
+@pytest.fixture(scope="module")
+def paper_cases():
+    """{kind: parsed JSON} for step, bump and random, each from its own `python -m wheelchair` process."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""), MPLBACKEND="Agg")
+    procs = {kind: subprocess.Popen([sys.executable, "-m", "wheelchair", "simulate", "--scenario", kind, "--json"],
+                                    cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for kind in ("step", "bump", "random")}
+    out = {}
+    for kind, proc in procs.items():
+        stdout, stderr = proc.communicate(timeout=120)
+        assert proc.returncode == 0, stderr
+        out[kind] = json.loads(stdout)
+    return out
+
+
+def assert_equilibrium(eq, expected):
+    assert eq["z"] == pytest.approx(expected["z"], abs=1e-6)
+    assert eq["gamma"] == pytest.approx(expected["gamma"], abs=1e-6)
+    assert eq["F_zf"] == pytest.approx(expected["F_zf"], abs=0.01)
+    assert eq["F_zr"] == pytest.approx(expected["F_zr"], abs=0.01)
+
+
+@pytest.mark.parametrize("kind", ["step", "bump", "random"])
+def test_paper_case_from_the_command_line(paper_cases, kind):
+    s = paper_cases[kind]
+    assert {"f1", "f2", "f3"} <= set(s["objectives"])
+    assert {"z", "gamma", "F_zf", "F_zr"} <= set(s["equilibrium"])
+    assert set(s["lift_off"]) == {"front", "rear"}
+    assert np.isfinite(s["peak_acceleration"]) and s["peak_acceleration"] >= s["objectives"]["f1"]
+    o = s["objectives"]
+    assert all(np.isfinite(o[k]) and o[k] > 0 for k in ("f1", "f2", "f3"))
+    # both tyres loaded at rest, carrying the whole weight
+    eq = s["equilibrium"]
+    assert eq["F_zf"] > 0 and eq["F_zr"] > 0
+    P = s["parameters"]
+    weight = (P["m_s"] + P["m_c"] + P["m_ft"] + P["m_rt"]) * P["g"]
+    assert eq["F_zf"] + eq["F_zr"] == pytest.approx(weight, rel=1e-9)
+    if kind == "random":  # at rest on the road heights under the tyres at t = 0, the rear one a wheelbase back
+        road = RandomRoad(phi0=5e-6)
+        params = Parameters(**P)
+        p = model.vector(params)
+        expected = model.equilibrium(params, lambda gam: (road.height(0.0), road.height(-model.wheelbase(gam, p))))
+        assert_equilibrium(eq, expected.as_dict())
+        assert road.height(0.0) != 0.0
+    else:  # on flat actuators; the paper's masses: bump laden, step unladen
+        assert_equilibrium(eq, LADEN if kind == "bump" else UNLADEN)
+    # sensible sizes: accelerations of a few m/s^2, tyre loads of the order of the static ones, cm of travel
+    assert 0.1 < o["f1"] < 20.0
+    assert 0.5 * np.sqrt(0.36 * eq["F_zf"] ** 2 + 0.16 * eq["F_zr"] ** 2) < o["f2"] < 3 * weight
+    assert 0.001 < o["f3"] < 0.1
+
+
+def test_step_lifts_a_tyre(paper_cases):
+    lift = paper_cases["step"]["lift_off"]
+    assert lift["front"] or lift["rear"]
+    assert all(1.5 <= t_off < t_on <= 3.0 for t_off, t_on in lift["front"] + lift["rear"])
+
+
+def test_random_unladen_road_holding_is_paper_sized(paper_cases):
+    """MODEL.md §8: the paper's unladen f_2 lies between ~220 and ~310 N."""
+    assert 200.0 < paper_cases["random"]["objectives"]["f2"] < 350.0
+
+
+def run(argv, capsys):
+    code = cli.main(argv)
+    return code, capsys.readouterr()
+
+
+def simulate_json(argv, capsys):
+    code, captured = run(["simulate", *argv, "--json"], capsys)
+    assert code == 0, captured.err
+    return json.loads(captured.out)
+
+
+def test_mass_override_and_user_mass_move_the_equilibrium(capsys):
+    short = ["--scenario", "step", "--duration", "0.2"]  # at rest on flat ground: the step comes at 1.5 s
+    base = simulate_json(short, capsys)
+    heavy = simulate_json([*short, "--set", "m_s=130"], capsys)
+    user = simulate_json([*short, "--user-mass"], capsys)
+    assert_equilibrium(base["equilibrium"], UNLADEN)
+    assert_equilibrium(heavy["equilibrium"], LADEN)
+    assert user["parameters"]["m_s"] == 130.0
+    assert user["equilibrium"] == pytest.approx(heavy["equilibrium"], rel=1e-12)
+    assert heavy["equilibrium"]["z"] < base["equilibrium"]["z"]  # the chair sags under the load
+    stiffer = simulate_json([*short, "--set", "m_s=130", "--set", "c_zf=120000"], capsys)
+    assert stiffer["parameters"]["c_zf"] == 120000.0
+    assert stiffer["equilibrium"]["z"] > heavy["equilibrium"]["z"]
+
+
+def test_readable_output(capsys):
+    code, captured = run(["simulate", "--scenario", "step", "--duration", "0.2"], capsys)
+    assert code == 0
+    assert "f1 comfort" in captured.out and "equilibrium  z = -0.003181 m" in captured.out
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["--set", "m_x=3"], "--set"),
+    (["--set", "m_s=heavy"], "--set"),
+    (["--set", "m_s"], "--set"),
+    (["--set", "m_s=-1"], "--set m_s"),
+    (["--set", "m_s=nan"], "--set m_s"),
+    (["--set", "d=0.01"], "--set d"),
+    (["--speed-kmh", "nan"], "--speed-kmh"),
+    (["--speed-kmh", "-3"], "--speed-kmh"),
+    (["--duration", "0"], "--duration"),
+    (["--road-class", "Z"], "--road-class"),
+    (["--road-class", "B", "--scenario", "step"], "--road-class"),
+    (["--phi0", "1e-6", "--scenario", "bump"], "--phi0"),
+    (["--road-class", "B", "--phi0", "1e-6"], "--phi0"),
+    (["--scenario", "cobbles"], "--scenario"),
+    (["--n-sines", "1"], "--n-sines"),
+    (["--rtol", "2"], "--rtol"),
+])
+def test_bad_input_exits_2_naming_the_flag(argv, flag, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["simulate", *argv, "--duration", "0.1"] if "--duration" not in argv else ["simulate", *argv])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert flag in err, err
+
+
+def test_bad_input_exit_status_in_a_real_process():
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.run([sys.executable, "-m", "wheelchair", "simulate", "--set", "m_s=-1"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "--set m_s" in proc.stderr and proc.stdout == ""
+
+
+def test_plot_writes_a_png(tmp_path, capsys):
+    target = tmp_path / "run.png"
+    code, _ = run(["simulate", "--scenario", "random", "--duration", "0.5", "--plot", str(target)], capsys)
+    assert code == 0
+    data = target.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
