@@ -9,7 +9,8 @@
    Prints p50 / p99 / max in ms and the throughput.
 2. Study wall time: one study (default paper scale, 250 x 400, all eight variables) submitted
    through the API and followed to the end, then the same StudySpec run in this process with
-   wheelchair.study.run_study. Prints both wall times and the overhead.
+   wheelchair.study.run_study. Prints both wall times and the overhead. A tiny study
+   through both paths first keeps numba compilation and road tabulation out of the timings.
 """
 
 import argparse
@@ -82,6 +83,17 @@ def bench_submissions(api: str, clients: int, per_client: int) -> dict:
         "max_ms": max(ms) if ms else None,
         "throughput_per_s": len(latencies) / wall if wall else None,
     }
+
+
+def warm_up(api: str, spec_body: dict) -> None:
+    """One tiny study through the API and one here, so neither timing includes JIT compilation."""
+    tiny = spec_body | {"name": "bench-warm-up", "pop_size": 4, "n_gen": 1}
+    with httpx.Client(base_url=api, timeout=60) as http:
+        job = http.post("/optimisations/", json=tiny).json()
+        while http.get(f"/optimisations/{job['id']}").json()["status"] not in {"succeeded", "failed", "cancelled"}:
+            time.sleep(0.2)
+        run_study(StudySpec.from_dict(http.get(f"/optimisations/{job['id']}").json()["spec"]))
+        http.delete(f"/optimisations/{job['id']}")
 
 
 def bench_study(api: str, spec_body: dict, timeout: float) -> dict:
@@ -174,7 +186,8 @@ def main() -> None:
             body = {"name": "bench-study", "pop_size": args.pop, "n_gen": args.gen, "seed": 1}
             if args.duration is not None:
                 body["scenario"] = {"kind": "random", "duration": args.duration}
-            print(f"study {args.pop} x {args.gen} through the API, then directly", flush=True)
+            print(f"study {args.pop} x {args.gen} through the API, then directly (after a warm-up)", flush=True)
+            warm_up(api, body)
             st = figures["study"] = bench_study(api, body, args.timeout)
             print(f"  API {st['api_wall_s']:.1f} s (optimiser {st['api_optimiser_elapsed_s']:.1f} s), "
                   f"direct {st['direct_wall_s']:.1f} s, overhead {st['overhead_s']:+.1f} s "
