@@ -100,8 +100,8 @@ def test_disturbed_tyre_spin_decays_with_the_tyre_law_on(coordinate):
     assert np.abs(rate[-200:]).max() < 1e-3 * np.abs(rate[:200]).max()
     tail = h[coordinate][-200:]
     assert np.ptp(tail) < 1e-4 * 0.02  # settled, not growing
-    for a, b in ((0, 500), (500, 1000), (1000, 2000)):  # the swing shrinks window after window
-        assert np.ptp(rate[b:b + 100]) < np.ptp(rate[a:a + 100])
+    swings = [np.ptp(rate[a:a + 100]) for a in range(0, 2000, 200)]  # 0.1 s windows every 0.2 s
+    assert np.all(np.diff(swings) < 0)  # the swing shrinks window after window
 
 
 def test_step_lift_off_intervals_match_the_tyre_loads(runs):
