@@ -1,0 +1,84 @@
+"""The task bodies, run in a fresh process against a real database (no broker needed for .run())."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sqlalchemy.orm import sessionmaker
+
+from backend.app import crud
+from backend.app.core.db import create_db_engine
+from backend.app.core.migrate import upgrade
+from wheelchair.scenarios import Scenario
+from wheelchair.study import StudySpec, run_study
+
+REPO = Path(__file__).resolve().parents[2]
+SPEC = StudySpec(
+    variables={"K_s": (10000.0, 20000.0), "N_s": (1000.0, 2500.0)},
+    scenario=Scenario(kind="random", duration=1.0),
+    pop_size=12,
+    n_gen=6,
+    seed=3,
+)
+
+
+@pytest.fixture
+def db(tmp_path):
+    url = f"sqlite:///{tmp_path / 'w.db'}"
+    upgrade(url)
+    engine = create_db_engine(url)
+    yield url, sessionmaker(bind=engine, expire_on_commit=False)
+    engine.dispose()
+
+
+def run_task(url: str, task: str, job_id: str, tmp: Path) -> None:
+    env = dict(os.environ, DATABASE_URL=url, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'b.db'}", PYTHONPATH=str(REPO))
+    env.pop("REDIS_URL", None)
+    code = f"from worker.tasks import {task}; print({task}.run({job_id!r}))"
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.strip()
+
+
+def test_a_failure_is_recorded_with_its_reason(db, tmp_path):
+    url, sessions = db
+    bad = SPEC.to_dict() | {"variables": {"K_s": [20000.0, 10000.0]}}
+    with sessions() as s:
+        job = crud.create_optimisation(s, spec=bad, n_gen=6, name=None)
+    assert run_task(url, "run_optimisation", job.id, tmp_path) == "failed"
+    with sessions() as s:
+        job = crud.get_optimisation(s, job.id)
+        assert job.status == "failed" and "StudyError" in job.error and "lower bound" in job.error
+
+
+def test_a_redelivered_job_resumes_from_its_checkpoint(db, tmp_path):
+    url, sessions = db
+    states: list[bytes] = []
+    full = run_study(SPEC, checkpoint=states.append).to_dict()
+    with sessions() as s:
+        job = crud.create_optimisation(s, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=None)
+        crud.start_optimisation(s, job.id)  # the first delivery: it got to generation 3, then died
+        crud.save_checkpoint(s, job.id, states[2])
+    assert run_task(url, "run_optimisation", job.id, tmp_path) == "done"
+    with sessions() as s:
+        job = crud.get_optimisation(s, job.id)
+        assert job.status == "succeeded" and job.attempts == 2
+        assert [p.generation for p in crud.list_progress(s, job.id)] == [4, 5, 6]
+        F = np.array([row.f for row in crud.list_solutions(s, job.id)])
+    np.testing.assert_allclose(F, np.asarray(full["F"]), rtol=1e-9)
+    assert run_task(url, "run_optimisation", job.id, tmp_path) == "skipped"  # a late duplicate
+
+
+def test_simulation_task_stores_summary_and_histories(db, tmp_path):
+    url, sessions = db
+    with sessions() as s:
+        sim = crud.create_simulation(s, {"scenario": {"kind": "step", "duration": 1.0}, "overrides": {}, "user_mass": True})
+    assert run_task(url, "run_simulation", sim.id, tmp_path) == "done"
+    with sessions() as s:
+        sim = crud.get_simulation(s, sim.id)
+        assert sim.status == "succeeded"
+        assert sim.summary["parameters"]["m_s"] > 100  # user mass added
+        assert len(sim.histories["t"]) == len(sim.histories["zdd"]) > 10
