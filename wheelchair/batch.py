@@ -9,8 +9,7 @@ Choice, by measurement (see `python -m wheelchair bench` and the README):
   numpy vectorisation over designs was 10-30x slower: every step is a dozen small
   array operations whose overhead dominates at population sizes of a few hundred.
 - the **equations are the closed form of model.py, compiled from the same source**
-  (`_compile_model` re-binds those functions to jitted versions of their callees), so
-  the accurate and the fast simulator cannot drift apart.
+  (compiled.py), so the accurate and the fast simulator cannot drift apart.
 - the **road is tabulated once per study** on a fine uniform grid (0.5 mm of road,
   or 0.5 ms of actuator time) and read by linear interpolation, shared by all
   designs: the rear contact position s_f - (d2 + d cos gamma) depends on the
@@ -25,34 +24,19 @@ Choice, by measurement (see `python -m wheelchair bench` and the README):
 """
 from __future__ import annotations
 
-import types
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from . import model
+from . import compiled, model
 from .model import L0, Parameters
 from .objectives import road_holding, weighted_rms
 from .road import ActuatorInputs, RoadExcitation
 
 DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (README)
 TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input values
-_CLOSED_FORM = ("spring_geometry", "loaded_radii", "tyre_forces", "mass_matrix", "response", "wheelbase")
-
-
-def _compile_model() -> dict:
-    """Jitted copies of model.py's closed-form functions, calling each other compiled."""
-    namespace = dict(vars(model))
-    for name in _CLOSED_FORM:
-        source = getattr(model, name)
-        python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
-        namespace[name] = numba.njit(error_model="numpy")(python)
-    return namespace
-
-
-_jit = _compile_model()
-_response, _wheelbase = _jit["response"], _jit["wheelbase"]
+_response, _wheelbase = compiled.response, compiled.wheelbase
 
 
 @dataclass(frozen=True)
@@ -128,13 +112,13 @@ def _integrate(P, X0, front, rear, x0, dx, speed, follow, dt, n_steps, acc_out):
         p = P[i]
         s = X0[i].copy()
         q = np.zeros(4)
+        s2 = np.empty(6)  # the stage state, allocated once per design: this loop is the hot path
         ok = True
         for k in range(n_steps):
             t = k * dt
             r1, g1 = _stage(s, t, p, front, rear, x0, dx, speed, follow)
             if store:
                 acc_out[i, k] = r1[3]
-            s2 = np.empty(6)
             for j in range(6):
                 s2[j] = s[j] + 0.5 * dt * r1[j]
             r2, g2 = _stage(s2, t + 0.5 * dt, p, front, rear, x0, dx, speed, follow)
@@ -176,13 +160,16 @@ def equilibria(P: np.ndarray, table: InputTable, max_iterations: int = 50, tol: 
     h = 1e-7
     for _ in range(max_iterations):
         r1, r2 = residual(z, gam)
-        if np.nanmax(np.maximum(np.abs(r1), np.abs(r2)), initial=0.0) < tol:
+        # Each design stops at its own convergence, so its result does not depend on its batch.
+        active = ~(np.maximum(np.abs(r1), np.abs(r2)) < tol)
+        if not active.any():
             break
         a1, a2 = residual(z + h, gam)
         b1, b2 = residual(z, gam + h)
         j11, j21, j12, j22 = (a1 - r1) / h, (a2 - r2) / h, (b1 - r1) / h, (b2 - r2) / h
         det = j11 * j22 - j12 * j21
-        z, gam = z - (j22 * r1 - j12 * r2) / det, gam - (j11 * r2 - j21 * r1) / det
+        z = np.where(active, z - (j22 * r1 - j12 * r2) / det, z)
+        gam = np.where(active, gam - (j11 * r2 - j21 * r1) / det, gam)
     r1, r2 = residual(z, gam)
     bad = ~((np.abs(r1) < 1e-8) & (np.abs(r2) < 1e-8))
     z[bad], gam[bad] = np.nan, np.nan

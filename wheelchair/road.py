@@ -11,10 +11,19 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
+import numba
 import numpy as np
 
 # ISO 8608 class means of Phi_0 at Omega_0 = 1 rad/m, m^2/(rad/m) (MODEL.md §6).
 ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCDEFGH")}
+
+
+@numba.njit(cache=True)
+def _sum_of_sines(s, omega, phase, amplitude):
+    total = 0.0
+    for i in range(len(omega)):
+        total += amplitude[i] * np.sin(omega[i] * s - phase[i])
+    return total
 
 
 class Excitation(Protocol):
@@ -93,6 +102,8 @@ class RandomRoad:
     def height(self, s):
         """U(s) = sum_i A_i sin(Omega_i s - psi_i), for a scalar or an array of distances."""
         s = np.asarray(s, dtype=float)
+        if s.ndim == 0:  # the accurate integrator's call, thousands of times per run
+            return _sum_of_sines(float(s), self.omega, self.phase, self.amplitude)
         return np.sin(np.multiply.outer(s, self.omega) - self.phase) @ self.amplitude
 
 

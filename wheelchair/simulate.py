@@ -6,7 +6,8 @@ one), so f_1..f_3 are continuous-time RMS values under the integrator's own erro
 control rather than sums over samples. Lift-off and touch-down of each tyre are
 located by solve_ivp's event detection. Time histories are taken from the dense
 output at `sample_rate` and every derived quantity is recomputed from the state
-there (z''_S from M^-1 q, never by differencing samples).
+there (z''_S from M^-1 q, never by differencing samples). The right-hand side
+calls the numba-compiled twin of model.py's closed form (compiled.py).
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import model
+from . import compiled, model
 from .model import L0, Parameters
 from .objectives import comfort_label, road_holding, weighted_rms
 from .scenarios import Scenario
@@ -89,7 +90,7 @@ def _contacts(x, t, excitation, p):
 def _rhs(excitation, p):
     def rhs(t, x):
         u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
-        _, acc, (F_zf, F_zr, _, _), length, _ = model.response(*x[:8], u_f, u_r, p)
+        _, acc, (F_zf, F_zr, _, _), length, _ = compiled.response(*x[:8], u_f, u_r, p)
         deformation = length - p[L0]
         return [*x[4:8], *acc, (acc[0] / _SCALE_ACC) ** 2, (F_zf / _SCALE_LOAD) ** 2,
                 (F_zr / _SCALE_LOAD) ** 2, (deformation / _SCALE_DEFL) ** 2]
