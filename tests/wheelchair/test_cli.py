@@ -115,7 +115,7 @@ def test_mass_override_and_user_mass_move_the_equilibrium(capsys):
 def test_readable_output(capsys):
     code, captured = run(["simulate", "--scenario", "step", "--duration", "0.2"], capsys)
     assert code == 0
-    assert "f1 comfort" in captured.out and "equilibrium  z = -0.003181 m" in captured.out
+    assert "f1" in captured.out and "-0.003181" in captured.out and "313.92" in captured.out
 
 
 @pytest.mark.parametrize("argv, flag", [
