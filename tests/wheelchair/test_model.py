@@ -261,7 +261,7 @@ def test_equilibrium_is_stable():
 @pytest.mark.xfail(strict=True, reason=(
     "Known defect reported to the lead: MODEL.md §5 fixes phi = 0 at rest, but the rear slip s_r = d (1 - cos gamma)"
     " - r_sr phi is then nonzero at gamma_eq, so F_xr = -122 N and q_phi = 20.7 N m: the 'static equilibrium' is"
-    " not at rest (the chair creeps to F_zf 307.04 / F_zr 320.80 N in ~1 s). Remove this marker when fixed."))
+    " not at rest (the chair settles to F_zf 307.04 / F_zr 320.80 N within ~0.3 s). Remove this marker when fixed."))
 def test_equilibrium_start_is_at_rest_in_every_coordinate():
     P = Parameters()
     p = model.vector(P)
