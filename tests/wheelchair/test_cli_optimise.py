@@ -30,7 +30,8 @@ def test_checkpoint_file_resumes_to_the_same_front(tmp_path):
     """The file mechanics; resuming from the middle of a run is tested in test_study.py."""
     checkpoint = tmp_path / "run.ckpt"
     first = run(*SMALL, "--checkpoint", str(checkpoint), "--json")
-    assert first.returncode == 0, first.stderr and checkpoint.stat().st_size > 0
+    assert first.returncode == 0, first.stderr
+    assert checkpoint.stat().st_size > 0
     resumed = run(*SMALL, "--resume", str(checkpoint), "--json")
     assert json.loads(resumed.stdout)["F"] == json.loads(first.stdout)["F"]
 
