@@ -16,6 +16,7 @@
 import argparse
 import json
 import os
+import socket
 import statistics
 import subprocess
 import sys
@@ -136,8 +137,18 @@ def bench_study(api: str, spec_body: dict, timeout: float) -> dict:
     }
 
 
+def free_port() -> int:
+    """A TCP port nobody listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def spawn_service(tmp: Path, port: int) -> list[subprocess.Popen]:
     """API + one worker with this environment's settings (embedded default unless set)."""
+    with socket.socket() as s:
+        if s.connect_ex(("127.0.0.1", port)) == 0:
+            raise RuntimeError(f"port {port} is already in use: not benchmarking someone else's service")
     env = dict(os.environ, PYTHONPATH=str(REPO), API_PORT=str(port))
     env.setdefault("DATABASE_URL", f"sqlite:///{tmp / 'bench.db'}")
     env.setdefault("EMBEDDED_BROKER_URL", f"sqla+sqlite:///{tmp / 'broker.db'}")
@@ -145,6 +156,8 @@ def spawn_service(tmp: Path, port: int) -> list[subprocess.Popen]:
     proc = subprocess.Popen([sys.executable, str(REPO / "scripts" / "run.py")], cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)
     api = f"http://127.0.0.1:{port}/api/v1"
     for _ in range(240):
+        if proc.poll() is not None:
+            raise RuntimeError(f"service exited; see {tmp / 'service.log'}")
         try:
             if httpx.get(f"{api}/health/", timeout=2).status_code == 200:
                 return [proc]
@@ -159,7 +172,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--url", default="http://127.0.0.1:8000", help="service root (ignored with --spawn)")
     parser.add_argument("--spawn", action="store_true", help="start an API + worker for the benchmark")
-    parser.add_argument("--port", type=int, default=8765, help="port for --spawn")
+    parser.add_argument("--port", type=int, default=0, help="port for --spawn (default: a free one)")
     parser.add_argument("--clients", type=int, default=20)
     parser.add_argument("--submissions", type=int, default=10, help="per client")
     parser.add_argument("--pop", type=int, default=250)
@@ -174,8 +187,9 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="bench-service-"))
     api = f"{args.url.rstrip('/')}/api/v1"
     if args.spawn:
-        procs = spawn_service(tmp, args.port)
-        api = f"http://127.0.0.1:{args.port}/api/v1"
+        port = args.port or free_port()
+        procs = spawn_service(tmp, port)
+        api = f"http://127.0.0.1:{port}/api/v1"
     figures: dict = {"api": api}
     try:
         print(f"submission latency: {args.clients} clients x {args.submissions} submissions", flush=True)

@@ -16,6 +16,7 @@ from backend.app.models import (
     OptimisationProgress,
     ParetoSolution,
     Simulation,
+    new_id,
     utcnow,
 )
 
@@ -49,16 +50,11 @@ def _finite_or_none(value: Any) -> float | None:
 
 def create_optimisation(session: Session, *, spec: dict[str, Any], n_gen: int, name: str | None) -> Optimisation:
     """Insert a queued optimisation."""
-    job = Optimisation(spec=to_jsonable(spec), n_gen=n_gen, name=name, status=JobStatus.queued.value)
+    job_id = new_id()  # also the Celery task id
+    job = Optimisation(id=job_id, task_id=job_id, spec=to_jsonable(spec), n_gen=n_gen, name=name, status=JobStatus.queued.value)
     session.add(job)
     session.commit()
     return job
-
-
-def set_task_id(session: Session, model: type[Optimisation] | type[Simulation], job_id: str, task_id: str) -> None:
-    """Remember the Celery task id of a job."""
-    session.execute(update(model).where(model.id == job_id).values(task_id=task_id))
-    session.commit()
 
 
 def get_optimisation(session: Session, job_id: str) -> Optimisation | None:
@@ -255,7 +251,8 @@ def _finish(job: Optimisation | Simulation, status: JobStatus) -> None:
 
 def create_simulation(session: Session, request: dict[str, Any]) -> Simulation:
     """Insert a queued simulation."""
-    sim = Simulation(request=to_jsonable(request), status=JobStatus.queued.value)
+    sim_id = new_id()  # also the Celery task id
+    sim = Simulation(id=sim_id, task_id=sim_id, request=to_jsonable(request), status=JobStatus.queued.value)
     session.add(sim)
     session.commit()
     return sim

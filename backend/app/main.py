@@ -17,6 +17,7 @@ from backend.app.core.config import Settings, ensure_sqlite_dirs, get_settings
 from backend.app.core.db import create_db_engine
 from backend.app.core.migrate import check_or_migrate
 from backend.app.core.queue import create_celery, prepare_broker
+from backend.app.vendor import router as vendor_router
 
 logger = logging.getLogger(__name__)
 
@@ -55,6 +56,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.include_router(api_router, prefix=settings.API_V1_STR)
     if settings.FRONTEND_DIR.is_dir():
+        app.include_router(vendor_router)  # /vendor/plotly.min.js, before the catch-all static mount
         app.mount("/", StaticFiles(directory=settings.FRONTEND_DIR, html=True), name="frontend")
     return app
 

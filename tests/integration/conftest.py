@@ -115,7 +115,13 @@ class Service:
             if self.procs["api"].poll() is not None:
                 raise RuntimeError(f"API exited:\n{self.log('api')}")
             with contextlib.suppress(httpx.HTTPError):
-                if self.http.get("/health/").status_code == 200:
+                health = self.http.get("/health/")
+                if health.status_code == 200:
+                    # make sure it is ours, not another service that got the port first
+                    assert health.json()["broker"]["url"].endswith(self.env["EMBEDDED_BROKER_URL"]) or self.env.get(
+                        "REDIS_URL"
+                    ), "another service answers on this port"
+                    assert self.procs["api"].poll() is None, f"API exited:\n{self.log('api')}"
                     return
             time.sleep(0.3)
         raise RuntimeError(f"API not healthy:\n{self.log('api')}")

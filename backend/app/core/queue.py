@@ -5,6 +5,7 @@ from typing import Any
 from celery import Celery
 from kombu import Queue
 
+from backend.app.core import embedded_broker
 from backend.app.core.config import Settings, ensure_sqlite_dirs
 
 OPTIMISATION_TASK = "wheelchair.run_optimisation"
@@ -16,8 +17,13 @@ def celery_config(settings: Settings) -> dict[str, Any]:
     transport_options: dict[str, Any] = {}
     if settings.broker_url.startswith(("redis://", "rediss://")):
         transport_options["visibility_timeout"] = settings.BROKER_VISIBILITY_TIMEOUT
-    return {
-        "broker_url": settings.broker_url,
+    broker: dict[str, Any] = {"broker_url": settings.broker_url}
+    if embedded_broker.is_embedded(settings.broker_url):
+        broker = {
+            "broker_url": settings.broker_url.removeprefix(embedded_broker.SCHEME),
+            "broker_transport": embedded_broker.TRANSPORT,
+        }
+    return broker | {
         "broker_transport_options": transport_options,
         "broker_connection_retry_on_startup": True,
         "task_ignore_result": True,
@@ -54,7 +60,8 @@ def queue_for(settings: Settings, task_name: str) -> str:
 
 
 def prepare_broker(app: Celery, settings: Settings) -> None:
-    """Embedded broker only: create its tables now, so the API and a worker do not race to."""
-    if settings.broker_url.startswith("sqla+"):
+    """Embedded broker only: create its tables now (so API and worker do not race), drop delivered rows."""
+    if embedded_broker.is_embedded(settings.broker_url):
         with app.connection_for_write() as connection:
             connection.default_channel  # noqa: B018 (opening the channel creates the tables)
+        embedded_broker.purge_delivered(settings.broker_url)

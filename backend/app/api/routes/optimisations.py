@@ -59,9 +59,7 @@ def create_optimisation(
     """Queue a new optimisation."""
     spec = build_spec(body)
     job = crud.create_optimisation(session, spec=spec.to_dict(), n_gen=spec.n_gen, name=body.name)
-    result = celery.send_task(OPTIMISATION_TASK, args=[job.id], queue=queue_for(settings, OPTIMISATION_TASK))
-    crud.set_task_id(session, Optimisation, job.id, result.id)
-    session.refresh(job)
+    celery.send_task(OPTIMISATION_TASK, args=[job.id], task_id=job.task_id, queue=queue_for(settings, OPTIMISATION_TASK))
     response.headers["Location"] = f"{settings.API_V1_STR}/optimisations/{job.id}"
     return to_public(job)
 

@@ -54,8 +54,7 @@ def create_simulation(
 ) -> SimulationPublic:
     """Queue a simulation of one design."""
     sim = crud.create_simulation(session, check_simulation(body))
-    result = celery.send_task(SIMULATION_TASK, args=[sim.id], queue=queue_for(settings, SIMULATION_TASK))
-    crud.set_task_id(session, Simulation, sim.id, result.id)
+    celery.send_task(SIMULATION_TASK, args=[sim.id], task_id=sim.task_id, queue=queue_for(settings, SIMULATION_TASK))
     response.headers["Location"] = f"{settings.API_V1_STR}/simulations/{sim.id}"
     return to_public(sim)
 
