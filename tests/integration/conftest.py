@@ -118,9 +118,7 @@ class Service:
                 health = self.http.get("/health/")
                 if health.status_code == 200:
                     # make sure it is ours, not another service that got the port first
-                    assert health.json()["broker"]["url"].endswith(self.env["EMBEDDED_BROKER_URL"]) or self.env.get(
-                        "REDIS_URL"
-                    ), "another service answers on this port"
+                    assert health.json()["database"]["url"] == self.env["DATABASE_URL"], "another service has this port"
                     assert self.procs["api"].poll() is None, f"API exited:\n{self.log('api')}"
                     return
             time.sleep(0.3)
