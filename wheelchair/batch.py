@@ -33,6 +33,7 @@ from . import compiled, model
 from .model import L0, Parameters
 from .objectives import road_holding, weighted_rms
 from .road import ActuatorInputs, RoadExcitation
+from .simulate import START_OPTIONS
 
 DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (README)
 TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input values
@@ -141,20 +142,25 @@ def _integrate(P, X0, front, rear, x0, dx, speed, follow, dt, n_steps, acc_out):
     return result
 
 
-def equilibria(P: np.ndarray, table: InputTable, max_iterations: int = 50, tol: float = 1e-10) -> np.ndarray:
-    """Static equilibrium (z, gamma) of every design at once: Newton's method, vectorised.
+def equilibria(P: np.ndarray, table: InputTable, relax_slip: bool = False, max_iterations: int = 50,
+               tol: float = 1e-10) -> np.ndarray:
+    """Static equilibrium (z, gamma, phi) of every design at once: Newton's method, vectorised.
 
-    The same equations as model.equilibrium (q_z = q_gamma = 0 at rest, beta = phi = 0),
-    with a finite-difference Jacobian; rows that do not converge are NaN.
+    The same equations as model.equilibrium (q_z = q_gamma = 0 at rest, beta = 0, phi = 0
+    or, with `relax_slip`, the slack-slip phi), with a finite-difference Jacobian;
+    rows that do not converge are NaN.
     """
     p = P.T
     total = p[model.M_S] + p[model.M_C] + p[model.M_FT] + p[model.M_RT]
     z = table.at_start(np.zeros(len(P)), p)[0] - total * p[model.G] / (p[model.C_ZF] + p[model.C_ZR])
     gam = np.arcsin(np.clip((p[model.R0_R] - (p[model.B] - p[model.A])) / p[model.D], -1, 1))
 
+    def rear_spin(z, gam):
+        return model.relaxed_rear_spin(z, gam, table.at_start(gam, p)[1], p) if relax_slip else 0.0 * z
+
     def residual(z, gam):
         u_f, u_r = table.at_start(gam, p)
-        q_z, q_g, _, _ = model.forcing(z, gam, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
+        q_z, q_g, _, _ = model.forcing(z, gam, 0.0, rear_spin(z, gam), 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
         return q_z / total, q_g
 
     h = 1e-7
@@ -173,7 +179,7 @@ def equilibria(P: np.ndarray, table: InputTable, max_iterations: int = 50, tol: 
     r1, r2 = residual(z, gam)
     bad = ~((np.abs(r1) < 1e-8) & (np.abs(r2) < 1e-8))
     z[bad], gam[bad] = np.nan, np.nan
-    return np.stack([z, gam], axis=1)
+    return np.stack([z, gam, rear_spin(z, gam)], axis=1)
 
 
 @dataclass
@@ -194,8 +200,8 @@ class BatchEvaluator:
     def __init__(self, excitation, duration: float, dt: float = DEFAULT_DT, start: str = "equilibrium",
                  max_wheelbase: float = 1.0):
         """`max_wheelbase` (m) bounds d2 + d of every design: the road is tabulated that far behind the start."""
-        if start not in ("equilibrium", "zero"):
-            raise ValueError(f"start must be 'equilibrium' or 'zero', got {start!r}")
+        if start not in START_OPTIONS:
+            raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
         self.duration, self.dt, self.start = float(duration), float(dt), start
         self.n_steps = int(round(duration / dt))
         self.table = InputTable.build(excitation, duration, max_wheelbase)
@@ -204,8 +210,8 @@ class BatchEvaluator:
         """f1, f2, f3 (and f1w if `weighted`) for each design: Parameters or rows of model.vector."""
         P = np.ascontiguousarray(np.array([model.vector(d) for d in designs]) if not isinstance(designs, np.ndarray) else designs, dtype=float)
         X0 = np.zeros((len(P), 6))
-        if self.start == "equilibrium":
-            X0[:, :2] = equilibria(P, self.table)
+        if self.start != "zero":
+            X0[:, :3] = equilibria(P, self.table, relax_slip=self.start == "rest")
         acc = np.zeros((len(P), self.n_steps if weighted else 0))
         t = self.table
         ms = _integrate(P, np.nan_to_num(X0, nan=10.0), t.front, t.rear, t.x0, t.dx, t.speed, t.follow,

@@ -15,7 +15,7 @@ from . import bench
 from .objectives import OBJECTIVES
 from .parameters import PARAMETER_INFO, PARAMETER_NAMES, ParameterError
 from .scenarios import SCENARIOS, Scenario, ScenarioError
-from .simulate import SimulationError, simulate_design
+from .simulate import START_OPTIONS, SimulationError, simulate_design
 from .study import DESIGN_VARIABLES, StudyError, StudySpec, run_study
 
 _SCENARIO_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0", "speed_kmh": "--speed-kmh",
@@ -62,8 +62,8 @@ def _add_simulate(sub) -> None:
     p.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[], metavar="NAME=VALUE",
                    help=f"override a parameter (SI units); names: {' '.join(PARAMETER_NAMES)}")
     add_road_flags(p)
-    p.add_argument("--start", choices=["equilibrium", "zero"], default="equilibrium",
-                   help="initial state: static equilibrium (default) or the paper's y = 0")
+    p.add_argument("--start", choices=list(START_OPTIONS), default="equilibrium",
+                   help="initial state: " + "; ".join(f"{k}: {v}" for k, v in START_OPTIONS.items()))
     p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance of the integrator (default 1e-9)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="also draw the time histories to a PNG")

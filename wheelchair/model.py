@@ -189,33 +189,48 @@ def vector(params: Parameters, l0: float | None = None) -> np.ndarray:
     return np.append(params.array(), design_spring_length(params) if l0 is None else l0)
 
 
+def relaxed_rear_spin(z, gam, u_r, p):
+    """The rear spin phi at which the rear slip spring is slack: s_r = d (1 - cos gamma) - r_sr phi = 0."""
+    r_sr = loaded_radii(z, np.sin(gam), 0.0, u_r, p)[1]
+    return p[D] * (1.0 - np.cos(gam)) / r_sr
+
+
 class Equilibrium:
     """A static rest state: coordinates, tyre loads and spring deformation."""
 
-    def __init__(self, z: float, gamma: float, p: np.ndarray, u_f: float, u_r: float):
-        self.z, self.gamma = z, gamma
-        F_zf, F_zr, _, _ = tyre_forces(z, np.cos(gamma), np.sin(gamma), 0.0, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
+    def __init__(self, z: float, gamma: float, phi: float, p: np.ndarray, u_f: float, u_r: float):
+        self.z, self.gamma, self.phi = z, gamma, phi
+        F_zf, F_zr, _, _ = tyre_forces(z, np.cos(gamma), np.sin(gamma), 0.0, phi, 0.0, 0.0, 0.0, u_f, u_r, p)
         self.F_zf, self.F_zr = float(F_zf), float(F_zr)
         self.spring_deformation = float(spring_length(gamma, p)[0] - p[L0])
 
     def as_dict(self) -> dict[str, float]:
-        return {"z": self.z, "gamma": self.gamma, "F_zf": self.F_zf, "F_zr": self.F_zr,
+        return {"z": self.z, "gamma": self.gamma, "phi": self.phi, "F_zf": self.F_zf, "F_zr": self.F_zr,
                 "spring_deformation": self.spring_deformation}
 
 
-def equilibrium(params: Parameters, inputs=lambda gamma: (0.0, 0.0)) -> Equilibrium:
+def equilibrium(params: Parameters, inputs=lambda gamma: (0.0, 0.0), relax_slip: bool = False) -> Equilibrium:
     """Static equilibrium (MODEL.md §5): q_z = q_gamma = 0 at rest with beta = phi = 0.
 
     `inputs(gamma)` gives the road heights (U_f, U_r) under the tyres at t = 0; the
     rear one may depend on gamma through the wheelbase. Solved by scipy's hybrid
     Powell method from the design pose (z from the weight, gamma_c).
+
+    MODEL.md's reading keeps phi = 0, where the rear slip spring is stretched by
+    d (1 - cos gamma) (Eq. 42 measures slip from gamma = 0): the rear wheel is then
+    not at rest in phi and the chair settles a little in the first 0.3 s. With
+    `relax_slip` phi is chosen so that the slip spring is slack, and every
+    coordinate is at rest (q = 0 entirely).
     """
     p = vector(params)
+
+    def rear_spin(z, gam, u_r):
+        return relaxed_rear_spin(z, gam, u_r, p) if relax_slip else 0.0
 
     def residual(x):
         z, gam = x
         u_f, u_r = inputs(gam)
-        q_z, q_g, _, _ = forcing(z, gam, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
+        q_z, q_g, _, _ = forcing(z, gam, 0.0, rear_spin(z, gam, u_r), 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
         return [q_z / (params.total_mass * max(params.g, 1.0)), q_g]
 
     u_f0, _ = inputs(nominal_arm_angle(params))
@@ -225,7 +240,8 @@ def equilibrium(params: Parameters, inputs=lambda gamma: (0.0, 0.0)) -> Equilibr
     if np.max(np.abs(residual(sol.x))) > 1e-8:
         raise ParameterError("m_s", f"no static equilibrium found for these parameters ({sol.message})")
     z, gam = (float(v) for v in sol.x)
-    return Equilibrium(z, gam, p, *inputs(gam))
+    u_f, u_r = inputs(gam)
+    return Equilibrium(z, gam, float(rear_spin(z, gam, u_r)), p, u_f, u_r)
 
 
 # --------------------------------------------------------------------------- the same chair through the engine

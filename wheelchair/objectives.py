@@ -85,7 +85,9 @@ def weighted_rms(acceleration, dt: float, axis: int = -1):
 
 def comfort_label(weighted_acceleration: float) -> str:
     """The ISO 2631-1 Annex C comfort reaction to a W_k-weighted RMS acceleration."""
+    if not np.isfinite(weighted_acceleration):
+        return "unknown"
     for limit, label in COMFORT_LABELS:
         if weighted_acceleration < limit:
             return label
-    return COMFORT_LABELS[-1][1]  # NaN lands here too
+    return COMFORT_LABELS[-1][1]

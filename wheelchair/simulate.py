@@ -69,15 +69,22 @@ class SimulationResult:
         return {k: v[::step].tolist() for k, v in self.histories_.items()}
 
 
+START_OPTIONS = {
+    "equilibrium": "static equilibrium in z and gamma with phi = 0 (MODEL.md §5; the rear slip spring is pre-loaded)",
+    "rest": "static equilibrium in every coordinate (phi chosen so that the rear slip spring is slack)",
+    "zero": "the paper's y = 0 (the rear tyre hangs above the road and the chair drops)",
+}
+
+
 def initial_state(params: Parameters, excitation, start: str = "equilibrium"):
-    """(x0, equilibrium or None): rest at static equilibrium, or the paper's y = 0."""
+    """(x0, equilibrium or None) for a start of START_OPTIONS."""
+    if start not in START_OPTIONS:
+        raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
     if start == "zero":
         return np.zeros(8), None
-    if start != "equilibrium":
-        raise ValueError(f"start must be 'equilibrium' or 'zero', got {start!r}")
     p = model.vector(params)
-    eq = model.equilibrium(params, lambda gam: excitation.inputs(0.0, model.wheelbase(gam, p)))
-    return np.array([eq.z, eq.gamma, 0, 0, 0, 0, 0, 0], dtype=float), eq.as_dict()
+    eq = model.equilibrium(params, lambda gam: excitation.inputs(0.0, model.wheelbase(gam, p)), start == "rest")
+    return np.array([eq.z, eq.gamma, 0, eq.phi, 0, 0, 0, 0], dtype=float), eq.as_dict()
 
 
 def _contacts(x, t, excitation, p):

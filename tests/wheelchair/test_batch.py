@@ -44,15 +44,27 @@ def test_weighted_f1_is_close_to_the_accurate_one():
     assert fast == pytest.approx(accurate, rel=1e-2)  # sampled every 5 ms instead of 1 ms
 
 
-def test_vectorised_equilibria_match_the_root_finder():
+@pytest.mark.parametrize("relax_slip", [False, True])
+def test_vectorised_equilibria_match_the_root_finder(relax_slip):
     scenario = Scenario()
     evaluator = BatchEvaluator(scenario.excitation(), scenario.run_time)
     designs = [Parameters(m_s=m, K_s=k) for m, k in [(46, 10_000), (80, 20_000), (130, 12_000)]]
-    found = equilibria(np.array([model.vector(d) for d in designs]), evaluator.table)
+    found = equilibria(np.array([model.vector(d) for d in designs]), evaluator.table, relax_slip)
     p0 = model.vector(designs[0])
-    for design, (z, gam) in zip(designs, found):
-        eq = model.equilibrium(design, lambda g: scenario.excitation().inputs(0.0, model.wheelbase(g, p0)))
-        assert (z, gam) == pytest.approx((eq.z, eq.gamma), abs=1e-7)  # the road is read from a 0.5 mm table
+    for design, (z, gam, phi) in zip(designs, found):
+        eq = model.equilibrium(design, lambda g: scenario.excitation().inputs(0.0, model.wheelbase(g, p0)), relax_slip)
+        # the road is read from a 0.5 mm table
+        assert (z, gam, phi) == pytest.approx((eq.z, eq.gamma, eq.phi), abs=1e-7)
+
+
+@pytest.mark.parametrize("start", ["rest", "zero"])
+def test_other_starts_agree_with_the_accurate_simulator(start):
+    scenario = Scenario()
+    params = scenario_parameters(scenario)
+    accurate = simulate_design(scenario, weighted=False, start=start).objectives
+    fast = BatchEvaluator(scenario.excitation(), scenario.run_time, start=start).evaluate([params]).F
+    for k in OBJECTIVES:
+        assert fast[k][0] == pytest.approx(accurate[k], rel=5e-3)
 
 
 def test_lift_off_is_handled_on_the_step():

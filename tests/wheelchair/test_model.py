@@ -209,8 +209,8 @@ def test_equilibrium_table(m_s):
     assert eq.F_zf + eq.F_zr == pytest.approx(P.total_mass * P.g, rel=1e-10)
     q = model.forcing(eq.z, eq.gamma, 0, 0, 0, 0, 0, 0, 0, 0, model.vector(P))
     assert abs(q[0]) < 1e-8 and abs(q[1]) < 1e-8
-    assert eq.as_dict() == {"z": eq.z, "gamma": eq.gamma, "F_zf": eq.F_zf, "F_zr": eq.F_zr,
-                            "spring_deformation": eq.spring_deformation}
+    assert eq.phi == 0.0 and eq.as_dict() == {"z": eq.z, "gamma": eq.gamma, "phi": 0.0, "F_zf": eq.F_zf,
+                                             "F_zr": eq.F_zr, "spring_deformation": eq.spring_deformation}
 
 
 def test_unladen_equilibrium_is_the_design_pose():
@@ -258,16 +258,26 @@ def test_equilibrium_is_stable():
     assert np.abs(eig.imag).max() == pytest.approx(np.sqrt((P.c_zf + P.c_zr) / P.total_mass), rel=0.05)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "Known defect reported to the lead: MODEL.md §5 fixes phi = 0 at rest, but the rear slip s_r = d (1 - cos gamma)"
-    " - r_sr phi is then nonzero at gamma_eq, so F_xr = -122 N and q_phi = 20.7 N m: the 'static equilibrium' is"
-    " not at rest (the chair settles to F_zf 307.04 / F_zr 320.80 N within ~0.3 s). Remove this marker when fixed."))
-def test_equilibrium_start_is_at_rest_in_every_coordinate():
+def test_model_md_equilibrium_preloads_the_rear_slip_spring():
+    """MODEL.md §5 keeps phi = 0: the rear slip spring is stretched by d (1 - cos gamma), a documented reading."""
     P = Parameters()
     p = model.vector(P)
     eq = model.equilibrium(P)
-    acc = model.accelerations(eq.z, eq.gamma, 0, 0, 0, 0, 0, 0, 0, 0, p)
+    q_z, q_g, q_b, q_p = model.forcing(eq.z, eq.gamma, 0, 0, 0, 0, 0, 0, 0, 0, p)
+    assert abs(q_z) < 1e-8 and abs(q_g) < 1e-8 and q_b == 0
+    F_xr = -P.c_xr * P.d * (1 - np.cos(eq.gamma))
+    assert q_p == pytest.approx(-(P.b + eq.z - P.a + P.d * np.sin(eq.gamma)) * F_xr)
+    assert q_p == pytest.approx(20.7, abs=0.1)
+
+
+def test_rest_start_is_at_rest_in_every_coordinate():
+    """relax_slip puts phi where the slip spring is slack: all of q vanishes, where the default start settles to."""
+    P = Parameters()
+    p = model.vector(P)
+    eq = model.equilibrium(P, relax_slip=True)
+    acc = model.accelerations(eq.z, eq.gamma, 0, eq.phi, 0, 0, 0, 0, 0, 0, p)
     assert np.max(np.abs(acc)) < 1e-8
+    assert eq.phi > 0 and (eq.F_zf, eq.F_zr) == pytest.approx((307.04, 320.80), abs=0.01)
 
 
 def test_wheelbase():
