@@ -71,7 +71,7 @@ def test_optimisation_end_to_end(service):
 
 
 def test_cancel_mid_run_keeps_what_it_has(service):
-    long = SMALL | {"name": "long", "n_gen": 300}
+    long = SMALL | {"name": "long", "n_gen": 3000}
     job = service.http.post("/optimisations/", json=long).json()
     service.wait(f"/optimisations/{job['id']}", lambda b: b["generation"] >= 2)
     r = service.http.post(f"/optimisations/{job['id']}/cancel")
@@ -104,15 +104,18 @@ def test_simulation_end_to_end(service):
 
 
 def test_worker_lost_mid_run_resumes_from_checkpoint(service):
-    job = service.http.post("/optimisations/", json=SMALL | {"name": "killed", "n_gen": 12}).json()
+    n_gen = 150
+    job = service.http.post("/optimisations/", json=SMALL | {"name": "killed", "n_gen": n_gen}).json()
     service.wait(f"/optimisations/{job['id']}", lambda b: b["generation"] >= 3)
     for pid in service.worker_children():
         os.kill(pid, signal.SIGKILL)  # the pool child dies; the message is rejected and requeued
+    at_kill = service.http.get(f"/optimisations/{job['id']}").json()
+    assert at_kill["status"] == "running" and at_kill["generation"] < n_gen, "study ended before the kill"
     done = service.wait(f"/optimisations/{job['id']}", lambda b: b["status"] in {"succeeded", "failed", "cancelled"})
     assert done["status"] == "succeeded", done
     assert done["attempts"] == 2
     history = service.http.get(f"/optimisations/{job['id']}/progress").json()["history"]
     generations = [p["generation"] for p in history]
-    assert generations == sorted(set(generations)) and generations[-1] == 12
+    assert generations == sorted(set(generations)) and generations[-1] == n_gen
     front = service.http.get(f"/optimisations/{job['id']}/front").json()
-    assert front["n_gen"] == 12 and len(front["X"]) > 0
+    assert front["n_gen"] == n_gen and len(front["X"]) > 0
