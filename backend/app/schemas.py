@@ -7,6 +7,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 from wheelchair.model import PARAMETER_INFO
 from wheelchair.scenarios import ROAD_CLASSES, SCENARIOS
+from wheelchair.simulate import START_OPTIONS
 from wheelchair.study import DESIGN_VARIABLES, OBJECTIVES
 
 ScenarioKind = Literal[tuple(SCENARIOS)]  # type: ignore[valid-type]
@@ -14,6 +15,7 @@ RoadClass = Literal[tuple(ROAD_CLASSES)]  # type: ignore[valid-type]
 ParameterName = Literal[tuple(PARAMETER_INFO)]  # type: ignore[valid-type]
 VariableName = Literal[tuple(DESIGN_VARIABLES)]  # type: ignore[valid-type]
 ObjectiveName = Literal[tuple(OBJECTIVES)]  # type: ignore[valid-type]
+StartOption = Literal[tuple(START_OPTIONS)]  # type: ignore[valid-type]
 Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
 
@@ -54,7 +56,7 @@ class SimulationCreate(RequestModel):
     scenario: ScenarioIn = Field(default_factory=ScenarioIn)
     overrides: dict[ParameterName, float] = Field(default_factory=dict, description="parameter name -> SI value")
     user_mass: bool = Field(False, description="add the 80 kg user to m_s")
-    start: Literal["equilibrium", "zero"] = "equilibrium"
+    start: StartOption = Field("equilibrium", description="initial state; see /defaults/scenarios")
     weighted: bool = Field(True, description="also compute the ISO 2631 weighted f1")
 
 

@@ -7,6 +7,7 @@ from fastapi import APIRouter
 
 from wheelchair.model import PARAMETER_INFO, Parameters
 from wheelchair.scenarios import ROAD_CLASSES, SCENARIOS, Scenario
+from wheelchair.simulate import START_OPTIONS
 from wheelchair.study import DESIGN_VARIABLES, OBJECTIVES, StudySpec
 
 router = APIRouter(prefix="/defaults", tags=["defaults"])
@@ -36,7 +37,7 @@ def read_objectives() -> list[dict[str, str]]:
 
 @router.get("/scenarios")
 def read_scenarios() -> dict[str, Any]:
-    """Scenario kinds (with the paper's mass and default duration), ISO 8608 road classes, defaults."""
+    """Scenario kinds (paper mass, default duration), ISO 8608 road classes, start options, defaults."""
     kinds = []
     for kind, description in SCENARIOS.items():
         scenario = Scenario(kind=kind)
@@ -44,7 +45,7 @@ def read_scenarios() -> dict[str, Any]:
             {"kind": kind, "description": description, "default_mass": scenario.default_mass(), "default_duration": scenario.run_time}
         )
     fields = {f.name: f.default for f in dataclasses.fields(Scenario)}
-    return {"kinds": kinds, "road_classes": ROAD_CLASSES, "defaults": fields}
+    return {"kinds": kinds, "road_classes": ROAD_CLASSES, "start_options": START_OPTIONS, "defaults": fields}
 
 
 @router.get("/")
