@@ -1,0 +1,62 @@
+// The REST API (backend/app/api/routes) as small async functions. Every path is relative to /api/v1.
+
+export const API = "/api/v1";
+
+/** A non-2xx answer: `status`, and FastAPI's `detail` (a string, or a list of {loc, msg} for a 422). */
+export class ApiError extends Error {
+  constructor(status, detail) {
+    super(typeof detail === "string" ? detail : `request failed with status ${status}`);
+    this.status = status;
+    this.detail = detail;
+  }
+}
+
+async function request(method, path, body) {
+  const init = { method, headers: { Accept: "application/json" } };
+  if (body !== undefined) {
+    init.headers["Content-Type"] = "application/json";
+    init.body = JSON.stringify(body);
+  }
+  const response = await fetch(API + path, init);
+  if (response.status === 204) return null;
+  const text = await response.text();
+  const data = text ? JSON.parse(text) : null;
+  if (!response.ok) throw new ApiError(response.status, data && data.detail !== undefined ? data.detail : text);
+  return data;
+}
+
+const query = (params) => {
+  const entries = Object.entries(params).filter(([, v]) => v !== undefined && v !== null);
+  return entries.length ? "?" + new URLSearchParams(entries).toString() : "";
+};
+
+let defaultsPromise = null;
+
+/** Parameters, design variables, objectives, scenarios and study defaults (fetched once per page load). */
+export function getDefaults() {
+  defaultsPromise ??= request("GET", "/defaults/").catch((error) => {
+    defaultsPromise = null;
+    throw error;
+  });
+  return defaultsPromise;
+}
+
+/** The OpenAPI document (field limits for inline validation). */
+export const getOpenApi = () => request("GET", "/openapi.json");
+
+export const listOptimisations = (params = {}) => request("GET", "/optimisations/" + query({ limit: 200, ...params }));
+export const getOptimisation = (id) => request("GET", `/optimisations/${id}`);
+export const createOptimisation = (body) => request("POST", "/optimisations/", body);
+export const cancelOptimisation = (id) => request("POST", `/optimisations/${id}/cancel`);
+export const deleteOptimisation = (id) => request("DELETE", `/optimisations/${id}`);
+export const getProgress = (id, after = -1) => request("GET", `/optimisations/${id}/progress` + query({ after }));
+export const getFront = (id) => request("GET", `/optimisations/${id}/front`);
+export const frontExportUrl = (id, format) => `${API}/optimisations/${id}/front.${format}`;
+export const eventsUrl = (id) => `${API}/optimisations/${id}/events`;
+
+export const createSimulation = (body) => request("POST", "/simulations/", body);
+export const listSimulations = (params = {}) => request("GET", "/simulations/" + query({ limit: 20, ...params }));
+export const getSimulation = (id, maxPoints) =>
+  request("GET", `/simulations/${id}` + query(maxPoints ? { histories: true, max_points: maxPoints } : {}));
+
+export const TERMINAL = new Set(["succeeded", "failed", "cancelled"]);

@@ -1,0 +1,73 @@
+// Hash routing: #/new, #/jobs, #/study/ID, #/simulate, #/simulate/ID. Each view module exports
+// mount(root, params, ctx); ctx.onCleanup(fn) registers what to stop (streams, timers, plots) on leaving.
+// Plotly.js is a deferred classic script placed before this module, so it has run by the time this runs.
+
+import { getDefaults } from "./api.js";
+import { clearBanner, h, replace, showBanner } from "./dom.js";
+import { Catalogue } from "./labels.js";
+import * as jobs from "./views/jobs.js";
+import * as newStudy from "./views/new-study.js";
+import * as simulate from "./views/simulate.js";
+import * as study from "./views/study.js";
+
+const ROUTES = [
+  { pattern: /^#\/new$/, name: "new", view: newStudy },
+  { pattern: /^#\/jobs$/, name: "jobs", view: jobs },
+  { pattern: /^#\/study\/([\w-]+)$/, name: "jobs", view: study },
+  { pattern: /^#\/simulate(?:\/([\w-]+))?$/, name: "simulate", view: simulate },
+];
+
+const root = document.getElementById("view");
+let current = null; // {cleanups, active}
+
+function leave() {
+  if (!current) return;
+  current.active = false;
+  for (const fn of current.cleanups.splice(0)) {
+    try { fn(); } catch (error) { console.error(error); }
+  }
+}
+
+async function route() {
+  const hash = location.hash || "#/jobs";
+  const match = ROUTES.map((r) => ({ r, m: r.pattern.exec(hash) })).find((x) => x.m);
+  leave();
+  clearBanner();
+  if (!match) {
+    replace(root, h("h1", {}, "Not found"), h("p", {}, "No page at ", h("code", {}, hash), ". ", h("a", { href: "#/jobs" }, "Back to the studies.")));
+    return;
+  }
+  const navigation = { cleanups: [], active: true };
+  current = navigation;
+  for (const link of document.querySelectorAll("header nav a[data-route]")) {
+    if (link.dataset.route === match.r.name) link.setAttribute("aria-current", "page");
+    else link.removeAttribute("aria-current");
+  }
+  replace(root, h("p", { class: "muted" }, "Loading…"));
+  try {
+    if (!window.Plotly) throw new Error("Plotly.js did not load from /vendor/plotly.min.js");
+    const defaults = await getDefaults();
+    const ctx = {
+      defaults,
+      catalogue: new Catalogue(defaults),
+      onCleanup: (fn) => (navigation.active ? navigation.cleanups.push(fn) : fn()),
+      get active() { return navigation.active; },
+    };
+    // A container per visit: a view still loading when the user moves on writes into a detached element.
+    const container = h("div", { class: "view", dataset: { view: match.r.view.NAME } });
+    root.replaceChildren(container);
+    await match.r.view.mount(container, match.m.slice(1), ctx);
+    const heading = navigation.active && container.querySelector("h1");
+    if (heading) {
+      heading.tabIndex = -1; // focus moves to the new page's title, for keyboard and screen-reader users
+      heading.focus({ preventScroll: true });
+    }
+  } catch (error) {
+    if (!navigation.active) return;
+    console.error(error);
+    showBanner(`Could not load this page: ${error.message}`);
+  }
+}
+
+window.addEventListener("hashchange", route);
+route();

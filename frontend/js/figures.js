@@ -1,0 +1,144 @@
+// The linked figures of a front, as pure functions (model, selection, options) -> {data, layout}.
+// Every point trace carries customdata = design index, which is how a click anywhere finds its design.
+// Trace order in each scatter figure: designs, best per objective, compromise (star), selected design.
+
+import { escapeHtml, fmt, symbol } from "./labels.js";
+import { COLORS, axisTitle, baseLayout } from "./plots.js";
+
+/** Level-diagram norms: select label (plain text) and axis title (Plotly markup). */
+export function normLabel(key, objectives) {
+  const fixed = {
+    1: ["1-norm ‖f̂‖₁", "‖f̂‖<sub>1</sub>"],
+    2: ["2-norm ‖f̂‖₂", "‖f̂‖<sub>2</sub>"],
+    inf: ["∞-norm ‖f̂‖∞", "‖f̂‖<sub>∞</sub>"],
+  }[key];
+  if (fixed) return { text: fixed[0], axis: `${fixed[1]} (–)` };
+  const pair = /^f(\d)f(\d)$/.exec(key);
+  if (!pair) return { text: key, axis: `${escapeHtml(key)} (–)` };
+  const [a, b] = [objectives[pair[1] - 1] ?? `f${pair[1]}`, objectives[pair[2] - 1] ?? `f${pair[2]}`];
+  return { text: `pair f̂(${a})² + f̂(${b})²`, axis: `f̂(${symbol(a)})² + f̂(${symbol(b)})² (–)` };
+}
+
+function hoverText(model, catalogue, i) {
+  const lines = [`design #${i}`];
+  for (const name of [...model.objectives, ...model.variables]) {
+    lines.push(`${name} = ${fmt(model.column(name)[i])} ${catalogue.unit(name)}`);
+  }
+  return lines.join("<br>");
+}
+
+/** The four point traces of one panel; coords = {x, y, z?} arrays over all designs; axes = {xaxis, yaxis}. */
+function pointTraces(model, selection, catalogue, coords, { is3d = false, axes = {}, compromise = null, labels = true } = {}) {
+  const type = is3d ? "scatter3d" : "scatter";
+  const pick = (indices) => {
+    const out = { x: indices.map((i) => coords.x[i]), y: indices.map((i) => coords.y[i]), customdata: indices };
+    if (is3d) out.z = indices.map((i) => coords.z[i]);
+    return out;
+  };
+  const all = [...Array(model.n).keys()];
+  const hover = all.map((i) => hoverText(model, catalogue, i));
+  const textOf = (indices) => indices.map((i) => hover[i]);
+  const brushed = selection.brushed;
+  const colors = all.map((i) => (!brushed || brushed.has(i) ? COLORS.point : COLORS.dimmed));
+  const common = { type, hovertemplate: "%{hovertext}<extra></extra>", ...axes };
+
+  const bestEntries = Object.entries(model.best);
+  const bestIdx = bestEntries.map(([, i]) => i);
+  const special = compromise === null ? [] : [compromise];
+  const selected = selection.index === null ? [] : [selection.index];
+  return [
+    { ...common, ...pick(all), name: "designs", mode: "markers", hovertext: hover,
+      marker: { size: is3d ? 4 : 7, color: colors, opacity: 0.9, line: { width: is3d ? 0 : 0.5, color: "#fff" } } },
+    { ...common, ...pick(bestIdx), name: "best per objective", hovertext: textOf(bestIdx),
+      mode: labels ? "markers+text" : "markers", text: bestEntries.map(([name]) => `best ${name}`), textposition: "top center",
+      textfont: { size: 11, color: COLORS.best },
+      marker: { size: is3d ? 6 : 10, symbol: "diamond", color: COLORS.best, line: { width: 1, color: "#114d22" } } },
+    is3d
+      ? { ...common, ...pick(special), name: "suggested compromise", hovertext: textOf(special),
+        mode: "text", text: special.map(() => "★"), textfont: { size: 24, color: COLORS.compromise } }
+      : { ...common, ...pick(special), name: "suggested compromise", hovertext: textOf(special),
+        mode: "markers", marker: { size: 17, symbol: "star", color: COLORS.compromise, line: { width: 1, color: "#7a5a00" } } },
+    { ...common, ...pick(selected), name: "selected design", hovertext: textOf(selected), mode: "markers",
+      marker: { size: is3d ? 10 : 16, symbol: "circle-open", color: COLORS.selected, line: { width: 3, color: COLORS.selected } } },
+  ];
+}
+
+/** The 3-D front f1, f2, f3 (the first three objectives). */
+export function front3d(model, selection, catalogue, { compromise }) {
+  const [a, b, c] = model.objectives;
+  const coords = { x: model.column(a), y: model.column(b), z: model.column(c) };
+  const axis = (name) => ({ title: { text: catalogue.axis(name) }, exponentformat: "power" });
+  return {
+    data: pointTraces(model, selection, catalogue, coords, { is3d: true, compromise }),
+    layout: baseLayout({
+      title: { text: "Pareto front", font: { size: 13 } },
+      margin: { l: 0, r: 0, t: 32, b: 0 },
+      scene: { xaxis: axis(a), yaxis: axis(b), zaxis: axis(c), camera: { eye: { x: 1.45, y: 1.45, z: 0.95 } }, aspectmode: "cube" },
+    }),
+  };
+}
+
+/** One 2-D projection of the front (paper's Fig. 10): objective a against objective b. */
+export function projection(model, selection, catalogue, { a, b, compromise }) {
+  const coords = { x: model.column(a), y: model.column(b) };
+  return {
+    data: pointTraces(model, selection, catalogue, coords, { compromise }),
+    layout: baseLayout({
+      title: { text: `${symbol(b)} against ${symbol(a)}`, font: { size: 12 } },
+      xaxis: { title: axisTitle(catalogue.axis(a)), exponentformat: "power", zeroline: false },
+      yaxis: { title: axisTitle(catalogue.axis(b)), exponentformat: "power", zeroline: false },
+      margin: { l: 66, r: 12, t: 30, b: 48 },
+    }),
+  };
+}
+
+/** Parallel coordinates of variables and objectives (paper's Fig. 9); brushing sets Selection.ranges. */
+export function parcoords(model, selection, catalogue, { compromise }) {
+  const names = [...model.variables, ...model.objectives];
+  // 0 = design, 0.5 = compromise, 1 = selected, on a stepped colour scale.
+  const code = [...Array(model.n).keys()].map((i) => (i === selection.index ? 1 : i === compromise ? 0.5 : 0));
+  return {
+    data: [{
+      type: "parcoords",
+      line: {
+        color: code, cmin: 0, cmax: 1, showscale: false,
+        colorscale: [[0, COLORS.point], [0.33, COLORS.point], [0.33, COLORS.compromise], [0.67, COLORS.compromise], [0.67, COLORS.selected], [1, COLORS.selected]],
+      },
+      labelfont: { size: 12 }, tickfont: { size: 10 }, rangefont: { size: 9 },
+      dimensions: names.map((name) => ({
+        label: catalogue.plain(name),
+        values: model.column(name),
+        constraintrange: selection.ranges[name] ?? undefined,
+      })),
+    }],
+    layout: baseLayout({ margin: { l: 70, r: 70, t: 64, b: 24 } }),
+  };
+}
+
+/**
+ * Level diagrams (paper's Fig. 11): one panel per objective and per variable, x = that quantity in
+ * physical units, y = the chosen norm of the normalised objectives (the same y in every panel).
+ */
+export function levels(model, selection, catalogue, { norm, compromise, columns }) {
+  const names = [...model.objectives, ...model.variables];
+  const rows = Math.ceil(names.length / columns);
+  const y = model.norms[norm];
+  const label = normLabel(norm, model.objectives);
+  const layout = baseLayout({
+    grid: { rows, columns, pattern: "independent", xgap: 0.09, ygap: 0.42 },
+    margin: { l: 58, r: 14, t: 18, b: 48 },
+  });
+  const data = [];
+  names.forEach((name, k) => {
+    const n = k === 0 ? "" : String(k + 1);
+    layout[`xaxis${n}`] = { title: axisTitle(catalogue.axis(name)), exponentformat: "power", zeroline: false, automargin: true };
+    layout[`yaxis${n}`] = {
+      title: axisTitle(k % columns === 0 ? label.axis : ""), zeroline: false, rangemode: "tozero",
+      ...(k ? { matches: "y" } : {}),
+    };
+    data.push(...pointTraces(model, selection, catalogue, { x: model.column(name), y }, {
+      axes: { xaxis: `x${n}`, yaxis: `y${n}` }, compromise, labels: false,
+    }));
+  });
+  return { data, layout, height: 60 + rows * 215 }; // the div's CSS height: Plotly fills its div (responsive)
+}

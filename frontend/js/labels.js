@@ -1,0 +1,90 @@
+// Names, symbols, units and number formats, all derived from the API's /defaults (nothing hard-coded twice).
+
+const escapeMap = { "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" };
+export const escapeHtml = (s) => String(s).replace(/[&<>"']/g, (c) => escapeMap[c]);
+
+/** "m/s^2" -> "m/s²", "N s/m" -> "N·s/m", "kg m^2" -> "kg·m²". */
+export function prettyUnit(unit) {
+  if (!unit) return "";
+  return unit.replace(/\^2/g, "²").replace(/\^3/g, "³").replace(/ (?=[A-Za-z])/g, "·");
+}
+
+const GREEK = { theta: "θ", gamma: "γ", beta: "β", phi: "φ" };
+
+/** A parameter or objective name as a symbol with subscript (Plotly and the DOM both read <sub>): K_s -> K<sub>s</sub>. */
+export function symbol(name) {
+  const objective = /^f(\d)(w?)$/.exec(name);
+  if (objective) return `f<sub>${objective[1]}${objective[2] ? ",w" : ""}</sub>`;
+  const [head, ...rest] = String(name).split("_");
+  const base = escapeHtml(GREEK[head] ?? head);
+  return rest.length ? `${base}<sub>${escapeHtml(rest.join(","))}</sub>` : base;
+}
+
+/** The units, descriptions and bounds the views label things with. */
+export class Catalogue {
+  constructor(defaults) {
+    this.defaults = defaults;
+    this.objectives = {};
+    for (const { name, description } of defaults.objectives) {
+      // "ride comfort: RMS sprung-mass vertical acceleration, m/s^2"
+      const comma = description.lastIndexOf(", ");
+      const colon = description.indexOf(":");
+      this.objectives[name] = {
+        name,
+        description,
+        unit: comma > 0 ? description.slice(comma + 2) : "",
+        what: description.slice(0, colon > 0 ? colon : comma > 0 ? comma : undefined),
+      };
+    }
+    this.variables = Object.fromEntries(defaults.design_variables.map((v) => [v.name, v]));
+    this.parameters = Object.fromEntries(defaults.parameters.map((p) => [p.name, p]));
+  }
+
+  unit(name) {
+    const entry = this.objectives[name] ?? this.variables[name] ?? this.parameters[name];
+    return prettyUnit(entry?.unit ?? "");
+  }
+
+  /** "K<sub>s</sub> (N/m)": an axis title. */
+  axis(name) {
+    const unit = this.unit(name);
+    return unit ? `${symbol(name)} (${escapeHtml(unit)})` : symbol(name);
+  }
+
+  /** "K_s (N/m)" in plain text (parallel-coordinate labels, file names, tooltips). */
+  plain(name) {
+    const unit = this.unit(name);
+    return unit ? `${name} (${unit})` : name;
+  }
+}
+
+/** Four significant digits, plain notation for ordinary magnitudes, "–" for missing values. */
+export function fmt(value, digits = 4) {
+  if (value === null || value === undefined || Number.isNaN(value)) return "–";
+  const abs = Math.abs(value);
+  if (abs !== 0 && (abs >= 1e6 || abs < 1e-3)) return value.toExponential(digits - 1).replace(/\.?0+e/, "e");
+  return Number(value.toPrecision(digits)).toLocaleString("en-GB", { maximumFractionDigits: 10 });
+}
+
+/** Seconds as "12 s", "3 min 20 s", "1 h 05 min". */
+export function fmtDuration(seconds) {
+  if (seconds === null || seconds === undefined) return "–";
+  const s = Math.round(seconds);
+  if (s < 60) return `${s} s`;
+  if (s < 3600) return `${Math.floor(s / 60)} min ${String(s % 60).padStart(2, "0")} s`;
+  return `${Math.floor(s / 3600)} h ${String(Math.floor((s % 3600) / 60)).padStart(2, "0")} min`;
+}
+
+export const fmtTime = (iso) => (iso ? new Date(iso).toLocaleString("en-GB", { dateStyle: "short", timeStyle: "medium" }) : "–");
+
+/** A one-line description of a study's scenario. */
+export function describeScenario(scenario) {
+  const parts = [scenario.kind];
+  if (scenario.kind === "random") {
+    parts.push(scenario.road_class ? `ISO class ${scenario.road_class}` : `Φ₀ = ${fmt(scenario.phi0 ?? 5e-6)} m²/(rad/m)`);
+  }
+  if (scenario.kind === "random" || scenario.kind === "road_bump") parts.push(`${fmt(scenario.speed_kmh)} km/h`);
+  if (scenario.duration) parts.push(`${fmt(scenario.duration)} s`);
+  if (scenario.kind === "random") parts.push(`road seed ${scenario.road_seed}`);
+  return parts.join(", ");
+}

@@ -1,0 +1,88 @@
+// Follow a running optimisation: Server-Sent Events on /optimisations/{id}/events, polling when SSE is not
+// available (no EventSource, a proxy that buffers streams, repeated connection errors).
+
+import { ApiError, TERMINAL, eventsUrl, getOptimisation, getProgress } from "./api.js";
+
+const POLL_INTERVAL = 1500; // ms
+const SSE_ERRORS_BEFORE_POLLING = 3;
+
+/**
+ * Calls onProgress(row) once per new generation (ProgressPublic), onStatus(job) when the job's state
+ * changes, and onEnd(job) once when it is finished (job.status "deleted" if it went away).
+ * transport: "auto" (SSE, falling back to polling) or "poll". Returns {close(), get transport()}.
+ */
+export function followJob(id, { onProgress = () => {}, onStatus = () => {}, onEnd = () => {} }, { transport = "auto" } = {}) {
+  let closed = false;
+  let last = -1;
+  let source = null;
+  let timer = null;
+  let mode = null;
+
+  const progress = (row) => {
+    if (row.generation <= last) return;
+    last = row.generation;
+    onProgress(row);
+  };
+  const end = (job) => {
+    if (closed) return;
+    close();
+    onEnd(job);
+  };
+
+  function startSse() {
+    mode = "sse";
+    let errors = 0;
+    source = new EventSource(`${eventsUrl(id)}?after=${last}`);
+    source.addEventListener("progress", (e) => { errors = 0; progress(JSON.parse(e.data)); });
+    source.addEventListener("status", (e) => { errors = 0; onStatus(JSON.parse(e.data)); });
+    source.addEventListener("end", (e) => end(JSON.parse(e.data))); // close before the browser reconnects
+    source.onerror = () => {
+      if (closed) return;
+      errors += 1;
+      if (source.readyState === EventSource.CLOSED || errors >= SSE_ERRORS_BEFORE_POLLING) {
+        source.close();
+        source = null;
+        startPolling();
+      }
+    };
+  }
+
+  function startPolling() {
+    mode = "poll";
+    let status = null;
+    const tick = async () => {
+      if (closed) return;
+      try {
+        const [job, history] = await Promise.all([getOptimisation(id), getProgress(id, last)]);
+        if (closed) return;
+        history.history.forEach(progress);
+        if (job.status !== status) {
+          status = job.status;
+          onStatus(job);
+        }
+        if (TERMINAL.has(job.status)) return end(job);
+      } catch (error) {
+        if (error instanceof ApiError && error.status === 404) return end({ id, status: "deleted" });
+        // network hiccup: try again at the next tick
+      }
+      timer = setTimeout(tick, POLL_INTERVAL);
+    };
+    tick();
+  }
+
+  function close() {
+    closed = true;
+    source?.close();
+    clearTimeout(timer);
+  }
+
+  if (transport === "auto" && typeof EventSource !== "undefined") startSse();
+  else startPolling();
+  return { close, get transport() { return mode; } };
+}
+
+/** How far a job is, 0..1: a finished study is complete even when a tolerance stopped it early. */
+export function doneFraction(job) {
+  if (job.status === "succeeded") return 1;
+  return job.n_gen ? Math.min(1, job.generation / job.n_gen) : 0;
+}

@@ -1,0 +1,83 @@
+// Plotly helpers shared by the views: one config (PNG export from the toolbar), one look, and the figures
+// that are not part of the linked front views (hypervolume history, time histories).
+/* global Plotly */
+
+export const COLORS = {
+  point: "#3b6fb6",
+  dimmed: "#c9d1db",
+  selected: "#d62728",
+  compromise: "#e6a800",
+  best: "#2a9d47",
+  nominal: "#6b7480",
+};
+
+/** Toolbar with "Download plot as png" (2x scale), file named after the figure. */
+export function plotConfig(filename) {
+  return {
+    responsive: true,
+    displaylogo: false,
+    displayModeBar: true,
+    modeBarButtonsToRemove: ["lasso2d", "select2d"],
+    toImageButtonOptions: { format: "png", filename, scale: 2 },
+  };
+}
+
+export const axisTitle = (text) => ({ text, standoff: 6 });
+
+export function baseLayout(extra = {}) {
+  return {
+    font: { family: "system-ui, -apple-system, Segoe UI, Roboto, Arial, sans-serif", size: 12, color: "#1d2733" },
+    margin: { l: 64, r: 16, t: 36, b: 52 },
+    paper_bgcolor: "#fff",
+    plot_bgcolor: "#fff",
+    hovermode: "closest",
+    showlegend: false,
+    ...extra,
+  };
+}
+
+/** Plotly.react (keeps zoom and camera across updates through layout.uirevision). */
+export function draw(el, data, layout, filename) {
+  return Plotly.react(el, data, { uirevision: "keep", ...layout }, plotConfig(filename));
+}
+
+export function purge(...elements) {
+  for (const el of elements) if (el && el.data) Plotly.purge(el);
+}
+
+/** Hypervolume per generation (in the units of F, against the study's fixed reference point). */
+export function drawHypervolume(el, history, unit) {
+  const rows = history.filter((r) => r.hypervolume !== null);
+  return draw(el, [{
+    type: "scatter", mode: "lines+markers", name: "hypervolume",
+    x: rows.map((r) => r.generation), y: rows.map((r) => r.hypervolume),
+    line: { color: COLORS.point, width: 2 }, marker: { size: 4 },
+    hovertemplate: "generation %{x}<br>hypervolume %{y:.4g}<extra></extra>",
+  }], baseLayout({
+    title: { text: "Hypervolume per generation", font: { size: 13 } },
+    xaxis: { title: axisTitle("generation (–)"), rangemode: "tozero" },
+    yaxis: { title: axisTitle(`hypervolume (${unit})`), exponentformat: "power" },
+    margin: { l: 70, r: 16, t: 32, b: 46 },
+  }), "hypervolume");
+}
+
+/**
+ * One time-history figure: runs = [{label, histories, color, dash}], key = a histories key.
+ * The nominal run is drawn first (grey, dashed), the chosen design over it.
+ */
+export function drawHistory(el, runs, { key, title, yTitle, filename }) {
+  const data = runs.map((run) => ({
+    type: "scatter", mode: "lines", name: run.label,
+    x: run.histories.t, y: run.histories[key],
+    line: { color: run.color, width: run.width ?? 1.6, dash: run.dash ?? "solid" },
+    hovertemplate: `${run.label}<br>t = %{x:.3f} s<br>%{y:.4g}<extra></extra>`,
+  }));
+  return draw(el, data, baseLayout({
+    title: { text: title, font: { size: 13 } },
+    showlegend: runs.length > 1,
+    legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom", xanchor: "left", font: { size: 11 } },
+    xaxis: { title: axisTitle("time t (s)") },
+    yaxis: { title: axisTitle(yTitle), exponentformat: "power" },
+    margin: { l: 70, r: 16, t: runs.length > 1 ? 56 : 32, b: 46 },
+  }), filename);
+}

@@ -1,0 +1,84 @@
+// Run simulations through the API (an asynchronous job: submit, poll until done) and show their time
+// histories and objectives side by side. Used by the study page (chosen vs nominal) and the simulation page.
+
+import { TERMINAL, createSimulation, getSimulation } from "./api.js";
+import { h, replace } from "./dom.js";
+import { fmt, symbol } from "./labels.js";
+import { drawHistory } from "./plots.js";
+
+const POLL_INTERVAL = 400; // ms
+const MAX_POINTS = 1500; // samples per history sent to the browser
+
+/** The paper's Figs 12-14: acceleration, tyre loads, spring deformation. */
+export const RESPONSE_FIGURES = [
+  { key: "zdd", title: "Sprung-mass acceleration", yTitle: "z̈ (m/s²)" },
+  { key: "F_zf", title: "Front tyre load", yTitle: "F<sub>zf</sub> (N)" },
+  { key: "F_zr", title: "Rear tyre load", yTitle: "F<sub>zr</sub> (N)" },
+  { key: "spring_deformation", title: "Spring deformation", yTitle: "|r<sub>DE</sub>| − l<sub>0</sub> (m)" },
+];
+
+/** The four coordinates and the road under each tyre. */
+export const COORDINATE_FIGURES = [
+  { key: "z", title: "Heave of the sprung mass", yTitle: "z (m)" },
+  { key: "gamma", title: "Trailing-arm angle", yTitle: "γ (rad)" },
+  { key: "beta", title: "Front tyre spin", yTitle: "β (rad)" },
+  { key: "phi", title: "Rear tyre spin", yTitle: "φ (rad)" },
+  { key: "U_f", title: "Road under the front tyre", yTitle: "U<sub>f</sub> (m)" },
+  { key: "U_r", title: "Road under the rear tyre", yTitle: "U<sub>r</sub> (m)" },
+];
+
+const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+
+/** Submit one simulation and wait for it (see waitForSimulation). Throws an ApiError on a 422. */
+export async function runSimulation(body, options = {}) {
+  return waitForSimulation(await createSimulation(body), options);
+}
+
+/**
+ * Poll a queued or running simulation until it is done: resolves to the SimulationPublic with histories.
+ * `isActive()` false stops waiting (the user left the page); a failed simulation throws with its reason.
+ */
+export async function waitForSimulation(sim, { isActive = () => true } = {}) {
+  while (!TERMINAL.has(sim.status)) {
+    await sleep(POLL_INTERVAL);
+    if (!isActive()) throw new Error("cancelled: page left");
+    sim = await getSimulation(sim.id);
+  }
+  if (sim.status !== "succeeded") throw new Error(`simulation ${sim.status}: ${sim.error ?? "no reason given"}`);
+  return getSimulation(sim.id, MAX_POINTS);
+}
+
+/**
+ * Objectives table and time-history figures of `runs` ([{label, sim, color, dash}]) into `container`.
+ * Returns the figure elements (to purge on leaving).
+ */
+export function renderRuns(container, runs, catalogue, { figures = RESPONSE_FIGURES, filenamePrefix = "simulation" } = {}) {
+  const objectiveNames = Object.keys(catalogue.objectives);
+  const cell = (text) => h("td", { class: "num" }, text);
+  const rows = [
+    ...objectiveNames.map((name) => h("tr", {},
+      h("th", { html: `${symbol(name)} <span class="unit">${catalogue.objectives[name].what} (${catalogue.unit(name)})</span>` }),
+      runs.map((r) => cell(fmt(r.sim.summary.objectives[name]))))),
+    h("tr", {}, h("th", {}, "ISO 2631 comfort (from ", h("span", { html: symbol("f1w") }), ")"),
+      runs.map((r) => h("td", { class: "num", dataset: { comfort: r.label } }, r.sim.summary.comfort ?? "–"))),
+    h("tr", {}, h("th", {}, "peak acceleration ", h("span", { class: "unit" }, "(m/s²)")),
+      runs.map((r) => cell(fmt(r.sim.summary.peak_acceleration)))),
+    h("tr", {}, h("th", {}, "tyre lift-off ", h("span", { class: "unit" }, "(s, front / rear)")),
+      runs.map((r) => cell(liftOff(r.sim.summary.lift_off)))),
+  ];
+  const table = h("table", { class: "data objectives-table" },
+    h("thead", {}, h("tr", {}, h("th", {}, "objective"), runs.map((r) => h("th", { class: "num", style: `color: ${r.color}` }, r.label)))),
+    h("tbody", {}, rows));
+  const plots = figures.map((f) => h("div", { class: "plot plot-history", dataset: { history: f.key } }));
+  replace(container, h("div", { class: "table-scroll" }, table), h("div", { class: "grid-history" }, plots));
+  figures.forEach((f, i) => drawHistory(plots[i], runs.map((r) => ({ ...r, histories: r.sim.histories })), {
+    ...f, filename: `${filenamePrefix}-${f.key}`,
+  }));
+  return plots;
+}
+
+function liftOff(intervals) {
+  if (!intervals) return "–";
+  const total = (list) => list.reduce((s, [t0, t1]) => s + (t1 - t0), 0);
+  return `${fmt(total(intervals.front), 3)} / ${fmt(total(intervals.rear), 3)}`;
+}

@@ -1,0 +1,143 @@
+// #/jobs: every study with its status and a live progress bar; open, cancel, delete.
+// Running jobs are followed by SSE (a few streams, browsers allow ~6 connections per host) or by polling.
+
+import { TERMINAL, cancelOptimisation, deleteOptimisation, listOptimisations } from "../api.js";
+import { badge, h, progressBar, replace, showBanner } from "../dom.js";
+import { describeScenario, fmt, fmtDuration, fmtTime } from "../labels.js";
+import { doneFraction, followJob } from "../live.js";
+
+export const NAME = "jobs";
+
+const MAX_STREAMS = 4;
+const REFRESH_INTERVAL = 5000; // ms: picks up studies started elsewhere
+
+export async function mount(root, _params, ctx) {
+  const rows = new Map(); // id -> row
+  const followers = new Map(); // id -> followJob handle
+  const tbody = h("tbody");
+  const empty = h("p", { class: "muted", hidden: true }, "No studies yet. ", h("a", { href: "#/new" }, "Start one."));
+  const count = h("span", { class: "muted" });
+
+  root.append(
+    h("div", { class: "page-head" },
+      h("div", {}, h("h1", {}, "Studies"), count),
+      h("div", { class: "toolbar" },
+        h("a", { class: "button primary", href: "#/new" }, "New study"),
+        h("button", { type: "button", onclick: () => refresh() }, "Refresh"))),
+    h("div", { class: "panel table-scroll" },
+      h("table", { class: "data jobs-table" },
+        h("thead", {}, h("tr", {},
+          ["study", "scenario", "variables × objectives", "created", "status", "progress", "hypervolume", "time left", "actions"].map((t) => h("th", { scope: "col" }, t)))),
+        tbody),
+      empty));
+
+  async function refresh() {
+    let page;
+    try {
+      page = await listOptimisations();
+    } catch (error) {
+      return showBanner(`Could not list the studies: ${error.message}`);
+    }
+    if (!ctx.active) return;
+    const ids = new Set(page.data.map((j) => j.id));
+    for (const [id, row] of rows) if (!ids.has(id)) removeRow(id, row);
+    page.data.forEach((job, i) => {
+      let row = rows.get(job.id);
+      if (!row) {
+        row = jobRow(job, { onCancel: cancel, onDelete: remove });
+        rows.set(job.id, row);
+      }
+      if (tbody.children[i] !== row.tr) tbody.insertBefore(row.tr, tbody.children[i] ?? null);
+      if (!followers.has(job.id)) row.update(job);
+      if (!TERMINAL.has(job.status) && !followers.has(job.id)) follow(job.id, row);
+    });
+    count.textContent = `${page.count} ${page.count === 1 ? "study" : "studies"}`;
+    empty.hidden = page.count > 0;
+  }
+
+  function follow(id, row) {
+    const streams = [...followers.values()].filter((f) => f.transport === "sse").length;
+    followers.set(id, followJob(id, {
+      onProgress: (p) => row.update(p),
+      onStatus: (job) => row.update(job),
+      onEnd: (job) => {
+        followers.delete(id);
+        if (job.status === "deleted") removeRow(id, row);
+        else row.update(job);
+      },
+    }, { transport: streams < MAX_STREAMS ? "auto" : "poll" }));
+  }
+
+  function removeRow(id, row) {
+    followers.get(id)?.close();
+    followers.delete(id);
+    rows.delete(id);
+    row.tr.remove();
+    empty.hidden = rows.size > 0;
+  }
+
+  async function cancel(job, row) {
+    try {
+      row.update(await cancelOptimisation(job.id));
+    } catch (error) {
+      showBanner(`Could not cancel: ${error.message}`);
+    }
+  }
+
+  async function remove(job, row) {
+    if (!confirm(`Delete study ${job.name ?? job.id.slice(0, 8)} with its front and progress?`)) return;
+    try {
+      await deleteOptimisation(job.id);
+      removeRow(job.id, row);
+      refresh();
+    } catch (error) {
+      showBanner(`Could not delete: ${error.message}`);
+    }
+  }
+
+  const timer = setInterval(refresh, REFRESH_INTERVAL);
+  ctx.onCleanup(() => {
+    clearInterval(timer);
+    for (const f of followers.values()) f.close();
+  });
+  await refresh();
+}
+
+/** One table row; update(partial) merges a job, a status event or a progress row into it. */
+function jobRow(initial, { onCancel, onDelete }) {
+  const job = { ...initial };
+  const bar = progressBar(`progress of ${initial.name ?? initial.id}`);
+  const generation = h("div", { class: "small muted" });
+  const statusCell = h("td");
+  const hv = h("td", { class: "num" });
+  const eta = h("td", { class: "num" });
+  const cancel = h("button", { type: "button", class: "danger", onclick: () => onCancel(job, api) }, "Cancel");
+  const del = h("button", { type: "button", class: "danger", onclick: () => onDelete(job, api) }, "Delete");
+  const spec = initial.spec ?? {};
+  const nVar = Object.keys(spec.variables ?? {}).length;
+  const tr = h("tr", { dataset: { job: initial.id } },
+    h("td", {}, h("a", { href: `#/study/${initial.id}` }, initial.name ?? `study ${initial.id.slice(0, 8)}`)),
+    h("td", { class: "small wrap" }, spec.scenario ? describeScenario(spec.scenario) : "–"),
+    h("td", { class: "small wrap" }, `${nVar} × ${(spec.objectives ?? []).join(", ")}, population ${spec.pop_size}`),
+    h("td", { class: "small wrap" }, fmtTime(initial.created_at)),
+    statusCell,
+    h("td", {}, bar.el, generation),
+    hv,
+    eta,
+    h("td", {}, h("div", { class: "toolbar" }, h("a", { class: "button", href: `#/study/${initial.id}` }, "Open"), cancel, del)));
+
+  const api = {
+    tr,
+    update(partial) {
+      Object.assign(job, partial);
+      bar.set(doneFraction(job), job.status);
+      generation.textContent = `generation ${job.generation} of ${job.n_gen}, ${job.n_eval} evaluations`;
+      replace(statusCell, badge(job.status), job.cancel_requested && !TERMINAL.has(job.status) ? h("div", { class: "small muted" }, "stopping…") : null);
+      hv.textContent = fmt(job.hypervolume);
+      eta.textContent = TERMINAL.has(job.status) ? "–" : fmtDuration(job.eta);
+      cancel.hidden = TERMINAL.has(job.status);
+      cancel.disabled = !!job.cancel_requested;
+    },
+  };
+  return api;
+}

@@ -1,0 +1,198 @@
+// #/new: the study form, built from /defaults (variables, bounds, units, objectives, scenarios) and the
+// OpenAPI limits. Inline checks before sending; the API's 422 errors land next to the field they name.
+
+import { ApiError, createOptimisation } from "../api.js";
+import { h, showBanner } from "../dom.js";
+import {
+  FormErrors, checkboxField, errorId, errorSlot, inputId, numberField, parseNumber, rulesOf, scenarioFieldset, schemas,
+  selectField, showInline, textField,
+} from "../forms.js";
+import { escapeHtml, fmt, symbol } from "../labels.js";
+
+export const NAME = "new";
+
+export async function mount(root, _params, ctx) {
+  const { defaults, catalogue } = ctx;
+  const allSchemas = await schemas();
+  const rule = (name) => rulesOf(allSchemas, "OptimisationCreate", name);
+  const study = defaults.study;
+
+  const summary = h("div", { class: "form-summary wide", role: "alert", tabindex: "-1", hidden: true });
+  const name = textField({ path: "name", label: "Name (optional)", maxlength: 200, placeholder: "e.g. class C road, 8 km/h" });
+  name.el.classList.add("span-2");
+  const scenario = scenarioFieldset(defaults, allSchemas, study.scenario);
+  const variables = variablesFieldset(catalogue, study.variables);
+  const objectives = objectivesFieldset(catalogue, study.objectives, rule("objectives"));
+
+  const ga = {
+    pop_size: numberField({ path: "pop_size", label: "Population", value: study.pop_size, rules: rule("pop_size"), required: true }),
+    n_gen: numberField({ path: "n_gen", label: "Generations", value: study.n_gen, rules: rule("n_gen"), required: true }),
+    seed: numberField({ path: "seed", label: "GA seed", value: study.seed, rules: rule("seed"), required: true }),
+  };
+  const userMass = checkboxField({ path: "user_mass", label: "With the user's mass (added to m_s, paper Tab. 9)", checked: study.user_mass });
+  const termination = selectField({
+    path: "termination", label: "Stop after", value: study.termination,
+    options: [{ value: "n_gen", label: "the number of generations" }, { value: "tolerance", label: "function tolerance (or the generations)" }],
+  });
+  const advanced = {
+    ftol: numberField({ path: "ftol", label: "Function tolerance", value: study.ftol, rules: rule("ftol"), required: true }),
+    crossover_prob: numberField({ path: "crossover_prob", label: "Crossover probability", value: study.crossover_prob, rules: rule("crossover_prob"), placeholder: "pymoo default" }),
+    crossover_eta: numberField({ path: "crossover_eta", label: "Crossover η", value: study.crossover_eta, rules: rule("crossover_eta"), placeholder: "pymoo default" }),
+    mutation_prob: numberField({ path: "mutation_prob", label: "Mutation probability", value: study.mutation_prob, rules: rule("mutation_prob"), placeholder: "pymoo default" }),
+    mutation_eta: numberField({ path: "mutation_eta", label: "Mutation η", value: study.mutation_eta, rules: rule("mutation_eta"), placeholder: "pymoo default" }),
+  };
+  const submit = h("button", { type: "submit", class: "primary" }, "Start study");
+  const status = h("span", { class: "muted", "aria-live": "polite" });
+
+  const form = h("form", { class: "study-form", novalidate: true, "aria-label": "New study" },
+    summary,
+    scenario.el,
+    h("div", { class: "stack" },
+      objectives.el,
+      h("fieldset", {},
+        h("legend", {}, "Genetic algorithm (NSGA-II)"),
+        h("div", { class: "fields" }, name.el, ...Object.values(ga).map((f) => f.el), termination.el),
+        userMass.el,
+        h("details", {}, h("summary", {}, "Advanced settings"), h("div", { class: "fields" }, ...Object.values(advanced).map((f) => f.el))))),
+    variables.el,
+    h("div", { class: "form-actions wide" }, submit, status));
+  const errors = new FormErrors(form, summary);
+
+  form.addEventListener("submit", async (event) => {
+    event.preventDefault();
+    errors.clear();
+    const body = {
+      scenario: scenario.read(errors),
+      variables: variables.read(errors),
+      objectives: objectives.read(errors),
+      user_mass: userMass.input.checked,
+      termination: termination.select.value,
+    };
+    const label = name.input.value.trim();
+    if (label) body.name = label;
+    for (const [key, field] of Object.entries({ ...ga, ...advanced })) {
+      const value = field.read(errors);
+      if (value !== undefined) body[key] = value;
+    }
+    if (errors.size) return showErrors();
+    submit.disabled = true;
+    status.textContent = "Submitting…";
+    try {
+      const job = await createOptimisation(body);
+      location.hash = `#/study/${job.id}`;
+    } catch (error) {
+      if (!(error instanceof ApiError) || error.status >= 500) showBanner(`Could not start the study: ${error.message}`);
+      else {
+        errors.fromApi(error);
+        showErrors();
+      }
+    } finally {
+      submit.disabled = false;
+      status.textContent = "";
+    }
+  });
+
+  function showErrors() {
+    errors.showSummary();
+    summary.focus();
+  }
+
+  root.append(
+    h("div", { class: "page-head" },
+      h("div", {},
+        h("h1", {}, "New study"),
+        h("p", { class: "muted" }, "NSGA-II over the chosen design variables on one scenario. The defaults are the paper's (Tab. 5-7); a small population and a few generations give a first front in seconds."))),
+    form);
+}
+
+/** One row per design variable: use it or not, lower and upper bound in physical units. */
+function variablesFieldset(catalogue, defaults) {
+  const rows = Object.values(catalogue.variables).map((v) => {
+    const path = `variables.${v.name}`;
+    const chosen = v.name in defaults;
+    const [lb, ub] = defaults[v.name] ?? [v.lb, v.ub];
+    const use = h("input", { type: "checkbox", id: inputId(`${path}.use`), checked: chosen });
+    const bound = (which, value) => h("input", {
+      type: "number", step: "any", id: inputId(`${path}.${which}`), value, required: true,
+      "aria-label": `${v.name} ${which === "lb" ? "lower" : "upper"} bound (${catalogue.unit(v.name)})`,
+      "aria-describedby": errorId(path),
+    });
+    const lower = bound("lb", lb);
+    const upper = bound("ub", ub);
+    const row = h("tr", { dataset: { path } },
+      h("td", {}, h("span", { class: "check" }, use, h("label", { for: use.id, html: `${symbol(v.name)} <span class="unit">(${escapeHtml(catalogue.unit(v.name))})</span>` }))),
+      h("td", { class: "num" }, lower),
+      h("td", { class: "num" }, upper),
+      h("td", { class: "muted small" }, `${fmt(v.lb)} – ${fmt(v.ub)}`),
+      h("td", {}, errorSlot(path)));
+    const toggle = () => {
+      lower.disabled = upper.disabled = !use.checked;
+      row.classList.toggle("off", !use.checked);
+    };
+    use.addEventListener("change", toggle);
+    toggle();
+
+    /** [lb, ub] or a message. */
+    const check = () => {
+      const a = parseNumber(lower, {}, true);
+      const b = parseNumber(upper, {}, true);
+      if (a.message || b.message) return { message: `bounds: ${a.message ? `lower ${a.message}` : `upper ${b.message}`}` };
+      if (!(a.value < b.value)) return { message: `lower bound ${fmt(a.value)} must be below upper bound ${fmt(b.value)}` };
+      return { bounds: [a.value, b.value] };
+    };
+    for (const input of [lower, upper]) input.addEventListener("change", () => {
+      const { message } = check();
+      showInline(lower, path, message);
+      if (message) upper.setAttribute("aria-invalid", "true");
+      else upper.removeAttribute("aria-invalid");
+    });
+    return { name: v.name, use, check };
+  });
+
+  const el = h("fieldset", { dataset: { path: "variables" } },
+    h("legend", {}, "Design variables and bounds"),
+    h("table", { class: "vars" },
+      h("thead", {}, h("tr", {}, h("th", {}, "variable (unit)"), h("th", {}, "lower bound"), h("th", {}, "upper bound"), h("th", {}, "paper's range"), h("th", {}, h("span", { class: "sr-only" }, "errors")))),
+      h("tbody", {}, rows.map((r) => r.use.closest("tr")))),
+    errorSlot("variables"));
+
+  function read(errors) {
+    const out = {};
+    for (const row of rows) {
+      if (!row.use.checked) continue;
+      const { message, bounds } = row.check();
+      if (message) errors.set(`variables.${row.name}`, message);
+      else out[row.name] = bounds;
+    }
+    if (!rows.some((r) => r.use.checked)) errors.set("variables", "choose at least one design variable");
+    return out;
+  }
+  return { el, read };
+}
+
+/** Checkboxes for f1, f2, f3, f1w; two or three of them (the schema's minItems/maxItems). */
+function objectivesFieldset(catalogue, chosen, rules) {
+  const boxes = Object.values(catalogue.objectives).map((o) => {
+    const input = h("input", { type: "checkbox", id: inputId(`objectives.${o.name}`), value: o.name, checked: chosen.includes(o.name) });
+    return h("div", { class: "check" }, input,
+      h("label", { for: input.id, html: `${symbol(o.name)} ${escapeHtml(o.what)} <span class="unit">(${escapeHtml(catalogue.unit(o.name))})</span>` }));
+  });
+  const el = h("fieldset", { dataset: { path: "objectives" } },
+    h("legend", {}, "Objectives to minimise"),
+    ...boxes,
+    h("p", { class: "help" }, "f₁,w is the ISO 2631-1 W_k-weighted alternative to f₁."),
+    errorSlot("objectives"));
+  const selected = () => [...el.querySelectorAll("input:checked")].map((i) => i.value);
+  const message = () => {
+    const n = selected().length;
+    const [min, max] = [rules.minItems ?? 1, rules.maxItems ?? Infinity];
+    return n < min || n > max ? `choose ${min === max ? min : `${min} to ${max}`} objectives (${n} chosen)` : null;
+  };
+  el.addEventListener("change", () => { document.getElementById(errorId("objectives")).textContent = message() ?? ""; });
+  function read(errors) {
+    const problem = message();
+    if (problem) errors.set("objectives", problem);
+    return selected();
+  }
+  return { el, read };
+}

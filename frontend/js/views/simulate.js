@@ -1,0 +1,107 @@
+// #/simulate and #/simulate/ID: one design (parameter overrides) on one scenario, and its time histories.
+
+import { ApiError, createSimulation, getSimulation, listSimulations } from "../api.js";
+import { h, showBanner } from "../dom.js";
+import { FormErrors, checkboxField, numberField, scenarioFieldset, schemas, selectField } from "../forms.js";
+import { describeScenario, fmt, fmtTime, prettyUnit } from "../labels.js";
+import { COLORS, purge } from "../plots.js";
+import { COORDINATE_FIGURES, RESPONSE_FIGURES, renderRuns, waitForSimulation } from "../simulations.js";
+
+export const NAME = "simulate";
+
+export async function mount(root, [id], ctx) {
+  const { defaults, catalogue } = ctx;
+  const [allSchemas, existing, recent] = await Promise.all([
+    schemas(),
+    id ? getSimulation(id).catch((e) => (e instanceof ApiError && e.status === 404 ? null : Promise.reject(e))) : null,
+    listSimulations().catch(() => ({ data: [] })),
+  ]);
+  if (!ctx.active) return;
+  const request = existing?.request ?? {};
+
+  const summary = h("div", { class: "form-summary", role: "alert", tabindex: "-1", hidden: true });
+  const scenario = scenarioFieldset(defaults, allSchemas, request.scenario ?? {});
+  const overrides = defaults.parameters.map((p) => numberField({
+    path: `overrides.${p.name}`, label: p.name, unit: prettyUnit(p.unit), value: request.overrides?.[p.name],
+    placeholder: String(p.default), help: p.description,
+  }));
+  const userMass = checkboxField({ path: "user_mass", label: "With the user's mass (added to m_s)", checked: request.user_mass });
+  const start = selectField({
+    path: "start", label: "Start from", value: request.start ?? "equilibrium",
+    options: [{ value: "equilibrium", label: "static equilibrium" }, { value: "zero", label: "y = 0 (the paper's start)" }],
+  });
+  const submit = h("button", { type: "submit", class: "primary" }, "Run simulation");
+  const form = h("form", { class: "study-form", novalidate: true, "aria-label": "Simulation" },
+    summary,
+    scenario.el,
+    h("fieldset", {}, h("legend", {}, "Run"), h("div", { class: "fields" }, start.el), userMass.el),
+    h("fieldset", { class: "wide", dataset: { path: "overrides" } },
+      h("legend", {}, "Parameters (empty = the paper's value, shown in grey; SI units)"),
+      h("div", { class: "fields" }, overrides.map((f) => f.el))),
+    h("div", { class: "form-actions wide" }, submit));
+  const errors = new FormErrors(form, summary);
+  const status = h("p", { class: "status-line", "aria-live": "polite" });
+  const results = h("div", { dataset: { region: "simulation" } });
+  let plots = [];
+  ctx.onCleanup(() => purge(...plots));
+
+  form.addEventListener("submit", async (event) => {
+    event.preventDefault();
+    errors.clear();
+    const body = { scenario: scenario.read(errors), overrides: {}, user_mass: userMass.input.checked, start: start.select.value };
+    overrides.forEach((field, k) => {
+      const value = field.read(errors);
+      if (value !== undefined) body.overrides[defaults.parameters[k].name] = value;
+    });
+    if (errors.size) {
+      errors.showSummary();
+      return summary.focus();
+    }
+    submit.disabled = true;
+    try {
+      const sim = await createSimulation(body);
+      location.hash = `#/simulate/${sim.id}`; // this view again, waiting for the new simulation
+    } catch (error) {
+      if (error instanceof ApiError && error.status === 422) {
+        errors.fromApi(error);
+        summary.focus();
+      } else showBanner(`Could not start the simulation: ${error.message}`);
+    } finally {
+      submit.disabled = false;
+    }
+  });
+
+  root.append(
+    h("h1", {}, "Simulate a design"),
+    h("p", { class: "muted" }, "One design on one scenario, integrated accurately (scipy); time histories of the coordinates, the sprung-mass acceleration, tyre loads and spring deformation, with f₁ to f₃ and the ISO 2631 comfort label."),
+    form,
+    h("section", { class: "panel", style: "margin-top: 1rem", "aria-labelledby": "sim-result-title" },
+      h("h2", { id: "sim-result-title" }, existing ? `Simulation ${existing.id.slice(0, 8)}` : "Result"),
+      status, results),
+    recentList(recent.data));
+
+  if (id && !existing) status.textContent = `There is no simulation ${id}.`;
+  if (!existing) return;
+  status.textContent = `${describeScenario(existing.request.scenario)}: ${existing.status}…`;
+  try {
+    const sim = await waitForSimulation(existing, { isActive: () => ctx.active });
+    if (!ctx.active) return;
+    const changed = Object.entries(sim.request.overrides).map(([k, v]) => `${k} = ${fmt(v)}`).join(", ") || "the paper's parameters";
+    status.textContent = `${describeScenario(sim.request.scenario)} · ${changed}${sim.request.user_mass ? " · with the user's mass" : ""} · finished ${fmtTime(sim.finished_at)}`;
+    plots = renderRuns(results, [{ label: "this design", sim, color: COLORS.selected }], catalogue, {
+      figures: [...RESPONSE_FIGURES, ...COORDINATE_FIGURES], filenamePrefix: `simulation-${sim.id.slice(0, 8)}`,
+    });
+  } catch (error) {
+    if (ctx.active) status.textContent = `Simulation failed: ${error.message}`;
+  }
+}
+
+function recentList(sims) {
+  if (!sims.length) return null;
+  return h("section", { class: "panel", "aria-labelledby": "recent-title" },
+    h("h2", { id: "recent-title" }, "Recent simulations"),
+    h("ul", {}, sims.map((s) => h("li", {},
+      h("a", { href: `#/simulate/${s.id}` }, `${s.id.slice(0, 8)}`), ` ${s.status} · ${describeScenario(s.request.scenario)} · `,
+      Object.keys(s.request.overrides).length ? Object.entries(s.request.overrides).map(([k, v]) => `${k} = ${fmt(v)}`).join(", ") : "nominal",
+      ` · ${fmtTime(s.created_at)}`))));
+}

@@ -1,0 +1,159 @@
+// #/study/ID: a study, live while it runs (progress, hypervolume, current front), then the decision
+// support on its final front: linked figures, level diagrams, Tab. 8, chosen design against the nominal.
+
+import { ApiError, TERMINAL, cancelOptimisation, deleteOptimisation, frontExportUrl, getFront, getOptimisation, getProgress } from "../api.js";
+import { badge, h, progressBar, replace, showBanner } from "../dom.js";
+import { Selection } from "../front.js";
+import { describeScenario, fmt, fmtDuration, fmtTime, prettyUnit } from "../labels.js";
+import { doneFraction, followJob } from "../live.js";
+import { drawHypervolume, purge } from "../plots.js";
+import { DecisionPanel } from "./study-decision.js";
+import { FrontPanel } from "./study-front.js";
+
+export const NAME = "study";
+
+const LIVE_FRONT_INTERVAL = 1000; // ms between two reads of the live front while a study runs
+
+export async function mount(root, [id], ctx) {
+  const { catalogue } = ctx;
+  let job;
+  try {
+    job = await getOptimisation(id);
+  } catch (error) {
+    if (error instanceof ApiError && error.status === 404) {
+      root.append(h("h1", {}, "Study not found"), h("p", {}, `There is no study ${id}. `, h("a", { href: "#/jobs" }, "Back to the studies.")));
+      return;
+    }
+    throw error;
+  }
+  const history = (await getProgress(id)).history;
+  if (!ctx.active) return;
+
+  const spec = job.spec;
+  const short = id.slice(0, 8);
+  const selection = new Selection();
+  const front = new FrontPanel(catalogue, selection, `study-${short}`);
+  const decision = new DecisionPanel(catalogue, selection, { spec, studyId: id, isActive: () => ctx.active });
+
+  // Header and progress
+  const statusEl = h("span");
+  const bar = progressBar("study progress");
+  const facts = h("dl", { class: "facts" });
+  const errorEl = h("p", { class: "error-text", hidden: true });
+  const hvEl = h("div", { class: "plot plot-hv", dataset: { figure: "hypervolume" } });
+  const cancelButton = h("button", { type: "button", class: "danger", onclick: cancel }, "Cancel");
+  const exportLinks = h("span", { class: "toolbar" },
+    h("a", { class: "button", href: frontExportUrl(id, "csv"), download: `front-${id}.csv` }, "Export front (CSV)"),
+    h("a", { class: "button", href: frontExportUrl(id, "json"), download: `front-${id}.json` }, "Export front (JSON)"));
+  const frontArea = h("div", {}, h("p", { class: "muted" }, "The front appears after the first generation."));
+  const hvUnit = spec.objectives.map((o) => prettyUnit(catalogue.objectives[o].unit)).join("·");
+
+  root.append(
+    h("div", { class: "page-head" },
+      h("div", {},
+        h("h1", {}, job.name ?? `Study ${short}`, " ", statusEl),
+        h("p", { class: "muted" }, `${describeScenario(spec.scenario)} · ${spec.objectives.join(", ")} over ${Object.keys(spec.variables).join(", ")} · population ${spec.pop_size}, ${spec.n_gen} generations, seed ${spec.seed}${spec.user_mass ? " · with the user's mass" : ""}`)),
+      h("div", { class: "toolbar" }, cancelButton, exportLinks,
+        h("button", { type: "button", class: "danger", onclick: remove }, "Delete"))),
+    h("section", { class: "panel", "aria-labelledby": "progress-title" },
+      h("div", { class: "row" },
+        h("div", { style: "flex: 0 0 340px" },
+          h("h2", { id: "progress-title" }, "Progress"), bar.el, h("div", { style: "height: .6rem" }), facts, errorEl),
+        h("div", { class: "grow" }, hvEl))),
+    frontArea);
+
+  function showJob() {
+    replace(statusEl, badge(job.status));
+    bar.set(doneFraction(job), job.status);
+    replace(facts,
+      h("dt", {}, "generation"), h("dd", {}, `${job.generation} of ${job.n_gen}`),
+      h("dt", {}, "evaluations"), h("dd", {}, String(job.n_eval)),
+      h("dt", {}, "optimiser time"), h("dd", {}, fmtDuration(job.elapsed)),
+      h("dt", {}, "time left"), h("dd", {}, TERMINAL.has(job.status) ? "–" : fmtDuration(job.eta)),
+      h("dt", {}, "hypervolume"), h("dd", {}, `${fmt(job.hypervolume)} ${hvUnit}`),
+      h("dt", {}, "created"), h("dd", {}, fmtTime(job.created_at)),
+      h("dt", {}, "finished"), h("dd", {}, fmtTime(job.finished_at)));
+    errorEl.hidden = !job.error;
+    errorEl.textContent = job.error ?? "";
+    cancelButton.hidden = TERMINAL.has(job.status);
+    cancelButton.disabled = job.cancel_requested;
+  }
+
+  const drawHv = () => drawHypervolume(hvEl, history, hvUnit);
+
+  let frontRequests = 0;
+  async function showFront() {
+    const request = ++frontRequests;
+    const data = await getFront(id);
+    if (!ctx.active || request !== frontRequests) return; // a newer read (e.g. the final front) wins
+    if (!data.X.length) {
+      replace(frontArea, h("p", { class: "muted" }, data.final ? "This study has no feasible design." : "The front appears after the first generation."));
+      return;
+    }
+    if (!frontArea.contains(front.el)) replace(frontArea, front.el, decision.el);
+    front.setFront(data);
+    decision.setModel(front.model);
+  }
+
+  // While running: a read of the live front at most once a second.
+  let frontTimer = null;
+  const scheduleFront = () => {
+    frontTimer ??= setTimeout(() => { frontTimer = null; showFront(); }, LIVE_FRONT_INTERVAL);
+  };
+
+  async function cancel() {
+    try {
+      job = { ...job, ...(await cancelOptimisation(id)) };
+      showJob();
+    } catch (error) {
+      showBanner(`Could not cancel: ${error.message}`);
+    }
+  }
+
+  async function remove() {
+    if (!confirm(`Delete this study with its front and progress?`)) return;
+    try {
+      await deleteOptimisation(id);
+      location.hash = "#/jobs";
+    } catch (error) {
+      showBanner(`Could not delete: ${error.message}`);
+    }
+  }
+
+  showJob();
+  drawHv();
+  ctx.onCleanup(() => {
+    clearTimeout(frontTimer);
+    front.destroy();
+    decision.destroy();
+    purge(hvEl);
+  });
+
+  if (TERMINAL.has(job.status)) {
+    await showFront();
+    return;
+  }
+  if (job.generation > 0) showFront();
+  const follower = followJob(id, {
+    onProgress: (row) => {
+      history.push(row);
+      Object.assign(job, { generation: row.generation, n_gen: row.n_gen, n_eval: row.n_eval, eta: row.eta, elapsed: row.elapsed, hypervolume: row.hypervolume });
+      showJob();
+      drawHv();
+      scheduleFront();
+    },
+    onStatus: (state) => {
+      job = { ...job, ...state };
+      showJob();
+    },
+    onEnd: (state) => {
+      if (state.status === "deleted") return showBanner("This study was deleted.");
+      job = { ...job, ...state };
+      showJob();
+      clearTimeout(frontTimer);
+      frontTimer = null;
+      showFront();
+    },
+  });
+  ctx.onCleanup(() => follower.close());
+}

@@ -1,0 +1,104 @@
+"""Browser tests: Debian's Chromium driven by Playwright against a real API and a real Celery worker.
+
+The service is started with the integration tests' runner (`Service` in tests/integration/conftest.py:
+uvicorn and a Celery worker as subprocesses) on a SQLite database and the embedded SQLite broker, so
+no Redis or PostgreSQL is needed, and it serves the real frontend/ at "/".
+
+Chromium: `apt-get install chromium` (Playwright cannot download browsers here). Without it these tests
+skip, or fail when REQUIRE_SERVICES=1 (CI). Screenshots go to test-artifacts/ (git-ignored).
+"""
+
+import importlib.util
+import os
+import re
+import uuid
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+ARTIFACTS = REPO / "test-artifacts"
+CHROMIUM = os.environ.get("CHROMIUM_PATH", "/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync", "--no-first-run",
+]
+LAPTOP = {"width": 1366, "height": 768}
+# Chromium logs every 4xx answer as a console error; the dashboard handles those (422 = field errors, 404).
+EXPECTED_HTTP_ERROR = re.compile(r"Failed to load resource: the server responded with a status of (404|409|422)\b")
+
+
+def _integration_runner():
+    """tests/integration/conftest.py as a plain module (for its Service class; its fixtures stay there)."""
+    spec = importlib.util.spec_from_file_location("_integration_runner", REPO / "tests" / "integration" / "conftest.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _unavailable(message: str):
+    if os.environ.get("REQUIRE_SERVICES") == "1":
+        pytest.fail(message)
+    pytest.skip(message)
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """One headless Chromium for the session."""
+    if not Path(CHROMIUM).is_file():
+        _unavailable(f"Chromium not found at {CHROMIUM}: install it with `apt-get install -y chromium` (or set CHROMIUM_PATH)")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield browser
+        browser.close()
+
+
+@pytest.fixture(scope="module")
+def dashboard(tmp_path_factory):
+    """API (serving frontend/) + worker on SQLite and the embedded broker; stopped after the module."""
+    tmp = tmp_path_factory.mktemp("dashboard")
+    env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "DATABASE_URL", "FRONTEND_DIR"}}
+    env.update(
+        DATABASE_URL=f"sqlite:///{tmp / 'wheelchair.db'}",
+        EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'broker.db'}",
+        QUEUE_PREFIX=f"e2e{uuid.uuid4().hex[:6]}-",
+        FRONTEND_DIR=str(REPO / "frontend"),
+        SSE_POLL_INTERVAL="0.1",
+        PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
+        PYTHONUNBUFFERED="1",
+    )
+    service = _integration_runner().Service(env, tmp)
+    try:
+        service.start_api()
+        service.start_worker()
+        yield service
+    finally:
+        service.stop()
+
+
+@pytest.fixture
+def page(browser, request):
+    """A fresh page at laptop size; fails the test on any uncaught page error or console error."""
+    context = browser.new_context(viewport=LAPTOP)
+    page = context.new_page()
+    problems: list[str] = []
+    page.on("pageerror", lambda error: problems.append(f"page error: {error}"))
+    page.on("console", lambda m: m.type == "error" and not EXPECTED_HTTP_ERROR.match(m.text) and problems.append(f"console error: {m.text}"))
+    page.set_default_timeout(30_000)
+    yield page
+    ARTIFACTS.mkdir(exist_ok=True)
+    report = getattr(request.node, "rep_call", None)
+    if report is not None and report.failed:
+        page.screenshot(path=ARTIFACTS / f"failed-{request.node.name}.png", full_page=True)
+    context.close()
+    assert not problems, "\n".join(problems)
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Expose each phase's report on the test item (page uses it to screenshot failures)."""
+    outcome = yield
+    report = outcome.get_result()
+    setattr(item, f"rep_{report.when}", report)
