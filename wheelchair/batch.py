@@ -208,7 +208,9 @@ class BatchEvaluator:
 
     def evaluate(self, designs: list[Parameters] | np.ndarray, weighted: bool = False) -> BatchResult:
         """f1, f2, f3 (and f1w if `weighted`) for each design: Parameters or rows of model.vector."""
-        P = np.ascontiguousarray(np.array([model.vector(d) for d in designs]) if not isinstance(designs, np.ndarray) else designs, dtype=float)
+        if not isinstance(designs, np.ndarray):
+            designs = np.array([model.vector(d) for d in designs])
+        P = np.ascontiguousarray(designs, dtype=float)
         X0 = np.zeros((len(P), 6))
         if self.start != "zero":
             X0[:, :3] = equilibria(P, self.table, relax_slip=self.start == "rest")

@@ -67,7 +67,7 @@ def _add_simulate(sub) -> None:
     p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance of the integrator (default 1e-9)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="also draw the time histories to a PNG")
-    p.set_defaults(run=run_simulate)
+    p.set_defaults(run=run_simulate, parser=p)
 
 
 def run_simulate(parser, args) -> int:
@@ -149,7 +149,7 @@ def _add_optimise(sub) -> None:
     p.add_argument("--out", metavar="FRONT.json", help="write the front (X, F, norms, compromise) as JSON")
     p.add_argument("--csv", metavar="FRONT.csv", help="write the front as CSV")
     p.add_argument("--json", action="store_true", help="print the front as one JSON object")
-    p.set_defaults(run=run_optimise)
+    p.set_defaults(run=run_optimise, parser=p)
 
 
 def study_from_args(parser, args) -> StudySpec:
@@ -228,7 +228,7 @@ def _add_bench(sub) -> None:
     p.add_argument("--designs", type=int, default=50, help="random designs compared with the accurate simulator")
     p.add_argument("--pop-size", type=int, default=250, help="population of the timed study (default 250)")
     p.add_argument("--generations", type=int, default=400, help="generations of the timed study (default 400)")
-    p.set_defaults(run=run_bench)
+    p.set_defaults(run=run_bench, parser=p)
 
 
 def run_bench(parser, args) -> int:
@@ -251,8 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    sub = parser._subparsers._group_actions[0].choices[args.command]  # the sub-command's parser, for its errors
-    return args.run(sub, args)
+    return args.run(args.parser, args)  # the sub-command's parser, so errors show its usage
 
 
 if __name__ == "__main__":

@@ -29,19 +29,22 @@ class QuarterCar:
     def vector(self) -> np.ndarray:
         return np.array([self.m_s, self.m_u, self.k, self.c, self.k_t])
 
-    def frequency_response(self, omega) -> dict[str, np.ndarray]:
-        """Complex gains from road height U to z''_s, z_s - z_u and the dynamic tyre load k_t (U - z_u)."""
-        omega = np.asarray(omega, dtype=float)
-        s = 1j * omega
+    def displacement_gains(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """Complex gains from road height U to z_s and z_u at angular frequencies omega (rad/s)."""
+        s = 1j * np.asarray(omega, dtype=float)
         m_s, m_u, k, c, k_t = self.vector()
         # [[m_s s^2 + c s + k, -(c s + k)], [-(c s + k), m_u s^2 + c s + k + k_t]] x = [0, k_t] U
         a11 = m_s * s**2 + c * s + k
         a12 = -(c * s + k)
         a22 = m_u * s**2 + c * s + k + k_t
         det = a11 * a22 - a12**2
-        z_s = -a12 * k_t / det
-        z_u = a11 * k_t / det
-        return {"acc": s**2 * z_s, "travel": z_s - z_u, "load": k_t * (1.0 - z_u)}
+        return -a12 * k_t / det, a11 * k_t / det
+
+    def frequency_response(self, omega) -> dict[str, np.ndarray]:
+        """Complex gains from road height U to z''_s, z_s - z_u and the dynamic tyre load k_t (U - z_u)."""
+        s = 1j * np.asarray(omega, dtype=float)
+        z_s, z_u = self.displacement_gains(omega)
+        return {"acc": s**2 * z_s, "travel": z_s - z_u, "load": self.k_t * (1.0 - z_u)}
 
     def white_velocity_variances(self, S0: float) -> dict[str, float]:
         """Stationary variances for a road whose velocity has the flat one-sided PSD S0 (MODEL.md §10)."""
@@ -72,16 +75,11 @@ def engine_model() -> MultibodyModel:
 def steady_state(car: QuarterCar, road, speed: float, t: float = 0.0) -> np.ndarray:
     """(z_s, z_u, z_s', z_u') of the periodic steady state under the sum-of-sines road at time t."""
     omega = road.omega * speed
-    H = car.frequency_response(omega)
-    s = 1j * omega
     # U = sum A_i sin(w_i t - psi_i) = Im(sum A_i e^{i(w_i t - psi_i)})
     phasor = road.amplitude * np.exp(1j * (omega * t - road.phase))
-    m_s, m_u, k, c, k_t = car.vector()
-    a11 = m_s * s**2 + c * s + k
-    a12 = -(c * s + k)
-    a22 = m_u * s**2 + c * s + k + k_t
-    det = a11 * a22 - a12**2
-    zs, zu = -a12 * k_t / det * phasor, a11 * k_t / det * phasor
+    g_s, g_u = car.displacement_gains(omega)
+    zs, zu = g_s * phasor, g_u * phasor
+    s = 1j * omega
     return np.imag([zs.sum(), zu.sum(), (s * zs).sum(), (s * zu).sum()])
 
 
