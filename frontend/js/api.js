@@ -11,8 +11,25 @@ export class ApiError extends Error {
   }
 }
 
+const KEY_STORAGE = "wheelchair.apiKey";
+
+/**
+ * The API key sent as `Authorization: Bearer <key>` when the service has API_KEYS set (empty in open
+ * local mode). Kept in this browser's localStorage.
+ */
+export const apiKey = {
+  get: () => localStorage.getItem(KEY_STORAGE) ?? "",
+  set(key) {
+    if (key) localStorage.setItem(KEY_STORAGE, key);
+    else localStorage.removeItem(KEY_STORAGE);
+    defaultsPromise = null;
+  },
+};
+
+const authHeaders = () => (apiKey.get() ? { Authorization: `Bearer ${apiKey.get()}` } : {});
+
 async function request(method, path, body) {
-  const init = { method, headers: { Accept: "application/json" } };
+  const init = { method, headers: { Accept: "application/json", ...authHeaders() } };
   if (body !== undefined) {
     init.headers["Content-Type"] = "application/json";
     init.body = JSON.stringify(body);
@@ -21,7 +38,11 @@ async function request(method, path, body) {
   if (response.status === 204) return null;
   const text = await response.text();
   const data = text ? JSON.parse(text) : null;
-  if (!response.ok) throw new ApiError(response.status, data && data.detail !== undefined ? data.detail : text);
+  if (!response.ok) {
+    const error = new ApiError(response.status, data && data.detail !== undefined ? data.detail : text);
+    if (response.status === 401) window.dispatchEvent(new CustomEvent("api-unauthorized", { detail: error }));
+    throw error;
+  }
   return data;
 }
 
@@ -60,3 +81,14 @@ export const getSimulation = (id, maxPoints) =>
   request("GET", `/simulations/${id}` + query(maxPoints ? { histories: true, max_points: maxPoints } : {}));
 
 export const TERMINAL = new Set(["succeeded", "failed", "cancelled"]);
+
+/** Save a file the API serves (a plain link cannot send the key, so fetch it and hand over a Blob). */
+export async function download(url, filename) {
+  const response = await fetch(url, { headers: authHeaders() });
+  if (!response.ok) throw new ApiError(response.status, (await response.text()) || response.statusText);
+  const link = document.createElement("a");
+  link.href = URL.createObjectURL(await response.blob());
+  link.download = filename;
+  link.click();
+  setTimeout(() => URL.revokeObjectURL(link.href), 1000);
+}

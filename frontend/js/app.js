@@ -2,7 +2,7 @@
 // mount(root, params, ctx); ctx.onCleanup(fn) registers what to stop (streams, timers, plots) on leaving.
 // Plotly.js is a deferred classic script placed before this module, so it has run by the time this runs.
 
-import { getDefaults } from "./api.js";
+import { ApiError, apiKey, getDefaults } from "./api.js";
 import { clearBanner, h, replace, showBanner } from "./dom.js";
 import { Catalogue } from "./labels.js";
 import * as jobs from "./views/jobs.js";
@@ -64,10 +64,41 @@ async function route() {
     }
   } catch (error) {
     if (!navigation.active) return;
+    if (error instanceof ApiError && error.status === 401) return; // the key box is open (api-unauthorized)
     console.error(error);
     showBanner(`Could not load this page: ${error.message}`);
   }
 }
+
+// The API key box in the header: opened when the API answers 401.
+const keyBox = document.getElementById("api-key");
+const keyInput = document.getElementById("api-key-input");
+
+function showKeyState() {
+  keyBox.querySelector("summary").textContent = apiKey.get() ? "API key ✓" : "API key";
+}
+
+window.addEventListener("api-unauthorized", (event) => {
+  showBanner(`This service asks for an API key (${event.detail.message}). Enter it under "API key" above.`);
+  keyBox.open = true;
+  keyInput.focus();
+});
+
+document.getElementById("api-key-form").addEventListener("submit", (event) => {
+  event.preventDefault();
+  apiKey.set(keyInput.value.trim());
+  keyInput.value = "";
+  keyBox.open = false;
+  showKeyState();
+  route();
+});
+document.getElementById("api-key-forget").addEventListener("click", () => {
+  apiKey.set("");
+  keyBox.open = false;
+  showKeyState();
+  route();
+});
+showKeyState();
 
 window.addEventListener("hashchange", route);
 route();

@@ -86,11 +86,15 @@ export class Selection {
     this.emit("norm");
   }
 
-  reset() {
-    this.index = null;
-    this.brushed = null;
-    this.ranges = {};
-    this.emit("reset");
+  /**
+   * A new front replaces `previous` (a live study moved on): keep the selected design if it is still on
+   * the front, and apply the brush ranges (physical units) to the new designs. Does not notify.
+   */
+  carryOver(previous, model) {
+    const row = previous && this.index !== null ? previous.front.X[this.index] : null;
+    const k = row ? model.front.X.findIndex((x) => x.every((v, j) => v === row[j])) : -1;
+    this.index = k >= 0 ? k : null;
+    this.brushed = inRanges(model, this.ranges);
   }
 }
 

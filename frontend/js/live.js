@@ -1,7 +1,7 @@
 // Follow a running optimisation: Server-Sent Events on /optimisations/{id}/events, polling when SSE is not
-// available (no EventSource, a proxy that buffers streams, repeated connection errors).
+// available (no EventSource, a proxy that buffers streams, repeated connection errors, an API key).
 
-import { ApiError, TERMINAL, eventsUrl, getOptimisation, getProgress } from "./api.js";
+import { ApiError, TERMINAL, apiKey, eventsUrl, getOptimisation, getProgress } from "./api.js";
 
 const POLL_INTERVAL = 1500; // ms
 const SSE_ERRORS_BEFORE_POLLING = 3;
@@ -9,11 +9,12 @@ const SSE_ERRORS_BEFORE_POLLING = 3;
 /**
  * Calls onProgress(row) once per new generation (ProgressPublic), onStatus(job) when the job's state
  * changes, and onEnd(job) once when it is finished (job.status "deleted" if it went away).
- * transport: "auto" (SSE, falling back to polling) or "poll". Returns {close(), get transport()}.
+ * after: the last generation the caller already has. transport: "auto" (SSE, falling back to polling)
+ * or "poll". Returns {close(), get transport()}.
  */
-export function followJob(id, { onProgress = () => {}, onStatus = () => {}, onEnd = () => {} }, { transport = "auto" } = {}) {
+export function followJob(id, { onProgress = () => {}, onStatus = () => {}, onEnd = () => {} }, { after = -1, transport = "auto" } = {}) {
   let closed = false;
-  let last = -1;
+  let last = after;
   let source = null;
   let timer = null;
   let mode = null;
@@ -76,7 +77,8 @@ export function followJob(id, { onProgress = () => {}, onStatus = () => {}, onEn
     clearTimeout(timer);
   }
 
-  if (transport === "auto" && typeof EventSource !== "undefined") startSse();
+  // EventSource cannot send an Authorization header: with an API key, poll.
+  if (transport === "auto" && typeof EventSource !== "undefined" && !apiKey.get()) startSse();
   else startPolling();
   return { close, get transport() { return mode; } };
 }

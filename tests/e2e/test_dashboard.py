@@ -19,6 +19,7 @@ DOCS_SCREENSHOT = REPO / "docs" / "study-page.png"  # README's picture: written 
 
 WIDE = {"width": 1920, "height": 1080}
 LONG = 90_000  # ms: a study or a simulation, with the worker's first numba/JIT warm-up
+DIMMED = "#c9d1db"  # colour of designs outside the brush (COLORS.dimmed in frontend/js/plots.js)
 
 
 def figure(page, name):
@@ -54,6 +55,22 @@ def click_design(page, name, x, y):
         [name, x, y],
     )
     page.mouse.click(px, py)
+
+
+def drag_on_axis(page, k, vmin, vmax, v_from, v_to):
+    """A real mouse drag along parallel axis k, from value v_from to v_to (axis drawn from vmin to vmax)."""
+    page.locator("[data-figure='parcoords']").scroll_into_view_if_needed()
+    x, top, width, height = page.evaluate(
+        """k => { const r = document.querySelectorAll(`[data-figure='parcoords'] .axis-brush`)[k].getBoundingClientRect();
+                  return [r.left, r.top, r.width, r.height]; }""",
+        k,
+    )
+    def at(v):
+        return top + (vmax - v) / (vmax - vmin) * height
+    page.mouse.move(x + width / 2, at(v_from))
+    page.mouse.down()
+    page.mouse.move(x + width / 2, at(v_to), steps=8)
+    page.mouse.up()
 
 
 def isolated_design(F):
@@ -168,6 +185,43 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
     assert figure(page, "front3d")[2]["customdata"] == [int(np.argmin(inf))]
     page.select_option("#norm-select", "2")
 
+    # Brush m_s around design i on its parallel axis (a real drag): designs outside turn grey everywhere.
+    m_s = np.array(front["X"])[:, 0]
+    lo, hi = m_s[i] - 0.05 * np.ptp(m_s), m_s[i] + 0.05 * np.ptp(m_s)
+    drag_on_axis(page, 0, m_s.min(), m_s.max(), hi, lo)
+    page.wait_for_function("() => document.querySelector(`[data-figure='parcoords']`).data[0].dimensions[0].constraintrange")
+    c_lo, c_hi = figure(page, "parcoords")[0]["dimensions"][0]["constraintrange"]
+    inside = {k for k in range(n) if c_lo <= m_s[k] <= c_hi}
+    assert i in inside and len(inside) < n
+    for name in ("front3d", "proj-f2-f3"):
+        colors = figure(page, name)[0]["marker"]["color"]
+        assert {k for k, c in enumerate(colors) if c != DIMMED} == inside, name
+    assert {k for k, c in enumerate(figure(page, "levels")[4]["marker"]["color"]) if c != DIMMED} == inside
+    page.get_by_role("button", name="Clear brush").click()
+    page.wait_for_function("d => document.querySelector(`[data-figure='front3d']`).data[0].marker.color.every(c => c !== d)", arg=DIMMED)
+    assert page.evaluate("() => document.querySelector(`[data-figure='parcoords']`)._fullData[0].dimensions[0].constraintrange") is None
+
+    # Keyboard: the design list selects too (and Escape clears).
+    page.focus("#design-picker")
+    page.keyboard.press("ArrowDown")
+    picked = int(page.input_value("#design-picker"))
+    assert picked != i
+    page.wait_for_function("k => document.querySelector(`[data-figure='proj-f1-f3']`).data[3].customdata[0] === k", arg=picked)
+    page.keyboard.press("Escape")
+    expect(page.locator("#design-picker")).to_have_value("")
+    assert figure(page, "front3d")[3]["customdata"] == []
+    click_design(page, "proj-f1-f2", F[i, 0], F[i, 1])
+    expect(page.locator("#design-picker")).to_have_value(str(i))
+
+    # Export: the links download the stored front.
+    def href(name):
+        return dashboard.url + page.get_by_role("link", name=name).get_attribute("href")
+
+    csv = page.request.get(href("Export front (CSV)"))
+    assert csv.ok and csv.headers["content-type"].startswith("text/csv") and len(csv.text().strip().splitlines()) == n + 1
+    exported = page.request.get(href("Export front (JSON)")).json()
+    assert exported["X"] == front["X"]
+
     shoot(page, "study-page-1366.png")
     if os.environ.get("UPDATE_DOCS_SCREENSHOT") == "1" or not DOCS_SCREENSHOT.exists():
         DOCS_SCREENSHOT.parent.mkdir(exist_ok=True)
@@ -205,18 +259,17 @@ def test_jobs_list_shows_live_progress_and_can_cancel_and_delete(page, dashboard
     page.on("request", lambda r: "/events" in r.url and streams.append(r.url))
     long_job = dashboard.http.post("/optimisations/", json={
         "name": "e2e long study", "variables": {"K_s": [10000, 20000]}, "scenario": {"duration": 1.0},
-        "pop_size": 8, "n_gen": 10_000,
+        "pop_size": 8, "n_gen": 2000,
     }).json()
     page.goto(f"{dashboard.url}/#/jobs")
     row = page.locator(f"tr[data-job='{long_job['id']}']")
     expect(row.locator("[data-status]")).to_have_text("running", timeout=LONG)
-    bar = row.get_by_role("progressbar")
-    page.wait_for_function(
-        "id => document.querySelector(`tr[data-job='${id}'] .progress + div`).textContent.match(/generation ([1-9]\\d*)/)",
-        arg=long_job["id"], timeout=LONG,
-    )
+    generation = "id => +(document.querySelector(`tr[data-job='${id}'] .progress + div`).textContent.match(/generation (\\d+)/) || [0, 0])[1]"
+    page.wait_for_function(f"id => ({generation})(id) >= 1", arg=long_job["id"], timeout=LONG)
+    first = page.evaluate(f"id => ({generation})(id)", long_job["id"])
+    page.wait_for_function(f"([id, g]) => ({generation})(id) >= g + 5", arg=[long_job["id"], first])  # moves, no reload
     assert any(long_job["id"] in url for url in streams)  # followed by Server-Sent Events
-    expect(bar).to_have_attribute("aria-valuenow", "0")  # 10 000 generations: the bar still rounds to 0 %
+    assert 0 <= int(row.get_by_role("progressbar").get_attribute("aria-valuenow")) < 100
     shoot(page, "jobs-running.png")
 
     row.get_by_role("button", name="Cancel").click()

@@ -49,13 +49,13 @@ export async function mount(root, _params, ctx) {
       }
       if (tbody.children[i] !== row.tr) tbody.insertBefore(row.tr, tbody.children[i] ?? null);
       if (!followers.has(job.id)) row.update(job);
-      if (!TERMINAL.has(job.status) && !followers.has(job.id)) follow(job.id, row);
+      if (!TERMINAL.has(job.status) && !followers.has(job.id)) follow(job, row);
     });
     count.textContent = `${page.count} ${page.count === 1 ? "study" : "studies"}`;
     empty.hidden = page.count > 0;
   }
 
-  function follow(id, row) {
+  function follow({ id, generation }, row) {
     const streams = [...followers.values()].filter((f) => f.transport === "sse").length;
     followers.set(id, followJob(id, {
       onProgress: (p) => row.update(p),
@@ -65,7 +65,7 @@ export async function mount(root, _params, ctx) {
         if (job.status === "deleted") removeRow(id, row);
         else row.update(job);
       },
-    }, { transport: streams < MAX_STREAMS ? "auto" : "poll" }));
+    }, { after: generation, transport: streams < MAX_STREAMS ? "auto" : "poll" }));
   }
 
   function removeRow(id, row) {

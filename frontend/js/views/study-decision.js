@@ -43,9 +43,9 @@ export class DecisionPanel {
     selection.subscribe(() => this.render());
   }
 
+  /** Take a (new) front; drawn on the next selection event. */
   setModel(model) {
     this.model = model;
-    this.render();
   }
 
   render() {

@@ -4,7 +4,7 @@
 
 import { h, replace } from "../dom.js";
 import { front3d, levels, normLabel, parcoords, projection } from "../figures.js";
-import { FrontModel, inRanges } from "../front.js";
+import { inRanges } from "../front.js";
 import { COLORS, draw, purge } from "../plots.js";
 
 const pairs = (names) => names.flatMap((a, i) => names.slice(i + 1).map((b) => [a, b]));
@@ -20,6 +20,7 @@ export class FrontPanel {
     this.scatterGrid = h("div", { class: "grid-proj" });
     this.parcoordsEl = h("div", { class: "plot plot-parcoords", dataset: { figure: "parcoords" } });
     this.levelsEl = h("div", { class: "plot plot-levels", dataset: { figure: "levels" } });
+    this.clearBrush = h("button", { type: "button", disabled: true, onclick: () => selection.brush(null, {}, "clear") }, "Clear brush");
     this.normSelect = h("select", { id: "norm-select", onchange: () => selection.setNorm(this.normSelect.value) });
     this.levelsNote = h("p", { class: "muted", hidden: true }, "Level diagrams, the suggested compromise and the best design per objective appear when the study has finished.");
     this.el = h("div", {},
@@ -29,8 +30,10 @@ export class FrontPanel {
         this.scatterGrid,
         legendNote()),
       h("section", { class: "panel", "aria-labelledby": "parcoords-title" },
-        h("h2", { id: "parcoords-title" }, "Parallel coordinates"),
-        h("p", { class: "muted small" }, "Drag along an axis to brush a range (several axes combine); click a brushed range to remove it. Brushed designs stay coloured in every figure."),
+        h("div", { class: "page-head" },
+          h("h2", { id: "parcoords-title" }, "Parallel coordinates"),
+          this.clearBrush),
+        h("p", { class: "muted small" }, "Drag along an axis to brush a range (several axes combine). Brushed designs stay coloured in every figure, the others turn grey."),
         this.parcoordsEl),
       h("section", { class: "panel", "aria-labelledby": "levels-title" },
         h("div", { class: "page-head" },
@@ -41,9 +44,8 @@ export class FrontPanel {
     selection.subscribe(() => this.redraw());
   }
 
-  /** Show a (new) front: rebuilds the figure set when the objectives change, clears the selection. */
-  setFront(front) {
-    const model = new FrontModel(front);
+  /** Take a (new) front; rebuilds the figure set when its shape changes. Drawn on the next selection event. */
+  setModel(model) {
     const shape = `${model.objectives.join()}|${model.variables.join()}|${!!model.norms}`;
     this.model = model;
     this.notice.hidden = model.final;
@@ -52,8 +54,6 @@ export class FrontPanel {
       this.shape = shape;
       this.build();
     }
-    if (this.selection.index !== null || this.selection.brushed) this.selection.reset();
-    else this.redraw();
   }
 
   build() {
@@ -90,6 +90,7 @@ export class FrontPanel {
 
   redraw() {
     if (!this.model) return;
+    this.clearBrush.disabled = !this.selection.brushed;
     const compromise = this.model.compromise(this.selection.norm);
     for (const figure of this.figures) {
       const { data, layout, height } = figure.build(this.model, this.selection, compromise);

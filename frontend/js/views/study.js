@@ -1,9 +1,11 @@
 // #/study/ID: a study, live while it runs (progress, hypervolume, current front), then the decision
 // support on its final front: linked figures, level diagrams, Tab. 8, chosen design against the nominal.
 
-import { ApiError, TERMINAL, cancelOptimisation, deleteOptimisation, frontExportUrl, getFront, getOptimisation, getProgress } from "../api.js";
+import {
+  ApiError, TERMINAL, apiKey, cancelOptimisation, deleteOptimisation, download, frontExportUrl, getFront, getOptimisation, getProgress,
+} from "../api.js";
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
-import { Selection } from "../front.js";
+import { FrontModel, Selection } from "../front.js";
 import { describeScenario, fmt, fmtDuration, fmtTime, prettyUnit } from "../labels.js";
 import { doneFraction, followJob } from "../live.js";
 import { drawHypervolume, purge } from "../plots.js";
@@ -42,9 +44,15 @@ export async function mount(root, [id], ctx) {
   const errorEl = h("p", { class: "error-text", hidden: true });
   const hvEl = h("div", { class: "plot plot-hv", dataset: { figure: "hypervolume" } });
   const cancelButton = h("button", { type: "button", class: "danger", onclick: cancel }, "Cancel");
-  const exportLinks = h("span", { class: "toolbar" },
-    h("a", { class: "button", href: frontExportUrl(id, "csv"), download: `front-${id}.csv` }, "Export front (CSV)"),
-    h("a", { class: "button", href: frontExportUrl(id, "json"), download: `front-${id}.json` }, "Export front (JSON)"));
+  const exportLink = (format) => h("a", {
+    class: "button", href: frontExportUrl(id, format), download: `front-${id}.${format}`,
+    onclick: (event) => {
+      if (!apiKey.get()) return; // the plain link works in open mode
+      event.preventDefault();
+      download(frontExportUrl(id, format), `front-${id}.${format}`).catch((error) => showBanner(`Export failed: ${error.message}`));
+    },
+  }, `Export front (${format.toUpperCase()})`);
+  const exportLinks = h("span", { class: "toolbar" }, exportLink("csv"), exportLink("json"));
   const frontArea = h("div", {}, h("p", { class: "muted" }, "The front appears after the first generation."));
   const hvUnit = spec.objectives.map((o) => prettyUnit(catalogue.objectives[o].unit)).join("·");
 
@@ -91,8 +99,11 @@ export async function mount(root, [id], ctx) {
       return;
     }
     if (!frontArea.contains(front.el)) replace(frontArea, front.el, decision.el);
-    front.setFront(data);
-    decision.setModel(front.model);
+    const model = new FrontModel(data);
+    selection.carryOver(front.model, model);
+    front.setModel(model);
+    decision.setModel(model);
+    selection.emit("front"); // both panels draw from the new model
   }
 
   // While running: a read of the live front at most once a second.
@@ -154,6 +165,6 @@ export async function mount(root, [id], ctx) {
       frontTimer = null;
       showFront();
     },
-  });
+  }, { after: history.at(-1)?.generation ?? -1 });
   ctx.onCleanup(() => follower.close());
 }
