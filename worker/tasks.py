@@ -1,4 +1,9 @@
-"""Thin Celery tasks: run the science, store progress, checkpoints and results through crud."""
+"""Thin Celery tasks: claim the job, run the science, store progress, checkpoints and results through crud.
+
+A task first claims its job (crud.claim_job: attempts + 1 is the claim) and keeps a lease on it
+(worker.lease); every write is conditional on the claim, so a runner that lost it (its job was
+requeued after its heartbeat went stale) writes nothing more and stops at its next generation.
+"""
 
 import logging
 import traceback
@@ -8,12 +13,18 @@ from celery import Task
 from backend.app import crud
 from backend.app.core.db import get_sessionmaker
 from backend.app.core.queue import OPTIMISATION_TASK, SIMULATION_TASK
+from backend.app.models import Optimisation, Simulation
 from wheelchair.scenarios import Scenario
 from wheelchair.simulate import simulate_design
 from wheelchair.study import StudySpec, run_study
 from worker.celery_app import celery_app, settings
+from worker.lease import Lease
 
 logger = logging.getLogger(__name__)
+
+
+class ClaimLost(Exception):
+    """Another worker now holds the job (or it was deleted): stop without writing."""
 
 
 def _reason(exc: BaseException) -> str:
@@ -22,95 +33,98 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}\n\n{tail}"[:4000]
 
 
+def _claim(model: type[crud.Job], job_id: str):
+    with get_sessionmaker(settings.DATABASE_URL)() as session:
+        return crud.claim_job(
+            session, model, job_id, stale_after=settings.HEARTBEAT_TIMEOUT, max_attempts=settings.MAX_JOB_ATTEMPTS
+        )
+
+
+def _lease(model: type[crud.Job], job_id: str, attempt: int) -> Lease:
+    sessions = get_sessionmaker(settings.DATABASE_URL)
+    return Lease(sessions, model, job_id, attempt, interval=settings.HEARTBEAT_TIMEOUT / 3)
+
+
 class OptimisationRun:
-    """The callbacks run_study gets: each writes one short transaction."""
+    """The callbacks run_study gets: the checkpoint is kept until its generation's progress is stored with it."""
 
-    def __init__(self, job_id: str):
-        self.job_id = job_id
+    def __init__(self, job_id: str, attempt: int):
+        self.job_id, self.attempt = job_id, attempt
         self.sessions = get_sessionmaker(settings.DATABASE_URL)
-        self.checkpointed = False
-
-    def progress(self, p) -> None:
-        """Store generation p.generation."""
-        with self.sessions() as session:
-            crud.record_progress(
-                session,
-                self.job_id,
-                generation=p.generation,
-                n_gen=p.n_gen,
-                n_eval=p.n_eval,
-                elapsed=p.elapsed,
-                eta=p.eta,
-                hypervolume=p.hypervolume,
-                X=p.X,
-                F=p.F,
-                checkpointed=self.checkpointed,
-            )
-        self.checkpointed = False
+        self.state: bytes | None = None
 
     def checkpoint(self, state: bytes) -> None:
-        """Store the optimiser state."""
+        """Keep the optimiser state; progress() stores it with its generation."""
+        self.state = state
+
+    def progress(self, p) -> None:
+        """Store generation p.generation with its checkpoint in one transaction (raises ClaimLost)."""
         with self.sessions() as session:
-            crud.save_checkpoint(session, self.job_id, state)
-        self.checkpointed = True
+            held = crud.record_progress(
+                session, self.job_id, attempt=self.attempt, generation=p.generation, n_gen=p.n_gen, n_eval=p.n_eval,
+                elapsed=p.elapsed, eta=p.eta, hypervolume=p.hypervolume, X=p.X, F=p.F, checkpoint=self.state,
+            )
+        self.state = None
+        if not held:
+            raise ClaimLost
 
     def should_stop(self) -> bool:
-        """A cancel was requested (or the job deleted)."""
+        """A cancel was requested, the job was deleted or the claim was lost."""
         with self.sessions() as session:
-            return crud.should_stop(session, self.job_id)
+            return crud.should_stop(session, self.job_id, self.attempt)
 
 
 @celery_app.task(name=OPTIMISATION_TASK, bind=True, acks_late=True, reject_on_worker_lost=True)
 def run_optimisation(self: Task, job_id: str) -> str:
-    """Run (or, after a redelivery, resume) optimisation `job_id` to the end."""
+    """Run (or, after a lost worker, resume from its checkpoint) optimisation `job_id` to the end."""
+    job = _claim(Optimisation, job_id)
+    if job is None:
+        return "skipped"
+    run = OptimisationRun(job_id, job.attempts)
+    logger.info("optimisation %s attempt %d: %s", job_id, job.attempts, "resuming" if job.checkpoint else "starting")
     sessions = get_sessionmaker(settings.DATABASE_URL)
-    with sessions() as session:
-        job = crud.start_optimisation(session, job_id)
-        if job is None:
-            return "skipped"
-        spec_dict, resume = job.spec, job.checkpoint
-    run = OptimisationRun(job_id)
-    logger.info("optimisation %s: %s", job_id, "resuming from checkpoint" if resume else "starting")
     try:
-        spec = StudySpec.from_dict(spec_dict)
-        result = run_study(
-            spec, progress=run.progress, checkpoint=run.checkpoint, resume=resume, should_stop=run.should_stop
-        )
+        with _lease(Optimisation, job_id, job.attempts):
+            result = run_study(
+                StudySpec.from_dict(job.spec), progress=run.progress, checkpoint=run.checkpoint,
+                resume=job.checkpoint, should_stop=run.should_stop,
+            )
         outcome = result.to_dict()
+    except ClaimLost:
+        logger.warning("optimisation %s attempt %d: claim lost, stopping", job_id, job.attempts)
+        return "superseded"
     except Exception as exc:  # any failure is the job's, recorded with its reason
         logger.exception("optimisation %s failed", job_id)
         with sessions() as session:
-            crud.fail_optimisation(session, job_id, _reason(exc))
+            crud.fail_optimisation(session, job_id, _reason(exc), job.attempts)
         return "failed"
     with sessions() as session:
-        crud.finish_optimisation(session, job_id, outcome)
-    return "done"
+        return "done" if crud.finish_optimisation(session, job_id, outcome, job.attempts) else "superseded"
 
 
 @celery_app.task(name=SIMULATION_TASK, bind=True, acks_late=True, reject_on_worker_lost=True)
 def run_simulation(self: Task, sim_id: str) -> str:
     """Simulate one design and store its summary and histories."""
+    sim = _claim(Simulation, sim_id)
+    if sim is None:
+        return "skipped"
+    request = dict(sim.request)
     sessions = get_sessionmaker(settings.DATABASE_URL)
-    with sessions() as session:
-        sim = crud.start_simulation(session, sim_id)
-        if sim is None:
-            return "skipped"
-        request = dict(sim.request)
     try:
-        result = simulate_design(
-            Scenario(**request["scenario"]),
-            overrides=request.get("overrides") or None,
-            user_mass=bool(request.get("user_mass", False)),
-            start=request.get("start", "equilibrium"),
-            weighted=bool(request.get("weighted", True)),
-        )
-        summary = result.summary()
-        histories = result.histories(max_points=settings.SIMULATION_STORE_MAX_POINTS)
+        with _lease(Simulation, sim_id, sim.attempts):
+            result = simulate_design(
+                Scenario(**request["scenario"]),
+                overrides=request.get("overrides") or None,
+                user_mass=bool(request.get("user_mass", False)),
+                start=request.get("start", "equilibrium"),
+                weighted=bool(request.get("weighted", True)),
+            )
+            summary = result.summary()
+            histories = result.histories(max_points=settings.SIMULATION_STORE_MAX_POINTS)
     except Exception as exc:
         logger.exception("simulation %s failed", sim_id)
         with sessions() as session:
-            crud.fail_simulation(session, sim_id, _reason(exc))
+            crud.fail_simulation(session, sim_id, _reason(exc), sim.attempts)
         return "failed"
     with sessions() as session:
-        crud.finish_simulation(session, sim_id, summary, histories)
-    return "done"
+        return "done" if crud.finish_simulation(session, sim_id, summary, histories, sim.attempts) else "superseded"

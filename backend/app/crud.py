@@ -2,10 +2,10 @@
 
 import math
 from collections.abc import Mapping, Sequence
-from datetime import datetime, timezone
+from datetime import datetime, timedelta, timezone
 from typing import Any
 
-from sqlalchemy import delete, func, select, update
+from sqlalchemy import delete, func, or_, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -45,34 +45,66 @@ def _finite_or_none(value: Any) -> float | None:
     return value if math.isfinite(value) else None
 
 
+Job = Optimisation | Simulation
+ACTIVE = (JobStatus.queued.value, JobStatus.running.value)
+TERMINAL_VALUES = frozenset(s.value for s in TERMINAL)
+
+
+def _owned(job: Job | None, owner: str | None) -> Job | None:
+    return job if job is not None and (owner is None or job.owner == owner) else None
+
+
+def _page(session: Session, model: type[Job], owner: str | None, status: str | None, skip: int, limit: int):
+    query = select(model)
+    count = select(func.count()).select_from(model)
+    for condition in (
+        model.owner == owner if owner is not None else None,
+        model.status == status if status is not None else None,
+    ):
+        if condition is not None:
+            query, count = query.where(condition), count.where(condition)
+    rows = session.scalars(query.order_by(model.created_at.desc()).offset(skip).limit(limit)).all()
+    return rows, session.scalar(count) or 0
+
+
+def count_active(session: Session, model: type[Job], owner: str) -> int:
+    """Queued and running jobs of one owner."""
+    return session.scalar(select(func.count()).select_from(model).where(model.owner == owner, model.status.in_(ACTIVE))) or 0
+
+
+def mark_unsent(session: Session, model: type[Job], job_id: str) -> None:
+    """The task could not be sent: the recovery sweep sends it at its next pass."""
+    session.execute(update(model).where(model.id == job_id).values(enqueued_at=None))
+    session.commit()
+
+
 # --- optimisations: API side ------------------------------------------------------------------
 
 
-def create_optimisation(session: Session, *, spec: dict[str, Any], n_gen: int, name: str | None) -> Optimisation:
+def create_optimisation(
+    session: Session, *, spec: dict[str, Any], n_gen: int, name: str | None, owner: str = ""
+) -> Optimisation:
     """Insert a queued optimisation."""
     job_id = new_id()  # also the Celery task id
-    job = Optimisation(id=job_id, task_id=job_id, spec=to_jsonable(spec), n_gen=n_gen, name=name, status=JobStatus.queued.value)
+    job = Optimisation(
+        id=job_id, task_id=job_id, owner=owner, spec=to_jsonable(spec), n_gen=n_gen, name=name,
+        status=JobStatus.queued.value, enqueued_at=utcnow(),
+    )
     session.add(job)
     session.commit()
     return job
 
 
-def get_optimisation(session: Session, job_id: str) -> Optimisation | None:
-    """One optimisation by id."""
-    return session.get(Optimisation, job_id)
+def get_optimisation(session: Session, job_id: str, owner: str | None = None) -> Optimisation | None:
+    """One optimisation by id (None if it belongs to another owner; owner None = any)."""
+    return _owned(session.get(Optimisation, job_id), owner)
 
 
 def list_optimisations(
-    session: Session, *, status: str | None = None, skip: int = 0, limit: int = 100
+    session: Session, *, owner: str | None = None, status: str | None = None, skip: int = 0, limit: int = 100
 ) -> tuple[Sequence[Optimisation], int]:
-    """A page of optimisations, newest first, and the total count for the filter."""
-    query = select(Optimisation)
-    count = select(func.count()).select_from(Optimisation)
-    if status is not None:
-        query = query.where(Optimisation.status == status)
-        count = count.where(Optimisation.status == status)
-    rows = session.scalars(query.order_by(Optimisation.created_at.desc()).offset(skip).limit(limit)).all()
-    return rows, session.scalar(count) or 0
+    """A page of one owner's optimisations, newest first, and the total count for the filter."""
+    return _page(session, Optimisation, owner, status, skip, limit)
 
 
 def list_progress(session: Session, job_id: str, after: int = -1) -> Sequence[OptimisationProgress]:
@@ -93,7 +125,7 @@ def list_solutions(session: Session, job_id: str) -> Sequence[ParetoSolution]:
 
 def request_cancel(session: Session, job: Optimisation) -> Optimisation:
     """Cancel: a queued job becomes cancelled at once, a running one stops at its next generation."""
-    if job.status in {s.value for s in TERMINAL}:
+    if job.status in TERMINAL_VALUES:
         return job
     job.cancel_requested = True
     if job.status == JobStatus.queued.value:
@@ -111,31 +143,112 @@ def delete_optimisation(session: Session, job: Optimisation) -> None:
     session.commit()
 
 
-# --- optimisations: worker side ---------------------------------------------------------------
+# --- leases: a worker claims a job, keeps it alive, and loses it to a newer claim ----------------
 
 
-def start_optimisation(session: Session, job_id: str) -> Optimisation | None:
-    """Mark a job running (again, after a redelivery); None if it is gone, finished or cancelled."""
-    job = session.get(Optimisation, job_id, with_for_update=True)
-    if job is None or job.status in {s.value for s in TERMINAL}:
+def claim_job(session: Session, model: type[Job], job_id: str, *, stale_after: float, max_attempts: int) -> Job | None:
+    """Start (or restart) a job for this worker: its `attempts`, incremented here, is the claim.
+
+    None, leaving the job alone, if it is gone, finished, or running with a fresh heartbeat (a
+    duplicate message: another worker holds it). A job already started max_attempts times fails
+    with that reason. The conditional UPDATE on `attempts` lets one claim win a race.
+    """
+    job = session.get(model, job_id)
+    if job is None or job.status in TERMINAL_VALUES:
         session.rollback()
         return None
-    if job.cancel_requested:
+    now = utcnow()
+    if getattr(job, "cancel_requested", False):
         _finish(job, JobStatus.cancelled)
         session.commit()
         return None
-    job.status = JobStatus.running.value
-    job.attempts += 1
-    job.started_at = job.started_at or utcnow()
-    job.error = None
+    heartbeat = as_utc(job.heartbeat_at)
+    if job.status == JobStatus.running.value and heartbeat is not None and heartbeat > now - timedelta(seconds=stale_after):
+        session.rollback()
+        return None
+    if job.attempts >= max_attempts:
+        job.error = (
+            f"given up after {job.attempts} starts (MAX_JOB_ATTEMPTS={max_attempts}): its worker was lost each time"
+            + (f"; last error: {job.error}" if job.error else "")
+        )
+        _finish(job, JobStatus.failed)
+        session.commit()
+        return None
+    claimed = session.execute(
+        update(model)
+        .where(model.id == job_id, model.attempts == job.attempts, model.status.in_(ACTIVE))
+        .values(
+            status=JobStatus.running.value,
+            attempts=job.attempts + 1,
+            heartbeat_at=now,
+            started_at=func.coalesce(model.started_at, now),
+            updated_at=now,
+        )
+    ).rowcount
     session.commit()
+    if claimed != 1:
+        return None
+    session.refresh(job)
     return job
+
+
+def _held(model: type[Job], job_id: str, attempt: int):
+    return (model.id == job_id, model.attempts == attempt, model.status == JobStatus.running.value)
+
+
+def heartbeat(session: Session, model: type[Job], job_id: str, attempt: int) -> bool:
+    """Refresh the lease of claim `attempt`; False once the claim is lost (requeued, reclaimed, deleted)."""
+    held = session.execute(update(model).where(*_held(model, job_id, attempt)).values(heartbeat_at=utcnow())).rowcount
+    session.commit()
+    return held == 1
+
+
+def requeue_stale(session: Session, model: type[Job], *, stale_after: float) -> list[str]:
+    """Running jobs whose heartbeat is older than stale_after s go back to queued; returns their ids."""
+    now = utcnow()
+    stale = (
+        model.status == JobStatus.running.value,
+        or_(model.heartbeat_at.is_(None), model.heartbeat_at < now - timedelta(seconds=stale_after)),
+    )
+    requeued = []
+    for job_id, attempts in session.execute(select(model.id, model.attempts).where(*stale)).all():
+        values = dict(status=JobStatus.queued.value, enqueued_at=now)
+        if session.execute(update(model).where(model.id == job_id, model.attempts == attempts, *stale).values(**values)).rowcount:
+            requeued.append(job_id)
+    session.commit()
+    return requeued
+
+
+def due_for_resend(session: Session, model: type[Job], *, requeue_after: float) -> list[str]:
+    """Queued jobs whose message was sent more than requeue_after s ago (or never); marks them sent now."""
+    now = utcnow()
+    due = (
+        model.status == JobStatus.queued.value,
+        or_(model.enqueued_at.is_(None), model.enqueued_at < now - timedelta(seconds=requeue_after)),
+    )
+    resend = []
+    for job_id in session.scalars(select(model.id).where(*due)).all():
+        if session.execute(update(model).where(model.id == job_id, *due).values(enqueued_at=now)).rowcount:
+            resend.append(job_id)
+    session.commit()
+    return resend
+
+
+# --- optimisations: worker side ---------------------------------------------------------------
+
+
+def start_optimisation(
+    session: Session, job_id: str, *, stale_after: float = 60.0, max_attempts: int = 5
+) -> Optimisation | None:
+    """Claim an optimisation (see claim_job); None if this worker must not run it."""
+    return claim_job(session, Optimisation, job_id, stale_after=stale_after, max_attempts=max_attempts)
 
 
 def record_progress(
     session: Session,
     job_id: str,
     *,
+    attempt: int | None = None,
     generation: int,
     n_gen: int,
     n_eval: int,
@@ -144,53 +257,45 @@ def record_progress(
     hypervolume: float | None,
     X: Any = None,
     F: Any = None,
-    checkpointed: bool = False,
-) -> None:
-    """Store one generation's progress (idempotent per generation) and the current front.
+    checkpoint: bytes | None = None,
+) -> bool:
+    """Store one generation's progress, the current front and the checkpoint of that generation.
 
-    `checkpointed`: the checkpoint saved last belongs to this generation.
+    One transaction, so that a resumed run starts right after the last stored generation. With
+    `attempt`, only while that claim holds; returns False (nothing written) once it is lost.
     """
-    values = dict(
-        n_gen=int(n_gen),
-        n_eval=int(n_eval),
-        elapsed=float(elapsed),
-        eta=_finite_or_none(eta),
-        hypervolume=_finite_or_none(hypervolume),
+    eta, hypervolume = _finite_or_none(eta), _finite_or_none(hypervolume)
+    condition = _held(Optimisation, job_id, attempt) if attempt is not None else (Optimisation.id == job_id,)
+    now = utcnow()
+    values: dict[str, Any] = dict(
+        generation=int(generation), n_eval=int(n_eval), elapsed=float(elapsed), eta=eta, hypervolume=hypervolume,
+        live_front=None if X is None or F is None else to_jsonable({"X": X, "F": F}), updated_at=now, heartbeat_at=now,
+    )
+    if checkpoint is not None:
+        values.update(checkpoint=bytes(checkpoint), checkpoint_generation=int(generation))
+    if session.execute(update(Optimisation).where(*condition).values(**values)).rowcount != 1:
+        session.rollback()
+        return False
+    row_values = dict(
+        n_gen=int(n_gen), n_eval=int(n_eval), elapsed=float(elapsed), eta=eta, hypervolume=hypervolume,
         n_front=0 if F is None else len(F),
     )
-    live_front = None if X is None or F is None else to_jsonable({"X": X, "F": F})
-    for _ in range(2):
-        row = session.scalar(
-            select(OptimisationProgress).where(
-                OptimisationProgress.optimisation_id == job_id, OptimisationProgress.generation == generation
-            )
+    row = session.scalar(
+        select(OptimisationProgress).where(
+            OptimisationProgress.optimisation_id == job_id, OptimisationProgress.generation == generation
         )
-        if row is None:
-            session.add(OptimisationProgress(optimisation_id=job_id, generation=int(generation), **values))
-        else:
-            for key, value in values.items():
-                setattr(row, key, value)
-        session.execute(
-            update(Optimisation)
-            .where(Optimisation.id == job_id)
-            .values(
-                generation=int(generation),
-                n_eval=int(n_eval),
-                elapsed=float(elapsed),
-                eta=_finite_or_none(eta),
-                hypervolume=values["hypervolume"],
-                live_front=live_front,
-                checkpoint_generation=int(generation) if checkpointed else Optimisation.checkpoint_generation,
-                updated_at=utcnow(),
-            )
-        )
-        try:
-            session.commit()
-            return
-        except IntegrityError:  # the same generation written concurrently, or the job was deleted
-            session.rollback()
-            if session.get(Optimisation, job_id) is None:
-                return
+    )
+    if row is None:
+        session.add(OptimisationProgress(optimisation_id=job_id, generation=int(generation), **row_values))
+    else:  # the same generation again after a resume from an older checkpoint
+        for key, value in row_values.items():
+            setattr(row, key, value)
+    try:
+        session.commit()
+    except IntegrityError:  # deleted meanwhile
+        session.rollback()
+        return False
+    return True
 
 
 def save_checkpoint(session: Session, job_id: str, state: bytes) -> None:
@@ -206,17 +311,30 @@ def load_checkpoint(session: Session, job_id: str) -> bytes | None:
     return session.scalar(select(Optimisation.checkpoint).where(Optimisation.id == job_id))
 
 
-def should_stop(session: Session, job_id: str) -> bool:
-    """True once a cancel was requested or the job was deleted."""
-    flag = session.scalar(select(Optimisation.cancel_requested).where(Optimisation.id == job_id))
-    return flag is None or bool(flag)
+def should_stop(session: Session, job_id: str, attempt: int | None = None) -> bool:
+    """True once a cancel was requested, the job was deleted or (with attempt) the claim was lost."""
+    row = session.execute(
+        select(Optimisation.cancel_requested, Optimisation.attempts, Optimisation.status).where(Optimisation.id == job_id)
+    ).first()
+    if row is None or row.cancel_requested:
+        return True
+    return attempt is not None and (row.attempts != attempt or row.status != JobStatus.running.value)
 
 
-def finish_optimisation(session: Session, job_id: str, result: dict[str, Any]) -> None:
-    """Store the final result and its Pareto set; cancelled if the run was stopped on request."""
-    job = session.get(Optimisation, job_id)
+def _running_claim(session: Session, model: type[Job], job_id: str, attempt: int | None) -> Job | None:
+    """The job if claim `attempt` still holds it (attempt None: if it exists)."""
+    job = session.get(model, job_id)
+    if job is None or (attempt is not None and (job.attempts != attempt or job.status != JobStatus.running.value)):
+        return None
+    return job
+
+
+def finish_optimisation(session: Session, job_id: str, result: dict[str, Any], attempt: int | None = None) -> bool:
+    """Store the final result and its Pareto set (cancelled if stopped on request); False if the claim was lost."""
+    job = _running_claim(session, Optimisation, job_id, attempt)
     if job is None:
-        return
+        session.rollback()
+        return False
     result = to_jsonable(result)
     X, F = result.pop("X", []) or [], result.pop("F", []) or []
     session.execute(delete(ParetoSolution).where(ParetoSolution.optimisation_id == job_id))
@@ -230,18 +348,26 @@ def finish_optimisation(session: Session, job_id: str, result: dict[str, Any]) -
     stopped = bool(result.get("stopped"))
     _finish(job, JobStatus.cancelled if stopped and job.cancel_requested else JobStatus.succeeded)
     session.commit()
+    return True
 
 
-def fail_optimisation(session: Session, job_id: str, error: str) -> None:
-    """Record a failure and its reason."""
-    job = session.get(Optimisation, job_id)
-    if job is not None:
-        job.error = error
-        _finish(job, JobStatus.failed)
-        session.commit()
+def fail_optimisation(session: Session, job_id: str, error: str, attempt: int | None = None) -> bool:
+    """Record a failure and its reason; False if the claim was lost."""
+    return _fail(session, Optimisation, job_id, error, attempt)
 
 
-def _finish(job: Optimisation | Simulation, status: JobStatus) -> None:
+def _fail(session: Session, model: type[Job], job_id: str, error: str, attempt: int | None) -> bool:
+    job = _running_claim(session, model, job_id, attempt)
+    if job is None:
+        session.rollback()
+        return False
+    job.error = error
+    _finish(job, JobStatus.failed)
+    session.commit()
+    return True
+
+
+def _finish(job: Job, status: JobStatus) -> None:
     job.status = status.value
     job.finished_at = utcnow()
 
@@ -249,31 +375,28 @@ def _finish(job: Optimisation | Simulation, status: JobStatus) -> None:
 # --- simulations ------------------------------------------------------------------------------
 
 
-def create_simulation(session: Session, request: dict[str, Any]) -> Simulation:
+def create_simulation(session: Session, request: dict[str, Any], owner: str = "") -> Simulation:
     """Insert a queued simulation."""
     sim_id = new_id()  # also the Celery task id
-    sim = Simulation(id=sim_id, task_id=sim_id, request=to_jsonable(request), status=JobStatus.queued.value)
+    sim = Simulation(
+        id=sim_id, task_id=sim_id, owner=owner, request=to_jsonable(request), status=JobStatus.queued.value,
+        enqueued_at=utcnow(),
+    )
     session.add(sim)
     session.commit()
     return sim
 
 
-def get_simulation(session: Session, sim_id: str) -> Simulation | None:
-    """One simulation by id."""
-    return session.get(Simulation, sim_id)
+def get_simulation(session: Session, sim_id: str, owner: str | None = None) -> Simulation | None:
+    """One simulation by id (None if it belongs to another owner; owner None = any)."""
+    return _owned(session.get(Simulation, sim_id), owner)
 
 
 def list_simulations(
-    session: Session, *, status: str | None = None, skip: int = 0, limit: int = 100
+    session: Session, *, owner: str | None = None, status: str | None = None, skip: int = 0, limit: int = 100
 ) -> tuple[Sequence[Simulation], int]:
-    """A page of simulations, newest first, and the total count for the filter."""
-    query = select(Simulation)
-    count = select(func.count()).select_from(Simulation)
-    if status is not None:
-        query = query.where(Simulation.status == status)
-        count = count.where(Simulation.status == status)
-    rows = session.scalars(query.order_by(Simulation.created_at.desc()).offset(skip).limit(limit)).all()
-    return rows, session.scalar(count) or 0
+    """A page of one owner's simulations, newest first, and the total count for the filter."""
+    return _page(session, Simulation, owner, status, skip, limit)
 
 
 def delete_simulation(session: Session, sim: Simulation) -> None:
@@ -282,35 +405,31 @@ def delete_simulation(session: Session, sim: Simulation) -> None:
     session.commit()
 
 
-def start_simulation(session: Session, sim_id: str) -> Simulation | None:
-    """Mark a simulation running; None if it is gone or already finished."""
-    sim = session.get(Simulation, sim_id)
-    if sim is None or sim.status in {s.value for s in TERMINAL}:
+def start_simulation(
+    session: Session, sim_id: str, *, stale_after: float = 60.0, max_attempts: int = 5
+) -> Simulation | None:
+    """Claim a simulation (see claim_job); None if this worker must not run it."""
+    return claim_job(session, Simulation, sim_id, stale_after=stale_after, max_attempts=max_attempts)
+
+
+def finish_simulation(
+    session: Session, sim_id: str, summary: dict[str, Any], histories: dict[str, Any], attempt: int | None = None
+) -> bool:
+    """Store a simulation's summary and histories; False if the claim was lost."""
+    sim = _running_claim(session, Simulation, sim_id, attempt)
+    if sim is None:
         session.rollback()
-        return None
-    sim.status = JobStatus.running.value
-    sim.started_at = utcnow()
+        return False
+    sim.summary = to_jsonable(summary)
+    sim.histories = to_jsonable(histories)
+    _finish(sim, JobStatus.succeeded)
     session.commit()
-    return sim
+    return True
 
 
-def finish_simulation(session: Session, sim_id: str, summary: dict[str, Any], histories: dict[str, Any]) -> None:
-    """Store a simulation's summary and histories."""
-    sim = session.get(Simulation, sim_id)
-    if sim is not None:
-        sim.summary = to_jsonable(summary)
-        sim.histories = to_jsonable(histories)
-        _finish(sim, JobStatus.succeeded)
-        session.commit()
-
-
-def fail_simulation(session: Session, sim_id: str, error: str) -> None:
-    """Record a simulation failure and its reason."""
-    sim = session.get(Simulation, sim_id)
-    if sim is not None:
-        sim.error = error
-        _finish(sim, JobStatus.failed)
-        session.commit()
+def fail_simulation(session: Session, sim_id: str, error: str, attempt: int | None = None) -> bool:
+    """Record a simulation failure and its reason; False if the claim was lost."""
+    return _fail(session, Simulation, sim_id, error, attempt)
 
 
 def as_utc(value: datetime | None) -> datetime | None:

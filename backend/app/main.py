@@ -4,19 +4,26 @@ import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI, Request
+import anyio
+from fastapi import Depends, FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.middleware.cors import CORSMiddleware
+from fastapi.openapi.docs import get_swagger_ui_html
+from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 from sqlalchemy.orm import sessionmaker
 
 from backend.app import crud
+from backend.app.api.deps import get_owner
 from backend.app.api.main import api_router
 from backend.app.core.config import Settings, ensure_sqlite_dirs, get_settings
 from backend.app.core.db import create_db_engine
+from backend.app.core.limits import BodySizeLimit
 from backend.app.core.migrate import check_or_migrate
 from backend.app.core.queue import create_celery, prepare_broker
+from backend.app.core.security import parse_api_keys
+from backend.app.recovery import run_sweeps
 from backend.app.vendor import router as vendor_router
 
 logger = logging.getLogger(__name__)
@@ -30,6 +37,7 @@ async def validation_error_handler(_request: Request, exc: RequestValidationErro
 def create_app(settings: Settings | None = None) -> FastAPI:
     """An app for `settings`: at start-up the schema is migrated to head or the start is refused."""
     settings = settings or get_settings()
+    api_keys = parse_api_keys(settings.API_KEYS.get_secret_value())
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -42,19 +50,48 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.sessionmaker = sessionmaker(bind=engine, expire_on_commit=False)
         app.state.celery = create_celery(settings)
         prepare_broker(app.state.celery, settings)
-        try:
-            yield
-        finally:
-            engine.dispose()
+        if api_keys:
+            logger.info("access: API keys required (%d keys: %s)", len(api_keys), ", ".join(api_keys))
+        else:
+            logger.warning(
+                "OPEN LOCAL MODE: API_KEYS is empty, so every client has full access to every job. "
+                "Set API_KEYS before exposing this service beyond this machine."
+            )
+        async with anyio.create_task_group() as background:
+            background.start_soon(run_sweeps, app.state.sessionmaker, app.state.celery, settings)
+            try:
+                yield
+            finally:
+                background.cancel_scope.cancel()
+                engine.dispose()
 
-    app = FastAPI(
-        title=settings.PROJECT_NAME,
-        openapi_url=f"{settings.API_V1_STR}/openapi.json",
-        docs_url="/docs",
-        lifespan=lifespan,
-    )
+    app = FastAPI(title=settings.PROJECT_NAME, openapi_url=None, docs_url=None, lifespan=lifespan)
+    app.state.api_keys = api_keys
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.include_router(api_router, prefix=settings.API_V1_STR)
+
+    openapi_path = f"{settings.API_V1_STR}/openapi.json"
+    docs_auth = [] if settings.DOCS_PUBLIC else [Depends(get_owner)]
+
+    @app.get(openapi_path, include_in_schema=False, dependencies=docs_auth)
+    def read_openapi() -> JSONResponse:
+        """The OpenAPI schema (public unless DOCS_PUBLIC=false)."""
+        return JSONResponse(app.openapi())
+
+    @app.get("/docs", include_in_schema=False, dependencies=docs_auth)
+    def read_docs() -> HTMLResponse:
+        """Swagger UI (public unless DOCS_PUBLIC=false)."""
+        return get_swagger_ui_html(openapi_url=openapi_path, title=f"{settings.PROJECT_NAME} - docs")
+
+    app.add_middleware(BodySizeLimit, max_bytes=settings.MAX_BODY_BYTES)
+    if settings.cors_origins:  # outermost, so that refusals carry CORS headers too
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_origins,
+            allow_methods=["GET", "POST", "DELETE"],
+            allow_headers=["Authorization", "Content-Type", "Last-Event-ID"],
+            expose_headers=["Location"],
+        )
     if settings.FRONTEND_DIR.is_dir():
         app.include_router(vendor_router)  # /vendor/plotly.min.js, before the catch-all static mount
         app.mount("/", StaticFiles(directory=settings.FRONTEND_DIR, html=True), name="frontend")

@@ -60,11 +60,15 @@ TERMINAL = frozenset({JobStatus.succeeded, JobStatus.failed, JobStatus.cancelled
 
 
 class Optimisation(Base):
-    """One NSGA-II study: its spec, state, latest checkpoint and final result."""
+    """One NSGA-II study: its spec, state, latest checkpoint and final result.
+
+    `attempts` counts the starts; the running start's number is its claim (see crud.claim_job).
+    """
 
     __tablename__ = "optimisations"
 
     id: Mapped[str] = mapped_column(String(32), primary_key=True, default=new_id)
+    owner: Mapped[str] = mapped_column(String(64), default="", server_default="", index=True)
     name: Mapped[str | None] = mapped_column(String(200))
     spec: Mapped[dict[str, Any]]
     status: Mapped[str] = mapped_column(String(16), default=JobStatus.queued.value, index=True)
@@ -72,6 +76,8 @@ class Optimisation(Base):
     cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False)
     task_id: Mapped[str | None] = mapped_column(String(64))
     attempts: Mapped[int] = mapped_column(Integer, default=0)
+    heartbeat_at: Mapped[datetime | None]
+    enqueued_at: Mapped[datetime | None]
     n_gen: Mapped[int] = mapped_column(Integer)
     generation: Mapped[int] = mapped_column(Integer, default=0)
     n_eval: Mapped[int] = mapped_column(Integer, default=0)
@@ -146,10 +152,14 @@ class Simulation(Base):
     __tablename__ = "simulations"
 
     id: Mapped[str] = mapped_column(String(32), primary_key=True, default=new_id)
+    owner: Mapped[str] = mapped_column(String(64), default="", server_default="", index=True)
     request: Mapped[dict[str, Any]]
     status: Mapped[str] = mapped_column(String(16), default=JobStatus.queued.value, index=True)
     error: Mapped[str | None] = mapped_column(Text)
     task_id: Mapped[str | None] = mapped_column(String(64))
+    attempts: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    heartbeat_at: Mapped[datetime | None]
+    enqueued_at: Mapped[datetime | None]
     summary: Mapped[dict[str, Any] | None]
     histories: Mapped[dict[str, Any] | None]
     created_at: Mapped[datetime] = mapped_column(default=utcnow, index=True)

@@ -23,7 +23,7 @@ def test_progress_is_stored_once_per_generation(db_url):
         X, F = np.array([[1.0, 2.0]]), np.array([[np.float64(0.5), np.nan]])
         for _ in range(2):  # a redelivered task reports generation 1 again
             crud.record_progress(s, job.id, generation=1, n_gen=5, n_eval=24, elapsed=1.0, eta=4.0,
-                                 hypervolume=np.float64(0.3), X=X, F=F, checkpointed=True)
+                                 hypervolume=np.float64(0.3), X=X, F=F, checkpoint=b"gen1")
         crud.record_progress(s, job.id, generation=2, n_gen=5, n_eval=36, elapsed=2.0, eta=float("inf"),
                              hypervolume=float("nan"))
         count = s.scalar(select(func.count()).select_from(OptimisationProgress))
@@ -33,7 +33,7 @@ def test_progress_is_stored_once_per_generation(db_url):
         assert rows[1].eta is None and rows[1].hypervolume is None
         s.expire_all()
         job = crud.get_optimisation(s, job.id)
-        assert job.generation == 2 and job.n_eval == 36 and job.checkpoint_generation == 1
+        assert job.generation == 2 and job.n_eval == 36 and job.checkpoint_generation == 1 and job.checkpoint == b"gen1"
         assert job.attempts == 1 and job.status == "running"
 
 

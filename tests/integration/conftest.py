@@ -18,6 +18,7 @@ from pathlib import Path
 import httpx
 import psycopg
 import pytest
+import redis
 
 # In CI (.ci/run sets REQUIRE_SERVICES=1) a missing Redis or PostgreSQL is a failure, not a skip.
 REQUIRE_SERVICES = os.environ.get("REQUIRE_SERVICES") == "1"
@@ -27,7 +28,7 @@ def _unavailable(message: str):
     if REQUIRE_SERVICES:
         pytest.fail(message)
     pytest.skip(message)
-import redis
+
 
 REPO = Path(__file__).resolve().parents[2]
 PG_ADMIN_URL = os.environ.get("TEST_PG_ADMIN_URL", "postgresql://postgres@127.0.0.1:5432/postgres")
@@ -105,6 +106,23 @@ class Service:
              "--without-gossip", "--without-mingle", "--loglevel=INFO"],
         )
 
+    def kill_worker(self) -> None:
+        """SIGKILL the whole worker: its main process and its pool children (a vanished machine)."""
+        children = self.worker_children()
+        proc = self.procs["worker"]
+        proc.send_signal(signal.SIGKILL)
+        for pid in children:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        proc.wait()
+
+    def restart_api(self, sig: int = signal.SIGKILL) -> None:
+        """Stop the API with `sig` and start a new one on the same port."""
+        proc = self.procs["api"]
+        proc.send_signal(sig)
+        proc.wait(timeout=30)
+        self.start_api()
+
     def start_api(self) -> None:
         self._spawn(
             "api",
@@ -181,21 +199,28 @@ class Service:
 
 
 @contextlib.contextmanager
-def running_service(tmp: Path, database_url: str, redis_url: str | None):
-    """Start API + worker on the given database and broker; stop them afterwards."""
+def running_service(tmp: Path, database_url: str, redis_url: str | None, **extra_env: str):
+    """Start API + worker on the given database and broker; stop them afterwards.
+
+    Recovery runs fast here: a heartbeat older than 3 s is stale, the sweep runs twice a second.
+    """
     prefix = f"{SESSION_PREFIX}{uuid.uuid4().hex[:4]}-"
-    env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "DATABASE_URL"}}
+    env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "DATABASE_URL", "API_KEYS"}}
     env.update(
         DATABASE_URL=database_url,
         EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'broker.db'}",
         QUEUE_PREFIX=prefix,
         FRONTEND_DIR=str(tmp / "no-frontend"),
         SSE_POLL_INTERVAL="0.1",
+        HEARTBEAT_TIMEOUT="3",
+        RECOVERY_INTERVAL="0.5",
+        REQUEUE_AFTER="3",
         PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
         PYTHONUNBUFFERED="1",
     )
     if redis_url:
         env["REDIS_URL"] = redis_url
+    env.update(extra_env)
     service = Service(env, tmp)
     try:
         service.start_api()  # migrates the empty database (AUTO_MIGRATE default)

@@ -71,7 +71,7 @@ def test_optimisation_end_to_end(service):
 
 
 def test_cancel_mid_run_keeps_what_it_has(service):
-    long = SMALL | {"name": "long", "n_gen": 3000}
+    long = SMALL | {"name": "long", "n_gen": 2000}
     job = service.http.post("/optimisations/", json=long).json()
     service.wait(f"/optimisations/{job['id']}", lambda b: b["generation"] >= 2)
     r = service.http.post(f"/optimisations/{job['id']}/cancel")

@@ -5,13 +5,17 @@ import subprocess
 import sys
 from pathlib import Path
 
+from datetime import timedelta
+
 import numpy as np
 import pytest
+from sqlalchemy import update
 from sqlalchemy.orm import sessionmaker
 
 from backend.app import crud
 from backend.app.core.db import create_db_engine
 from backend.app.core.migrate import upgrade
+from backend.app.models import Optimisation, utcnow
 from wheelchair.scenarios import Scenario
 from wheelchair.study import StudySpec, run_study
 
@@ -62,6 +66,11 @@ def test_a_redelivered_job_resumes_from_its_checkpoint(db, tmp_path):
         job = crud.create_optimisation(s, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=None)
         crud.start_optimisation(s, job.id)  # the first delivery: it got to generation 3, then died
         crud.save_checkpoint(s, job.id, states[2])
+    # while its heartbeat is fresh the job is someone else's: a duplicate message does nothing
+    assert run_task(url, "run_optimisation", job.id, tmp_path) == "skipped"
+    with sessions() as s:  # an hour later the heartbeat is stale
+        s.execute(update(Optimisation).values(heartbeat_at=utcnow() - timedelta(hours=1)))
+        s.commit()
     assert run_task(url, "run_optimisation", job.id, tmp_path) == "done"
     with sessions() as s:
         job = crud.get_optimisation(s, job.id)

@@ -4,7 +4,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import computed_field
+from pydantic import SecretStr, computed_field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 REPO_ROOT = Path(__file__).resolve().parents[3]
@@ -46,10 +46,44 @@ class Settings(BaseSettings):
     # Static dashboard directory served at "/" when it exists.
     FRONTEND_DIR: Path = REPO_ROOT / "frontend"
 
+    # Access control. API_KEYS: comma-separated `name:key` (or plain `key`, named key-<sha256 prefix>);
+    # empty = open local mode (no key asked, said in the start-up log and in /health).
+    API_KEYS: SecretStr = SecretStr("")
+    # /docs and the OpenAPI schema without a key (they hold no data).
+    DOCS_PUBLIC: bool = True
+    # Comma-separated browser origins allowed by CORS ("*" for any); empty = no cross-origin access.
+    CORS_ORIGINS: str = ""
+
+    # Limits on what one request may ask for (422 naming the setting), on the request body
+    # (413) and on the unfinished jobs of one key (429).
+    MAX_POP_SIZE: int = 1000
+    MAX_GENERATIONS: int = 2000
+    MAX_EVALUATIONS: int = 500_000  # pop_size * n_gen of one study
+    MAX_RUN_DURATION: float = 60.0  # simulated seconds of one run (scenario duration)
+    MAX_SINES: int = 2000  # sines of a random road
+    MAX_BODY_BYTES: int = 65_536
+    MAX_ACTIVE_STUDIES_PER_KEY: int = 4  # queued + running optimisations
+    MAX_ACTIVE_SIMULATIONS_PER_KEY: int = 100  # queued + running simulations
+
+    # Recovery. A running job's worker writes heartbeat_at every HEARTBEAT_TIMEOUT / 3 s and at
+    # each generation; the API's sweep (every RECOVERY_INTERVAL s) requeues a running job whose
+    # heartbeat is older than HEARTBEAT_TIMEOUT and re-sends a queued job whose message was sent
+    # more than REQUEUE_AFTER s ago (the broker may have lost it). A job started MAX_JOB_ATTEMPTS
+    # times without finishing fails with that reason.
+    HEARTBEAT_TIMEOUT: float = 60.0
+    RECOVERY_INTERVAL: float = 10.0
+    REQUEUE_AFTER: float = 120.0
+    MAX_JOB_ATTEMPTS: int = 5
+
     # `make run` / scripts/run.py
     API_HOST: str = "127.0.0.1"
     API_PORT: int = 8000
     WORKER_CONCURRENCY: int = 1
+
+    @property
+    def cors_origins(self) -> list[str]:
+        """CORS_ORIGINS as a list."""
+        return [origin.strip() for origin in self.CORS_ORIGINS.split(",") if origin.strip()]
 
     @computed_field  # type: ignore[prop-decorator]
     @property

@@ -22,7 +22,10 @@ def _redact(url: str) -> str:
 
 @router.get("/")
 def read_health(request: Request, response: Response, settings: SettingsDep, celery: CeleryDep) -> dict[str, Any]:
-    """200 when the database and the broker answer, 503 otherwise; details per component."""
+    """200 when the database and the broker answer, 503 otherwise; details per component.
+
+    `auth` is "api_key" when API_KEYS is set, "open" in open local mode (no key needed).
+    """
     database: dict[str, Any] = {"url": _redact(settings.DATABASE_URL)}
     try:
         engine = request.app.state.engine
@@ -41,4 +44,5 @@ def read_health(request: Request, response: Response, settings: SettingsDep, cel
         broker.update(ok=False, error=f"{type(exc).__name__}: {exc}")
     ok = database["ok"] and broker["ok"]
     response.status_code = 200 if ok else 503
-    return {"status": "ok" if ok else "degraded", "api": {"ok": True}, "database": database, "broker": broker}
+    auth = "api_key" if request.app.state.api_keys else "open"
+    return {"status": "ok" if ok else "degraded", "auth": auth, "api": {"ok": True}, "database": database, "broker": broker}

@@ -11,10 +11,10 @@ from sqlalchemy.orm import Session, sessionmaker
 from sse_starlette.sse import EventSourceResponse
 
 from backend.app import crud
-from backend.app.api.convert import build_spec
-from backend.app.api.deps import CeleryDep, SessionDep, SettingsDep
-from backend.app.core.queue import OPTIMISATION_TASK, queue_for
+from backend.app.api.convert import build_spec, check_active_limit
+from backend.app.api.deps import CeleryDep, OwnerDep, SessionDep, SettingsDep
 from backend.app.models import TERMINAL, Optimisation
+from backend.app.recovery import send
 from backend.app.schemas import (
     FrontPublic,
     OptimisationCreate,
@@ -28,6 +28,8 @@ from backend.app.schemas import (
 router = APIRouter(prefix="/optimisations", tags=["optimisations"])
 
 TERMINAL_VALUES = {s.value for s in TERMINAL}
+MAX_GENERATION = 2**31 - 1  # bounds of generation numbers in queries (a database integer)
+MAX_OFFSET = 10**9
 
 
 def to_public(job: Optimisation) -> OptimisationPublic:
@@ -44,9 +46,9 @@ def to_public(job: Optimisation) -> OptimisationPublic:
     )
 
 
-def get_job_or_404(session: Session, job_id: str) -> Optimisation:
-    """The job, or a 404 naming it."""
-    job = crud.get_optimisation(session, job_id)
+def get_job_or_404(session: Session, job_id: str, owner: str) -> Optimisation:
+    """The caller's job, or a 404 naming it (also for another key's job)."""
+    job = crud.get_optimisation(session, job_id, owner)
     if job is None:
         raise HTTPException(status_code=404, detail=f"optimisation {job_id} not found")
     return job
@@ -54,12 +56,19 @@ def get_job_or_404(session: Session, job_id: str) -> Optimisation:
 
 @router.post("/", status_code=status.HTTP_202_ACCEPTED, response_model=OptimisationPublic)
 def create_optimisation(
-    body: OptimisationCreate, session: SessionDep, settings: SettingsDep, celery: CeleryDep, response: Response
+    body: OptimisationCreate,
+    session: SessionDep,
+    settings: SettingsDep,
+    celery: CeleryDep,
+    owner: OwnerDep,
+    response: Response,
 ) -> OptimisationPublic:
-    """Queue a new optimisation."""
-    spec = build_spec(body)
-    job = crud.create_optimisation(session, spec=spec.to_dict(), n_gen=spec.n_gen, name=body.name)
-    celery.send_task(OPTIMISATION_TASK, args=[job.id], task_id=job.task_id, queue=queue_for(settings, OPTIMISATION_TASK))
+    """Queue a new optimisation (429 when the key has MAX_ACTIVE_STUDIES_PER_KEY unfinished)."""
+    spec = build_spec(body, settings)
+    active = crud.count_active(session, Optimisation, owner)
+    check_active_limit(active, "MAX_ACTIVE_STUDIES_PER_KEY", settings.MAX_ACTIVE_STUDIES_PER_KEY, "optimisations")
+    job = crud.create_optimisation(session, spec=spec.to_dict(), n_gen=spec.n_gen, name=body.name, owner=owner)
+    send(session, celery, settings, Optimisation, job.id)  # if the broker is down, the recovery sweep sends it
     response.headers["Location"] = f"{settings.API_V1_STR}/optimisations/{job.id}"
     return to_public(job)
 
@@ -67,27 +76,28 @@ def create_optimisation(
 @router.get("/", response_model=OptimisationsPublic)
 def read_optimisations(
     session: SessionDep,
+    owner: OwnerDep,
     status: Status | None = None,
-    skip: Annotated[int, Query(ge=0)] = 0,
+    skip: Annotated[int, Query(ge=0, le=MAX_OFFSET)] = 0,
     limit: Annotated[int, Query(ge=1, le=1000)] = 100,
 ) -> OptimisationsPublic:
-    """List optimisations, newest first, optionally filtered by status."""
-    rows, count = crud.list_optimisations(session, status=status, skip=skip, limit=limit)
+    """List the caller's optimisations, newest first, optionally filtered by status."""
+    rows, count = crud.list_optimisations(session, owner=owner, status=status, skip=skip, limit=limit)
     return OptimisationsPublic(data=[to_public(job) for job in rows], count=count)
 
 
 @router.get("/{job_id}", response_model=OptimisationPublic)
-def read_optimisation(job_id: str, session: SessionDep) -> OptimisationPublic:
+def read_optimisation(job_id: str, session: SessionDep, owner: OwnerDep) -> OptimisationPublic:
     """Status and progress of one optimisation."""
-    return to_public(get_job_or_404(session, job_id))
+    return to_public(get_job_or_404(session, job_id, owner))
 
 
 @router.get("/{job_id}/progress", response_model=OptimisationProgressPublic)
 def read_optimisation_progress(
-    job_id: str, session: SessionDep, after: Annotated[int, Query(ge=-1)] = -1
+    job_id: str, session: SessionDep, owner: OwnerDep, after: Annotated[int, Query(ge=-1, le=MAX_GENERATION)] = -1
 ) -> OptimisationProgressPublic:
     """Per-generation history (hypervolume, evaluations, ETA), optionally only after a generation."""
-    job = get_job_or_404(session, job_id)
+    job = get_job_or_404(session, job_id, owner)
     rows = crud.list_progress(session, job_id, after=after)
     return OptimisationProgressPublic(
         id=job.id,
@@ -100,9 +110,9 @@ def read_optimisation_progress(
     )
 
 
-def _poll(sessions: sessionmaker[Session], job_id: str, after: int):
+def _poll(sessions: sessionmaker[Session], job_id: str, owner: str, after: int):
     with sessions() as session:
-        job = crud.get_optimisation(session, job_id)
+        job = crud.get_optimisation(session, job_id, owner)
         if job is None:
             return None, []
         rows = [ProgressPublic.model_validate(r).model_dump() for r in crud.list_progress(session, job_id, after)]
@@ -114,12 +124,13 @@ async def stream_optimisation_events(
     job_id: str,
     request: Request,
     settings: SettingsDep,
-    last_event_id: Annotated[int | None, Header()] = None,
-    after: Annotated[int, Query(ge=-1)] = -1,
+    owner: OwnerDep,
+    last_event_id: Annotated[int | None, Header(ge=-1, le=MAX_GENERATION)] = None,
+    after: Annotated[int, Query(ge=-1, le=MAX_GENERATION)] = -1,
 ) -> EventSourceResponse:
     """Server-Sent Events: `progress` per generation (id = generation), `status` on change, then `end`."""
     sessions = request.app.state.sessionmaker
-    state, _ = await anyio.to_thread.run_sync(_poll, sessions, job_id, 10**9)
+    state, _ = await anyio.to_thread.run_sync(_poll, sessions, job_id, owner, MAX_GENERATION)
     if state is None:
         raise HTTPException(status_code=404, detail=f"optimisation {job_id} not found")
 
@@ -127,7 +138,7 @@ async def stream_optimisation_events(
         last = max(after, -1 if last_event_id is None else last_event_id)
         sent_status = None
         while True:
-            state, rows = await anyio.to_thread.run_sync(_poll, sessions, job_id, last)
+            state, rows = await anyio.to_thread.run_sync(_poll, sessions, job_id, owner, last)
             if state is None:
                 yield {"event": "end", "data": json.dumps({"id": job_id, "status": "deleted"})}
                 return
@@ -171,15 +182,15 @@ def build_front(session: Session, job: Optimisation) -> FrontPublic:
 
 
 @router.get("/{job_id}/front", response_model=FrontPublic)
-def read_optimisation_front(job_id: str, session: SessionDep) -> FrontPublic:
+def read_optimisation_front(job_id: str, session: SessionDep, owner: OwnerDep) -> FrontPublic:
     """The Pareto front with level-diagram norms, suggested compromise and best per objective."""
-    return build_front(session, get_job_or_404(session, job_id))
+    return build_front(session, get_job_or_404(session, job_id, owner))
 
 
 @router.get("/{job_id}/front.json")
-def export_optimisation_front_json(job_id: str, session: SessionDep) -> Response:
+def export_optimisation_front_json(job_id: str, session: SessionDep, owner: OwnerDep) -> Response:
     """Download the front as JSON."""
-    front = build_front(session, get_job_or_404(session, job_id))
+    front = build_front(session, get_job_or_404(session, job_id, owner))
     return Response(
         content=front.model_dump_json(indent=1),
         media_type="application/json",
@@ -215,9 +226,9 @@ def front_csv(front: FrontPublic) -> str:
 
 
 @router.get("/{job_id}/front.csv")
-def export_optimisation_front_csv(job_id: str, session: SessionDep) -> Response:
+def export_optimisation_front_csv(job_id: str, session: SessionDep, owner: OwnerDep) -> Response:
     """Download the front as CSV."""
-    front = build_front(session, get_job_or_404(session, job_id))
+    front = build_front(session, get_job_or_404(session, job_id, owner))
     return Response(
         content=front_csv(front),
         media_type="text/csv",
@@ -226,16 +237,16 @@ def export_optimisation_front_csv(job_id: str, session: SessionDep) -> Response:
 
 
 @router.post("/{job_id}/cancel", status_code=status.HTTP_202_ACCEPTED, response_model=OptimisationPublic)
-def cancel_optimisation(job_id: str, session: SessionDep) -> OptimisationPublic:
+def cancel_optimisation(job_id: str, session: SessionDep, owner: OwnerDep) -> OptimisationPublic:
     """Cancel a queued job, or stop a running one at its next generation (keeping its front)."""
-    job = get_job_or_404(session, job_id)
+    job = get_job_or_404(session, job_id, owner)
     if job.status in {"succeeded", "failed"}:
         raise HTTPException(status_code=409, detail=f"optimisation {job_id} already {job.status}")
     return to_public(crud.request_cancel(session, job))
 
 
 @router.delete("/{job_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_optimisation(job_id: str, session: SessionDep) -> Response:
+def delete_optimisation(job_id: str, session: SessionDep, owner: OwnerDep) -> Response:
     """Delete a job, its progress and front (a running one stops at its next generation)."""
-    crud.delete_optimisation(session, get_job_or_404(session, job_id))
+    crud.delete_optimisation(session, get_job_or_404(session, job_id, owner))
     return Response(status_code=status.HTTP_204_NO_CONTENT)

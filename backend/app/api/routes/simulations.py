@@ -6,10 +6,10 @@ from fastapi import APIRouter, HTTPException, Query, Response, status
 from sqlalchemy.orm import Session
 
 from backend.app import crud
-from backend.app.api.convert import check_simulation
-from backend.app.api.deps import CeleryDep, SessionDep, SettingsDep
-from backend.app.core.queue import SIMULATION_TASK, queue_for
+from backend.app.api.convert import check_active_limit, check_simulation
+from backend.app.api.deps import CeleryDep, OwnerDep, SessionDep, SettingsDep
 from backend.app.models import Simulation
+from backend.app.recovery import send
 from backend.app.schemas import SimulationCreate, SimulationPublic, SimulationsPublic, Status
 
 router = APIRouter(prefix="/simulations", tags=["simulations"])
@@ -40,9 +40,9 @@ def to_public(sim: Simulation, histories: bool = False, max_points: int | None =
     )
 
 
-def get_simulation_or_404(session: Session, sim_id: str) -> Simulation:
-    """The simulation, or a 404 naming it."""
-    sim = crud.get_simulation(session, sim_id)
+def get_simulation_or_404(session: Session, sim_id: str, owner: str) -> Simulation:
+    """The caller's simulation, or a 404 naming it (also for another key's simulation)."""
+    sim = crud.get_simulation(session, sim_id, owner)
     if sim is None:
         raise HTTPException(status_code=404, detail=f"simulation {sim_id} not found")
     return sim
@@ -50,11 +50,19 @@ def get_simulation_or_404(session: Session, sim_id: str) -> Simulation:
 
 @router.post("/", status_code=status.HTTP_202_ACCEPTED, response_model=SimulationPublic)
 def create_simulation(
-    body: SimulationCreate, session: SessionDep, settings: SettingsDep, celery: CeleryDep, response: Response
+    body: SimulationCreate,
+    session: SessionDep,
+    settings: SettingsDep,
+    celery: CeleryDep,
+    owner: OwnerDep,
+    response: Response,
 ) -> SimulationPublic:
-    """Queue a simulation of one design."""
-    sim = crud.create_simulation(session, check_simulation(body))
-    celery.send_task(SIMULATION_TASK, args=[sim.id], task_id=sim.task_id, queue=queue_for(settings, SIMULATION_TASK))
+    """Queue a simulation of one design (429 when the key has MAX_ACTIVE_SIMULATIONS_PER_KEY unfinished)."""
+    request = check_simulation(body, settings)
+    active = crud.count_active(session, Simulation, owner)
+    check_active_limit(active, "MAX_ACTIVE_SIMULATIONS_PER_KEY", settings.MAX_ACTIVE_SIMULATIONS_PER_KEY, "simulations")
+    sim = crud.create_simulation(session, request, owner=owner)
+    send(session, celery, settings, Simulation, sim.id)  # if the broker is down, the recovery sweep sends it
     response.headers["Location"] = f"{settings.API_V1_STR}/simulations/{sim.id}"
     return to_public(sim)
 
@@ -62,12 +70,13 @@ def create_simulation(
 @router.get("/", response_model=SimulationsPublic)
 def read_simulations(
     session: SessionDep,
+    owner: OwnerDep,
     status: Status | None = None,
-    skip: Annotated[int, Query(ge=0)] = 0,
+    skip: Annotated[int, Query(ge=0, le=10**9)] = 0,
     limit: Annotated[int, Query(ge=1, le=1000)] = 100,
 ) -> SimulationsPublic:
-    """List simulations, newest first (without histories)."""
-    rows, count = crud.list_simulations(session, status=status, skip=skip, limit=limit)
+    """List the caller's simulations, newest first (without histories)."""
+    rows, count = crud.list_simulations(session, owner=owner, status=status, skip=skip, limit=limit)
     return SimulationsPublic(data=[to_public(sim) for sim in rows], count=count)
 
 
@@ -75,26 +84,30 @@ def read_simulations(
 def read_simulation(
     sim_id: str,
     session: SessionDep,
+    owner: OwnerDep,
     histories: bool = False,
     max_points: Annotated[int | None, Query(ge=2, le=1_000_000)] = None,
 ) -> SimulationPublic:
     """Status and summary; `?histories=true&max_points=500` adds downsampled time histories."""
-    return to_public(get_simulation_or_404(session, sim_id), histories or max_points is not None, max_points)
+    return to_public(get_simulation_or_404(session, sim_id, owner), histories or max_points is not None, max_points)
 
 
 @router.get("/{sim_id}/histories", response_model=dict[str, list[float | None]])
 def read_simulation_histories(
-    sim_id: str, session: SessionDep, max_points: Annotated[int | None, Query(ge=2, le=1_000_000)] = None
+    sim_id: str,
+    session: SessionDep,
+    owner: OwnerDep,
+    max_points: Annotated[int | None, Query(ge=2, le=1_000_000)] = None,
 ) -> dict[str, list[Any]]:
     """Time histories only (t, z, gamma, ..., spring_deformation), optionally downsampled."""
-    sim = get_simulation_or_404(session, sim_id)
+    sim = get_simulation_or_404(session, sim_id, owner)
     if sim.histories is None:
         raise HTTPException(status_code=409, detail=f"simulation {sim_id} is {sim.status}; no histories yet")
     return downsample(sim.histories, max_points)
 
 
 @router.delete("/{sim_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_simulation(sim_id: str, session: SessionDep) -> Response:
+def delete_simulation(sim_id: str, session: SessionDep, owner: OwnerDep) -> Response:
     """Delete a simulation."""
-    crud.delete_simulation(session, get_simulation_or_404(session, sim_id))
+    crud.delete_simulation(session, get_simulation_or_404(session, sim_id, owner))
     return Response(status_code=status.HTTP_204_NO_CONTENT)
