@@ -222,11 +222,6 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
     exported = page.request.get(href("Export front (JSON)")).json()
     assert exported["X"] == front["X"]
 
-    shoot(page, "study-page-1366.png")
-    if os.environ.get("UPDATE_DOCS_SCREENSHOT") == "1" or not DOCS_SCREENSHOT.exists():
-        DOCS_SCREENSHOT.parent.mkdir(exist_ok=True)
-        shutil.copy(ARTIFACTS / "study-page-1366.png", DOCS_SCREENSHOT)
-
     # Simulate the selected design against the nominal one on the study's scenario.
     page.get_by_role("button", name="Simulate this design").click()
     page.wait_for_function(
@@ -248,6 +243,10 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
     assert all(s["request"]["scenario"]["duration"] == 1.0 for s in sims)
 
     assert no_horizontal_scroll(page)
+    shoot(page, "study-page-1366.png")
+    if os.environ.get("UPDATE_DOCS_SCREENSHOT") == "1" or not DOCS_SCREENSHOT.exists():
+        DOCS_SCREENSHOT.parent.mkdir(exist_ok=True)
+        shutil.copy(ARTIFACTS / "study-page-1366.png", DOCS_SCREENSHOT)
     page.set_viewport_size(WIDE)
     page.wait_for_function("() => document.querySelector(`[data-figure='levels']`)._fullLayout.width > 1500")
     assert no_horizontal_scroll(page)

@@ -27,7 +27,7 @@ export async function mount(root, _params, ctx) {
     h("div", { class: "panel table-scroll" },
       h("table", { class: "data jobs-table" },
         h("thead", {}, h("tr", {},
-          ["study", "scenario", "variables × objectives", "created", "status", "progress", "hypervolume", "time left", "actions"].map((t) => h("th", { scope: "col" }, t)))),
+          ["study", "scenario", "variables × objectives", "status", "progress", "hypervolume", "time left", "actions"].map((t) => h("th", { scope: "col" }, t)))),
         tbody),
       empty));
 
@@ -116,10 +116,10 @@ function jobRow(initial, { onCancel, onDelete }) {
   const spec = initial.spec ?? {};
   const nVar = Object.keys(spec.variables ?? {}).length;
   const tr = h("tr", { dataset: { job: initial.id } },
-    h("td", {}, h("a", { href: `#/study/${initial.id}` }, initial.name ?? `study ${initial.id.slice(0, 8)}`)),
+    h("td", { class: "wrap" }, h("a", { href: `#/study/${initial.id}` }, initial.name ?? `study ${initial.id.slice(0, 8)}`),
+      h("div", { class: "small muted" }, fmtTime(initial.created_at))),
     h("td", { class: "small wrap" }, spec.scenario ? describeScenario(spec.scenario) : "–"),
     h("td", { class: "small wrap" }, `${nVar} × ${(spec.objectives ?? []).join(", ")}, population ${spec.pop_size}`),
-    h("td", { class: "small wrap" }, fmtTime(initial.created_at)),
     statusCell,
     h("td", {}, bar.el, generation),
     hv,
