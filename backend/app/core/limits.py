@@ -5,10 +5,6 @@ import json
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 
-class BodyTooLarge(Exception):
-    """Raised from `receive` when a streamed body passes the limit."""
-
-
 class BodySizeLimit:
     """413 for a declared Content-Length over `max_bytes`, or a (chunked) body that grows past it."""
 
@@ -30,24 +26,25 @@ class BodySizeLimit:
         if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
             await self._refuse(send, f"of {int(declared)} bytes")
             return
-        received, started = 0, False
+        received, started, refused = 0, False, False
 
         async def limited_receive() -> Message:
-            nonlocal received
+            # a streamed body that grows past the limit: answer 413 now, and tell the app the
+            # client left (its own error response is then dropped by guarded_send)
+            nonlocal received, refused
             message = await receive()
-            if message["type"] == "http.request":
+            if message["type"] == "http.request" and not refused:
                 received += len(message.get("body", b""))
-                if received > self.max_bytes:
-                    raise BodyTooLarge
-            return message
+                if received > self.max_bytes and not started:
+                    refused = True
+                    await self._refuse(send, "of more than that")
+            return {"type": "http.disconnect"} if refused else message
 
-        async def tracking_send(message: Message) -> None:
+        async def guarded_send(message: Message) -> None:
             nonlocal started
+            if refused:
+                return
             started = started or message["type"] == "http.response.start"
             await send(message)
 
-        try:
-            await self.app(scope, limited_receive, tracking_send)
-        except BodyTooLarge:
-            if not started:
-                await self._refuse(send, "of more than that")
+        await self.app(scope, limited_receive, guarded_send)
