@@ -93,7 +93,10 @@ let schemasPromise = null;
 
 /** components.schemas of the API's OpenAPI document (fetched once). */
 export function schemas() {
-  schemasPromise ??= getOpenApi().then((doc) => doc.components.schemas);
+  schemasPromise ??= getOpenApi().then((doc) => doc.components.schemas, (error) => {
+    schemasPromise = null; // try again next time
+    throw error;
+  });
   return schemasPromise;
 }
 

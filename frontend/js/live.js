@@ -88,3 +88,23 @@ export function doneFraction(job) {
   if (job.status === "succeeded") return 1;
   return job.n_gen ? Math.min(1, job.generation / job.n_gen) : 0;
 }
+
+/**
+ * Run fn at most once per `ms` however often schedule() is called (the last state wins): progress rows
+ * arrive in bursts, and redrawing a figure for each would saturate the page.
+ */
+export function throttled(fn, ms) {
+  let timer = null;
+  return {
+    schedule() {
+      timer ??= setTimeout(() => {
+        timer = null;
+        fn();
+      }, ms);
+    },
+    cancel() {
+      clearTimeout(timer);
+      timer = null;
+    },
+  };
+}

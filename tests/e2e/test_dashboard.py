@@ -253,31 +253,51 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
     shoot(page, "study-page-1920.png")
 
 
-def test_jobs_list_shows_live_progress_and_can_cancel_and_delete(page, dashboard):
+def test_jobs_list_and_study_page_follow_a_running_study_cancel_and_delete(page, dashboard):
     streams = []
     page.on("request", lambda r: "/events" in r.url and streams.append(r.url))
     long_job = dashboard.http.post("/optimisations/", json={
-        "name": "e2e long study", "variables": {"K_s": [10000, 20000]}, "scenario": {"duration": 1.0},
+        "name": "e2e long study", "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenario": {"duration": 1.0},
         "pop_size": 8, "n_gen": 2000,
     }).json()
+    job_id = long_job["id"]
     page.goto(f"{dashboard.url}/#/jobs")
-    row = page.locator(f"tr[data-job='{long_job['id']}']")
+    row = page.locator(f"tr[data-job='{job_id}']")
     expect(row.locator("[data-status]")).to_have_text("running", timeout=LONG)
     generation = "id => +(document.querySelector(`tr[data-job='${id}'] .progress + div`).textContent.match(/generation (\\d+)/) || [0, 0])[1]"
-    page.wait_for_function(f"id => ({generation})(id) >= 1", arg=long_job["id"], timeout=LONG)
-    first = page.evaluate(f"id => ({generation})(id)", long_job["id"])
-    page.wait_for_function(f"([id, g]) => ({generation})(id) >= g + 5", arg=[long_job["id"], first])  # moves, no reload
-    assert any(long_job["id"] in url for url in streams)  # followed by Server-Sent Events
+    page.wait_for_function(f"id => ({generation})(id) >= 1", arg=job_id, timeout=LONG)
+    first = page.evaluate(f"id => ({generation})(id)", job_id)
+    page.wait_for_function(f"([id, g]) => ({generation})(id) >= g + 5", arg=[job_id, first])  # moves, no reload
+    assert any(job_id in url for url in streams)  # followed by Server-Sent Events
     assert 0 <= int(row.get_by_role("progressbar").get_attribute("aria-valuenow")) < 100
     shoot(page, "jobs-running.png")
 
-    row.get_by_role("button", name="Cancel").click()
-    expect(row.locator("[data-status]")).to_have_text("cancelled", timeout=LONG)
+    # Its page while it runs: the live front, hypervolume growing one generation at a time.
+    row.get_by_role("link", name="Open").click()
+    expect(page.locator(".notice")).to_contain_text("Live: the current non-dominated set")
+    wait_figure(page, "front3d")
+    hv = "() => document.querySelector(`[data-figure='hypervolume']`).data[0].x"
+    start = len(page.evaluate(hv))
+    page.wait_for_function(f"n => ({hv})().length >= n + 5", arg=start)
+    x = page.evaluate(hv)
+    assert x == list(range(x[0], x[0] + len(x)))  # each generation once, in order
+    assert not page.locator("[data-figure=levels]").is_visible()  # norms come with the final front
+
+    # Cancel there: it stops at the next generation and keeps its front, which gets the decision support.
+    page.get_by_role("button", name="Cancel").click()
+    expect(page.locator("h1 [data-status]")).to_have_text("cancelled", timeout=LONG)
+    wait_figure(page, "levels")
+    expect(page.locator(".notice")).to_be_hidden()
+    front = dashboard.http.get(f"/optimisations/{job_id}/front").json()
+    assert front["stopped"] and len(figure(page, "front3d")[0]["x"]) == len(front["X"])
+
+    page.goto(f"{dashboard.url}/#/jobs")
+    expect(row.locator("[data-status]")).to_have_text("cancelled")
     expect(row.get_by_role("button", name="Cancel")).to_be_hidden()
     page.once("dialog", lambda dialog: dialog.accept())
     row.get_by_role("button", name="Delete").click()
     expect(row).to_have_count(0)
-    assert dashboard.http.get(f"/optimisations/{long_job['id']}").status_code == 404
+    assert dashboard.http.get(f"/optimisations/{job_id}").status_code == 404
 
 
 def test_study_page_falls_back_to_polling_without_event_source(page, dashboard):

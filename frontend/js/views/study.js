@@ -7,14 +7,15 @@ import {
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
 import { FrontModel, Selection } from "../front.js";
 import { describeScenario, fmt, fmtDuration, fmtTime, prettyUnit } from "../labels.js";
-import { doneFraction, followJob } from "../live.js";
+import { doneFraction, followJob, throttled } from "../live.js";
 import { drawHypervolume, purge } from "../plots.js";
 import { DecisionPanel } from "./study-decision.js";
 import { FrontPanel } from "./study-front.js";
 
 export const NAME = "study";
 
-const LIVE_FRONT_INTERVAL = 1000; // ms between two reads of the live front while a study runs
+const LIVE_FRONT_INTERVAL = 1500; // ms between two reads of the live front while a study runs
+const LIVE_PROGRESS_INTERVAL = 250; // ms between two redraws of the progress and the hypervolume
 
 export async function mount(root, [id], ctx) {
   const { catalogue } = ctx;
@@ -106,11 +107,9 @@ export async function mount(root, [id], ctx) {
     selection.emit("front"); // both panels draw from the new model
   }
 
-  // While running: a read of the live front at most once a second.
-  let frontTimer = null;
-  const scheduleFront = () => {
-    frontTimer ??= setTimeout(() => { frontTimer = null; showFront(); }, LIVE_FRONT_INTERVAL);
-  };
+  // While running: redraws and reads of the live front, coalesced.
+  const liveFront = throttled(showFront, LIVE_FRONT_INTERVAL);
+  const liveProgress = throttled(() => { showJob(); drawHv(); }, LIVE_PROGRESS_INTERVAL);
 
   async function cancel() {
     try {
@@ -134,7 +133,8 @@ export async function mount(root, [id], ctx) {
   showJob();
   drawHv();
   ctx.onCleanup(() => {
-    clearTimeout(frontTimer);
+    liveFront.cancel();
+    liveProgress.cancel();
     front.destroy();
     decision.destroy();
     purge(hvEl);
@@ -148,10 +148,9 @@ export async function mount(root, [id], ctx) {
   const follower = followJob(id, {
     onProgress: (row) => {
       history.push(row);
-      Object.assign(job, { generation: row.generation, n_gen: row.n_gen, n_eval: row.n_eval, eta: row.eta, elapsed: row.elapsed, hypervolume: row.hypervolume });
-      showJob();
-      drawHv();
-      scheduleFront();
+      Object.assign(job, row); // generation, n_gen, n_eval, elapsed, eta, hypervolume
+      liveProgress.schedule();
+      liveFront.schedule();
     },
     onStatus: (state) => {
       job = { ...job, ...state };
@@ -160,9 +159,10 @@ export async function mount(root, [id], ctx) {
     onEnd: (state) => {
       if (state.status === "deleted") return showBanner("This study was deleted.");
       job = { ...job, ...state };
+      liveProgress.cancel();
+      liveFront.cancel();
       showJob();
-      clearTimeout(frontTimer);
-      frontTimer = null;
+      drawHv();
       showFront();
     },
   }, { after: history.at(-1)?.generation ?? -1 });
