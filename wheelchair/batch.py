@@ -6,8 +6,9 @@ Choice, by measurement (see `python -m wheelchair bench` and the README):
   An adaptive integrator buys nothing here: the chair's fastest mode (the rear
   tyre's spin on its slip spring, ~110 rad/s) sets the step everywhere, lift-off
   kinks are mild for the RMS, and a fixed grid lets the road be tabulated once.
-  numpy vectorisation over designs was 10-30x slower: every step is a dozen small
-  array operations whose overhead dominates at population sizes of a few hundred.
+  The same RK4 vectorised over designs with numpy (bench.numpy_rk4) is about 9x
+  slower on one thread for a population of 250: every stage is some forty small
+  array operations whose overhead dominates at a few hundred designs.
 - the **equations are the closed form of model.py, compiled from the same source**
   (compiled.py), so the accurate and the fast simulator cannot drift apart.
 - the **road is tabulated once per study** on a fine uniform grid (0.5 mm of road,
