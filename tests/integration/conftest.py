@@ -245,3 +245,11 @@ def embedded_service(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("service-embedded")
     with running_service(tmp, f"sqlite:///{tmp / 'wheelchair.db'}", None) as svc:
         yield svc
+
+
+@pytest.fixture(scope="module")
+def fault_service(tmp_path_factory, redis_url, pg_factory):
+    """API + real worker on Redis and PostgreSQL, allowing 20 starts per job (for repeated kills)."""
+    tmp = tmp_path_factory.mktemp("service-faults")
+    with running_service(tmp, pg_factory(), redis_url, MAX_JOB_ATTEMPTS="20") as svc:
+        yield svc

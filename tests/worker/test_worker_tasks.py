@@ -2,6 +2,7 @@
 
 import os
 import subprocess
+import time
 import sys
 from pathlib import Path
 
@@ -91,3 +92,34 @@ def test_simulation_task_stores_summary_and_histories(db, tmp_path):
         assert sim.status == "succeeded"
         assert sim.summary["parameters"]["m_s"] > 100  # user mass added
         assert len(sim.histories["t"]) == len(sim.histories["zdd"]) > 10
+
+
+def test_a_runner_that_lost_its_claim_stops_and_writes_nothing_more(db, tmp_path):
+    """A frozen worker's job was requeued and claimed by another: the old runner stops at its next generation."""
+    url, sessions = db
+    long = StudySpec.from_dict(SPEC.to_dict() | {"n_gen": 2000})
+    with sessions() as s:
+        job = crud.create_optimisation(s, spec=long.to_dict(), n_gen=long.n_gen, name=None)
+    env = dict(os.environ, DATABASE_URL=url, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp_path / 'b.db'}", PYTHONPATH=str(REPO))
+    env.pop("REDIS_URL", None)
+    code = "from worker.tasks import run_optimisation; print(run_optimisation.run(%r))" % job.id
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            with sessions() as s:
+                if crud.get_optimisation(s, job.id).generation >= 3:
+                    break
+            time.sleep(0.05)
+        with sessions() as s:  # another worker takes the job over (claim 2)
+            s.execute(update(Optimisation).where(Optimisation.id == job.id).values(attempts=2))
+            s.commit()
+            taken_at = crud.get_optimisation(s, job.id).generation
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert out.strip() == "superseded"
+    with sessions() as s:
+        job = crud.get_optimisation(s, job.id)
+        assert job.status == "running" and job.attempts == 2 and job.generation <= taken_at + 1
+        assert len(crud.list_progress(s, job.id)) <= taken_at + 1
