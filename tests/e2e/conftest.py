@@ -8,6 +8,7 @@ Chromium: `apt-get install chromium` (Playwright cannot download browsers here).
 skip, or fail when REQUIRE_SERVICES=1 (CI). Screenshots go to test-artifacts/ (git-ignored).
 """
 
+import contextlib
 import importlib.util
 import os
 import re
@@ -24,8 +25,8 @@ CHROMIUM_ARGS = [
     "--disable-component-update", "--disable-sync", "--no-first-run",
 ]
 LAPTOP = {"width": 1366, "height": 768}
-# Chromium logs every 4xx answer as a console error; the dashboard handles those (422 = field errors, 404).
-EXPECTED_HTTP_ERROR = re.compile(r"Failed to load resource: the server responded with a status of (404|409|422)\b")
+# Chromium logs every 4xx answer as a console error; the dashboard handles these (401 = key box, 422 = field errors).
+EXPECTED_HTTP_ERROR = re.compile(r"Failed to load resource: the server responded with a status of (401|404|409|422)\b")
 
 
 def _integration_runner():
@@ -55,11 +56,10 @@ def browser():
         browser.close()
 
 
-@pytest.fixture(scope="module")
-def dashboard(tmp_path_factory):
-    """API (serving frontend/) + worker on SQLite and the embedded broker; stopped after the module."""
-    tmp = tmp_path_factory.mktemp("dashboard")
-    env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "DATABASE_URL", "FRONTEND_DIR"}}
+@contextlib.contextmanager
+def running_dashboard(tmp: Path, **extra_env: str):
+    """API (serving frontend/) + worker on SQLite and the embedded broker in `tmp`; stopped on exit."""
+    env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "DATABASE_URL", "FRONTEND_DIR", "API_KEYS"}}
     env.update(
         DATABASE_URL=f"sqlite:///{tmp / 'wheelchair.db'}",
         EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'broker.db'}",
@@ -68,6 +68,7 @@ def dashboard(tmp_path_factory):
         SSE_POLL_INTERVAL="0.1",
         PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
         PYTHONUNBUFFERED="1",
+        **extra_env,
     )
     service = _integration_runner().Service(env, tmp)
     try:
@@ -76,6 +77,23 @@ def dashboard(tmp_path_factory):
         yield service
     finally:
         service.stop()
+
+
+@pytest.fixture(scope="module")
+def dashboard(tmp_path_factory):
+    """The service in open local mode (no API keys), for one test module."""
+    with running_dashboard(tmp_path_factory.mktemp("dashboard")) as service:
+        yield service
+
+
+@pytest.fixture(scope="module")
+def keyed_dashboard(tmp_path_factory):
+    """The service with API_KEYS set (owners alice and bob); `service.keys` maps owner -> key."""
+    keys = {"alice": "alice-secret-key", "bob": "bob-secret-key"}
+    api_keys = ",".join(f"{name}:{key}" for name, key in keys.items())
+    with running_dashboard(tmp_path_factory.mktemp("dashboard-keys"), API_KEYS=api_keys) as service:
+        service.keys = keys
+        yield service
 
 
 @pytest.fixture
