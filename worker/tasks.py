@@ -33,11 +33,10 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}\n\n{tail}"[:4000]
 
 
-def _claim(model: type[crud.Job], job_id: str):
-    with get_sessionmaker(settings.DATABASE_URL)() as session:
-        return crud.claim_job(
-            session, model, job_id, stale_after=settings.HEARTBEAT_TIMEOUT, max_attempts=settings.MAX_JOB_ATTEMPTS
-        )
+def _claim(session, model: type[crud.Job], job_id: str):
+    return crud.claim_job(
+        session, model, job_id, stale_after=settings.HEARTBEAT_TIMEOUT, max_attempts=settings.MAX_JOB_ATTEMPTS
+    )
 
 
 def _lease(model: type[crud.Job], job_id: str, attempt: int) -> Lease:
@@ -77,41 +76,44 @@ class OptimisationRun:
 @celery_app.task(name=OPTIMISATION_TASK, bind=True, acks_late=True, reject_on_worker_lost=True)
 def run_optimisation(self: Task, job_id: str) -> str:
     """Run (or, after a lost worker, resume from its checkpoint) optimisation `job_id` to the end."""
-    job = _claim(Optimisation, job_id)
-    if job is None:
-        return "skipped"
-    run = OptimisationRun(job_id, job.attempts)
-    logger.info("optimisation %s attempt %d: %s", job_id, job.attempts, "resuming" if job.checkpoint else "starting")
     sessions = get_sessionmaker(settings.DATABASE_URL)
+    with sessions() as session:
+        job = _claim(session, Optimisation, job_id)
+        if job is None:
+            return "skipped"
+        spec, resume, attempt = job.spec, job.checkpoint, job.attempts
+    run = OptimisationRun(job_id, attempt)
+    logger.info("optimisation %s attempt %d: %s", job_id, attempt, "resuming" if resume else "starting")
     try:
-        with _lease(Optimisation, job_id, job.attempts):
+        with _lease(Optimisation, job_id, attempt):
             result = run_study(
-                StudySpec.from_dict(job.spec), progress=run.progress, checkpoint=run.checkpoint,
-                resume=job.checkpoint, should_stop=run.should_stop,
+                StudySpec.from_dict(spec), progress=run.progress, checkpoint=run.checkpoint,
+                resume=resume, should_stop=run.should_stop,
             )
         outcome = result.to_dict()
     except ClaimLost:
-        logger.warning("optimisation %s attempt %d: claim lost, stopping", job_id, job.attempts)
+        logger.warning("optimisation %s attempt %d: claim lost, stopping", job_id, attempt)
         return "superseded"
     except Exception as exc:  # any failure is the job's, recorded with its reason
         logger.exception("optimisation %s failed", job_id)
         with sessions() as session:
-            crud.fail_optimisation(session, job_id, _reason(exc), job.attempts)
+            crud.fail_optimisation(session, job_id, _reason(exc), attempt)
         return "failed"
     with sessions() as session:
-        return "done" if crud.finish_optimisation(session, job_id, outcome, job.attempts) else "superseded"
+        return "done" if crud.finish_optimisation(session, job_id, outcome, attempt) else "superseded"
 
 
 @celery_app.task(name=SIMULATION_TASK, bind=True, acks_late=True, reject_on_worker_lost=True)
 def run_simulation(self: Task, sim_id: str) -> str:
     """Simulate one design and store its summary and histories."""
-    sim = _claim(Simulation, sim_id)
-    if sim is None:
-        return "skipped"
-    request = dict(sim.request)
     sessions = get_sessionmaker(settings.DATABASE_URL)
+    with sessions() as session:
+        sim = _claim(session, Simulation, sim_id)
+        if sim is None:
+            return "skipped"
+        request, attempt = dict(sim.request), sim.attempts
     try:
-        with _lease(Simulation, sim_id, sim.attempts):
+        with _lease(Simulation, sim_id, attempt):
             result = simulate_design(
                 Scenario(**request["scenario"]),
                 overrides=request.get("overrides") or None,
@@ -124,7 +126,7 @@ def run_simulation(self: Task, sim_id: str) -> str:
     except Exception as exc:
         logger.exception("simulation %s failed", sim_id)
         with sessions() as session:
-            crud.fail_simulation(session, sim_id, _reason(exc), sim.attempts)
+            crud.fail_simulation(session, sim_id, _reason(exc), attempt)
         return "failed"
     with sessions() as session:
-        return "done" if crud.finish_simulation(session, sim_id, summary, histories, sim.attempts) else "superseded"
+        return "done" if crud.finish_simulation(session, sim_id, summary, histories, attempt) else "superseded"

@@ -84,10 +84,11 @@ class Optimisation(Base):
     elapsed: Mapped[float | None] = mapped_column(Float)
     eta: Mapped[float | None] = mapped_column(Float)
     hypervolume: Mapped[float | None] = mapped_column(Float)
-    checkpoint: Mapped[bytes | None] = mapped_column(LargeBinary)
+    # large columns are loaded only when read (not for lists, status polls and event streams)
+    checkpoint: Mapped[bytes | None] = mapped_column(LargeBinary, deferred=True)
     checkpoint_generation: Mapped[int | None] = mapped_column(Integer)
-    live_front: Mapped[dict[str, Any] | None]
-    result: Mapped[dict[str, Any] | None]
+    live_front: Mapped[dict[str, Any] | None] = mapped_column(deferred=True)
+    result: Mapped[dict[str, Any] | None] = mapped_column(deferred=True)
     created_at: Mapped[datetime] = mapped_column(default=utcnow, index=True)
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
     started_at: Mapped[datetime | None]
@@ -161,7 +162,7 @@ class Simulation(Base):
     heartbeat_at: Mapped[datetime | None]
     enqueued_at: Mapped[datetime | None]
     summary: Mapped[dict[str, Any] | None]
-    histories: Mapped[dict[str, Any] | None]
+    histories: Mapped[dict[str, Any] | None] = mapped_column(deferred=True)
     created_at: Mapped[datetime] = mapped_column(default=utcnow, index=True)
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
     started_at: Mapped[datetime | None]
