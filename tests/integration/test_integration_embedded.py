@@ -28,3 +28,16 @@ def test_embedded_broker_runs_a_simulation(embedded_service):
     done = embedded_service.wait(f"/simulations/{sim['id']}", lambda b: b["status"] in {"succeeded", "failed"}, 120)
     assert done["status"] == "succeeded", done["error"]
     assert done["summary"]["objectives"]["f1"] > 0
+
+
+def test_embedded_broker_recovers_a_killed_worker(embedded_service):
+    """The whole worker SIGKILLed mid-study: the sweep requeues the job and a new worker finishes it."""
+    n_gen = 120
+    job = embedded_service.http.post("/optimisations/", json=SMALL | {"n_gen": n_gen}).json()
+    embedded_service.wait(f"/optimisations/{job['id']}", lambda b: b["generation"] >= 5)
+    embedded_service.kill_worker()
+    embedded_service.start_worker()
+    done = embedded_service.wait(f"/optimisations/{job['id']}", lambda b: b["status"] in {"succeeded", "failed"})
+    assert done["status"] == "succeeded" and done["attempts"] == 2, done
+    history = embedded_service.http.get(f"/optimisations/{job['id']}/progress").json()["history"]
+    assert [p["generation"] for p in history] == list(range(1, n_gen + 1))
