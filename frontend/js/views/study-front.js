@@ -15,7 +15,7 @@ export class FrontPanel {
     this.selection = selection;
     this.prefix = filenamePrefix;
     this.model = null;
-    this.figures = []; // {el, key, build(model) -> {data, layout}}
+    this.figures = []; // {el, key, build(model, selection, compromise) -> {data, layout, height?}}
     this.notice = h("p", { class: "notice", hidden: true });
     this.scatterGrid = h("div", { class: "grid-proj" });
     this.parcoordsEl = h("div", { class: "plot plot-parcoords", dataset: { figure: "parcoords" } });
