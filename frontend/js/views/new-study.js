@@ -146,14 +146,14 @@ function variablesFieldset(catalogue, defaults) {
       if (message) upper.setAttribute("aria-invalid", "true");
       else upper.removeAttribute("aria-invalid");
     });
-    return { name: v.name, use, check };
+    return { name: v.name, row, use, check };
   });
 
   const el = h("fieldset", { dataset: { path: "variables" } },
     h("legend", {}, "Design variables and bounds"),
     h("table", { class: "vars" },
       h("thead", {}, h("tr", {}, h("th", {}, "variable (unit)"), h("th", {}, "lower bound"), h("th", {}, "upper bound"), h("th", {}, "paper's range"), h("th", {}, h("span", { class: "sr-only" }, "errors")))),
-      h("tbody", {}, rows.map((r) => r.use.closest("tr")))),
+      h("tbody", {}, rows.map((r) => r.row))),
     errorSlot("variables"));
 
   function read(errors) {
