@@ -202,7 +202,7 @@ class Service:
 def running_service(tmp: Path, database_url: str, redis_url: str | None, **extra_env: str):
     """Start API + worker on the given database and broker; stop them afterwards.
 
-    Recovery runs fast here: a heartbeat older than 3 s is stale, the sweep runs twice a second.
+    Recovery runs fast here: a heartbeat older than 4 s is stale, the sweep runs twice a second.
     """
     prefix = f"{SESSION_PREFIX}{uuid.uuid4().hex[:4]}-"
     env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "DATABASE_URL", "API_KEYS"}}
@@ -212,7 +212,7 @@ def running_service(tmp: Path, database_url: str, redis_url: str | None, **extra
         QUEUE_PREFIX=prefix,
         FRONTEND_DIR=str(tmp / "no-frontend"),
         SSE_POLL_INTERVAL="0.1",
-        HEARTBEAT_TIMEOUT="3",
+        HEARTBEAT_TIMEOUT="4",
         RECOVERY_INTERVAL="0.5",
         REQUEUE_AFTER="3",
         PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),

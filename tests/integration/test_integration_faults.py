@@ -4,7 +4,7 @@
 - Redis restarted mid-study (it keeps nothing on disk: the queue is lost);
 - the API SIGKILLed mid-study and started again.
 
-Recovery is sped up (conftest: HEARTBEAT_TIMEOUT=3 s, RECOVERY_INTERVAL=0.5 s, REQUEUE_AFTER=3 s).
+Recovery is sped up (conftest: HEARTBEAT_TIMEOUT=4 s, RECOVERY_INTERVAL=0.5 s, REQUEUE_AFTER=3 s).
 """
 
 import os
