@@ -104,7 +104,7 @@ def _stage(s, t, p, front, rear, x0, dx, speed, follow):
     return (zd, gd, pd, zdd, gdd, pdd), (zdd * zdd, F_zf * F_zf, F_zr * F_zr, deformation * deformation)
 
 
-@numba.njit(parallel=True, error_model="numpy", cache=True)
+@numba.njit(parallel=True, nogil=True, error_model="numpy", cache=True)
 def _integrate(P, X0, front, rear, x0, dx, speed, follow, dt, n_steps, acc_out):
     """RK4 for every design (row of P, start X0); mean squares and a divergence flag per design."""
     n = P.shape[0]
