@@ -152,6 +152,8 @@ def spawn_service(tmp: Path, port: int) -> list[subprocess.Popen]:
     env = dict(os.environ, PYTHONPATH=str(REPO), API_PORT=str(port))
     env.setdefault("DATABASE_URL", f"sqlite:///{tmp / 'bench.db'}")
     env.setdefault("EMBEDDED_BROKER_URL", f"sqla+sqlite:///{tmp / 'broker.db'}")
+    # the latency test queues clients x submissions studies at once: lift the per-key cap for it
+    env.setdefault("MAX_ACTIVE_STUDIES_PER_KEY", "100000")
     log = open(tmp / "service.log", "ab")
     proc = subprocess.Popen([sys.executable, str(REPO / "scripts" / "run.py")], cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)
     api = f"http://127.0.0.1:{port}/api/v1"

@@ -128,10 +128,18 @@ def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *
              termination: str = "n_gen", ftol: float = 1e-4,
              progress: Callable[[Progress], None] | None = None,
              checkpoint: Callable[[bytes], None] | None = None,
+             checkpoint_interval: float = 0.0,
              resume: bytes | None = None,
              should_stop: Callable[[], bool] | None = None,
              ref_point=None) -> OptimisationResult:
     """Run NSGA-II on `evaluate` over the box [xl, xu] and return the front.
+
+    `checkpoint` is called after every generation, or, with `checkpoint_interval`
+    > 0, after the first generation that ends at least that many seconds after
+    the previous checkpoint, and always after the last one: pickling the
+    algorithm costs milliseconds, a generation of a large study not much more.
+    A run resumed from an older checkpoint repeats the generations since then
+    exactly, so nothing but time is lost.
 
     With `resume` the run continues from that checkpoint; the settings stored
     in it (population, operators, termination, seed) win over the arguments.
@@ -146,7 +154,7 @@ def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *
         run = _Run(algorithm, n_gen, None if ref_point is None else np.asarray(ref_point, float))
     else:
         run = _Run.load(resume, evaluate, xl, xu, n_obj)
-    return run.loop(progress, checkpoint, should_stop)
+    return run.loop(progress, checkpoint, should_stop, checkpoint_interval)
 
 
 def _bounds(xl, xu):
@@ -206,18 +214,21 @@ class _Run:
                              "hypervolume": self.hypervolume, "elapsed": elapsed},
                             protocol=pickle.HIGHEST_PROTOCOL)
 
-    def loop(self, progress, checkpoint, should_stop):
+    def loop(self, progress, checkpoint, should_stop, checkpoint_interval=0.0):
         """Advance one generation at a time, reporting and saving after each."""
         algorithm, start = self.algorithm, time.perf_counter()
         first, stopped = algorithm.n_iter or 1, False
+        last_checkpoint = -float("inf")
         while algorithm.has_next():
             algorithm.next()
             generation = algorithm.n_iter - 1
             X, F = self.front()
             self.hypervolume.append(self.measure(F))
             session = time.perf_counter() - start
-            if checkpoint is not None:
+            if checkpoint is not None and (session - last_checkpoint >= checkpoint_interval
+                                           or not algorithm.has_next()):
                 checkpoint(self.dump(self.elapsed_before + session))
+                last_checkpoint = session
             if progress is not None:
                 eta = session / (generation - first + 1) * (self.n_gen - generation)
                 progress(Progress(generation, self.n_gen, algorithm.evaluator.n_eval,

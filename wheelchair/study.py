@@ -229,7 +229,7 @@ class StudyResult:
 
 
 def run_study(spec: StudySpec, progress=None, checkpoint=None, resume: bytes | None = None,
-              should_stop=None) -> StudyResult:
+              should_stop=None, checkpoint_interval: float = 0.0) -> StudyResult:
     """Run (or resume) a study; the callbacks are those of optimise.optimise."""
     problem = StudyProblem(spec)
     xl, xu = spec.bounds
@@ -237,5 +237,6 @@ def run_study(spec: StudySpec, progress=None, checkpoint=None, resume: bytes | N
                    crossover_prob=spec.crossover_prob, crossover_eta=spec.crossover_eta,
                    mutation_prob=spec.mutation_prob, mutation_eta=spec.mutation_eta,
                    termination=spec.termination, ftol=spec.ftol, progress=progress,
-                   checkpoint=checkpoint, resume=resume, should_stop=should_stop)
+                   checkpoint=checkpoint, checkpoint_interval=checkpoint_interval, resume=resume,
+                   should_stop=should_stop)
     return StudyResult(spec, run)

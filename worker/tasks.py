@@ -57,11 +57,16 @@ class OptimisationRun:
         self.state = state
 
     def progress(self, p) -> None:
-        """Store generation p.generation with its checkpoint in one transaction (raises ClaimLost)."""
+        """Store generation p.generation, with its checkpoint if it has one, in one transaction (raises ClaimLost).
+
+        The current front goes with the checkpoints only (CHECKPOINT_INTERVAL): converting
+        it for every generation of a fast study cost more than the generation itself.
+        """
+        front = {"X": p.X, "F": p.F} if self.state is not None else {}
         with self.sessions() as session:
             held = crud.record_progress(
                 session, self.job_id, attempt=self.attempt, generation=p.generation, n_gen=p.n_gen, n_eval=p.n_eval,
-                elapsed=p.elapsed, eta=p.eta, hypervolume=p.hypervolume, X=p.X, F=p.F, checkpoint=self.state,
+                elapsed=p.elapsed, eta=p.eta, hypervolume=p.hypervolume, checkpoint=self.state, **front,
             )
         self.state = None
         if not held:
@@ -88,7 +93,7 @@ def run_optimisation(self: Task, job_id: str) -> str:
         with _lease(Optimisation, job_id, attempt):
             result = run_study(
                 StudySpec.from_dict(spec), progress=run.progress, checkpoint=run.checkpoint,
-                resume=resume, should_stop=run.should_stop,
+                resume=resume, should_stop=run.should_stop, checkpoint_interval=settings.CHECKPOINT_INTERVAL,
             )
         outcome = result.to_dict()
     except ClaimLost:

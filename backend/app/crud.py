@@ -269,8 +269,10 @@ def record_progress(
     now = utcnow()
     values: dict[str, Any] = dict(
         generation=int(generation), n_eval=int(n_eval), elapsed=float(elapsed), eta=eta, hypervolume=hypervolume,
-        live_front=None if X is None or F is None else to_jsonable({"X": X, "F": F}), updated_at=now, heartbeat_at=now,
+        updated_at=now, heartbeat_at=now,
     )
+    if X is not None and F is not None:  # otherwise the stored live front stays as it is
+        values["live_front"] = to_jsonable({"X": X, "F": F})
     if checkpoint is not None:
         values.update(checkpoint=bytes(checkpoint), checkpoint_generation=int(generation))
     if session.execute(update(Optimisation).where(*condition).values(**values)).rowcount != 1:

@@ -178,3 +178,13 @@ def test_bad_arguments_are_rejected():
                  termination="forever")
     with pytest.raises(ValueError):
         optimise(two_parabolas, [0, 1], [1, 1], 2, pop_size=10, n_gen=2, seed=1)
+
+
+def test_checkpoint_interval_thins_checkpoints_and_resume_stays_exact():
+    """With a long interval only the first and the last generation are saved; resuming stays exact."""
+    saved = []
+    whole = run_zdt1(n_gen=12)
+    thin = run_zdt1(n_gen=12, checkpoint=saved.append, checkpoint_interval=1e9)
+    assert len(saved) == 2 and np.array_equal(thin.F, whole.F)
+    resumed = run_zdt1(n_gen=12, resume=saved[0])
+    assert np.array_equal(resumed.F, whole.F) and np.array_equal(resumed.X, whole.X)

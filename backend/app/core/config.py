@@ -75,6 +75,11 @@ class Settings(BaseSettings):
     REQUEUE_AFTER: float = 120.0
     MAX_JOB_ATTEMPTS: int = 5
 
+    # Seconds between optimiser checkpoints (and live-front updates) of a running study; every
+    # generation's progress is stored regardless. A worker lost between two checkpoints costs the
+    # generations since the last one, which the resumed run repeats exactly. 0 = every generation.
+    CHECKPOINT_INTERVAL: float = 1.0
+
     # `make run` / scripts/run.py
     API_HOST: str = "127.0.0.1"
     API_PORT: int = 8000
