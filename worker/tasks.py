@@ -6,6 +6,7 @@ requeued after its heartbeat went stale) writes nothing more and stops at its ne
 """
 
 import logging
+import time
 import traceback
 
 from celery import Task
@@ -45,35 +46,51 @@ def _lease(model: type[crud.Job], job_id: str, attempt: int) -> Lease:
 
 
 class OptimisationRun:
-    """The callbacks run_study gets: the checkpoint is kept until its generation's progress is stored with it."""
+    """The callbacks run_study gets; they write to the database about once per CHECKPOINT_INTERVAL.
+
+    Every generation's progress is kept and stored, but in batches: the rows since the last
+    write go out in one transaction with the checkpoint (which run_study hands over at most
+    every CHECKPOINT_INTERVAL s and after the last generation) and the current front. A cancel
+    is looked up at most as often. On a fast study one write per generation cost more than the
+    generation itself; a lost worker costs at most the generations since the last checkpoint,
+    which the resumed run repeats exactly.
+    """
 
     def __init__(self, job_id: str, attempt: int):
         self.job_id, self.attempt = job_id, attempt
         self.sessions = get_sessionmaker(settings.DATABASE_URL)
         self.state: bytes | None = None
+        self.pending: list[dict] = []
+        self.next_stop_check = 0.0
 
     def checkpoint(self, state: bytes) -> None:
         """Keep the optimiser state; progress() stores it with its generation."""
         self.state = state
 
     def progress(self, p) -> None:
-        """Store generation p.generation, with its checkpoint if it has one, in one transaction (raises ClaimLost).
+        """Queue generation p.generation; with a checkpoint, store the queue (raises ClaimLost)."""
+        self.pending.append(dict(generation=p.generation, n_gen=p.n_gen, n_eval=p.n_eval, elapsed=p.elapsed,
+                                 eta=p.eta, hypervolume=p.hypervolume, n_front=len(p.F)))
+        if self.state is not None:
+            self.flush(X=p.X, F=p.F)
 
-        The current front goes with the checkpoints only (CHECKPOINT_INTERVAL): converting
-        it for every generation of a fast study cost more than the generation itself.
-        """
-        front = {"X": p.X, "F": p.F} if self.state is not None else {}
+    def flush(self, **front) -> None:
+        """Store the queued generations (and the checkpoint and front, if any) in one transaction."""
+        if not self.pending:
+            return
         with self.sessions() as session:
-            held = crud.record_progress(
-                session, self.job_id, attempt=self.attempt, generation=p.generation, n_gen=p.n_gen, n_eval=p.n_eval,
-                elapsed=p.elapsed, eta=p.eta, hypervolume=p.hypervolume, checkpoint=self.state, **front,
-            )
-        self.state = None
+            held = crud.record_generations(session, self.job_id, self.pending, attempt=self.attempt,
+                                           checkpoint=self.state, **front)
+        self.pending, self.state = [], None
         if not held:
             raise ClaimLost
 
     def should_stop(self) -> bool:
-        """A cancel was requested, the job was deleted or the claim was lost."""
+        """A cancel was requested, the job was deleted or the claim was lost (looked up once per interval)."""
+        now = time.monotonic()
+        if now < self.next_stop_check:
+            return False
+        self.next_stop_check = now + settings.CHECKPOINT_INTERVAL
         with self.sessions() as session:
             return crud.should_stop(session, self.job_id, self.attempt)
 
@@ -95,6 +112,7 @@ def run_optimisation(self: Task, job_id: str) -> str:
                 StudySpec.from_dict(spec), progress=run.progress, checkpoint=run.checkpoint,
                 resume=resume, should_stop=run.should_stop, checkpoint_interval=settings.CHECKPOINT_INTERVAL,
             )
+            run.flush()  # a stopped run's last generations, which have no checkpoint
         outcome = result.to_dict()
     except ClaimLost:
         logger.warning("optimisation %s attempt %d: claim lost, stopping", job_id, attempt)

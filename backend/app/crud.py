@@ -259,39 +259,63 @@ def record_progress(
     F: Any = None,
     checkpoint: bytes | None = None,
 ) -> bool:
-    """Store one generation's progress, the current front and the checkpoint of that generation.
+    """Store one generation's progress (see record_generations)."""
+    row = dict(generation=generation, n_gen=n_gen, n_eval=n_eval, elapsed=elapsed, eta=eta, hypervolume=hypervolume,
+               n_front=0 if F is None else len(F))
+    return record_generations(session, job_id, [row], attempt=attempt, X=X, F=F, checkpoint=checkpoint)
 
-    One transaction, so that a resumed run starts right after the last stored generation. With
-    `attempt`, only while that claim holds; returns False (nothing written) once it is lost.
+
+def record_generations(
+    session: Session,
+    job_id: str,
+    rows: Sequence[dict[str, Any]],
+    *,
+    attempt: int | None = None,
+    X: Any = None,
+    F: Any = None,
+    checkpoint: bytes | None = None,
+) -> bool:
+    """Store the progress of consecutive generations, the current front and the checkpoint of the last one.
+
+    One transaction, so that a resumed run starts right after the last stored checkpoint. Each
+    row has generation, n_gen, n_eval, elapsed, eta, hypervolume and n_front. With `attempt`,
+    only while that claim holds; returns False (nothing written) once it is lost.
     """
-    eta, hypervolume = _finite_or_none(eta), _finite_or_none(hypervolume)
+    last = rows[-1]
+    eta, hypervolume = _finite_or_none(last["eta"]), _finite_or_none(last["hypervolume"])
     condition = _held(Optimisation, job_id, attempt) if attempt is not None else (Optimisation.id == job_id,)
     now = utcnow()
     values: dict[str, Any] = dict(
-        generation=int(generation), n_eval=int(n_eval), elapsed=float(elapsed), eta=eta, hypervolume=hypervolume,
-        updated_at=now, heartbeat_at=now,
+        generation=int(last["generation"]), n_eval=int(last["n_eval"]), elapsed=float(last["elapsed"]), eta=eta,
+        hypervolume=hypervolume, updated_at=now, heartbeat_at=now,
     )
     if X is not None and F is not None:  # otherwise the stored live front stays as it is
         values["live_front"] = to_jsonable({"X": X, "F": F})
     if checkpoint is not None:
-        values.update(checkpoint=bytes(checkpoint), checkpoint_generation=int(generation))
+        values.update(checkpoint=bytes(checkpoint), checkpoint_generation=int(last["generation"]))
     if session.execute(update(Optimisation).where(*condition).values(**values)).rowcount != 1:
         session.rollback()
         return False
-    row_values = dict(
-        n_gen=int(n_gen), n_eval=int(n_eval), elapsed=float(elapsed), eta=eta, hypervolume=hypervolume,
-        n_front=0 if F is None else len(F),
-    )
-    row = session.scalar(
-        select(OptimisationProgress).where(
-            OptimisationProgress.optimisation_id == job_id, OptimisationProgress.generation == generation
+    generations = [int(r["generation"]) for r in rows]
+    existing = {
+        row.generation: row
+        for row in session.scalars(
+            select(OptimisationProgress).where(
+                OptimisationProgress.optimisation_id == job_id, OptimisationProgress.generation.in_(generations)
+            )
         )
-    )
-    if row is None:
-        session.add(OptimisationProgress(optimisation_id=job_id, generation=int(generation), **row_values))
-    else:  # the same generation again after a resume from an older checkpoint
-        for key, value in row_values.items():
-            setattr(row, key, value)
+    }
+    for r in rows:
+        row_values = dict(
+            n_gen=int(r["n_gen"]), n_eval=int(r["n_eval"]), elapsed=float(r["elapsed"]),
+            eta=_finite_or_none(r["eta"]), hypervolume=_finite_or_none(r["hypervolume"]), n_front=int(r["n_front"]),
+        )
+        row = existing.get(int(r["generation"]))
+        if row is None:
+            session.add(OptimisationProgress(optimisation_id=job_id, generation=int(r["generation"]), **row_values))
+        else:  # the same generation again after a resume from an older checkpoint
+            for key, value in row_values.items():
+                setattr(row, key, value)
     try:
         session.commit()
     except IntegrityError:  # deleted meanwhile

@@ -215,6 +215,8 @@ def running_service(tmp: Path, database_url: str, redis_url: str | None, **extra
         HEARTBEAT_TIMEOUT="4",
         RECOVERY_INTERVAL="0.5",
         REQUEUE_AFTER="3",
+        # progress is written in batches per checkpoint: short batches, so tests can stop a study mid-run
+        CHECKPOINT_INTERVAL="0.05",
         PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
         PYTHONUNBUFFERED="1",
     )

@@ -75,9 +75,10 @@ class Settings(BaseSettings):
     REQUEUE_AFTER: float = 120.0
     MAX_JOB_ATTEMPTS: int = 5
 
-    # Seconds between optimiser checkpoints (and live-front updates) of a running study; every
-    # generation's progress is stored regardless. A worker lost between two checkpoints costs the
-    # generations since the last one, which the resumed run repeats exactly. 0 = every generation.
+    # Seconds between a running study's writes: the progress rows since the last write, the
+    # optimiser checkpoint and the live front, in one transaction; the cancel flag is read as
+    # often. A worker lost between two writes costs the generations since the last one, which
+    # the resumed run repeats exactly. 0 = every generation.
     CHECKPOINT_INTERVAL: float = 1.0
 
     # `make run` / scripts/run.py
