@@ -217,6 +217,7 @@ class BatchEvaluator:
             X0[:, :3] = equilibria(P, self.table, relax_slip=self.start == "rest")
         acc = np.zeros((len(P), self.n_steps if weighted else 0))
         t = self.table
+        # A design without an equilibrium starts 10 m up: the kernel drops it at its first step.
         ms = _integrate(P, np.nan_to_num(X0, nan=10.0), t.front, t.rear, t.x0, t.dx, t.speed, t.follow,
                         self.dt, self.n_steps, acc)
         ms[np.isnan(X0[:, 0])] = np.nan
