@@ -1,7 +1,7 @@
 """A real service per test module: uvicorn + a Celery worker subprocess, on Redis or the embedded broker.
 
 Redis: a dedicated db number (TEST_REDIS_DB, default 15) and a per-session queue prefix, so
-parallel runs do not collide. PostgreSQL: a throwaway database per session.
+parallel runs do not collide. PostgreSQL: throwaway databases from tests/conftest.py.
 """
 
 import contextlib
@@ -16,11 +16,10 @@ import uuid
 from pathlib import Path
 
 import httpx
-import psycopg
 import pytest
 import redis
 
-# In CI (.ci/run sets REQUIRE_SERVICES=1) a missing Redis or PostgreSQL is a failure, not a skip.
+# In CI (.ci/run sets REQUIRE_SERVICES=1) a missing Redis is a failure, not a skip (PostgreSQL: tests/conftest.py).
 REQUIRE_SERVICES = os.environ.get("REQUIRE_SERVICES") == "1"
 
 
@@ -31,7 +30,6 @@ def _unavailable(message: str):
 
 
 REPO = Path(__file__).resolve().parents[2]
-PG_ADMIN_URL = os.environ.get("TEST_PG_ADMIN_URL", "postgresql://postgres@127.0.0.1:5432/postgres")
 REDIS_BASE = os.environ.get("TEST_REDIS_URL", "redis://127.0.0.1:6379")
 REDIS_DB = int(os.environ.get("TEST_REDIS_DB", "15"))
 SESSION_PREFIX = f"t{uuid.uuid4().hex[:8]}-"
@@ -56,29 +54,6 @@ def redis_url():
     for key in client.scan_iter(match=f"*{SESSION_PREFIX}*"):
         client.delete(key)
     client.close()
-
-
-@pytest.fixture(scope="session")
-def pg_factory():
-    """Creates PostgreSQL databases; drops them at the end of the session."""
-    try:
-        psycopg.connect(PG_ADMIN_URL, connect_timeout=3).close()
-    except psycopg.Error as exc:
-        _unavailable(f"PostgreSQL not reachable at {PG_ADMIN_URL}: {exc}")
-    created: list[str] = []
-    base = PG_ADMIN_URL.rsplit("/", 1)[0].replace("postgresql://", "postgresql+psycopg://", 1)
-
-    def create() -> str:
-        name = f"wc_it_{uuid.uuid4().hex[:12]}"
-        with psycopg.connect(PG_ADMIN_URL, autocommit=True) as conn:
-            conn.execute(f'CREATE DATABASE "{name}"')
-        created.append(name)
-        return f"{base}/{name}"
-
-    yield create
-    with psycopg.connect(PG_ADMIN_URL, autocommit=True) as conn:
-        for name in created:
-            conn.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
 
 
 class Service:
