@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-fast bench bench-service run clean
+.PHONY: install test test-fast bench bench-service load run clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,7 +24,10 @@ bench: install  ## speed and accuracy figures of the science package (README, Pe
 	$(BIN)/python -m wheelchair bench
 
 bench-service: install  ## submission latency and service overhead (README, Performance)
-	$(BIN)/python scripts/bench_service.py
+	$(BIN)/python scripts/bench_service.py --spawn
+
+load: install  ## 50 clients for 60 s against its own API + 2 workers (README, Reliability and security)
+	$(BIN)/python scripts/load_test.py --spawn --workers 2
 
 run: install  ## API + one worker on http://127.0.0.1:8000 (SQLite and an embedded broker by default)
 	$(BIN)/python scripts/run.py
