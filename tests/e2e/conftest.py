@@ -66,6 +66,7 @@ def running_dashboard(tmp: Path, **extra_env: str):
         QUEUE_PREFIX=f"e2e{uuid.uuid4().hex[:6]}-",
         FRONTEND_DIR=str(REPO / "frontend"),
         SSE_POLL_INTERVAL="0.1",
+        CHECKPOINT_INTERVAL="0.1",  # the worker's writes (progress, live front): often, so live views move
         PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
         PYTHONUNBUFFERED="1",
         **extra_env,

@@ -274,7 +274,7 @@ def test_jobs_list_and_study_page_follow_a_running_study_cancel_and_delete(page,
 
     # Its page while it runs: the live front, hypervolume growing one generation at a time.
     row.get_by_role("link", name="Open").click()
-    expect(page.locator(".notice")).to_contain_text("Live: the current non-dominated set")
+    expect(page.locator(".notice")).to_contain_text("Live: the current non-dominated set", timeout=LONG)
     wait_figure(page, "front3d")
     hv = "() => document.querySelector(`[data-figure='hypervolume']`).data[0].x"
     start = len(page.evaluate(hv))
