@@ -15,8 +15,6 @@
 
 import argparse
 import json
-import os
-import socket
 import statistics
 import subprocess
 import sys
@@ -31,6 +29,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from wheelchair.study import StudySpec, run_study  # noqa: E402
+
+import local_service  # noqa: E402  (scripts/, beside this file)
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -137,39 +137,6 @@ def bench_study(api: str, spec_body: dict, timeout: float) -> dict:
     }
 
 
-def free_port() -> int:
-    """A TCP port nobody listens on now."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def spawn_service(tmp: Path, port: int) -> list[subprocess.Popen]:
-    """API + one worker with this environment's settings (embedded default unless set)."""
-    with socket.socket() as s:
-        if s.connect_ex(("127.0.0.1", port)) == 0:
-            raise RuntimeError(f"port {port} is already in use: not benchmarking someone else's service")
-    env = dict(os.environ, PYTHONPATH=str(REPO), API_PORT=str(port))
-    env.setdefault("DATABASE_URL", f"sqlite:///{tmp / 'bench.db'}")
-    env.setdefault("EMBEDDED_BROKER_URL", f"sqla+sqlite:///{tmp / 'broker.db'}")
-    # the latency test queues clients x submissions studies at once: lift the per-key cap for it
-    env.setdefault("MAX_ACTIVE_STUDIES_PER_KEY", "100000")
-    log = open(tmp / "service.log", "ab")
-    proc = subprocess.Popen([sys.executable, str(REPO / "scripts" / "run.py")], cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)
-    api = f"http://127.0.0.1:{port}/api/v1"
-    for _ in range(240):
-        if proc.poll() is not None:
-            raise RuntimeError(f"service exited; see {tmp / 'service.log'}")
-        try:
-            if httpx.get(f"{api}/health/", timeout=2).status_code == 200:
-                return [proc]
-        except httpx.HTTPError:
-            pass
-        time.sleep(0.5)
-    proc.terminate()
-    raise RuntimeError(f"service did not start; see {tmp / 'service.log'}")
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--url", default="http://127.0.0.1:8000", help="service root (ignored with --spawn)")
@@ -189,9 +156,10 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="bench-service-"))
     api = f"{args.url.rstrip('/')}/api/v1"
     if args.spawn:
-        port = args.port or free_port()
-        procs = spawn_service(tmp, port)
-        api = f"http://127.0.0.1:{port}/api/v1"
+        # the latency test queues clients x submissions studies at once: lift the per-key cap for it
+        proc, api = local_service.start(tmp, args.port or local_service.free_port(),
+                                        MAX_ACTIVE_STUDIES_PER_KEY="100000")
+        procs = [proc]
     figures: dict = {"api": api}
     try:
         print(f"submission latency: {args.clients} clients x {args.submissions} submissions", flush=True)

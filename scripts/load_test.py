@@ -17,10 +17,7 @@ import asyncio
 import ipaddress
 import os
 import platform
-import socket
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -28,7 +25,8 @@ from urllib.parse import urlsplit
 
 import httpx
 
-REPO = Path(__file__).resolve().parents[1]
+import local_service  # scripts/, beside this file
+
 BODY = {"scenario": {"kind": "step", "duration": 0.5}}
 MAX_DURATION = 600.0
 
@@ -120,30 +118,6 @@ async def run(api: str, clients: int, duration: float, poll: float, key: str | N
     return stats
 
 
-def spawn(tmp: Path, workers: int) -> tuple[subprocess.Popen, str]:
-    """scripts/run.py (API + one worker with `workers` pool processes) on a free port; this environment's settings."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    env = dict(os.environ, PYTHONPATH=str(REPO), API_HOST="127.0.0.1", API_PORT=str(port), WORKER_CONCURRENCY=str(workers))
-    env.setdefault("DATABASE_URL", f"sqlite:///{tmp / 'load.db'}")
-    env.setdefault("EMBEDDED_BROKER_URL", f"sqla+sqlite:///{tmp / 'broker.db'}")
-    log = open(tmp / "service.log", "ab")
-    proc = subprocess.Popen([sys.executable, str(REPO / "scripts" / "run.py")], cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)
-    api = f"http://127.0.0.1:{port}/api/v1"
-    for _ in range(240):
-        if proc.poll() is not None:
-            raise SystemExit(f"service exited; see {tmp / 'service.log'}")
-        try:
-            if httpx.get(f"{api}/health/", timeout=2).status_code == 200:
-                return proc, api
-        except httpx.HTTPError:
-            pass
-        time.sleep(0.5)
-    proc.terminate()
-    raise SystemExit(f"service did not start; see {tmp / 'service.log'}")
-
-
 def report(stats: Stats, seconds: float, args, api: str) -> None:
     ms = lambda v: f"{1000 * v:.0f} ms"  # noqa: E731
     print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
@@ -177,7 +151,7 @@ def main() -> None:
     proc = None
     with tempfile.TemporaryDirectory(prefix="wheelchair-load-") as tmp:
         if args.spawn:
-            proc, api = spawn(Path(tmp), args.workers)
+            proc, api = local_service.start(Path(tmp), local_service.free_port(), WORKER_CONCURRENCY=str(args.workers))
         else:
             require_loopback(args.url)
             api = args.url.rstrip("/") + "/api/v1"

@@ -1,0 +1,50 @@
+"""Start `scripts/run.py` (API + one worker) on a loopback port for a benchmark script, and wait until it is healthy.
+
+Shared by bench_service.py and load_test.py. The service reads this environment's settings;
+with none set it gets a SQLite database and the embedded broker in `tmp`.
+"""
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def free_port() -> int:
+    """A TCP port nobody listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start(tmp: Path, port: int, **settings: str) -> tuple[subprocess.Popen, str]:
+    """(process, API root URL) of a healthy service on 127.0.0.1:port; `settings` override the environment's."""
+    with socket.socket() as s:
+        if s.connect_ex(("127.0.0.1", port)) == 0:
+            raise RuntimeError(f"port {port} is already in use: not benchmarking someone else's service")
+    env = dict(os.environ, PYTHONPATH=str(REPO), API_HOST="127.0.0.1", API_PORT=str(port))
+    env.setdefault("DATABASE_URL", f"sqlite:///{tmp / 'service.db'}")
+    env.setdefault("EMBEDDED_BROKER_URL", f"sqla+sqlite:///{tmp / 'broker.db'}")
+    env.update(settings)
+    log_path = tmp / "service.log"
+    with open(log_path, "ab") as log:
+        proc = subprocess.Popen([sys.executable, str(REPO / "scripts" / "run.py")], cwd=REPO, env=env,
+                                stdout=log, stderr=subprocess.STDOUT)
+    api = f"http://127.0.0.1:{port}/api/v1"
+    for _ in range(240):
+        if proc.poll() is not None:
+            raise RuntimeError(f"service exited; see {log_path}")
+        try:
+            if httpx.get(f"{api}/health/", timeout=2).status_code == 200:
+                return proc, api
+        except httpx.HTTPError:
+            pass
+        time.sleep(0.5)
+    proc.terminate()
+    raise RuntimeError(f"service did not start; see {log_path}")
