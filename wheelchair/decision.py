@@ -3,7 +3,8 @@
 Level diagrams (MODEL.md §9; Blasco et al. 2008) place every solution at the
 height of a norm of its normalised objectives, so the same solution sits at
 the same height in every panel; the minimum of the chosen norm is the
-suggested compromise. All functions take F of shape (n, n_obj), minimised.
+suggested compromise. All functions take F of shape (n, n_obj), minimised;
+`names` are the objectives of F's columns, in order.
 """
 
 import warnings
@@ -11,7 +12,7 @@ import warnings
 import numpy as np
 from pymoo.mcdm.high_tradeoff import HighTradeoffPoints
 
-PAIRS = {"f1f2": (0, 1), "f2f3": (1, 2), "f1f3": (0, 2)}
+PAIRS = ((0, 1), (1, 2), (0, 2))  # the paper's order: f1f2, f2f3, f1f3
 
 
 def normalise(F) -> np.ndarray:
@@ -27,24 +28,28 @@ def normalise(F) -> np.ndarray:
     return np.divide(F - low, span, out=np.zeros_like(F), where=span > 0)
 
 
-def level_norms(F) -> dict[str, np.ndarray]:
+def level_norms(F, names) -> dict[str, np.ndarray]:
     """The norms the paper offers, one value per solution.
 
     "1", "2", "inf" run over all objectives; the paper's pair-wise forms
     f̂_i² + f̂_j² (sums of squares, no root, Eq. 60) over the first three
-    objectives, only for the pairs that exist.
+    objectives, only for the pairs that exist, each named by its two
+    objectives: "f2f3" on a study of (f2, f3) is f̂_2² + f̂_3².
     """
     N = normalise(F)  # in [0, 1], so no absolute values needed
+    names = list(names)
+    if N.ndim != 2 or len(names) != N.shape[1]:
+        raise ValueError(f"{len(names)} objective names for F of shape {N.shape}")
     norms = {"1": N.sum(axis=1), "2": np.sqrt((N**2).sum(axis=1)), "inf": N.max(axis=1)}
-    for name, (i, j) in PAIRS.items():
+    for i, j in PAIRS:
         if j < N.shape[1]:
-            norms[name] = N[:, i] ** 2 + N[:, j] ** 2
+            norms[names[i] + names[j]] = N[:, i] ** 2 + N[:, j] ** 2
     return norms
 
 
-def compromise(F, norm: str = "2") -> int:
+def compromise(F, names, norm: str = "2") -> int:
     """Index of the solution closest to the ideal point in the chosen norm."""
-    norms = level_norms(F)
+    norms = level_norms(F, names)
     if norm not in norms:
         raise ValueError(f"norm must be one of {sorted(norms)}, not {norm!r}")
     if len(norms[norm]) == 0:
@@ -89,7 +94,7 @@ def tradeoff_table(X, F, var_names, obj_names, norm: str = "2") -> dict:
                 "x": dict(zip(var_names, map(float, X[i]))),
                 "f": dict(zip(obj_names, map(float, F[i])))}
 
-    rows = [row("compromise", compromise(F, norm))]
+    rows = [row("compromise", compromise(F, obj_names, norm))]
     rows += [row(f"best {name}", i) for name, i in zip(obj_names, best_per_objective(F))]
     return {"norm": norm, "variables": list(var_names), "objectives": list(obj_names),
             "rows": rows}

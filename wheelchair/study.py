@@ -210,9 +210,9 @@ class StudyResult:
             return {"index": int(i), "x": dict(zip(names, map(float, X[i]))), "f": dict(zip(objectives, map(float, F[i])))}
 
         return out | {
-            "norms": {k: v.tolist() for k, v in decision.level_norms(F).items()},
+            "norms": {k: v.tolist() for k, v in decision.level_norms(F, objectives).items()},
             "norm": norm,
-            "compromise": design(decision.compromise(F, norm)),
+            "compromise": design(decision.compromise(F, objectives, norm)),
             "best": {name: design(i) for name, i in zip(objectives, decision.best_per_objective(F))},
             "knees": decision.knees(F),
             "table": decision.tradeoff_table(X, F, names, objectives, norm),

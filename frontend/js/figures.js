@@ -13,10 +13,18 @@ export function normLabel(key, objectives) {
     inf: ["∞-norm ‖f̂‖∞", "‖f̂‖<sub>∞</sub>"],
   }[key];
   if (fixed) return { text: fixed[0], axis: `${fixed[1]} (–)` };
-  const pair = /^f(\d)f(\d)$/.exec(key);
+  const pair = pairOf(key, objectives);
   if (!pair) return { text: key, axis: `${escapeHtml(key)} (–)` };
-  const [a, b] = [objectives[pair[1] - 1] ?? `f${pair[1]}`, objectives[pair[2] - 1] ?? `f${pair[2]}`];
+  const [a, b] = pair;
   return { text: `pair f̂(${a})² + f̂(${b})²`, axis: `f̂(${symbol(a)})² + f̂(${symbol(b)})² (–)` };
+}
+
+/** The two objectives of a pair-wise norm: named by them ("f2f3"), or, in results stored before, by column ("f1f2" = first two). */
+function pairOf(key, objectives) {
+  const named = objectives.flatMap((a) => objectives.filter((b) => b !== a && a + b === key).map((b) => [a, b]));
+  if (named.length) return named[0];
+  const byColumn = /^f(\d)f(\d)$/.exec(key);
+  return byColumn && [objectives[byColumn[1] - 1] ?? `f${byColumn[1]}`, objectives[byColumn[2] - 1] ?? `f${byColumn[2]}`];
 }
 
 function hoverText(model, catalogue, i) {

@@ -22,7 +22,7 @@ export class FrontModel {
     return this.columns[name];
   }
 
-  /** The norm keys the API computed ("1", "2", "inf", "f1f2", ...). */
+  /** The norm keys the API computed ("1", "2", "inf", and pairs named by their objectives: "f1f2", "f2f3", ...). */
   get normKeys() {
     return this.norms ? Object.keys(this.norms) : [];
   }

@@ -184,6 +184,13 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
     page.wait_for_function("y0 => document.querySelector(`[data-figure='levels']`).data[0].y[0] === y0", arg=inf[0])
     assert figure(page, "front3d")[2]["customdata"] == [int(np.argmin(inf))]
     page.select_option("#norm-select", "2")
+    # Pair norms are named by their objectives; the labels read those names, not column positions.
+    options = page.locator("#norm-select option")
+    assert options.evaluate_all("os => os.map(o => o.value)") == list(front["norms"])
+    expect(page.locator("#norm-select option[value=f2f3]")).to_have_text("pair f̂(f2)² + f̂(f3)²")
+    label = "async ([k, o]) => (await import('./js/figures.js')).normLabel(k, o).text"
+    assert page.evaluate(label, ["f2f3", ["f2", "f3"]]) == "pair f̂(f2)² + f̂(f3)²"  # a study of (f2, f3)
+    assert page.evaluate(label, ["f1wf3", ["f1w", "f2", "f3"]]) == "pair f̂(f1w)² + f̂(f3)²"
 
     # Brush m_s around design i on its parallel axis (a real drag): designs outside turn grey everywhere.
     m_s = np.array(front["X"])[:, 0]

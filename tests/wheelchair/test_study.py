@@ -95,7 +95,7 @@ def test_result_dict_and_csv_describe_the_front():
     front = result.to_dict()
     n = len(front["F"])
     assert front["variables"] == ["m_s", "K_s", "N_s"] and front["objectives"] == ["f1w", "f2"]
-    assert set(front["norms"]) == {"1", "2", "inf", "f1f2"} and all(len(v) == n for v in front["norms"].values())
+    assert set(front["norms"]) == {"1", "2", "inf", "f1wf2"} and all(len(v) == n for v in front["norms"].values())
     best = front["compromise"]["index"]
     assert front["norms"]["2"][best] == min(front["norms"]["2"])
     assert set(front["best"]) == {"f1w", "f2"}
