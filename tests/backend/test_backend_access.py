@@ -1,11 +1,11 @@
-"""Access control: every route of the OpenAPI schema x (no key, wrong key, other key, right key).
+"""Access control: every route of the app x (no key, wrong key, other key, right key).
 
-The route list is read from the app's own schema, so a new route is tested without being named
-here; a route hidden from the schema fails test_every_api_route_is_in_the_schema.
+Each route has its rule written out in ACCESS; the routes are read from the app itself, so a new
+route without a rule fails test_every_route_has_an_access_rule.
 """
 
 import pytest
-from fastapi.routing import APIRoute
+from fastapi import FastAPI, routing
 from fastapi.testclient import TestClient
 
 from backend.app.core.config import Settings
@@ -14,7 +14,33 @@ from backend.app.main import create_app
 
 API = "/api/v1"
 KEYS = {"alice": "alice-secret-key-1", "bob": "bob-secret-key-2"}
-PUBLIC = {("GET", f"{API}/health/")}
+PUBLIC, KEY, OWNER = "public", "any key", "owner's key"  # OWNER: another key gets 404, as if there were no such job
+ACCESS = {
+    ("GET", f"{API}/health/"): PUBLIC,
+    ("GET", f"{API}/openapi.json"): PUBLIC,  # unless DOCS_PUBLIC=false: test_docs_can_be_closed
+    ("GET", "/docs"): PUBLIC,
+    ("GET", "/vendor/plotly.min.js"): PUBLIC,
+    ("GET", f"{API}/defaults/"): KEY,
+    ("GET", f"{API}/defaults/parameters"): KEY,
+    ("GET", f"{API}/defaults/design-variables"): KEY,
+    ("GET", f"{API}/defaults/objectives"): KEY,
+    ("GET", f"{API}/defaults/scenarios"): KEY,
+    ("POST", f"{API}/simulations/"): KEY,
+    ("GET", f"{API}/simulations/"): KEY,
+    ("GET", f"{API}/simulations/{{sim_id}}"): OWNER,
+    ("DELETE", f"{API}/simulations/{{sim_id}}"): OWNER,
+    ("GET", f"{API}/simulations/{{sim_id}}/histories"): OWNER,
+    ("POST", f"{API}/optimisations/"): KEY,
+    ("GET", f"{API}/optimisations/"): KEY,
+    ("GET", f"{API}/optimisations/{{job_id}}"): OWNER,
+    ("DELETE", f"{API}/optimisations/{{job_id}}"): OWNER,
+    ("GET", f"{API}/optimisations/{{job_id}}/progress"): OWNER,
+    ("GET", f"{API}/optimisations/{{job_id}}/events"): OWNER,
+    ("GET", f"{API}/optimisations/{{job_id}}/front"): OWNER,
+    ("GET", f"{API}/optimisations/{{job_id}}/front.json"): OWNER,
+    ("GET", f"{API}/optimisations/{{job_id}}/front.csv"): OWNER,
+    ("POST", f"{API}/optimisations/{{job_id}}/cancel"): OWNER,
+}
 BODIES = {
     f"{API}/optimisations/": {"pop_size": 8, "n_gen": 2, "variables": {"K_s": [10000, 20000]}},
     f"{API}/simulations/": {"scenario": {"kind": "step", "duration": 0.5}},
@@ -36,20 +62,21 @@ def _settings(tmp_path, **extra) -> Settings:
     return Settings(_env_file=None, **(values | extra))
 
 
-def _routes() -> list[tuple[str, str]]:
-    schema = create_app(Settings(_env_file=None, FRONTEND_DIR="/nonexistent")).openapi()
-    return [(method.upper(), path) for path, operations in schema["paths"].items() for method in operations]
+def _app(tmp) -> FastAPI:
+    (tmp / "frontend").mkdir(exist_ok=True)
+    (tmp / "frontend" / "index.html").write_text("<h1>dashboard</h1>")
+    return create_app(_settings(tmp))
 
 
-ROUTES = _routes()
+def _routes(app) -> set[tuple[str, str]]:
+    """(method, path) of every route the app answers, the included routers' ones too (the static mount aside)."""
+    found = routing.iter_route_contexts(app.routes) if hasattr(routing, "iter_route_contexts") else app.routes
+    return {(method, route.path) for route in found for method in (getattr(route, "methods", None) or ())}
 
 
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("access")
-    (tmp / "frontend").mkdir()
-    (tmp / "frontend" / "index.html").write_text("<h1>dashboard</h1>")
-    with TestClient(create_app(_settings(tmp))) as test_client:
+    with TestClient(_app(tmp_path_factory.mktemp("access"))) as test_client:
         yield test_client
 
 
@@ -67,31 +94,23 @@ def alice(client):
     return {"job_id": job["id"], "sim_id": sim["id"]}
 
 
-def test_route_list_is_complete():
-    assert len(ROUTES) >= 17
-    assert ("GET", f"{API}/optimisations/{{job_id}}/events") in ROUTES
-
-
-def test_every_api_route_is_in_the_schema():
-    app = create_app(Settings(_env_file=None, FRONTEND_DIR="/nonexistent"))
-    hidden = [
-        (method, route.path) for route in app.routes if isinstance(route, APIRoute) and route.path.startswith(API)
-        for method in route.methods if (method, route.path) not in ROUTES
-    ]
-    assert hidden == [(m, f"{API}/openapi.json") for m in ("GET",)], "a route is hidden from the access test"
+def test_every_route_has_an_access_rule(tmp_path):
+    routes = _routes(_app(tmp_path))
+    assert routes - set(ACCESS) == set(), "a route without an access rule: add it to ACCESS"
+    assert set(ACCESS) - routes == set(), "ACCESS names a route the app does not have"
 
 
 @pytest.mark.parametrize("who", list(WHO))
-@pytest.mark.parametrize(("method", "path"), ROUTES, ids=[f"{m} {p}" for m, p in ROUTES])
+@pytest.mark.parametrize(("method", "path"), list(ACCESS), ids=[f"{m} {p}" for m, p in ACCESS])
 def test_access(client, alice, method, path, who):
-    url = path.format(**alice)
+    url, rule = path.format(**alice), ACCESS[(method, path)]
     r = client.request(method, url, headers=_auth(WHO[who]), json=BODIES.get(path) if method == "POST" else None)
-    if (method, path) in PUBLIC:
+    if rule == PUBLIC:
         assert r.status_code == 200, r.text
     elif who in {"none", "wrong"}:
         assert r.status_code == 401, r.text
         assert "API key" in r.json()["detail"] and r.headers["www-authenticate"] == "Bearer"
-    elif who == "other" and "{" in path:
+    elif who == "other" and rule == OWNER:
         assert r.status_code == 404, r.text
         assert url.split("/")[4] in r.json()["detail"]  # names the id it did not find
     else:
