@@ -106,10 +106,13 @@ def test_a_runner_that_lost_its_claim_stops_and_writes_nothing_more(db, tmp_path
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
+        while True:
             with sessions() as s:
-                if crud.get_optimisation(s, job.id).generation >= 3:
-                    break
+                generation = crud.get_optimisation(s, job.id).generation
+            if generation >= 3:
+                break
+            assert proc.poll() is None, f"the runner exited before generation 3: {proc.communicate()[0]}"
+            assert time.monotonic() < deadline, f"the runner reached generation {generation} of 3 in 120 s"
             time.sleep(0.05)
         with sessions() as s:  # another worker takes the job over (claim 2)
             s.execute(update(Optimisation).where(Optimisation.id == job.id).values(attempts=2))
