@@ -267,7 +267,7 @@ def test_model_md_equilibrium_preloads_the_rear_slip_spring():
     assert abs(q_z) < 1e-8 and abs(q_g) < 1e-8 and q_b == 0
     F_xr = -P.c_xr * P.d * (1 - np.cos(eq.gamma))
     assert q_p == pytest.approx(-(P.b + eq.z - P.a + P.d * np.sin(eq.gamma)) * F_xr)
-    assert q_p == pytest.approx(20.7, abs=0.1)
+    assert q_p == pytest.approx(20.7, abs=0.1)  # regression pin: the code's own output, not an independent oracle
 
 
 def test_rest_start_is_at_rest_in_every_coordinate():
@@ -277,6 +277,7 @@ def test_rest_start_is_at_rest_in_every_coordinate():
     eq = model.equilibrium(P, relax_slip=True)
     acc = model.accelerations(eq.z, eq.gamma, 0, eq.phi, 0, 0, 0, 0, 0, 0, p)
     assert np.max(np.abs(acc)) < 1e-8
+    # regression pin: 307.04 and 320.80 N are the code's own output, not an independent oracle
     assert eq.phi > 0 and (eq.F_zf, eq.F_zr) == pytest.approx((307.04, 320.80), abs=0.01)
 
 
