@@ -7,6 +7,7 @@ parallel runs do not collide. PostgreSQL: throwaway databases from tests/conftes
 import contextlib
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -54,6 +55,13 @@ def redis_url():
     for key in client.scan_iter(match=f"*{SESSION_PREFIX}*"):
         client.delete(key)
     client.close()
+
+
+@pytest.fixture
+def redis_server() -> None:
+    """For tests that restart Redis: the redis-server binary is on PATH, or the test skips (fails in CI)."""
+    if shutil.which("redis-server") is None:
+        _unavailable("redis-server not found on PATH: needed to restart Redis")
 
 
 class Service:
@@ -177,7 +185,9 @@ class Service:
 def running_service(tmp: Path, database_url: str, redis_url: str | None, **extra_env: str):
     """Start API + worker on the given database and broker; stop them afterwards.
 
-    Recovery runs fast here: a heartbeat older than 4 s is stale, the sweep runs twice a second.
+    Recovery runs fast here: a heartbeat older than 4 s is stale, the sweep runs twice a second. On a
+    loaded machine a live worker's heartbeat may come late, so a job may be redelivered more often than
+    it was killed: tests bound the attempts by MAX_JOB_ATTEMPTS rather than count them.
     """
     prefix = f"{SESSION_PREFIX}{uuid.uuid4().hex[:4]}-"
     env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "DATABASE_URL", "API_KEYS"}}
@@ -190,6 +200,7 @@ def running_service(tmp: Path, database_url: str, redis_url: str | None, **extra
         HEARTBEAT_TIMEOUT="4",
         RECOVERY_INTERVAL="0.5",
         REQUEUE_AFTER="3",
+        MAX_JOB_ATTEMPTS="5",
         # progress is written in batches per checkpoint: short batches, so tests can stop a study mid-run
         CHECKPOINT_INTERVAL="0.05",
         PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),

@@ -2,6 +2,8 @@
 
 import numpy as np
 
+from wheelchair.study import StudySpec, run_study
+
 SMALL = {
     "variables": {"K_s": [10000, 20000], "m_s": [46, 80]},
     "scenario": {"kind": "random", "duration": 1.0},
@@ -38,6 +40,10 @@ def test_embedded_broker_recovers_a_killed_worker(embedded_service):
     embedded_service.kill_worker()
     embedded_service.start_worker()
     done = embedded_service.wait(f"/optimisations/{job['id']}", lambda b: b["status"] in {"succeeded", "failed"})
-    assert done["status"] == "succeeded" and done["attempts"] == 2, done
+    # at least the redelivery after the kill; a late heartbeat on a loaded machine may add more
+    assert done["status"] == "succeeded" and 2 <= done["attempts"] <= int(embedded_service.env["MAX_JOB_ATTEMPTS"]), done
     history = embedded_service.http.get(f"/optimisations/{job['id']}/progress").json()["history"]
     assert [p["generation"] for p in history] == list(range(1, n_gen + 1))
+    front = embedded_service.http.get(f"/optimisations/{job['id']}/front").json()
+    direct = run_study(StudySpec.from_dict(done["spec"])).to_dict()  # the resumed run repeats the uninterrupted one
+    np.testing.assert_allclose(np.array(front["F"], float), np.asarray(direct["F"]), rtol=1e-9)

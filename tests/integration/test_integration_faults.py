@@ -9,7 +9,6 @@ Recovery is sped up (conftest: HEARTBEAT_TIMEOUT=4 s, RECOVERY_INTERVAL=0.5 s, R
 
 import os
 import random
-import shutil
 import subprocess
 import time
 
@@ -60,20 +59,24 @@ def test_whole_worker_killed_at_random_generations(svc):
     targets = sorted(rng.sample(range(5, n_gen - 80), trials))
     job = svc.http.post("/optimisations/", json=STUDY | {"name": "sigkill", "n_gen": n_gen}).json()
     killed_at: list[int] = []
+    attempts = 0  # the job's attempts when the worker was last killed: the next kill waits for a new start
     for trial, target in enumerate(targets):
         floor = max([target, *(g + 1 for g in killed_at)])
         body = svc.wait(
             f"/optimisations/{job['id']}",
-            lambda b: b["status"] in DONE or (b["attempts"] == trial + 1 and b["generation"] >= floor),
+            lambda b: b["status"] in DONE or (b["attempts"] > attempts and b["generation"] >= floor),
             timeout=120,
         )
         assert body["status"] == "running", f"seed {seed}: study ended before kill {trial + 1}: {body}"
         svc.kill_worker()
-        killed_at.append(svc.http.get(f"/optimisations/{job['id']}").json()["generation"])
+        killed = svc.http.get(f"/optimisations/{job['id']}").json()
+        killed_at.append(killed["generation"])
+        attempts = killed["attempts"]
         svc.start_worker()
     print(f"FAULT_SEED={seed}: worker SIGKILLed at generations {killed_at} of {n_gen}")
     done = _assert_complete(svc, job["id"], n_gen, spec=STUDY)
-    assert done["attempts"] == trials + 1
+    # one start per kill and the last; a late heartbeat on a loaded machine may add more, MAX_JOB_ATTEMPTS bounds them
+    assert trials + 1 <= done["attempts"] <= int(svc.env["MAX_JOB_ATTEMPTS"]), done
 
 
 def _restart_redis() -> None:
@@ -99,8 +102,7 @@ def _restart_redis() -> None:
     raise RuntimeError("Redis did not come back")
 
 
-@pytest.mark.skipif(shutil.which("redis-server") is None, reason="needs redis-server to restart Redis")
-def test_redis_restart_mid_study_loses_nothing(svc):
+def test_redis_restart_mid_study_loses_nothing(redis_server, svc):
     running = svc.http.post("/optimisations/", json=STUDY | {"name": "redis-running", "n_gen": 150}).json()
     queued = svc.http.post("/optimisations/", json=STUDY | {"name": "redis-queued", "n_gen": 20}).json()
     sim = svc.http.post("/simulations/", json={"scenario": {"kind": "step", "duration": 0.5}}).json()

@@ -113,9 +113,11 @@ def test_worker_lost_mid_run_resumes_from_checkpoint(service):
     assert at_kill["status"] == "running" and at_kill["generation"] < n_gen, "study ended before the kill"
     done = service.wait(f"/optimisations/{job['id']}", lambda b: b["status"] in {"succeeded", "failed", "cancelled"})
     assert done["status"] == "succeeded", done
-    assert done["attempts"] == 2
+    # at least the redelivery after the kill; a late heartbeat on a loaded machine may add more
+    assert 2 <= done["attempts"] <= int(service.env["MAX_JOB_ATTEMPTS"]), done
     history = service.http.get(f"/optimisations/{job['id']}/progress").json()["history"]
-    generations = [p["generation"] for p in history]
-    assert generations == sorted(set(generations)) and generations[-1] == n_gen
+    assert [p["generation"] for p in history] == list(range(1, n_gen + 1))
     front = service.http.get(f"/optimisations/{job['id']}/front").json()
     assert front["n_gen"] == n_gen and len(front["X"]) > 0
+    direct = run_study(StudySpec.from_dict(done["spec"])).to_dict()  # the resumed run repeats the uninterrupted one
+    np.testing.assert_allclose(np.array(front["F"], float), np.asarray(direct["F"]), rtol=1e-9)
