@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install test test-fast bench bench-service load run clean
+.PHONY: install lint test test-fast bench bench-service load run clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,6 +13,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 install: $(STAMP)  ## create .venv and install the project with its test tools
+
+lint: install  ## ruff and mypy (wheelchair/, backend/), configured in pyproject.toml
+	$(BIN)/ruff check .
+	$(BIN)/mypy
 
 test: install  ## the whole test suite (needs Redis and PostgreSQL on 127.0.0.1; see README)
 	$(BIN)/python -m pytest
@@ -33,4 +37,4 @@ run: install  ## API + one worker on http://127.0.0.1:8000 (SQLite and an embedd
 	$(BIN)/python scripts/run.py
 
 clean:
-	rm -rf $(VENV) data *.egg-info .pytest_cache
+	rm -rf $(VENV) data *.egg-info .pytest_cache .mypy_cache .ruff_cache

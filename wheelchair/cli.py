@@ -152,7 +152,7 @@ def _add_optimise(sub) -> None:
     p.set_defaults(run=run_optimise, parser=p)
 
 
-def study_from_args(parser, args) -> StudySpec:
+def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
     scenario = scenario_from_args(parser, args, args.scenario)
     names = [n for n in args.variables.split(",") if n]
     bounds = dict(args.bounds)

@@ -49,7 +49,7 @@ def wk_transfer() -> tuple[np.ndarray, np.ndarray]:
     """Numerator and denominator (in s) of the W_k weighting."""
     w = {k: 2 * np.pi * v for k, v in _WK.items() if k.startswith("f")}
     q1 = 1 / np.sqrt(2)
-    parts = [
+    parts: list[tuple[list[float], list[float]]] = [
         ([1, 0, 0], [1, w["f1"] / q1, w["f1"] ** 2]),  # high pass
         ([w["f2"] ** 2], [1, w["f2"] / q1, w["f2"] ** 2]),  # low pass
         ([w["f4"] ** 2 / w["f3"], w["f4"] ** 2], [1, w["f4"] / _WK["Q4"], w["f4"] ** 2]),  # a-v transition

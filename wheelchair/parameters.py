@@ -92,7 +92,7 @@ class Parameters:
     c_zf: float = _SPEC["c_zf"][0]
     r0_r: float = _SPEC["r0_r"][0]
     r0_f: float = _SPEC["r0_f"][0]
-    l: float = _SPEC["l"][0]
+    l: float = _SPEC["l"][0]  # noqa: E741  (the paper's symbol)
     d: float = _SPEC["d"][0]
     a: float = _SPEC["a"][0]
     b: float = _SPEC["b"][0]

@@ -1,10 +1,15 @@
 """Time-history figures in the style of the paper's Figs 6-7 and 12-14 (matplotlib, PNG)."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+
+if TYPE_CHECKING:
+    from .simulate import SimulationResult
 
 PANELS = (
     ("zdd", "sprung-mass acceleration (m/s²)"),
@@ -16,7 +21,7 @@ PANELS = (
 )
 
 
-def plot_histories(results: dict[str, "SimulationResult"], path: str, title: str = "") -> None:  # noqa: F821
+def plot_histories(results: dict[str, SimulationResult], path: str, title: str = "") -> None:
     """Draw each labelled result's histories in six panels and save a PNG to `path`."""
     fig, axes = plt.subplots(3, 2, figsize=(12, 9), sharex=True)
     for label, result in results.items():

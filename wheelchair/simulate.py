@@ -131,7 +131,7 @@ def derived_histories(t, states, excitation, p) -> dict[str, np.ndarray]:
     """Every output channel, recomputed from the states (8 x n) at times t."""
     u_f, u_r = excitation.inputs(t, model.wheelbase(states[1], p))
     u_f, u_r = np.broadcast_to(u_f, t.shape), np.broadcast_to(u_r, t.shape)
-    _, acc, (F_zf, F_zr, F_xf, F_xr), length, tension = model.response(*states, u_f, u_r, p)
+    _, acc, (F_zf, F_zr, F_xf, F_xr), length, tension = model.response(*states, u_f, u_r, p)  # type: ignore[call-arg]  # 8 state rows; mypy cannot count them (python/mypy#14648)
     out = {"t": t} | dict(zip(STATE_NAMES, states))
     out |= {"zdd": acc[0], "gammadd": acc[1], "F_zf": F_zf, "F_zr": F_zr, "F_xf": F_xf, "F_xr": F_xr,
             "spring_length": length, "spring_deformation": length - p[L0], "spring_force": tension,

@@ -3,9 +3,9 @@
 import math
 from collections.abc import Mapping, Sequence
 from datetime import datetime, timedelta, timezone
-from typing import Any
+from typing import Any, TypeVar, cast
 
-from sqlalchemy import delete, func, or_, select, update
+from sqlalchemy import CursorResult, Update, delete, func, or_, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -46,11 +46,17 @@ def _finite_or_none(value: Any) -> float | None:
 
 
 Job = Optimisation | Simulation
+J = TypeVar("J", Optimisation, Simulation)  # one kind of job, the same in and out
 ACTIVE = (JobStatus.queued.value, JobStatus.running.value)
 TERMINAL_VALUES = frozenset(s.value for s in TERMINAL)
 
 
-def _owned(job: Job | None, owner: str | None) -> Job | None:
+def _rows_changed(session: Session, statement: Update) -> int:
+    """Rows an UPDATE changed (Session.execute is typed as returning a Result, which has no rowcount)."""
+    return cast(CursorResult, session.execute(statement)).rowcount
+
+
+def _owned(job: J | None, owner: str | None) -> J | None:
     return job if job is not None and (owner is None or job.owner == owner) else None
 
 
@@ -146,7 +152,7 @@ def delete_optimisation(session: Session, job: Optimisation) -> None:
 # --- leases: a worker claims a job, keeps it alive, and loses it to a newer claim ----------------
 
 
-def claim_job(session: Session, model: type[Job], job_id: str, *, stale_after: float, max_attempts: int) -> Job | None:
+def claim_job(session: Session, model: type[J], job_id: str, *, stale_after: float, max_attempts: int) -> J | None:
     """Start (or restart) a job for this worker: its `attempts`, incremented here, is the claim.
 
     None, leaving the job alone, if it is gone, finished, or running with a fresh heartbeat (a
@@ -174,7 +180,8 @@ def claim_job(session: Session, model: type[Job], job_id: str, *, stale_after: f
         _finish(job, JobStatus.failed)
         session.commit()
         return None
-    claimed = session.execute(
+    claimed = _rows_changed(
+        session,
         update(model)
         .where(model.id == job_id, model.attempts == job.attempts, model.status.in_(ACTIVE))
         .values(
@@ -183,8 +190,8 @@ def claim_job(session: Session, model: type[Job], job_id: str, *, stale_after: f
             heartbeat_at=now,
             started_at=func.coalesce(model.started_at, now),
             updated_at=now,
-        )
-    ).rowcount
+        ),
+    )
     session.commit()
     if claimed != 1:
         return None
@@ -198,7 +205,7 @@ def _held(model: type[Job], job_id: str, attempt: int):
 
 def heartbeat(session: Session, model: type[Job], job_id: str, attempt: int) -> bool:
     """Refresh the lease of claim `attempt`; False once the claim is lost (requeued, reclaimed, deleted)."""
-    held = session.execute(update(model).where(*_held(model, job_id, attempt)).values(heartbeat_at=utcnow())).rowcount
+    held = _rows_changed(session, update(model).where(*_held(model, job_id, attempt)).values(heartbeat_at=utcnow()))
     session.commit()
     return held == 1
 
@@ -213,7 +220,7 @@ def requeue_stale(session: Session, model: type[Job], *, stale_after: float) -> 
     requeued = []
     for job_id, attempts in session.execute(select(model.id, model.attempts).where(*stale)).all():
         values = dict(status=JobStatus.queued.value, enqueued_at=now)
-        if session.execute(update(model).where(model.id == job_id, model.attempts == attempts, *stale).values(**values)).rowcount:
+        if _rows_changed(session, update(model).where(model.id == job_id, model.attempts == attempts, *stale).values(**values)):
             requeued.append(job_id)
     session.commit()
     return requeued
@@ -228,7 +235,7 @@ def due_for_resend(session: Session, model: type[Job], *, requeue_after: float) 
     )
     resend = []
     for job_id in session.scalars(select(model.id).where(*due)).all():
-        if session.execute(update(model).where(model.id == job_id, *due).values(enqueued_at=now)).rowcount:
+        if _rows_changed(session, update(model).where(model.id == job_id, *due).values(enqueued_at=now)):
             resend.append(job_id)
     session.commit()
     return resend
@@ -293,7 +300,7 @@ def record_generations(
         values["live_front"] = to_jsonable({"X": X, "F": F})
     if checkpoint is not None:
         values.update(checkpoint=bytes(checkpoint), checkpoint_generation=int(last["generation"]))
-    if session.execute(update(Optimisation).where(*condition).values(**values)).rowcount != 1:
+    if _rows_changed(session, update(Optimisation).where(*condition).values(**values)) != 1:
         session.rollback()
         return False
     generations = [int(r["generation"]) for r in rows]
@@ -347,7 +354,7 @@ def should_stop(session: Session, job_id: str, attempt: int | None = None) -> bo
     return attempt is not None and (row.attempts != attempt or row.status != JobStatus.running.value)
 
 
-def _running_claim(session: Session, model: type[Job], job_id: str, attempt: int | None) -> Job | None:
+def _running_claim(session: Session, model: type[J], job_id: str, attempt: int | None) -> J | None:
     """The job if claim `attempt` still holds it (attempt None: if it exists)."""
     job = session.get(model, job_id)
     if job is None or (attempt is not None and (job.attempts != attempt or job.status != JobStatus.running.value)):
@@ -382,7 +389,7 @@ def fail_optimisation(session: Session, job_id: str, error: str, attempt: int | 
     return _fail(session, Optimisation, job_id, error, attempt)
 
 
-def _fail(session: Session, model: type[Job], job_id: str, error: str, attempt: int | None) -> bool:
+def _fail(session: Session, model: type[J], job_id: str, error: str, attempt: int | None) -> bool:
     job = _running_claim(session, model, job_id, attempt)
     if job is None:
         session.rollback()

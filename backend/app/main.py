@@ -67,7 +67,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app = FastAPI(title=settings.PROJECT_NAME, openapi_url=None, docs_url=None, lifespan=lifespan)
     app.state.api_keys = api_keys
-    app.add_exception_handler(RequestValidationError, validation_error_handler)
+    app.add_exception_handler(RequestValidationError, validation_error_handler)  # type: ignore[arg-type]  # Starlette types handlers for any Exception
     app.include_router(api_router, prefix=settings.API_V1_STR)
 
     openapi_path = f"{settings.API_V1_STR}/openapi.json"

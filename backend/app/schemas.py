@@ -1,7 +1,7 @@
 """Request and response bodies. Requests reject unknown fields, NaN and inf, and check bounds."""
 
 from datetime import datetime
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, TypeAlias
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
@@ -10,12 +10,12 @@ from wheelchair.scenarios import ROAD_CLASSES, SCENARIOS
 from wheelchair.simulate import START_OPTIONS
 from wheelchair.study import DESIGN_VARIABLES, OBJECTIVES
 
-ScenarioKind = Literal[tuple(SCENARIOS)]  # type: ignore[valid-type]
-RoadClass = Literal[tuple(ROAD_CLASSES)]  # type: ignore[valid-type]
-ParameterName = Literal[tuple(PARAMETER_INFO)]  # type: ignore[valid-type]
-VariableName = Literal[tuple(DESIGN_VARIABLES)]  # type: ignore[valid-type]
-ObjectiveName = Literal[tuple(OBJECTIVES)]  # type: ignore[valid-type]
-StartOption = Literal[tuple(START_OPTIONS)]  # type: ignore[valid-type]
+ScenarioKind: TypeAlias = Literal[tuple(SCENARIOS)]  # type: ignore[valid-type]
+RoadClass: TypeAlias = Literal[tuple(ROAD_CLASSES)]  # type: ignore[valid-type]
+ParameterName: TypeAlias = Literal[tuple(PARAMETER_INFO)]  # type: ignore[valid-type]
+VariableName: TypeAlias = Literal[tuple(DESIGN_VARIABLES)]  # type: ignore[valid-type]
+ObjectiveName: TypeAlias = Literal[tuple(OBJECTIVES)]  # type: ignore[valid-type]
+StartOption: TypeAlias = Literal[tuple(START_OPTIONS)]  # type: ignore[valid-type]
 Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
 

@@ -64,7 +64,7 @@ def test_whole_worker_killed_at_random_generations(svc):
         floor = max([target, *(g + 1 for g in killed_at)])
         body = svc.wait(
             f"/optimisations/{job['id']}",
-            lambda b: b["status"] in DONE or (b["attempts"] > attempts and b["generation"] >= floor),
+            lambda b: b["status"] in DONE or (b["attempts"] > attempts and b["generation"] >= floor),  # noqa: B023  (called in this iteration)
             timeout=120,
         )
         assert body["status"] == "running", f"seed {seed}: study ended before kill {trial + 1}: {body}"

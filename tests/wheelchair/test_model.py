@@ -119,7 +119,7 @@ def test_tyres_never_pull_and_spins_are_restoring(random_states):
     lifted = s["compression"] < 0
     for i in range(200):
         dy = np.zeros(4)
-        for k, coordinate in ((0, 2), (1, 3)):  # d q_beta / d beta and d q_phi / d phi, both tyres
+        for coordinate in (2, 3):  # d q_beta / d beta and d q_phi / d phi, both tyres
             h = 1e-6
             dy[:] = 0
             dy[coordinate] = h
