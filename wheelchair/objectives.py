@@ -77,10 +77,14 @@ def _wk_sos(dt: float) -> np.ndarray:
     return signal.zpk2sos(zd, pd, kd)
 
 
+def wk_filter(acceleration, dt: float, axis: int = -1) -> np.ndarray:
+    """The W_k-weighted acceleration a_w of one sampled uniformly every dt seconds, from rest."""
+    return signal.sosfilt(_wk_sos(float(dt)), np.asarray(acceleration, dtype=float), axis=axis)
+
+
 def weighted_rms(acceleration, dt: float, axis: int = -1):
     """RMS of the W_k-weighted acceleration sampled uniformly every dt seconds (dt <= 2 ms advised)."""
-    weighted = signal.sosfilt(_wk_sos(float(dt)), np.asarray(acceleration, dtype=float), axis=axis)
-    return np.sqrt(np.mean(weighted**2, axis=axis))
+    return np.sqrt(np.mean(wk_filter(acceleration, dt, axis=axis) ** 2, axis=axis))
 
 
 def comfort_label(weighted_acceleration: float) -> str:

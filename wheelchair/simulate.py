@@ -1,9 +1,10 @@
 """One design, accurately: scipy's solve_ivp on the closed-form equations.
 
-The state is y, v (eight values) and four running integrals of squares (of the
-acceleration, the two tyre loads and the spring deformation, each scaled to order
-one), so f_1..f_3 are continuous-time RMS values under the integrator's own error
-control rather than sums over samples. Lift-off and touch-down of each tyre are
+The state is y, v (eight values) and seven running integrals of squares (of the
+acceleration, the two tyre loads, the spring deformation, the two tyre loads about
+their static values and the spring length about its static length, each scaled to
+order one), so f_1..f_3 and the metrics of metrics.py are continuous-time RMS values
+under the integrator's own error control rather than sums over samples. Lift-off and touch-down of each tyre are
 located by solve_ivp's event detection. Time histories are taken from the dense
 output at `sample_rate` and every derived quantity is recomputed from the state
 there (z''_S from M^-1 q, never by differencing samples). The right-hand side
@@ -18,7 +19,8 @@ from scipy.integrate import solve_ivp
 
 from . import compiled, model
 from .model import L0, Parameters
-from .objectives import comfort_label, road_holding, weighted_rms
+from .metrics import RunStatistics, StaticState, comfort_note, metrics, static_state
+from .objectives import comfort_label, wk_filter
 from .scenarios import Scenario
 
 STATE_NAMES = ("z", "gamma", "beta", "phi", "zd", "gammad", "betad", "phid")
@@ -42,17 +44,20 @@ class SimulationResult:
     lift_off: dict[str, list[list[float]]]
     scenario: Scenario | None = None
     stats: dict = field(default_factory=dict)
+    metrics: dict[str, float] = field(default_factory=dict)
 
     @property
     def peak_acceleration(self) -> float:
         return float(np.max(np.abs(self.histories_["zdd"])))
 
     def summary(self) -> dict:
-        """JSON-ready figures: objectives, comfort label, equilibrium, peak acceleration, lift-off."""
+        """JSON-ready figures: objectives, every metric, comfort label, equilibrium, peak acceleration, lift-off."""
         f1w = self.objectives.get("f1w")
         return {
             "objectives": dict(self.objectives),
+            "metrics": dict(self.metrics),
             "comfort": comfort_label(f1w) if f1w is not None else None,
+            "comfort_note": comfort_note(self.metrics),
             "equilibrium": self.equilibrium,
             "peak_acceleration": self.peak_acceleration,
             "lift_off": self.lift_off,
@@ -94,13 +99,15 @@ def _contacts(x, t, excitation, p):
     return p[model.R0_F] - r_sf, p[model.R0_R] - r_sr
 
 
-def _rhs(excitation, p):
+def _rhs(excitation, p, static: StaticState):
+    """The motion and the seven integrated squares of RunStatistics (scaled to order one)."""
     def rhs(t, x):
         u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
         _, acc, (F_zf, F_zr, _, _), length, _ = compiled.response(*x[:8], u_f, u_r, p)
-        deformation = length - p[L0]
         return [*x[4:8], *acc, (acc[0] / _SCALE_ACC) ** 2, (F_zf / _SCALE_LOAD) ** 2,
-                (F_zr / _SCALE_LOAD) ** 2, (deformation / _SCALE_DEFL) ** 2]
+                (F_zr / _SCALE_LOAD) ** 2, ((length - p[L0]) / _SCALE_DEFL) ** 2,
+                ((F_zf - static.F_zf) / _SCALE_LOAD) ** 2, ((F_zr - static.F_zr) / _SCALE_LOAD) ** 2,
+                ((length - static.length) / _SCALE_DEFL) ** 2]
     return rhs
 
 
@@ -145,28 +152,38 @@ def simulate(params: Parameters, excitation, duration: float, *, start: str = "e
     """Simulate one design over `duration` seconds; `initial` (8 values) overrides `start`."""
     p = model.vector(params)
     x0, eq = initial_state(params, excitation, start) if initial is None else (np.asarray(initial, float), None)
+    static = static_state(params)
     events = _events(excitation, p)
-    sol = solve_ivp(_rhs(excitation, p), (0.0, duration), np.concatenate([x0, np.zeros(4)]), method=method,
-                    rtol=rtol, atol=atol, dense_output=True, events=events)
+    sol = solve_ivp(_rhs(excitation, p, static), (0.0, duration), np.concatenate([x0, np.zeros(7)]),
+                    method=method, rtol=rtol, atol=atol, dense_output=True, events=events)
     if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
         raise SimulationError(f"integration failed at t = {sol.t[-1]:.4g} s: {sol.message}")
     t = np.linspace(0.0, duration, int(round(duration * sample_rate)) + 1)
     hist = derived_histories(t, sol.sol(t)[:8], excitation, p)
-    ms_acc, ms_front, ms_rear, ms_defl = sol.y[8:, -1] / duration
-    objectives = {
-        "f1": float(np.sqrt(ms_acc) * _SCALE_ACC),
-        "f2": float(road_holding(ms_front * _SCALE_LOAD**2, ms_rear * _SCALE_LOAD**2)),
-        "f3": float(np.sqrt(ms_defl) * _SCALE_DEFL),
-    }
-    if weighted:
-        objectives["f1w"] = float(weighted_rms(hist["zdd"], 1.0 / sample_rate))
     contact0 = _contacts(x0, 0.0, excitation, p)
     lift_off = {
         name: _lift_off_intervals(contact0[i] > 0, sol.t_events[i], np.sign(_event_slopes(sol, i, events[i])), duration)
         for i, name in enumerate(("front", "rear"))
     }
+    values = metrics(_run_statistics(sol.y[8:, -1] / duration, hist, lift_off, static, duration, sample_rate,
+                                     weighted), static)
+    objectives = {name: values[name] for name in ("f1", "f2", "f3", "f1w") if name in values}
     stats = {"method": method, "rtol": rtol, "atol": atol, "nfev": int(sol.nfev), "steps": int(len(sol.t) - 1)}
-    return SimulationResult(params, duration, hist, objectives, eq, lift_off, scenario, stats)
+    return SimulationResult(params, duration, hist, objectives, eq, lift_off, scenario, stats, values)
+
+
+def _run_statistics(mean_squares, hist, lift_off, static: StaticState, duration, sample_rate, weighted):
+    """RunStatistics of an accurate run: integrated squares, exact lift-off times, peaks of the samples."""
+    scale = (_SCALE_ACC**2, _SCALE_LOAD**2, _SCALE_LOAD**2, _SCALE_DEFL**2, _SCALE_LOAD**2, _SCALE_LOAD**2,
+             _SCALE_DEFL**2)
+    ms = [float(m * k) for m, k in zip(mean_squares, scale)]
+    off = {name: sum(b - a for a, b in spans) / duration for name, spans in lift_off.items()}
+    dt = 1.0 / sample_rate
+    return RunStatistics(
+        *ms, liftoff_f=off["front"], liftoff_r=off["rear"],
+        peak_acc=float(np.max(np.abs(hist["zdd"]))),
+        travel_peak=float(np.max(np.abs(hist["spring_length"] - static.length))),
+        weighted=wk_filter(hist["zdd"], dt) if weighted else None, dt=dt)
 
 
 def _event_slopes(sol, i, event, h=1e-7):
