@@ -95,6 +95,10 @@ class RandomRoad:
         """Phi(Omega), m^2/(rad/m)."""
         return self.phi0 * (np.asarray(omega) / self.omega0) ** (-self.w)
 
+    def period(self) -> float:
+        """The distance after which the sum of sines repeats, 2 pi / dOmega (m): one full road."""
+        return 2.0 * np.pi * (self.n_sines - 1) / (self.omega_max - self.omega_min)
+
     def variance(self) -> float:
         """The discrete variance sum(A_i^2 / 2) = sum Phi(Omega_i) dOmega that the road realises."""
         return float(np.sum(self.amplitude**2) / 2.0)
@@ -122,10 +126,24 @@ class RoadBump:
 
 
 @dataclass(frozen=True)
+class RoadCurb:
+    """A kerb of height `drop` (m) to roll off at distance `start`: the road falls from 0 to -drop
+    along the cubic STEP of MODEL.md §6 over `ramp` (m), short enough that a tyre at walking
+    speed leaves the road instead of following it down (MODEL.md §11)."""
+
+    start: float = 1.0
+    drop: float = 0.05
+    ramp: float = 0.005
+
+    def height(self, s):
+        return cubic_step(s, self.start, 0.0, self.start + self.ramp, -self.drop)
+
+
+@dataclass(frozen=True)
 class RoadExcitation:
     """A road profile driven over at constant speed (m/s); the rear tyre follows by the wheelbase."""
 
-    profile: RandomRoad | RoadBump
+    profile: RandomRoad | RoadBump | RoadCurb
     speed: float
 
     def inputs(self, t, wheelbase):
