@@ -113,6 +113,13 @@ def test_docs_schema_and_dashboard_are_public(client):
     assert "dashboard" in client.get("/").text
     health = client.get(f"{API}/health/").json()
     assert health["auth"] == "api_key"
+    assert set(health) == {"status", "auth", "api", "database", "broker"} and "url" not in health["database"]
+
+
+def test_health_details_need_a_key(client):
+    assert client.get(f"{API}/health/details").status_code == 401
+    details = client.get(f"{API}/health/details", headers=_auth(KEYS["bob"])).json()
+    assert details["database"]["url"].startswith("sqlite:///") and "revision" in details["database"]
 
 
 def test_docs_can_be_closed(tmp_path):

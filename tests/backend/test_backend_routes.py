@@ -25,20 +25,26 @@ def test_defaults(client):
         assert client.get(f"{API}/defaults/{part}").status_code == 200
 
 
-def test_health(client):
-    r = client.get(f"{API}/health/")
+def test_health(make_settings, db_url):
+    with TestClient(create_app(make_settings(db_url))) as client:
+        r = client.get(f"{API}/health/")
+        details = client.get(f"{API}/health/details").json()
     assert r.status_code == 200, r.text
     body = r.json()
-    assert body["database"]["ok"] and body["broker"]["ok"] and body["api"]["ok"]
-    assert body["database"]["revision"] == body["database"]["head"]
+    assert body["database"] == {"ok": True} and body["broker"] == {"ok": True} and body["api"] == {"ok": True}
+    assert db_url.rsplit("/", 1)[-1] not in r.text  # the public check names no database
+    assert details["database"]["revision"] == details["database"]["head"]
+    assert details["database"]["url"].rsplit("/", 1)[-1] == db_url.rsplit("/", 1)[-1]
 
 
 def test_health_reports_unreachable_broker(make_settings, tmp_path):
     settings = make_settings(f"sqlite:///{tmp_path / 'h.db'}", CELERY_BROKER_URL="redis://127.0.0.1:1/0")
     with TestClient(create_app(settings)) as client:
         r = client.get(f"{API}/health/")
-    assert r.status_code == 503
-    assert r.json()["broker"]["ok"] is False and r.json()["database"]["ok"] is True
+        details = client.get(f"{API}/health/details")
+    assert r.status_code == 503 and details.status_code == 503
+    assert r.json()["broker"] == {"ok": False} and r.json()["database"] == {"ok": True}
+    assert "127.0.0.1:1" in details.json()["broker"]["url"] and details.json()["broker"]["error"]
 
 
 def test_docs_and_openapi(client):

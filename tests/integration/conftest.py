@@ -108,7 +108,7 @@ class Service:
             if self.procs["api"].poll() is not None:
                 raise RuntimeError(f"API exited:\n{self.log('api')}")
             with contextlib.suppress(httpx.HTTPError):
-                health = self.http.get("/health/")
+                health = self.http.get("/health/details")
                 if health.status_code == 200:
                     # make sure it is ours, not another service that got the port first
                     assert health.json()["database"]["url"] == self.env["DATABASE_URL"], "another service has this port"

@@ -1,11 +1,17 @@
-"""Health: API, database (and its migration revision) and broker reachability."""
+"""Health: API, database (and its migration revision) and broker reachability.
+
+The public check says only ok or not per component; the URLs (user, host, database name) and
+error texts describe the deployment, so they need an API key (/health/details).
+"""
 
 from typing import Any
 
-from fastapi import APIRouter, Request, Response
+from celery import Celery
+from fastapi import APIRouter, Depends, Request, Response
 from sqlalchemy import text
 
-from backend.app.api.deps import CeleryDep, SettingsDep
+from backend.app.api.deps import CeleryDep, SettingsDep, get_owner
+from backend.app.core.config import Settings
 from backend.app.core.migrate import current_revision, head_revision
 
 router = APIRouter(prefix="/health", tags=["health"])
@@ -20,12 +26,8 @@ def _redact(url: str) -> str:
     return url
 
 
-@router.get("/")
-def read_health(request: Request, response: Response, settings: SettingsDep, celery: CeleryDep) -> dict[str, Any]:
-    """200 when the database and the broker answer, 503 otherwise; details per component.
-
-    `auth` is "api_key" when API_KEYS is set, "open" in open local mode (no key needed).
-    """
+def check_components(request: Request, settings: Settings, celery: Celery) -> dict[str, Any]:
+    """Database (reachable and at the head revision) and broker, with URLs and errors."""
     database: dict[str, Any] = {"url": _redact(settings.DATABASE_URL)}
     try:
         engine = request.app.state.engine
@@ -43,6 +45,26 @@ def read_health(request: Request, response: Response, settings: SettingsDep, cel
     except Exception as exc:
         broker.update(ok=False, error=f"{type(exc).__name__}: {exc}")
     ok = database["ok"] and broker["ok"]
-    response.status_code = 200 if ok else 503
     auth = "api_key" if request.app.state.api_keys else "open"
     return {"status": "ok" if ok else "degraded", "auth": auth, "api": {"ok": True}, "database": database, "broker": broker}
+
+
+@router.get("/")
+def read_health(request: Request, response: Response, settings: SettingsDep, celery: CeleryDep) -> dict[str, Any]:
+    """200 when the database and the broker answer, 503 otherwise: ok or not per component, no details.
+
+    `auth` is "api_key" when API_KEYS is set, "open" in open local mode (no key needed).
+    URLs, revisions and errors are in /health/details, which needs a key.
+    """
+    health = check_components(request, settings, celery)
+    response.status_code = 200 if health["status"] == "ok" else 503
+    public = {name: {"ok": health[name]["ok"]} for name in ("api", "database", "broker")}
+    return {"status": health["status"], "auth": health["auth"]} | public
+
+
+@router.get("/details", dependencies=[Depends(get_owner)])
+def read_health_details(request: Request, response: Response, settings: SettingsDep, celery: CeleryDep) -> dict[str, Any]:
+    """The same check with each component's URL (password hidden), migration revision and error."""
+    health = check_components(request, settings, celery)
+    response.status_code = 200 if health["status"] == "ok" else 503
+    return health
