@@ -3,6 +3,7 @@
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
 import anyio
 from fastapi import Depends, FastAPI, Request
@@ -29,9 +30,22 @@ from backend.app.vendor import router as vendor_router
 logger = logging.getLogger(__name__)
 
 
+def _encodable(value: Any) -> Any:
+    """Strings with lone UTF-16 surrogates (valid JSON escapes, not UTF-8) spelled as escapes."""
+    if isinstance(value, str):
+        return value.encode("utf-8", "backslashreplace").decode("utf-8")
+    if isinstance(value, dict):
+        return {_encodable(k): _encodable(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_encodable(v) for v in value]
+    return value
+
+
 async def validation_error_handler(_request: Request, exc: RequestValidationError) -> JSONResponse:
-    """422 with the errors made JSON-safe (a rejected NaN or inf is echoed back as null)."""
-    return JSONResponse(status_code=422, content={"detail": crud.to_jsonable(jsonable_encoder(exc.errors()))})
+    """422 with the errors made JSON-safe: a rejected NaN or inf is echoed back as null, a lone
+    surrogate as its escape (UTF-8 cannot carry it)."""
+    detail = crud.to_jsonable(jsonable_encoder(exc.errors()))
+    return JSONResponse(status_code=422, content={"detail": _encodable(detail)})
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:

@@ -74,7 +74,7 @@ def test_body_over_the_limit_is_413(client):
         for _ in range(10):
             yield b" " * 1000
     r = client.post(f"{API}/optimisations/", content=chunks(), headers={"content-type": "application/json"})
-    assert r.status_code == 413 and "MAX_BODY_BYTES" in r.json()["detail"]
+    assert r.status_code == 413 and "limit of 4096 bytes (MAX_BODY_BYTES)" in r.json()["detail"]
     assert client.get(f"{API}/optimisations/").json()["count"] == 0
 
 

@@ -11,8 +11,8 @@ class BodySizeLimit:
     def __init__(self, app: ASGIApp, max_bytes: int):
         self.app, self.max_bytes = app, max_bytes
 
-    async def _refuse(self, send: Send, size: str) -> None:
-        detail = f"request body {size} is over the limit of {self.max_bytes} bytes (MAX_BODY_BYTES)"
+    async def _refuse(self, send: Send, what: str) -> None:
+        detail = f"{what} the limit of {self.max_bytes} bytes (MAX_BODY_BYTES)"
         body = json.dumps({"detail": detail}).encode()
         headers = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]
         await send({"type": "http.response.start", "status": 413, "headers": headers})
@@ -24,7 +24,7 @@ class BodySizeLimit:
             return
         declared = dict(scope["headers"]).get(b"content-length")
         if declared is not None and declared.isdigit() and int(declared) > self.max_bytes:
-            await self._refuse(send, f"of {int(declared)} bytes")
+            await self._refuse(send, f"request body of {int(declared)} bytes is over")
             return
         received, started, refused = 0, False, False
 
@@ -37,7 +37,7 @@ class BodySizeLimit:
                 received += len(message.get("body", b""))
                 if received > self.max_bytes and not started:
                     refused = True
-                    await self._refuse(send, "of more than that")
+                    await self._refuse(send, f"request body sent in chunks grew to {received} bytes, over")
             return {"type": "http.disconnect"} if refused else message
 
         async def guarded_send(message: Message) -> None:
