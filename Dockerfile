@@ -16,4 +16,4 @@ RUN useradd --create-home app && mkdir -p /app/data && chown app /app/data
 USER app
 
 EXPOSE 8000
-CMD ["uvicorn", "backend.app.main:app", "--host", "0.0.0.0", "--port", "8000"]
+CMD ["uvicorn", "backend.app.main:app", "--host", "0.0.0.0", "--port", "8000", "--http", "backend.app.core.server:TimedH11Protocol"]

@@ -54,7 +54,10 @@ services:
 
   api:
     <<: *app
-    command: ["uvicorn", "backend.app.main:app", "--host", "0.0.0.0", "--port", "8000"]
+    # Slow clients are cut off (backend/app/core/server.py): a request must arrive within
+    # REQUEST_READ_TIMEOUT s (default 10), an idle keep-alive connection lasts 5 s.
+    command: ["uvicorn", "backend.app.main:app", "--host", "0.0.0.0", "--port", "8000",
+              "--http", "backend.app.core.server:TimedH11Protocol", "--timeout-keep-alive", "5"]
     ports:
       - "127.0.0.1:8000:8000"
     depends_on:
@@ -71,21 +74,36 @@ services:
 
   worker:
     <<: *app
-    # One task at a time per container; scale out with --scale worker=N.
-    command: ["celery", "-A", "worker.celery_app", "worker", "-Q", "simulations,optimisations", "--concurrency", "1", "--loglevel", "INFO"]
-    depends_on:
+    # Studies, one at a time per container; scale out with --scale worker=N.
+    command: ["celery", "-A", "worker.celery_app", "worker", "-Q", "optimisations", "-n", "optimisations@%h",
+              "--concurrency", "1", "--loglevel", "INFO"]
+    depends_on: &worker_depends
       migrate:
         condition: service_completed_successfully
       redis:
         condition: service_healthy
     healthcheck:
-      test: ["CMD-SHELL", "celery -A worker.celery_app inspect ping -d celery@$$HOSTNAME --timeout 10"]
+      test: ["CMD-SHELL", "celery -A worker.celery_app inspect ping -d optimisations@$$HOSTNAME --timeout 10"]
       interval: 30s
       timeout: 20s
       retries: 3
       start_period: 30s
-    # A study in progress is checkpointed every generation; a stopped worker's task is
+    # A study in progress is checkpointed every CHECKPOINT_INTERVAL s; a stopped worker's task is
     # redelivered (Redis visibility timeout, see BROKER_VISIBILITY_TIMEOUT) and resumes.
+    stop_grace_period: 30s
+
+  worker-simulations:
+    <<: *app
+    # Simulations have their own worker, so that one never waits behind a study.
+    command: ["celery", "-A", "worker.celery_app", "worker", "-Q", "simulations", "-n", "simulations@%h",
+              "--concurrency", "1", "--loglevel", "INFO"]
+    depends_on: *worker_depends
+    healthcheck:
+      test: ["CMD-SHELL", "celery -A worker.celery_app inspect ping -d simulations@$$HOSTNAME --timeout 10"]
+      interval: 30s
+      timeout: 20s
+      retries: 3
+      start_period: 30s
     stop_grace_period: 30s
 
 volumes:

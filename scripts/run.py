@@ -1,4 +1,4 @@
-"""`make run`: migrate the database, then run the API and one Celery worker until Ctrl-C.
+"""`make run`: migrate the database, then run the API and a Celery worker per queue until Ctrl-C.
 
 Reads the same settings as the service (environment, .env): with nothing set it uses
 SQLite under ./data and the embedded SQLite broker, so neither Redis nor PostgreSQL is needed.
@@ -19,16 +19,24 @@ from backend.app.core.migrate import upgrade  # noqa: E402
 from backend.app.core.queue import create_celery, prepare_broker  # noqa: E402
 
 
+def api_command(settings, python: str = sys.executable) -> list[str]:
+    """uvicorn with the service's connection timeouts (backend/app/core/server.py)."""
+    return [python, "-m", "uvicorn", "backend.app.main:app", "--host", settings.API_HOST, "--port", str(settings.API_PORT),
+            "--http", "backend.app.core.server:TimedH11Protocol", "--timeout-keep-alive", str(settings.KEEP_ALIVE_TIMEOUT)]
+
+
+def worker_command(queue: str, concurrency: int, python: str = sys.executable) -> list[str]:
+    """A Celery worker consuming one queue."""
+    return [python, "-m", "celery", "-A", "worker.celery_app", "worker", "-Q", queue, "-n", f"{queue}@%h",
+            "--concurrency", str(concurrency), "--loglevel", "INFO"]
+
+
 def commands(settings) -> dict[str, list[str]]:
-    """The API and worker command lines."""
-    python = sys.executable
-    queues = f"{settings.queue_simulations},{settings.queue_optimisations}"
+    """The API and one worker per queue, so that a simulation never waits behind a study."""
     return {
-        "api": [python, "-m", "uvicorn", "backend.app.main:app", "--host", settings.API_HOST, "--port", str(settings.API_PORT)],
-        "worker": [
-            python, "-m", "celery", "-A", "worker.celery_app", "worker", "-Q", queues,
-            "--concurrency", str(settings.WORKER_CONCURRENCY), "--loglevel", "INFO",
-        ],
+        "api": api_command(settings),
+        "worker-simulations": worker_command(settings.queue_simulations, 1),
+        "worker-optimisations": worker_command(settings.queue_optimisations, settings.WORKER_CONCURRENCY),
     }
 
 

@@ -74,14 +74,17 @@ def test_commands_point_at_real_entry_points(compose):
     api = services["api"]["command"]
     assert api[0] == "uvicorn"
     assert _module_attr(api[1]).__class__.__name__ == "FastAPI"
+    assert _module_attr(api[api.index("--http") + 1]).__name__ == "TimedH11Protocol"
 
-    worker = services["worker"]["command"]
-    assert worker[0] == "celery" and worker[worker.index("-A") + 1] == "worker.celery_app"
     celery_app = _module_attr("worker.celery_app:celery_app")
-    queues = worker[worker.index("-Q") + 1].split(",")
-    assert set(queues) == {"simulations", "optimisations"}
     celery_app.loader.import_default_modules()
     assert {"wheelchair.run_optimisation", "wheelchair.run_simulation"} <= set(celery_app.tasks)
+    consumed = []
+    for name in ("worker", "worker-simulations"):
+        worker = services[name]["command"]
+        assert worker[0] == "celery" and worker[worker.index("-A") + 1] == "worker.celery_app"
+        consumed += worker[worker.index("-Q") + 1].split(",")
+    assert sorted(consumed) == ["optimisations", "simulations"]  # a queue each: no simulation behind a study
     for name in ("alembic", "uvicorn", "celery"):
         assert importlib.util.find_spec(name) is not None, name
 
@@ -100,3 +103,15 @@ def test_docker_compose_config():
             assert out.returncode == 0, out.stderr
             return
     pytest.skip("docker compose plugin not installed (docker client present, compose not)")
+
+
+def test_compose_runs_what_make_run_runs(compose):
+    """The compose file's API and worker commands are scripts/run.py's, less the interpreter and the address."""
+    from backend.app.core.config import Settings
+    from scripts.run import commands
+
+    native = commands(Settings(_env_file=None, API_HOST="0.0.0.0", API_PORT=8000))
+    services = compose["services"]
+    assert services["api"]["command"] == native["api"][2:]
+    assert services["worker"]["command"] == native["worker-optimisations"][2:]
+    assert services["worker-simulations"]["command"] == native["worker-simulations"][2:]

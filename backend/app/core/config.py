@@ -81,7 +81,14 @@ class Settings(BaseSettings):
     # the resumed run repeats exactly. 0 = every generation.
     CHECKPOINT_INTERVAL: float = 1.0
 
-    # `make run` / scripts/run.py
+    # Slow clients (uvicorn with backend.app.core.server:TimedH11Protocol, as `make run` and the
+    # compose file start it): a request's line, headers and body must arrive within
+    # REQUEST_READ_TIMEOUT s, and an idle keep-alive connection is closed after KEEP_ALIVE_TIMEOUT s.
+    REQUEST_READ_TIMEOUT: float = 10.0
+    KEEP_ALIVE_TIMEOUT: int = 5
+
+    # `make run` / scripts/run.py: the API, and one worker per queue so that a simulation never
+    # waits behind a study (WORKER_CONCURRENCY processes for studies, one for simulations)
     API_HOST: str = "127.0.0.1"
     API_PORT: int = 8000
     WORKER_CONCURRENCY: int = 1
