@@ -139,7 +139,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--url", default="http://127.0.0.1:8000", help="service root (ignored with --spawn)")
     parser.add_argument("--spawn", action="store_true", help="start scripts/run.py for the test")
-    parser.add_argument("--workers", type=int, default=2, help="worker pool processes with --spawn")
+    parser.add_argument("--workers", type=int, default=2, help="pool processes of each queue's worker with --spawn")
     parser.add_argument("--clients", type=int, default=50)
     parser.add_argument("--duration", type=float, default=60.0, help=f"s, at most {MAX_DURATION:g}")
     parser.add_argument("--poll", type=float, default=0.25, help="s between polls of one simulation")

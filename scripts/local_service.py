@@ -1,4 +1,4 @@
-"""Start `scripts/run.py` (API + one worker) on a loopback port for a benchmark script, and wait until it is healthy.
+"""Start `scripts/run.py` (API + a worker per queue) on a loopback port for a benchmark script, and wait until it is healthy.
 
 Shared by bench_service.py and load_test.py. The service reads this environment's settings;
 with none set it gets a SQLite database and the embedded broker in `tmp`.

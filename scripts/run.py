@@ -35,7 +35,7 @@ def commands(settings) -> dict[str, list[str]]:
     """The API and one worker per queue, so that a simulation never waits behind a study."""
     return {
         "api": api_command(settings),
-        "worker-simulations": worker_command(settings.queue_simulations, 1),
+        "worker-simulations": worker_command(settings.queue_simulations, settings.WORKER_CONCURRENCY),
         "worker-optimisations": worker_command(settings.queue_optimisations, settings.WORKER_CONCURRENCY),
     }
 

@@ -87,8 +87,8 @@ class Settings(BaseSettings):
     REQUEST_READ_TIMEOUT: float = 10.0
     KEEP_ALIVE_TIMEOUT: int = 5
 
-    # `make run` / scripts/run.py: the API, and one worker per queue so that a simulation never
-    # waits behind a study (WORKER_CONCURRENCY processes for studies, one for simulations)
+    # `make run` / scripts/run.py: the API, and one worker per queue (each with WORKER_CONCURRENCY
+    # processes) so that a simulation never waits behind a study
     API_HOST: str = "127.0.0.1"
     API_PORT: int = 8000
     WORKER_CONCURRENCY: int = 1
