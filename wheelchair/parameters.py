@@ -25,6 +25,8 @@ class ParameterError(ValueError):
 
 
 # name: (default, unit, description, rule); rule is "positive", "nonnegative" or "finite".
+# MAGNITUDE caps |value| per unit: far beyond any wheelchair, so a value over it is a typo or an
+# attack (c_zf = 1e300 used to fail later, as "no static equilibrium", naming m_s).
 _SPEC = {
     "m_s": (50.0, "kg", "sprung mass: seat, frame, batteries (unladen)", "positive"),
     "m_c": (2.0, "kg", "control (trailing) arm mass", "positive"),
@@ -55,6 +57,8 @@ _SPEC = {
     "g": (9.81, "m/s^2", "gravitational acceleration", "nonnegative"),
 }
 
+MAGNITUDE: dict[str, float] = {"kg": 1_000.0, "kg m^2": 100.0, "N/m": 1e8, "N s/m": 1e6, "m": 5.0, "m/s^2": 100.0}
+
 PARAMETER_NAMES: tuple[str, ...] = tuple(_SPEC)
 PARAMETER_INFO: dict[str, tuple[str, str]] = {k: (v[1], v[2]) for k, v in _SPEC.items()}
 INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
@@ -69,6 +73,9 @@ def _check(name: str, value: float) -> None:
         raise ParameterError(name, f"must be > 0, got {value!r}")
     if rule == "nonnegative" and value < 0:
         raise ParameterError(name, f"must be >= 0, got {value!r}")
+    unit = _SPEC[name][1]
+    if abs(value) > MAGNITUDE[unit]:
+        raise ParameterError(name, f"must be at most {MAGNITUDE[unit]:g} {unit} in size, got {value!r}")
 
 
 @dataclass(frozen=True)

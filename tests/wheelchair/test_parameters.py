@@ -87,3 +87,9 @@ def test_geometry_at_the_edge_is_accepted():
     Parameters(d=reach * 1.001)
     with pytest.raises(ParameterError):
         Parameters(d=reach)
+
+
+@pytest.mark.parametrize("name, value", [("c_zf", 1e300), ("m_s", 5e3), ("K_s", 2e8), ("N_s", 1e7), ("a", -6.0), ("g", 1e3)])
+def test_absurd_magnitudes_are_refused_at_their_name(name, value):
+    with pytest.raises(ParameterError, match=f"^{name}: must be at most"):
+        Parameters().replace(**{name: value})
