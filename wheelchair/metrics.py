@@ -16,7 +16,7 @@ import numpy as np
 
 from . import model
 from .model import Parameters
-from .objectives import road_holding, wk_filter
+from .objectives import road_holding
 
 
 @dataclass(frozen=True)
@@ -128,11 +128,14 @@ def comfort_note(values: dict[str, float]) -> str | None:
     return None
 
 
-AGGREGATES = {"mean": np.mean, "max": np.max}
+AGGREGATES = ("mean", "max")
 
 
 def aggregate(values, how: str, axis: int = 0) -> np.ndarray:
     """Mean or max over scenarios (axis 0 by default); NaN anywhere stays NaN."""
-    if how not in AGGREGATES:
-        raise ValueError(f"aggregate must be one of {', '.join(AGGREGATES)}, not {how!r}")
-    return AGGREGATES[how](np.asarray(values, dtype=float), axis=axis)
+    values = np.asarray(values, dtype=float)
+    if how == "mean":
+        return np.mean(values, axis=axis)
+    if how == "max":
+        return np.max(values, axis=axis)
+    raise ValueError(f"aggregate must be one of {', '.join(AGGREGATES)}, not {how!r}")

@@ -167,20 +167,21 @@ def simulate(params: Parameters, excitation, duration: float, *, start: str = "e
     }
     values = metrics(_run_statistics(sol.y[8:, -1] / duration, hist, lift_off, static, duration, sample_rate,
                                      weighted), static)
-    objectives = {name: values[name] for name in ("f1", "f2", "f3", "f1w") if name in values}
+    objectives: dict[str, float] = {name: values[name] for name in ("f1", "f2", "f3", "f1w") if name in values}
     stats = {"method": method, "rtol": rtol, "atol": atol, "nfev": int(sol.nfev), "steps": int(len(sol.t) - 1)}
     return SimulationResult(params, duration, hist, objectives, eq, lift_off, scenario, stats, values)
 
 
 def _run_statistics(mean_squares, hist, lift_off, static: StaticState, duration, sample_rate, weighted):
     """RunStatistics of an accurate run: integrated squares, exact lift-off times, peaks of the samples."""
-    scale = (_SCALE_ACC**2, _SCALE_LOAD**2, _SCALE_LOAD**2, _SCALE_DEFL**2, _SCALE_LOAD**2, _SCALE_LOAD**2,
-             _SCALE_DEFL**2)
-    ms = [float(m * k) for m, k in zip(mean_squares, scale)]
+    acc, front, rear, deformation, front_dyn, rear_dyn, travel = (float(m) for m in mean_squares)
     off = {name: sum(b - a for a, b in spans) / duration for name, spans in lift_off.items()}
     dt = 1.0 / sample_rate
     return RunStatistics(
-        *ms, liftoff_f=off["front"], liftoff_r=off["rear"],
+        ms_acc=acc * _SCALE_ACC**2, ms_front=front * _SCALE_LOAD**2, ms_rear=rear * _SCALE_LOAD**2,
+        ms_deformation=deformation * _SCALE_DEFL**2, ms_front_dynamic=front_dyn * _SCALE_LOAD**2,
+        ms_rear_dynamic=rear_dyn * _SCALE_LOAD**2, ms_travel=travel * _SCALE_DEFL**2,
+        liftoff_f=off["front"], liftoff_r=off["rear"],
         peak_acc=float(np.max(np.abs(hist["zdd"]))),
         travel_peak=float(np.max(np.abs(hist["spring_length"] - static.length))),
         weighted=wk_filter(hist["zdd"], dt) if weighted else None, dt=dt)

@@ -17,6 +17,7 @@ KEYS = {"alice": "alice-secret-key-1", "bob": "bob-secret-key-2"}
 PUBLIC, KEY, OWNER = "public", "any key", "owner's key"  # OWNER: another key gets 404, as if there were no such job
 ACCESS = {
     ("GET", f"{API}/health/"): PUBLIC,
+    ("GET", f"{API}/health/details"): KEY,
     ("GET", f"{API}/openapi.json"): PUBLIC,  # unless DOCS_PUBLIC=false: test_docs_can_be_closed
     ("GET", "/docs"): PUBLIC,
     ("GET", "/vendor/plotly.min.js"): PUBLIC,
