@@ -1,69 +1,148 @@
 """Command line: `python -m wheelchair simulate ...` (and more sub-commands).
 
 Bad input exits with status 2 and a message that names the flag (argparse's
-convention); a failed integration exits with status 1.
+convention); a failed integration exits with status 1. The flags build the same
+requests as the API (Scenario, SimulationRequest, StudySpec), so a refused value
+gets the same message here as in the API's 422: `FLAG: MESSAGE`.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-
 from pathlib import Path
+
+from pydantic import ValidationError
 
 from . import bench
 from .objectives import OBJECTIVES
-from .parameters import PARAMETER_INFO, PARAMETER_NAMES, ParameterError
-from .scenarios import SCENARIOS, Scenario, ScenarioError
-from .simulate import START_OPTIONS, SimulationError, simulate_design
-from .study import DESIGN_VARIABLES, StudyError, StudySpec, run_study
+from .parameters import PARAMETER_NAMES, ParameterError
+from .road import ROAD_CLASSES
+from .scenarios import SCENARIOS, Scenario
+from .simulate import START_OPTIONS, SimulationError, SimulationRequest
+from .study import DESIGN_VARIABLES, TERMINATIONS, StudySpec, run_study
 
-_SCENARIO_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0", "speed_kmh": "--speed-kmh",
-                   "duration": "--duration", "road_seed": "--road-seed", "n_sines": "--n-sines"}
+# Where each field of a request comes from on the command line. A refused field is reported
+# as `FLAG: MESSAGE`, the message being the request's own (the API's 422 says the same).
+SCENARIO_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0", "speed_kmh": "--speed-kmh",
+                  "duration": "--duration", "road_seed": "--road-seed", "n_sines": "--n-sines"}
+SIMULATE_FLAGS = {"user_mass": "--user-mass", "start": "--start"}  # and --set NAME=VALUE for overrides
+STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "pop_size": "--pop-size",
+               "n_gen": "--generations", "seed": "--seed", "crossover_prob": "--crossover-prob",
+               "crossover_eta": "--crossover-eta", "mutation_prob": "--mutation-prob",
+               "mutation_eta": "--mutation-eta", "termination": "--termination", "ftol": "--ftol"}
+ROAD_KINDS = ("random", "road_bump")  # the kinds the road flags may be given with
 
 
-def _assignment(text: str) -> tuple[str, float]:
+def _dest(flag: str) -> str:
+    return flag.lstrip("-").replace("-", "_")
+
+
+def _help(model, name: str, default: bool = True) -> str:
+    """A flag's help: the field's description in the declaration, and its default."""
+    field = model.model_fields[name]
+    text = field.description or ""
+    value = field.default
+    if default and value is not None and not field.default_factory:
+        shown = ",".join(value) if isinstance(value, tuple) else f"{value:g}" if isinstance(value, float) else value
+        text += f" (default {shown})"
+    return text.replace("%", "%%")
+
+
+def _choices(values) -> str:
+    return "{" + ",".join(values) + "}"
+
+
+def _value(text: str) -> int | float | str:
+    """A flag's text as a JSON body would carry it: a number if it spells one, else the text.
+
+    So `--pop-size 1.5` and {"pop_size": 1.5} are the same value and get the same message.
+    """
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def _comma_list(text: str) -> list[str]:
+    return [name for name in text.split(",") if name]
+
+
+def _assignment(text: str) -> tuple[str, int | float | str]:
     name, sep, value = text.partition("=")
     if not sep:
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    if name not in PARAMETER_INFO:
-        raise argparse.ArgumentTypeError(f"unknown parameter {name!r}; known: {' '.join(PARAMETER_NAMES)}")
+    return name, _value(value)  # the request checks the name and the number
+
+
+def _given(args, flags: dict[str, str]) -> dict:
+    """The fields whose flags were given (the others keep the declaration's defaults)."""
+    values = {name: getattr(args, _dest(flag)) for name, flag in flags.items()}
+    return {name: _value(v) if isinstance(v, str) else v for name, v in values.items() if v is not None}
+
+
+def _flag_of(loc: tuple, flags: dict[str, str]) -> str:
+    """The flag of a field, a scenario field included."""
+    if loc[0] == "scenario" and len(loc) > 1:
+        return SCENARIO_FLAGS.get(loc[1], ".".join(map(str, loc)))
+    return flags.get(loc[0], ".".join(map(str, loc)))
+
+
+def build(parser: argparse.ArgumentParser, model, data: dict, flag_of):
+    """`model` validated from `data`, or exit 2 with `FLAG: MESSAGE` of its first error."""
     try:
-        return name, float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{name}: {value!r} is not a number") from None
+        return model.model_validate(data)
+    except ValidationError as err:
+        first = err.errors()[0]
+        parser.error(f"{flag_of(tuple(first['loc']))}: {first['msg']}")
 
 
 def add_road_flags(parser: argparse.ArgumentParser) -> None:
-    """The flags that choose a road: shared by `simulate` and `optimise`."""
-    road = parser.add_mutually_exclusive_group()
-    road.add_argument("--road-class", choices=list("ABCDEFGH"), help="ISO 8608 class, by its mean Phi_0")
-    road.add_argument("--phi0", type=float, help="road roughness Phi_0 at 1 rad/m, m^2/(rad/m) (default 5e-6)")
-    parser.add_argument("--speed-kmh", type=float, default=8.0, help="driving speed, km/h (default 8)")
-    parser.add_argument("--duration", type=float, help="run length, s (default: step 3, bump 2, random 5)")
-    parser.add_argument("--road-seed", type=int, default=0, help="seed of the road's random phases (default 0)")
-    parser.add_argument("--n-sines", type=int, default=200, help="number of sines of the random road (default 200)")
-    parser.add_argument("--user-mass", action="store_true", help="add the user's 80 kg to the sprung mass")
+    """The flags of a scenario's road, and --user-mass: shared by `simulate` and `optimise`."""
+    parser.add_argument("--road-class", metavar=_choices(ROAD_CLASSES), help=_help(Scenario, "road_class"))
+    parser.add_argument("--phi0", help=_help(Scenario, "phi0"))
+    parser.add_argument("--speed-kmh", help=_help(Scenario, "speed_kmh"))
+    parser.add_argument("--duration", help=_help(Scenario, "duration"))
+    parser.add_argument("--road-seed", help=_help(Scenario, "road_seed"))
+    parser.add_argument("--n-sines", help=_help(Scenario, "n_sines"))
+    parser.add_argument("--user-mass", action="store_true", default=None,
+                        help=_help(SimulationRequest, "user_mass", False))
 
 
-def scenario_from_args(parser: argparse.ArgumentParser, args, kind: str) -> Scenario:
-    if kind not in ("random", "road_bump") and (args.road_class or args.phi0 is not None):
-        parser.error(f"{'--road-class' if args.road_class else '--phi0'}: applies to road scenarios only, not {kind!r}")
-    try:
-        return Scenario(kind=kind, road_class=args.road_class, phi0=args.phi0, speed_kmh=args.speed_kmh,
-                        duration=args.duration, road_seed=args.road_seed, n_sines=args.n_sines)
-    except ScenarioError as err:
-        parser.error(f"{_SCENARIO_FLAGS.get(err.name, err.name)}: {err.reason}")
+def scenario_fields(args) -> dict:
+    return _given(args, SCENARIO_FLAGS)
+
+
+def check_road_flags(parser: argparse.ArgumentParser, args, scenario: Scenario) -> None:
+    """A usage rule of the command line: a road flag with a scenario that has no random road does nothing."""
+    if scenario.kind not in ROAD_KINDS and (args.road_class is not None or args.phi0 is not None):
+        flag = "--road-class" if args.road_class is not None else "--phi0"
+        parser.error(f"{flag}: applies to road scenarios only, not {scenario.kind!r}")
+
+
+def simulation_from_args(parser: argparse.ArgumentParser, args) -> SimulationRequest:
+    """The SimulationRequest of the `simulate` flags (exit 2 naming the flag if it is refused)."""
+    data = _given(args, SIMULATE_FLAGS) | {"scenario": scenario_fields(args), "overrides": dict(args.overrides)}
+
+    def flag_of(loc):
+        if loc[0] == "overrides":
+            return f"--set {loc[1]}" if len(loc) > 1 else "--set"
+        return _flag_of(loc, SIMULATE_FLAGS)
+
+    request = build(parser, SimulationRequest, data, flag_of)
+    check_road_flags(parser, args, request.scenario)
+    return request
 
 
 def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="simulate one design on a scenario")
-    p.add_argument("--scenario", choices=list(SCENARIOS), default="random", help="load case (default random)")
+    p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(Scenario, "kind"))
     p.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[], metavar="NAME=VALUE",
                    help=f"override a parameter (SI units); names: {' '.join(PARAMETER_NAMES)}")
     add_road_flags(p)
-    p.add_argument("--start", choices=list(START_OPTIONS), default="equilibrium",
-                   help="initial state: " + "; ".join(f"{k}: {v}" for k, v in START_OPTIONS.items()))
+    p.add_argument("--start", metavar=_choices(START_OPTIONS), help=_help(SimulationRequest, "start"))
     p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance of the integrator (default 1e-9)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="also draw the time histories to a PNG")
@@ -71,12 +150,13 @@ def _add_simulate(sub) -> None:
 
 
 def run_simulate(parser, args) -> int:
-    scenario = scenario_from_args(parser, args, args.scenario)
+    request = simulation_from_args(parser, args)
+    scenario = request.scenario
     if not 0 < args.rtol < 1:
         parser.error("--rtol: must be between 0 and 1")
     try:
-        result = simulate_design(scenario, dict(args.overrides), args.user_mass, start=args.start, rtol=args.rtol)
-    except ParameterError as err:
+        result = request.run(rtol=args.rtol)
+    except ParameterError as err:  # no static equilibrium for this design
         parser.error(f"--set {err.name}: {err.reason}")
     except SimulationError as err:
         print(f"simulation failed: {err}", file=sys.stderr)
@@ -108,41 +188,26 @@ def _readable(s: dict) -> str:
     return "\n".join(lines)
 
 
-_STUDY_FLAGS = {"pop_size": "--pop-size", "n_gen": "--generations", "seed": "--seed", "objectives": "--objectives",
-                "crossover_prob": "--crossover-prob", "crossover_eta": "--crossover-eta",
-                "mutation_prob": "--mutation-prob", "mutation_eta": "--mutation-eta", "ftol": "--ftol",
-                "termination": "--termination"}
-
-
-def _bound(text: str) -> tuple[str, tuple[float, float]]:
+def _bound(text: str) -> tuple[str, tuple[int | float | str, int | float | str]]:
     name, sep, rest = text.partition("=")
     low, sep2, high = rest.partition(":")
     if not (sep and sep2):
         raise argparse.ArgumentTypeError(f"expected NAME=LOWER:UPPER, got {text!r}")
-    try:
-        return name, (float(low), float(high))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{name}: bounds {rest!r} are not numbers") from None
+    return name, (_value(low), _value(high))  # the study checks the numbers
 
 
 def _add_optimise(sub) -> None:
     p = sub.add_parser("optimise", help="NSGA-II over the suspension design variables")
-    p.add_argument("--scenario", choices=list(SCENARIOS), default="random", help="load case (default random)")
-    p.add_argument("--variables", default=",".join(DESIGN_VARIABLES),
+    p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(Scenario, "kind"))
+    p.add_argument("--variables", type=_comma_list,
                    help=f"comma-separated design variables (default all: {','.join(DESIGN_VARIABLES)})")
     p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
                    help="bounds of a design variable (default: the paper's Tab. 5)")
-    p.add_argument("--objectives", default="f1,f2,f3", help=f"two or three of {','.join(OBJECTIVES)} (default f1,f2,f3)")
-    p.add_argument("--pop-size", type=int, default=250, help="population (default 250, the paper's)")
-    p.add_argument("--generations", type=int, default=400, help="generations (default 400, the paper's)")
-    p.add_argument("--seed", type=int, default=1, help="seed of the genetic algorithm (default 1)")
-    p.add_argument("--crossover-prob", type=float, help="SBX probability (pymoo default 0.9; the paper's 0.8)")
-    p.add_argument("--crossover-eta", type=float, help="SBX distribution index (pymoo default 15)")
-    p.add_argument("--mutation-prob", type=float, help="polynomial mutation probability (pymoo default 0.9)")
-    p.add_argument("--mutation-eta", type=float, help="polynomial mutation distribution index (pymoo default 20)")
-    p.add_argument("--termination", choices=["n_gen", "tolerance"], default="n_gen",
-                   help="stop after --generations, or earlier by pymoo's tolerance (--ftol)")
-    p.add_argument("--ftol", type=float, default=1e-4, help="objective-space tolerance (default 1e-4)")
+    p.add_argument("--objectives", type=_comma_list, metavar=",".join(OBJECTIVES), help=_help(StudySpec, "objectives"))
+    for name, flag in STUDY_FLAGS.items():
+        if name not in ("user_mass", "objectives", "termination"):
+            p.add_argument(flag, help=_help(StudySpec, name))
+    p.add_argument("--termination", metavar=_choices(TERMINATIONS), help=_help(StudySpec, "termination"))
     add_road_flags(p)
     p.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint here after every generation")
     p.add_argument("--resume", metavar="FILE", help="continue the run saved in this checkpoint")
@@ -152,26 +217,26 @@ def _add_optimise(sub) -> None:
     p.set_defaults(run=run_optimise, parser=p)
 
 
-def study_from_args(parser, args) -> StudySpec:
-    scenario = scenario_from_args(parser, args, args.scenario)
-    names = [n for n in args.variables.split(",") if n]
+def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
+    """The StudySpec of the `optimise` flags (exit 2 naming the flag if it is refused)."""
     bounds = dict(args.bounds)
+    names = args.variables if args.variables is not None else list(DESIGN_VARIABLES)
     for name in bounds:
         if name not in names:
             parser.error(f"--bounds {name}: not among --variables")
-    variables = {n: bounds.get(n, DESIGN_VARIABLES.get(n, (None, 0.0, 0.0))[1:]) for n in names}
-    try:
-        return StudySpec(variables=variables, objectives=tuple(o for o in args.objectives.split(",") if o),
-                         scenario=scenario, user_mass=args.user_mass, pop_size=args.pop_size, n_gen=args.generations,
-                         seed=args.seed, crossover_prob=args.crossover_prob, crossover_eta=args.crossover_eta,
-                         mutation_prob=args.mutation_prob, mutation_eta=args.mutation_eta,
-                         termination=args.termination, ftol=args.ftol)
-    except StudyError as err:
-        if err.name.startswith("variables"):
-            variable = err.name.partition(".")[2]
-            flag = f"--bounds {variable}" if variable in bounds else "--variables"
-            parser.error(f"{flag}: {variable + ': ' if flag == '--variables' and variable else ''}{err.reason}")
-        parser.error(f"{_STUDY_FLAGS.get(err.name, err.name)}: {err.reason}")
+    data = _given(args, STUDY_FLAGS) | {"scenario": scenario_fields(args)}
+    if args.variables is not None or bounds:
+        default = {name: (lb, ub) for name, (_, lb, ub) in DESIGN_VARIABLES.items()}
+        data["variables"] = {name: bounds.get(name, default.get(name)) for name in names}
+
+    def flag_of(loc):
+        if loc[0] == "variables" and len(loc) > 1:
+            return f"--bounds {loc[1]}" if loc[1] in bounds else f"--variables {loc[1]}"
+        return "--variables" if loc[0] == "variables" else _flag_of(loc, STUDY_FLAGS)
+
+    spec = build(parser, StudySpec, data, flag_of)
+    check_road_flags(parser, args, spec.scenario)
+    return spec
 
 
 def _progress_bar(p) -> None:

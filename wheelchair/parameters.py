@@ -57,6 +57,7 @@ _SPEC = {
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(_SPEC)
 PARAMETER_INFO: dict[str, tuple[str, str]] = {k: (v[1], v[2]) for k, v in _SPEC.items()}
+PARAMETER_RULES: dict[str, str] = {k: v[3] for k, v in _SPEC.items()}  # "positive", "nonnegative" or "finite"
 INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
 L0 = len(PARAMETER_NAMES)  # index of l_0 in the vector that the equations read
 

@@ -1,14 +1,15 @@
 """Named load cases: the paper's step, bump and random road, and a bump on the road.
 
-A `Scenario` is plain, validated data (what a user or a request names); its
-`excitation()` builds the input functions the simulators read.
+A `Scenario` is a request (request.py): plain, validated data that a user names on the command
+line or in a request body; its `excitation()` builds the input functions the simulators read.
 """
 from __future__ import annotations
 
-import dataclasses
-import math
-from dataclasses import dataclass
+from typing import Any, Literal
 
+from pydantic import Field, model_validator
+
+from .request import Request, refuse
 from .road import ROAD_CLASSES, RandomRoad, RoadBump, RoadExcitation, bump_inputs, step_inputs
 
 SCENARIOS: dict[str, str] = {
@@ -22,56 +23,55 @@ PAPER_MASS = {"random": 50.0, "step": 50.0, "bump": 130.0, "road_bump": 50.0}
 PAPER_PHI0 = 5e-6  # m^2/(rad/m), the paper's Tab. 6 (between ISO classes B and C)
 
 
-class ScenarioError(ValueError):
-    """An invalid scenario setting; `name` is the field, `reason` says why."""
-
-    def __init__(self, name: str, reason: str):
-        super().__init__(f"{name}: {reason}")
-        self.name, self.reason = name, reason
+# Literal types of the names above (a name, not a call, inside Literal[] keeps mypy's alias: Any).
+SCENARIO_KINDS, ROAD_CLASS_NAMES = tuple(SCENARIOS), tuple(ROAD_CLASSES)
+ScenarioKind = Literal[SCENARIO_KINDS]  # type: ignore[valid-type]
+RoadClass = Literal[ROAD_CLASS_NAMES]  # type: ignore[valid-type]
 
 
-@dataclass(frozen=True)
-class Scenario:
-    """A load case. Roads: `road_class` (ISO 8608 mean) or `phi0`, else the paper's Phi_0.
+def _without_derived_run_time(data: Any) -> Any:
+    """A scenario as `as_dict` writes it reads back: its run_time, if it is the one kind and duration give, is dropped.
 
-    duration None means the scenario's default (step 3 s, bump 2 s, random 5 s).
-    bump_start, bump_length, bump_height (m) shape the road bump.
+    Any other run_time stays and is refused as an unknown field: the run time is set by `duration`.
     """
+    if isinstance(data, dict) and "run_time" in data:
+        duration = data.get("duration")
+        derived = duration if duration is not None else DEFAULT_DURATION.get(data.get("kind", "random"))
+        if data["run_time"] == derived:
+            return {k: v for k, v in data.items() if k != "run_time"}
+    return data
 
-    kind: str = "random"
-    road_class: str | None = None
-    phi0: float | None = None
-    speed_kmh: float = 8.0
-    duration: float | None = None
-    road_seed: int = 0
-    n_sines: int = 200
-    bump_start: float = 1.0
-    bump_length: float = 0.5
-    bump_height: float = 0.02
 
-    def __post_init__(self):
-        if self.kind not in SCENARIOS:
-            raise ScenarioError("kind", f"unknown scenario {self.kind!r}; choose from {', '.join(SCENARIOS)}")
-        if self.road_class is not None and self.road_class not in ROAD_CLASSES:
-            raise ScenarioError("road_class", f"unknown ISO 8608 class {self.road_class!r}; choose from A to H")
+class Scenario(Request):
+    """A load case. Roads: `road_class` (ISO 8608 mean) or `phi0`, else the paper's Phi_0."""
+
+    kind: ScenarioKind = Field(
+        default="random", description="the load case: " + "; ".join(f"{k}: {v}" for k, v in SCENARIOS.items()))
+    road_class: RoadClass | None = Field(
+        default=None, description="random road: ISO 8608 class A..H, by its mean Phi_0 (give this or phi0, not both)")
+    phi0: float | None = Field(
+        default=None, gt=0, le=1, description="random road: roughness Phi_0 at 1 rad/m, m^2/(rad/m) "
+        f"(unset, and no road_class: the paper's {PAPER_PHI0:g})")
+    speed_kmh: float = Field(default=8.0, gt=0, le=60, description="driving speed on a road (random, road_bump), km/h")
+    duration: float | None = Field(
+        default=None, gt=0, le=600, description="run length, s (unset: the scenario's default, "
+        + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_DURATION.items()) + ")")
+    road_seed: int = Field(default=0, ge=0, le=2**32 - 1, description="random road: seed of the random phases")
+    n_sines: int = Field(default=200, ge=2, le=5000, description="random road: number of sines")
+    bump_start: float = Field(default=1.0, ge=0, le=1000, description="road_bump: start of the bump along the road, m")
+    bump_length: float = Field(default=0.5, gt=0, le=100, description="road_bump: length of the bump, m")
+    bump_height: float = Field(default=0.02, ge=-0.5, le=0.5, description="road_bump: bump height, m (< 0: a dip)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _read_run_time(cls, data: Any) -> Any:
+        return _without_derived_run_time(data)
+
+    @model_validator(mode="after")
+    def _one_road_roughness(self) -> "Scenario":
         if self.road_class is not None and self.phi0 is not None:
-            raise ScenarioError("phi0", "give either road_class or phi0, not both")
-        for name in ("phi0", "speed_kmh", "duration", "bump_length"):
-            self._positive(name)
-        for name in ("bump_start", "bump_height"):
-            if not math.isfinite(getattr(self, name)):
-                raise ScenarioError(name, "must be a finite number")
-        for name, low in (("road_seed", 0), ("n_sines", 2)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ScenarioError(name, f"must be an integer >= {low}, got {value!r}")
-
-    def _positive(self, name: str) -> None:
-        value = getattr(self, name)
-        if value is None and name in ("phi0", "duration"):
-            return
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-            raise ScenarioError(name, f"must be a finite number > 0, got {value!r}")
+            refuse(("phi0",), "give either road_class or phi0, not both", self.phi0)
+        return self
 
     @property
     def run_time(self) -> float:
@@ -109,4 +109,5 @@ class Scenario:
         return RoadExcitation(self.road(), self.speed)
 
     def as_dict(self) -> dict:
-        return dataclasses.asdict(self) | {"run_time": self.run_time}
+        """The JSON of the scenario with its run time (which reads back, see _without_derived_run_time)."""
+        return self.model_dump(mode="json") | {"run_time": self.run_time}

@@ -8,17 +8,23 @@ located by solve_ivp's event detection. Time histories are taken from the dense
 output at `sample_rate` and every derived quantity is recomputed from the state
 there (z''_S from M^-1 q, never by differencing samples). The right-hand side
 calls the numba-compiled twin of model.py's closed form (compiled.py).
+
+`SimulationRequest` is the request of one simulation (request.py): the CLI, the API and the
+worker build it, and `run()` simulates it.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
+from pydantic import Field, model_validator
 from scipy.integrate import solve_ivp
 
 from . import compiled, model
-from .model import L0, Parameters
+from .model import L0, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
 from .objectives import comfort_label, road_holding, weighted_rms
+from .request import Request, refuse
 from .scenarios import Scenario
 
 STATE_NAMES = ("z", "gamma", "beta", "phi", "zd", "gammad", "betad", "phid")
@@ -187,3 +193,39 @@ def simulate_design(scenario: Scenario, overrides: dict[str, float] | None = Non
     params = scenario_parameters(scenario, overrides, user_mass)
     return simulate(params, scenario.excitation(), scenario.run_time, start=start, weighted=weighted,
                     scenario=scenario, **integrator)
+
+
+START_NAMES = tuple(START_OPTIONS)
+StartOption = Literal[START_NAMES]  # type: ignore[valid-type]
+ParameterName = Literal[PARAMETER_NAMES]  # type: ignore[valid-type]
+
+
+class SimulationRequest(Request):
+    """One design, the paper's chair for the scenario with some parameters overridden, on one scenario."""
+
+    scenario: Scenario = Field(default_factory=Scenario, description="the load case")
+    overrides: dict[ParameterName, float] = Field(
+        default_factory=dict, description="parameter name -> value (SI units) replacing the paper's; "
+        "the scenario's m_s unless m_s is given")
+    user_mass: bool = Field(default=False, description=f"add the user's {USER_MASS:g} kg to the sprung mass")
+    start: StartOption = Field(
+        default="equilibrium", description="initial state: " + "; ".join(f"{k}: {v}" for k, v in START_OPTIONS.items()))
+    weighted: bool = Field(default=True, description="also compute f1w, the ISO 2631-1 W_k-weighted f1")
+
+    @model_validator(mode="after")
+    def _a_valid_chair(self) -> "SimulationRequest":
+        """The overrides must give a valid parameter set (ParameterError names the parameter)."""
+        try:
+            self.parameters()
+        except ParameterError as err:
+            refuse(("overrides", err.name), err.reason, self.overrides.get(err.name))
+        return self
+
+    def parameters(self) -> Parameters:
+        """The parameter set this request simulates."""
+        return scenario_parameters(self.scenario, self.overrides, self.user_mass)
+
+    def run(self, **integrator) -> SimulationResult:
+        """Simulate the request; `integrator` goes to `simulate` (rtol, atol, method, sample_rate)."""
+        return simulate_design(self.scenario, self.overrides, self.user_mass, start=self.start,
+                               weighted=self.weighted, **integrator)

@@ -9,22 +9,23 @@ support of MODEL.md §9. The workers, the API and the CLI all call `run_study`.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import io
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import AfterValidator, Field, field_validator
 
 from . import decision, model
 from .batch import BatchEvaluator
 from .objectives import OBJECTIVES
 from .optimise import OptimisationResult, optimise
 from .parameters import INDEX, USER_MASS
+from .request import Request, error, refuse
 from .scenarios import Scenario
 from .simulate import scenario_parameters
 
-__all__ = ["DESIGN_VARIABLES", "OBJECTIVES", "PHYSICAL_LIMITS", "StudyError", "StudySpec", "StudyResult", "run_study"]
+__all__ = ["DESIGN_VARIABLES", "OBJECTIVES", "PHYSICAL_LIMITS", "StudySpec", "StudyResult", "run_study"]
 
 # name: (unit, lower bound, upper bound) of the paper's Tab. 5.
 DESIGN_VARIABLES: dict[str, tuple[str, float, float]] = {
@@ -46,97 +47,79 @@ PHYSICAL_LIMITS: dict[str, tuple[float, float]] = {
 }
 TERMINATIONS = ("n_gen", "tolerance")
 
+VARIABLE_NAMES, OBJECTIVE_NAMES = tuple(DESIGN_VARIABLES), tuple(OBJECTIVES)
+VariableName = Literal[VARIABLE_NAMES]  # type: ignore[valid-type]
+ObjectiveName = Literal[OBJECTIVE_NAMES]  # type: ignore[valid-type]
+Termination = Literal[TERMINATIONS]  # type: ignore[valid-type]
 
-class StudyError(ValueError):
-    """An invalid study setting; `name` is the field, `reason` says why."""
 
-    def __init__(self, name: str, reason: str):
-        super().__init__(f"{name}: {reason}")
-        self.name, self.reason = name, reason
+def _lower_below_upper(bounds: tuple[float, float]) -> tuple[float, float]:
+    lb, ub = bounds
+    if not lb < ub:
+        raise error(f"lower bound {lb:g} must be below upper bound {ub:g}")
+    return bounds
+
+
+Bounds = Annotated[tuple[float, float], AfterValidator(_lower_below_upper)]
 
 
 def _default_variables() -> dict[str, tuple[float, float]]:
     return {name: (lb, ub) for name, (_, lb, ub) in DESIGN_VARIABLES.items()}
 
 
-@dataclass(frozen=True)
-class StudySpec:
-    """Everything that defines a study; validated on construction, JSON round trip by to_dict/from_dict.
+class StudySpec(Request):
+    """Everything that defines a study: design variables and bounds, objectives, scenario, GA settings.
 
     GA settings left None take pymoo's defaults (see optimise.py for their relation
-    to the paper's gamultiobj settings).
+    to the paper's gamultiobj settings). `model_dump(mode="json")` (alias `to_dict`) is
+    the JSON a service stores; `model_validate` (alias `from_dict`) reads it back.
     """
 
-    variables: dict[str, tuple[float, float]] = field(default_factory=_default_variables)
-    objectives: tuple[str, ...] = ("f1", "f2", "f3")
-    scenario: Scenario = field(default_factory=Scenario)
-    user_mass: bool = False
-    pop_size: int = 250
-    n_gen: int = 400
-    seed: int = 1
-    crossover_prob: float | None = None
-    crossover_eta: float | None = None
-    mutation_prob: float | None = None
-    mutation_eta: float | None = None
-    termination: str = "n_gen"
-    ftol: float = 1e-4
+    variables: dict[VariableName, Bounds] = Field(
+        default_factory=_default_variables, min_length=1,
+        description="design variable -> [lower, upper] in physical units, within its physical limits ("
+        + ", ".join(f"{k} [{lo:g}, {hi:g}]" for k, (lo, hi) in PHYSICAL_LIMITS.items())
+        + "); default: all eight at the paper's Tab. 5 bounds")
+    objectives: tuple[ObjectiveName, ...] = Field(
+        default=("f1", "f2", "f3"), min_length=2, max_length=3,
+        description="two or three different objectives to minimise (f1w, the ISO-weighted f1, replaces f1)")
+    scenario: Scenario = Field(default_factory=Scenario, description="the load case every design is evaluated on")
+    user_mass: bool = Field(default=False, description=f"add the user's {USER_MASS:g} kg to each design's sprung mass")
+    pop_size: int = Field(default=250, ge=4, le=5000, description="population size (the default is the paper's)")
+    n_gen: int = Field(default=400, ge=1, le=10_000,
+                       description="generations, the cap with termination=tolerance (the default is the paper's)")
+    seed: int = Field(default=1, ge=0, le=2**32 - 1, description="seed of the genetic algorithm")
+    crossover_prob: float | None = Field(
+        default=None, ge=0, le=1, description="SBX crossover probability (unset: pymoo's 0.9; the paper's is 0.8)")
+    crossover_eta: float | None = Field(
+        default=None, gt=0, le=1000, description="SBX distribution index (unset: pymoo's 15)")
+    mutation_prob: float | None = Field(
+        default=None, ge=0, le=1, description="polynomial mutation probability (unset: pymoo's 0.9)")
+    mutation_eta: float | None = Field(
+        default=None, gt=0, le=1000, description="polynomial mutation distribution index (unset: pymoo's 20)")
+    termination: Termination = Field(
+        default="n_gen", description="n_gen: run n_gen generations; tolerance: stop earlier once the front moves "
+        "less than ftol")
+    ftol: float = Field(
+        default=1e-4, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's)")
 
-    def __post_init__(self):
-        object.__setattr__(self, "variables", {k: (float(lb), float(ub)) for k, (lb, ub) in self._checked_variables()})
-        object.__setattr__(self, "objectives", tuple(self.objectives))
-        self._check_objectives()
-        if not isinstance(self.scenario, Scenario):
-            raise StudyError("scenario", "must be a Scenario")
-        for name, low in (("pop_size", 4), ("n_gen", 1), ("seed", 0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise StudyError(name, f"must be an integer >= {low}, got {value!r}")
-        for name in ("crossover_prob", "mutation_prob"):
-            self._check_number(name, 0.0, 1.0, optional=True)
-        for name in ("crossover_eta", "mutation_eta", "ftol"):
-            self._check_number(name, 0.0, math.inf, optional=name != "ftol", open_low=True)
-        if self.termination not in TERMINATIONS:
-            raise StudyError("termination", f"must be one of {', '.join(TERMINATIONS)}, got {self.termination!r}")
-        if not isinstance(self.user_mass, bool):
-            raise StudyError("user_mass", "must be true or false")
-
-    def _checked_variables(self):
-        if not self.variables:
-            raise StudyError("variables", "choose at least one design variable")
-        for name, bounds in self.variables.items():
-            if name not in DESIGN_VARIABLES:
-                raise StudyError(f"variables.{name}", f"unknown design variable; choose from {', '.join(DESIGN_VARIABLES)}")
-            try:
-                lb, ub = (float(v) for v in bounds)
-            except (TypeError, ValueError):
-                raise StudyError(f"variables.{name}", "bounds must be two numbers [lower, upper]") from None
+    @field_validator("variables")
+    @classmethod
+    def _within_physical_limits(cls, variables: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
+        for name, (lb, ub) in variables.items():
             low, high = PHYSICAL_LIMITS[name]
-            if not (math.isfinite(lb) and math.isfinite(ub)):
-                raise StudyError(f"variables.{name}", "bounds must be finite")
-            if not lb < ub:
-                raise StudyError(f"variables.{name}", f"lower bound {lb:g} must be below upper bound {ub:g}")
             if lb < low or ub > high:
-                raise StudyError(f"variables.{name}", f"bounds must lie within the physical limits [{low:g}, {high:g}]")
-            yield name, (lb, ub)
+                refuse((name,), f"bounds must lie within the physical limits [{low:g}, {high:g}]", [lb, ub])
+        return variables
 
-    def _check_objectives(self):
-        names = self.objectives
-        unknown = [n for n in names if n not in OBJECTIVES]
-        if unknown:
-            raise StudyError("objectives", f"unknown objective {unknown[0]!r}; choose from {', '.join(OBJECTIVES)}")
-        if len(set(names)) != len(names) or not 2 <= len(names) <= 3:
-            raise StudyError("objectives", "choose two or three different objectives")
+    @field_validator("objectives")
+    @classmethod
+    def _different_objectives(cls, names: tuple[str, ...]) -> tuple[str, ...]:
+        if len(set(names)) != len(names):
+            raise error("choose two or three different objectives")
         if "f1" in names and "f1w" in names:
-            raise StudyError("objectives", "f1w is the ISO-weighted alternative to f1: choose one of them")
-
-    def _check_number(self, name, low, high, optional=False, open_low=False):
-        value = getattr(self, name)
-        if value is None and optional:
-            return
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-        if not ok or value > high or value < low or (open_low and value <= low):
-            bounds = f"({low:g}, {high:g}]" if open_low else f"[{low:g}, {high:g}]"
-            raise StudyError(name, f"must be a number in {bounds}, got {value!r}")
+            raise error("f1w is the ISO-weighted alternative to f1: choose one of them")
+        return names
 
     @property
     def names(self) -> list[str]:
@@ -148,20 +131,13 @@ class StudySpec:
         return np.array(lb), np.array(ub)
 
     def to_dict(self) -> dict:
-        d = dataclasses.asdict(self)
-        d["variables"] = {k: list(v) for k, v in self.variables.items()}
-        d["objectives"] = list(self.objectives)
-        return d
+        """The stored JSON: {"variables": {name: [lb, ub]}, "objectives": [...], "scenario": {...}, ...}."""
+        return self.model_dump(mode="json")
 
     @classmethod
     def from_dict(cls, d: dict) -> "StudySpec":
-        d = dict(d)
-        if isinstance(d.get("scenario"), dict):
-            scenario = {k: v for k, v in d["scenario"].items() if k != "run_time"}
-            d["scenario"] = Scenario(**scenario)
-        if "variables" in d:
-            d["variables"] = {k: tuple(v) for k, v in d["variables"].items()}
-        return cls(**d)
+        """The inverse of to_dict (a scenario with its run_time reads too)."""
+        return cls.model_validate(d)
 
 
 class StudyProblem:

@@ -15,8 +15,7 @@ from backend.app import crud
 from backend.app.core.db import get_sessionmaker
 from backend.app.core.queue import OPTIMISATION_TASK, SIMULATION_TASK
 from backend.app.models import Optimisation, Simulation
-from wheelchair.scenarios import Scenario
-from wheelchair.simulate import simulate_design
+from wheelchair.simulate import SimulationRequest
 from wheelchair.study import StudySpec, run_study
 from worker.celery_app import celery_app, settings
 from worker.lease import Lease
@@ -109,7 +108,7 @@ def run_optimisation(self: Task, job_id: str) -> str:
     try:
         with _lease(Optimisation, job_id, attempt):
             result = run_study(
-                StudySpec.from_dict(spec), progress=run.progress, checkpoint=run.checkpoint,
+                StudySpec.model_validate(spec), progress=run.progress, checkpoint=run.checkpoint,
                 resume=resume, should_stop=run.should_stop, checkpoint_interval=settings.CHECKPOINT_INTERVAL,
             )
             run.flush()  # a stopped run's last generations, which have no checkpoint
@@ -137,13 +136,7 @@ def run_simulation(self: Task, sim_id: str) -> str:
         request, attempt = dict(sim.request), sim.attempts
     try:
         with _lease(Simulation, sim_id, attempt):
-            result = simulate_design(
-                Scenario(**request["scenario"]),
-                overrides=request.get("overrides") or None,
-                user_mass=bool(request.get("user_mass", False)),
-                start=request.get("start", "equilibrium"),
-                weighted=bool(request.get("weighted", True)),
-            )
+            result = SimulationRequest.model_validate(request).run()
             summary = result.summary()
             histories = result.histories(max_points=settings.SIMULATION_STORE_MAX_POINTS)
     except Exception as exc:

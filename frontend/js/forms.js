@@ -203,12 +203,12 @@ const CUSTOM_PHI0 = "phi0";
 /**
  * The load case: kind, random road (ISO class or Φ0), speed, duration, road seed, bump shape.
  * Fields that do not apply to the chosen kind are hidden and left out of the request.
- * Returns {el, read(errors) -> ScenarioIn body}.
+ * Returns {el, read(errors) -> Scenario body}.
  */
 export function scenarioFieldset(defaults, allSchemas, initial = {}) {
   const { kinds, road_classes: roadClasses, defaults: base } = defaults.scenarios;
   const start = { ...base, ...initial };
-  const rules = (name) => rulesOf(allSchemas, "ScenarioIn", name);
+  const rules = (name) => rulesOf(allSchemas, "Scenario", name);
   const byKind = Object.fromEntries(kinds.map((k) => [k.kind, k]));
 
   const kind = selectField({

@@ -3,10 +3,11 @@ import json
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from wheelchair.parameters import USER_MASS
 from wheelchair.scenarios import Scenario
-from wheelchair.study import DESIGN_VARIABLES, StudyError, StudyProblem, StudySpec, run_study
+from wheelchair.study import DESIGN_VARIABLES, StudyProblem, StudySpec, run_study
 
 SMALL = dict(variables={"m_s": (46, 80), "K_s": (10_000, 20_000), "N_s": (1_000, 2_500)},
              scenario=Scenario(duration=1.0), pop_size=16, n_gen=6, seed=4)
@@ -19,26 +20,27 @@ def test_defaults_are_the_paper_study():
     assert spec.variables["K_s"] == (10_000.0, 20_000.0)
 
 
-@pytest.mark.parametrize("change, field", [
-    (dict(variables={"K_s": (2e4, 1e4)}), "variables.K_s"),
-    (dict(variables={"K_s": (0.0, 1e4)}), "variables.K_s"),
-    (dict(variables={"x": (0, 1)}), "variables.x"),
-    (dict(variables={"K_s": (float("nan"), 1e4)}), "variables.K_s"),
-    (dict(variables={}), "variables"),
-    (dict(objectives=("f1",)), "objectives"),
-    (dict(objectives=("f1", "f1w")), "objectives"),
-    (dict(objectives=("f1", "f9")), "objectives"),
-    (dict(pop_size=2), "pop_size"),
-    (dict(n_gen=0), "n_gen"),
-    (dict(crossover_prob=1.5), "crossover_prob"),
-    (dict(mutation_eta=-1.0), "mutation_eta"),
-    (dict(termination="forever"), "termination"),
-    (dict(ftol=float("inf")), "ftol"),
+@pytest.mark.parametrize("change, loc", [
+    (dict(variables={"K_s": (2e4, 1e4)}), ("variables", "K_s")),
+    (dict(variables={"K_s": (0.0, 1e4)}), ("variables", "K_s")),
+    (dict(variables={"x": (0, 1)}), ("variables", "x", "[key]")),
+    (dict(variables={"K_s": (float("nan"), 1e4)}), ("variables", "K_s", 0)),
+    (dict(variables={}), ("variables",)),
+    (dict(objectives=("f1",)), ("objectives",)),
+    (dict(objectives=("f1", "f1w")), ("objectives",)),
+    (dict(objectives=("f1", "f9")), ("objectives", 1)),
+    (dict(pop_size=2), ("pop_size",)),
+    (dict(n_gen=0), ("n_gen",)),
+    (dict(crossover_prob=1.5), ("crossover_prob",)),
+    (dict(mutation_eta=-1.0), ("mutation_eta",)),
+    (dict(termination="forever"), ("termination",)),
+    (dict(ftol=float("inf")), ("ftol",)),
+    (dict(ftol=1.0), ("ftol",)),  # the API's bound, now the science's (issue 9)
 ])
-def test_invalid_specs_name_the_field(change, field):
-    with pytest.raises(StudyError) as err:
+def test_invalid_specs_name_the_field(change, loc):
+    with pytest.raises(ValidationError) as err:
         StudySpec(**change)
-    assert err.value.name == field
+    assert err.value.errors()[0]["loc"] == loc
 
 
 def test_spec_round_trips_through_json():

@@ -56,7 +56,7 @@ def test_a_failure_is_recorded_with_its_reason(db, tmp_path):
     assert run_task(url, "run_optimisation", job.id, tmp_path) == "failed"
     with sessions() as s:
         job = crud.get_optimisation(s, job.id)
-        assert job.status == "failed" and "StudyError" in job.error and "lower bound" in job.error
+        assert job.status == "failed" and "ValidationError" in job.error and "lower bound" in job.error
 
 
 def test_a_redelivered_job_resumes_from_its_checkpoint(db, tmp_path):

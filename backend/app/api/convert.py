@@ -1,7 +1,9 @@
-"""Request bodies to science objects; the science's own validation errors and the service limits become 422s."""
+"""The service's own ceilings on a request (MAX_* settings): each a 422 naming the field and the setting.
 
-from collections.abc import Iterator
-from contextlib import contextmanager
+The request itself (bounds, types, cross-field rules) is checked by its declaration in the
+science package when FastAPI reads the body; these limits can only tighten it.
+"""
+
 from typing import Any
 
 from fastapi import HTTPException, status
@@ -9,26 +11,12 @@ from fastapi.exceptions import RequestValidationError
 
 from backend.app.core.config import Settings
 from backend.app.schemas import OptimisationCreate, SimulationCreate
-from wheelchair.model import ParameterError, Parameters
-from wheelchair.scenarios import Scenario, ScenarioError
-from wheelchair.study import StudyError, StudySpec
+from wheelchair.scenarios import Scenario
+from wheelchair.study import StudySpec
 
 
 def _error(loc: tuple[str | int, ...], msg: str, value: Any = None) -> RequestValidationError:
     return RequestValidationError([{"type": "value_error", "loc": loc, "msg": msg, "input": value}])
-
-
-@contextmanager
-def science_errors() -> Iterator[None]:
-    """Turn ScenarioError, ParameterError and StudyError into a 422 naming the field."""
-    try:
-        yield
-    except ScenarioError as exc:
-        raise _error(("body", "scenario", exc.name), exc.reason) from exc
-    except ParameterError as exc:
-        raise _error(("body", "overrides", exc.name), exc.reason) from exc
-    except StudyError as exc:
-        raise _error(("body", *exc.name.split(".")), exc.reason) from exc
 
 
 def _at_most(loc: tuple[str, ...], what: str, value: float, setting: str, limit: float) -> None:
@@ -43,14 +31,8 @@ def check_scenario_limits(scenario: Scenario, settings: Settings) -> None:
 
 
 def build_spec(body: OptimisationCreate, settings: Settings) -> StudySpec:
-    """The StudySpec of a request (422 if the science rejects it or it exceeds a limit)."""
-    data = body.model_dump(exclude={"name"})
-    variables = data.pop("variables")
-    with science_errors():
-        kwargs: dict[str, Any] = dict(data, scenario=Scenario(**data["scenario"]), objectives=tuple(data["objectives"]))
-        if variables is not None:
-            kwargs["variables"] = {name: tuple(bounds) for name, bounds in variables.items()}
-        spec = StudySpec(**kwargs)
+    """The StudySpec of a request (422 if it exceeds a limit)."""
+    spec = body.spec()
     _at_most(("pop_size",), "pop_size", spec.pop_size, "MAX_POP_SIZE", settings.MAX_POP_SIZE)
     _at_most(("n_gen",), "n_gen", spec.n_gen, "MAX_GENERATIONS", settings.MAX_GENERATIONS)
     evaluations = spec.pop_size * spec.n_gen
@@ -60,15 +42,9 @@ def build_spec(body: OptimisationCreate, settings: Settings) -> StudySpec:
 
 
 def check_simulation(body: SimulationCreate, settings: Settings) -> dict[str, Any]:
-    """Validate a simulation request against the science and the limits; returns the request to store."""
-    request = body.model_dump()
-    with science_errors():
-        scenario = Scenario(**request["scenario"])
-        params = Parameters().replace(**request["overrides"])
-        if request["user_mass"]:
-            params.with_user()
-    check_scenario_limits(scenario, settings)
-    return request
+    """Check a simulation request against the limits; returns the request to store (its JSON)."""
+    check_scenario_limits(body.scenario, settings)
+    return body.model_dump(mode="json")
 
 
 def check_active_limit(active: int, setting: str, limit: int, what: str) -> None:

@@ -1,6 +1,5 @@
 """Defaults a client needs to build its forms: parameters, design variables, objectives, scenarios."""
 
-import dataclasses
 from typing import Any
 
 from fastapi import APIRouter
@@ -44,8 +43,8 @@ def read_scenarios() -> dict[str, Any]:
         kinds.append(
             {"kind": kind, "description": description, "default_mass": scenario.default_mass(), "default_duration": scenario.run_time}
         )
-    fields = {f.name: f.default for f in dataclasses.fields(Scenario)}
-    return {"kinds": kinds, "road_classes": ROAD_CLASSES, "start_options": START_OPTIONS, "defaults": fields}
+    defaults = Scenario().model_dump()
+    return {"kinds": kinds, "road_classes": ROAD_CLASSES, "start_options": START_OPTIONS, "defaults": defaults}
 
 
 @router.get("/")

@@ -1,0 +1,427 @@
+"""One declaration of every request, three doors: the CLI, the science and the API agree on every field.
+
+The walk goes through every field of SimulationRequest and StudySpec, and of the Scenario inside
+each (the three declarations of wheelchair/), derives values from the field's own constraints and
+type (at each bound and just past it, a wrong type, null, each choice of a Literal, each key of a
+dict), and puts each value through
+- the science: Model.model_validate(body);
+- the API: POST of the same JSON body to the real app (SQLite, embedded broker, no worker), its
+  MAX_* ceilings lifted far above the declaration's bounds, so that the bounds seen are the
+  declaration's and a ceiling set too wide cannot widen them;
+- the CLI: the flags that spell the same value, through the parser and the function the command
+  runs (`simulation_from_args`, `study_from_args`), which exit 2 with `FLAG: MESSAGE`.
+All three must accept (and build the same request) or refuse with the same loc and message.
+A value the CLI cannot spell (null, a wrong JSON type, an unknown field) is said so per case;
+fields the CLI has no flag for are listed in NO_CLI_FLAG, and a field in neither list fails.
+"""
+
+import contextlib
+import io
+import json
+import math
+import types
+import typing
+from dataclasses import dataclass
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+from pydantic import BaseModel, ValidationError
+
+from backend.app import crud
+from backend.app.core.config import Settings
+from backend.app.main import create_app
+from wheelchair import cli
+from wheelchair.parameters import PARAMETER_RULES, Parameters
+from wheelchair.scenarios import Scenario
+from wheelchair.simulate import SimulationRequest
+from wheelchair.study import PHYSICAL_LIMITS, StudySpec
+
+API = "/api/v1"
+COMMANDS = {"simulate": (SimulationRequest, "simulations"), "optimise": (StudySpec, "optimisations")}
+
+# How the CLI spells each field (this test's own table; cli.py has its own and must agree).
+SCENARIO_FLAGS = {("scenario", "kind"): "--scenario", ("scenario", "road_class"): "--road-class",
+                  ("scenario", "phi0"): "--phi0", ("scenario", "speed_kmh"): "--speed-kmh",
+                  ("scenario", "duration"): "--duration", ("scenario", "road_seed"): "--road-seed",
+                  ("scenario", "n_sines"): "--n-sines"}
+CLI_FLAGS = {
+    "simulate": SCENARIO_FLAGS | {("overrides",): "--set", ("user_mass",): "--user-mass", ("start",): "--start"},
+    "optimise": SCENARIO_FLAGS | {
+        ("variables",): "--variables/--bounds", ("objectives",): "--objectives", ("user_mass",): "--user-mass",
+        ("pop_size",): "--pop-size", ("n_gen",): "--generations", ("seed",): "--seed",
+        ("crossover_prob",): "--crossover-prob", ("crossover_eta",): "--crossover-eta",
+        ("mutation_prob",): "--mutation-prob", ("mutation_eta",): "--mutation-eta",
+        ("termination",): "--termination", ("ftol",): "--ftol"},
+}
+# Fields the command line has no flag for: the shape of the road bump (the CLI drives it with its
+# defaults), and `weighted` (the CLI always reports the weighted f1). They are walked through the
+# science and the API only.
+BUMP_SHAPE = [("scenario", "bump_start"), ("scenario", "bump_length"), ("scenario", "bump_height")]
+NO_CLI_FLAG = {"simulate": BUMP_SHAPE + [("weighted",)], "optimise": BUMP_SHAPE}
+BOOLEAN_FLAGS = {"--user-mass"}  # store_true: the CLI spells True (flag given) and False (not given) only
+
+
+@dataclass
+class Case:
+    """One value at one field: the JSON body, the CLI's flags (None: it cannot spell it), the expected verdict."""
+
+    command: str
+    path: tuple[str, ...]
+    value: Any
+    body: dict
+    argv: list[str] | None
+    expect: bool | None  # None: a cross-field rule decides; the doors must still agree
+
+    @property
+    def id(self) -> str:
+        return f"{self.command}:{'.'.join(self.path)}={self.value!r}"[:120]
+
+
+def _leaves(model: type[BaseModel], prefix=()) -> list[tuple[tuple[str, ...], Any]]:
+    """(path, FieldInfo) of every field, nested request models walked into."""
+    out = []
+    for name, field in model.model_fields.items():
+        inner = field.annotation
+        if isinstance(inner, type) and issubclass(inner, BaseModel):
+            out += _leaves(inner, (*prefix, name))
+        else:
+            out.append(((*prefix, name), field))
+    return out
+
+
+def _constraints(field) -> dict[str, Any]:
+    found = {}
+    for item in field.metadata:
+        for name in ("ge", "gt", "le", "lt", "min_length", "max_length"):
+            if getattr(item, name, None) is not None:
+                found[name] = getattr(item, name)
+    return found
+
+
+def _split_optional(annotation) -> tuple[Any, bool]:
+    """(X, True) for X | None, else (annotation, False)."""
+    args = typing.get_args(annotation)
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType) and type(None) in args:
+        (inner,) = [a for a in args if a is not type(None)]
+        return inner, True
+    return annotation, False
+
+
+def _down(x, kind):
+    return x - 1 if kind is int else math.nextafter(x, -math.inf)
+
+
+def _up(x, kind):
+    return x + 1 if kind is int else math.nextafter(x, math.inf)
+
+
+def _number_values(kind, c) -> list[tuple[Any, bool]]:
+    """At each bound and just past it, then wrong types: the verdict each constraint implies."""
+    values = []
+    if "ge" in c:
+        values += [(c["ge"], True), (_down(c["ge"], kind), False)]
+    if "gt" in c:
+        values += [(_up(c["gt"], kind), True), (c["gt"], False)]
+    if "le" in c:
+        values += [(c["le"], True), (_up(c["le"], kind), False)]
+    if "lt" in c:
+        values += [(_down(c["lt"], kind), True), (c["lt"], False)]
+    values.append(("abc", False))
+    values += [(1.5, False)] if kind is int else [(math.inf, False), (-math.inf, False), (math.nan, False)]
+    return values
+
+
+def _leaf_values(field) -> list[tuple[Any, bool]]:
+    kind, optional = _split_optional(field.annotation)
+    if typing.get_origin(kind) is typing.Literal:
+        values = [(choice, True) for choice in typing.get_args(kind)] + [("no-such-choice", False), (12, False)]
+    elif kind is bool:
+        values = [(True, True), (False, True), ("maybe", False)]
+    elif kind in (int, float):
+        values = _number_values(kind, _constraints(field))
+    else:
+        raise AssertionError(f"no values for {field.annotation}: teach the walk this type")
+    return values + [(None, optional)]
+
+
+def _with(path: tuple[str, ...], value) -> dict:
+    body: dict = {}
+    node = body
+    for key in path[:-1]:
+        node = node.setdefault(key, {})
+    node[path[-1]] = value
+    return body
+
+
+def _text(value) -> str:
+    return repr(value) if isinstance(value, float) and math.isfinite(value) else str(value)
+
+
+def _leaf_argv(command, path, value) -> list[str] | None:
+    flag = CLI_FLAGS[command].get(path)
+    if flag is None or value is None:
+        return None
+    if flag in BOOLEAN_FLAGS:
+        return {True: [flag], False: []}.get(value) if isinstance(value, bool) else None
+    return [f"{flag}={_text(value)}"]
+
+
+def _objective_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
+    (choice,) = typing.get_args(field.annotation)[:1]
+    names, c = list(typing.get_args(choice)), _constraints(field)
+    lists = [(names[: c["min_length"]], True), (names[: c["max_length"]], True),
+             (names[: c["min_length"] - 1], False), (names[: c["max_length"] + 1], False),
+             (["f1", "no-such"], False), (["f1", "f1"], False), (["f1", "f1w"], False), (["f2", "f1w"], True)]
+    cases = [(v, [f"--objectives={','.join(v)}"], ok) for v, ok in lists]
+    return cases + [("f1,f2", None, False), (None, None, False)]
+
+
+def _bounds_argv(bounds: dict) -> list[str]:
+    argv = [f"--variables={','.join(bounds) or ','}"]
+    return argv + [f"--bounds={name}={_text(lo)}:{_text(hi)}" for name, (lo, hi) in bounds.items()]
+
+
+def _variable_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
+    """Per design variable: its physical limits, just past each, reversed, equal, not a number; unknown; none."""
+    cases = []
+    for name, (low, high) in PHYSICAL_LIMITS.items():
+        for bounds, ok in [((low, high), True), ((_down(low, float), high), False), ((low, _up(high, float)), False),
+                           ((high, low), False), ((low, low), False), (("abc", high), False)]:
+            cases.append(({name: list(bounds)}, _bounds_argv({name: bounds}), ok))
+    cases += [({"wheels": [1.0, 2.0]}, _bounds_argv({"wheels": (1.0, 2.0)}), False), ({}, _bounds_argv({}), False)]
+    return cases + [({"K_s": [1e4, math.inf]}, _bounds_argv({"K_s": (1e4, math.inf)}), False),
+                    ({"K_s": 1e4}, None, False), (None, None, False)]
+
+
+def _override_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
+    """Per parameter: its paper value, each side of the rule's bound (0), not a number, infinite; unknown; none."""
+    nominal, cases = Parameters(), []
+    for name, rule in PARAMETER_RULES.items():
+        values = [(getattr(nominal, name), True), ("abc", False), (math.inf, False), (math.nan, False)]
+        if rule == "positive":
+            values += [(_up(0.0, float), None), (0.0, False)]  # None: the chair's geometry may still refuse it
+        elif rule == "nonnegative":
+            values += [(0.0, None), (_down(0.0, float), False)]
+        for value, ok in values:
+            cases.append(({name: value}, [f"--set={name}={_text(value)}"], ok))
+        cases.append(({name: None}, None, False))
+    return cases + [({"spring": 1.0}, ["--set=spring=1.0"], False), ("K_s", None, False), (None, None, False)]
+
+
+COMPOUND = {("objectives",): _objective_cases, ("variables",): _variable_cases, ("overrides",): _override_cases}
+
+
+def walk() -> list[Case]:
+    cases = []
+    for command, (model, _) in COMMANDS.items():
+        for path, field in _leaves(model):
+            if path in COMPOUND:
+                found = COMPOUND[path](field)
+            else:
+                found = [(v, _leaf_argv(command, path, v), ok) for v, ok in _leaf_values(field)]
+            cases += [Case(command, path, v, _with(path, v), argv, ok) for v, argv, ok in found]
+    return cases
+
+
+# Cross-field rules and readings the field walk does not reach, each through every door it can.
+RULES = [
+    Case("simulate", ("scenario",), "road_class+phi0", {"scenario": {"road_class": "B", "phi0": 1e-5}},
+         ["--road-class=B", "--phi0=1e-05"], False),
+    Case("optimise", ("scenario",), "road_class+phi0", {"scenario": {"road_class": "B", "phi0": 1e-5}},
+         ["--road-class=B", "--phi0=1e-05"], False),
+    Case("simulate", ("scenario",), "as_dict", {"scenario": Scenario(kind="step").as_dict()}, None, True),
+    Case("simulate", ("scenario",), "run_time", {"scenario": {"kind": "step", "run_time": 4.0}}, None, False),
+    Case("simulate", ("overrides",), "geometry", {"overrides": {"d": 0.01}}, ["--set=d=0.01"], False),
+    Case("simulate", ("overrides",), "user_mass", {"overrides": {"m_s": 1.0}, "user_mass": True},
+         ["--set=m_s=1.0", "--user-mass"], True),
+    Case("simulate", (), "unknown", {"no_such_field": 1}, None, False),
+    Case("optimise", (), "unknown", {"scenario": {"no_such_field": 1}}, None, False),
+    Case("optimise", (), "pairs", {"variables": {"K_s": [1e4, 2e4], "N_s": [2e3, 1e3]}, "objectives": ["f3", "f1w"]},
+         _bounds_argv({"K_s": (1e4, 2e4), "N_s": (2e3, 1e3)}) + ["--objectives=f3,f1w"], False),
+]
+# The drift that issue 9 found: bounds the API had and the science did not, now in the declaration.
+DRIFT = [Case("simulate", ("scenario", "speed_kmh"), 61, {"scenario": {"speed_kmh": 61}}, ["--speed-kmh=61"], False),
+         Case("optimise", ("ftol",), 1, {"ftol": 1}, ["--ftol=1"], False),
+         Case("optimise", ("crossover_eta",), 1001, {"crossover_eta": 1001}, ["--crossover-eta=1001"], False)]
+CASES = walk()
+
+
+@pytest.fixture(scope="module")
+def api(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("declaration")
+    wide = 10**12  # far above every bound of the declaration: the ceilings cannot widen it
+    settings = Settings(_env_file=None, DATABASE_URL=f"sqlite:///{tmp / 'w.db'}", REDIS_URL=None,
+                        CELERY_BROKER_URL=None, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'broker.db'}",
+                        FRONTEND_DIR=tmp / "no-frontend", MAX_POP_SIZE=wide, MAX_GENERATIONS=wide,
+                        MAX_EVALUATIONS=wide, MAX_RUN_DURATION=wide, MAX_SINES=wide,
+                        MAX_ACTIVE_STUDIES_PER_KEY=wide, MAX_ACTIVE_SIMULATIONS_PER_KEY=wide)
+    with TestClient(create_app(settings)) as client:
+        yield client
+
+
+def _science(model, body):
+    try:
+        return model.model_validate(body), None
+    except ValidationError as err:
+        return None, [(tuple(e["loc"]), e["msg"]) for e in err.errors()]
+
+
+def _api(client, route, body):
+    """(the stored request, None) for a 202, (None, [(loc, msg)]) for a 422."""
+    r = client.post(f"{API}/{route}/", content=json.dumps(body), headers={"content-type": "application/json"})
+    if r.status_code == 202:
+        return r.json()["request" if route == "simulations" else "spec"], None
+    assert r.status_code == 422, r.text
+    return None, [(tuple(e["loc"])[1:], e["msg"]) for e in r.json()["detail"]]
+
+
+def _cli(command, argv):
+    """(the request the command would run, None), or (None, its last stderr line) when it exits 2."""
+    parser = cli.build_parser()
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr):
+        try:
+            args = parser.parse_args([command, *argv])
+            build = cli.simulation_from_args if command == "simulate" else cli.study_from_args
+            return build(args.parser, args), None
+        except SystemExit as exit_:
+            assert exit_.code == 2
+    return None, stderr.getvalue().strip().splitlines()[-1]
+
+
+def _flag(command, loc) -> str:
+    """The flag the CLI must name for an error at loc."""
+    if loc[0] == "overrides":
+        return f"--set {loc[1]}"
+    if loc[0] == "variables":
+        return f"--bounds {loc[1]}" if len(loc) > 1 else "--variables"
+    for n in range(len(loc), 0, -1):
+        if loc[:n] in CLI_FLAGS[command]:
+            return CLI_FLAGS[command][loc[:n]]
+    raise AssertionError(f"no flag for {loc}")
+
+
+def check(api, case: Case):
+    model, route = COMMANDS[case.command]
+    accepted, errors = _science(model, case.body)
+    if case.expect is not None:
+        assert (accepted is not None) == case.expect, errors
+    stored, api_errors = _api(api, route, case.body)
+    assert api_errors == errors, "the API and the science disagree"
+    if accepted is not None:
+        assert stored == accepted.model_dump(mode="json") and model.model_validate(stored) == accepted
+    if case.argv is None:
+        return
+    built, message = _cli(case.command, case.argv)
+    if accepted is not None:
+        assert built == accepted, message
+    else:
+        loc, msg = errors[0]
+        assert message.endswith(f"error: {_flag(case.command, loc)}: {msg}"), (message, errors[0])
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_every_field_is_judged_alike_by_the_cli_the_science_and_the_api(api, case):
+    check(api, case)
+
+
+@pytest.mark.parametrize("case", RULES + DRIFT, ids=[c.id for c in RULES + DRIFT])
+def test_cross_field_rules_and_the_old_drift_alike_everywhere(api, case):
+    check(api, case)
+
+
+def test_every_field_has_a_flag_or_is_listed_without_one():
+    for command, (model, _) in COMMANDS.items():
+        paths = {path for path, _ in _leaves(model)}
+        flagged, listed = set(CLI_FLAGS[command]), set(NO_CLI_FLAG[command])
+        assert paths == flagged | listed and not flagged & listed, command
+
+
+def test_the_walk_reaches_every_field_and_both_verdicts():
+    for command, (model, _) in COMMANDS.items():
+        walked = {c.path for c in CASES if c.command == command}
+        assert walked == {path for path, _ in _leaves(model)}
+        for path in walked:
+            verdicts = {c.expect for c in CASES if c.command == command and c.path == path}
+            assert {True, False} <= verdicts, (command, path)
+    spelled = [c for c in CASES if c.argv is not None]
+    assert len(spelled) > 300 and len(CASES) > 500  # the walk is real, not a handful of cases
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_no_flags_build_the_declarations_defaults(command):
+    model, _ = COMMANDS[command]
+    built, message = _cli(command, [])
+    assert built == model(), message
+
+
+def test_cli_flag_table_matches_the_cli():
+    """This test's table and the CLI's own agree (a renamed flag shows here first)."""
+    assert {path[1]: flag for path, flag in SCENARIO_FLAGS.items()} == cli.SCENARIO_FLAGS
+    optimise = {path[0]: flag for path, flag in CLI_FLAGS["optimise"].items() if len(path) == 1}
+    assert optimise == cli.STUDY_FLAGS | {"variables": "--variables/--bounds"}
+    simulate = {path[0]: flag for path, flag in CLI_FLAGS["simulate"].items() if len(path) == 1}
+    assert simulate == cli.SIMULATE_FLAGS | {"overrides": "--set"}
+
+
+# Requests stored before the declaration was pydantic: StudySpec.to_dict() of the dataclass, a
+# scenario as Scenario.as_dict() wrote it (with its run_time), a simulation request as the API stored it.
+STORED_SPECS = [
+    {"variables": {"K_s": [10000.0, 20000.0], "N_s": [1000.0, 2500.0]}, "objectives": ["f2", "f1w"],
+     "scenario": {"kind": "road_bump", "road_class": None, "phi0": None, "speed_kmh": 8.0, "duration": 2.0,
+                  "road_seed": 0, "n_sines": 200, "bump_start": 1.0, "bump_length": 0.5, "bump_height": -0.01},
+     "user_mass": True, "pop_size": 12, "n_gen": 4, "seed": 1, "crossover_prob": 0.8, "crossover_eta": None,
+     "mutation_prob": None, "mutation_eta": None, "termination": "tolerance", "ftol": 0.0001},
+    {"variables": {"m_s": [46.0, 80.0], "m_c": [0.9, 3.5], "m_ft": [2.5, 4.5], "m_rt": [5.0, 14.0],
+                   "K_s": [10000.0, 20000.0], "N_s": [1000.0, 2500.0], "c_zf": [90000.0, 100000.0],
+                   "c_zr": [90000.0, 100000.0]}, "objectives": ["f1", "f2", "f3"],
+     "scenario": {"kind": "random", "road_class": None, "phi0": None, "speed_kmh": 8.0, "duration": None,
+                  "road_seed": 0, "n_sines": 200, "bump_start": 1.0, "bump_length": 0.5, "bump_height": 0.02},
+     "user_mass": False, "pop_size": 250, "n_gen": 400, "seed": 1, "crossover_prob": None, "crossover_eta": None,
+     "mutation_prob": None, "mutation_eta": None, "termination": "n_gen", "ftol": 0.0001},
+]
+STORED_SCENARIO = {"kind": "random", "road_class": "C", "phi0": None, "speed_kmh": 12, "duration": None,
+                   "road_seed": 0, "n_sines": 200, "bump_start": 1.0, "bump_length": 0.5, "bump_height": 0.02,
+                   "run_time": 5.0}
+STORED_SIMULATION = {"scenario": {**STORED_SCENARIO, "kind": "step", "road_class": None, "run_time": 3.0},
+                     "overrides": {"K_s": 12000.0}, "user_mass": False, "start": "equilibrium", "weighted": True}
+
+
+@pytest.mark.parametrize("stored", [*STORED_SPECS, STORED_SPECS[0] | {"scenario": STORED_SCENARIO}])
+def test_stored_specs_decode_as_the_worker_reads_them_and_keep_their_shape(api, stored):
+    with api.app.state.sessionmaker() as session:  # the JSON column, as the worker reads it
+        job = crud.create_optimisation(session, spec=stored, n_gen=stored["n_gen"], name=None)
+    column = api.get(f"{API}/optimisations/{job.id}").json()["spec"]
+    spec = StudySpec.model_validate(column)
+    expected = dict(stored, scenario={k: v for k, v in stored["scenario"].items() if k != "run_time"})
+    assert spec.to_dict() == json.loads(json.dumps(expected)) and StudySpec.from_dict(stored) == spec
+
+
+def test_a_stored_simulation_request_decodes():
+    request = SimulationRequest.model_validate(STORED_SIMULATION)
+    assert request.scenario.kind == "step" and request.overrides == {"K_s": 12000.0}
+    assert request.parameters().K_s == 12000.0
+    assert SimulationRequest.model_validate(request.model_dump(mode="json")) == request
+
+
+def test_the_openapi_request_bodies_are_the_declarations(api):
+    """POST bodies refer to the science's models; every field's description and bounds come from them."""
+    doc = api.get(f"{API}/openapi.json").json()
+    body = {route: doc["paths"][f"{API}/{route}/"]["post"]["requestBody"]["content"]["application/json"]["schema"]
+            for route in ("simulations", "optimisations")}
+    assert body == {"simulations": {"$ref": "#/components/schemas/SimulationRequest"},
+                    "optimisations": {"$ref": "#/components/schemas/OptimisationCreate"}}
+    schemas = doc["components"]["schemas"]
+    keys = {"ge": "minimum", "gt": "exclusiveMinimum", "le": "maximum", "lt": "exclusiveMaximum",
+            "min_length": "minItems", "max_length": "maxItems"}
+    for name, model in [("Scenario", Scenario), ("SimulationRequest", SimulationRequest),
+                        ("OptimisationCreate", StudySpec)]:
+        for field_name, field in model.model_fields.items():
+            prop = schemas[name]["properties"][field_name]
+            assert prop["description"] == field.description, (name, field_name)
+            number = next((b for b in prop.get("anyOf", [prop]) if b.get("type") in ("number", "integer")), {})
+            for constraint, value in _constraints(field).items():
+                where = prop if constraint.endswith("length") else number
+                key = "minProperties" if prop.get("type") == "object" and "min" in constraint else keys[constraint]
+                assert where[key] == value, (name, field_name, constraint)
