@@ -7,7 +7,7 @@ from sqlalchemy import Connection
 
 from backend.app.core.config import ensure_sqlite_dirs, get_settings
 from backend.app.core.db import create_db_engine
-from backend.app.models import Base
+from backend.app.jobs import Base  # the base with every job kind's tables
 
 config = context.config
 if config.config_file_name is not None and config.attributes.get("configure_logger", True):

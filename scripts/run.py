@@ -16,13 +16,13 @@ sys.path.insert(0, str(REPO))
 
 from backend.app.core.config import ensure_sqlite_dirs, get_settings  # noqa: E402
 from backend.app.core.migrate import upgrade  # noqa: E402
-from backend.app.core.queue import create_celery, prepare_broker  # noqa: E402
+from backend.app.core.queue import create_celery, prepare_broker, queue_names  # noqa: E402
 
 
 def commands(settings) -> dict[str, list[str]]:
     """The API and worker command lines."""
     python = sys.executable
-    queues = f"{settings.queue_simulations},{settings.queue_optimisations}"
+    queues = ",".join(queue_names(settings))
     return {
         "api": [python, "-m", "uvicorn", "backend.app.main:app", "--host", settings.API_HOST, "--port", str(settings.API_PORT)],
         "worker": [

@@ -79,9 +79,11 @@ def test_commands_point_at_real_entry_points(compose):
     assert worker[0] == "celery" and worker[worker.index("-A") + 1] == "worker.celery_app"
     celery_app = _module_attr("worker.celery_app:celery_app")
     queues = worker[worker.index("-Q") + 1].split(",")
-    assert set(queues) == {"simulations", "optimisations"}
+    kinds = _module_attr("backend.app.jobs:KINDS").values()
+    assert set(queues) == {kind.queue for kind in kinds}, "a job kind's queue is not consumed"
     celery_app.loader.import_default_modules()
     assert {"wheelchair.run_optimisation", "wheelchair.run_simulation"} <= set(celery_app.tasks)
+    assert {kind.task for kind in kinds} <= set(celery_app.tasks)
     for name in ("alembic", "uvicorn", "celery"):
         assert importlib.util.find_spec(name) is not None, name
 

@@ -5,7 +5,8 @@ import threading
 
 from sqlalchemy.orm import Session, sessionmaker
 
-from backend.app import crud
+from backend.app.jobs import protocol
+from backend.app.models import JobMixin
 
 logger = logging.getLogger(__name__)
 
@@ -17,8 +18,8 @@ class Lease:
     task's own writes are conditional on the claim as well, so `lost` is only a hint.
     """
 
-    def __init__(self, sessions: sessionmaker[Session], model: type[crud.Job], job_id: str, attempt: int, interval: float):
-        self.sessions, self.model, self.job_id, self.attempt, self.interval = sessions, model, job_id, attempt, interval
+    def __init__(self, sessions: sessionmaker[Session], table: type[JobMixin], job_id: str, attempt: int, interval: float):
+        self.sessions, self.table, self.job_id, self.attempt, self.interval = sessions, table, job_id, attempt, interval
         self.lost = threading.Event()
         self._done = threading.Event()
         self._thread = threading.Thread(target=self._beat, name=f"lease-{job_id}", daemon=True)
@@ -27,12 +28,12 @@ class Lease:
         while not self._done.wait(self.interval):
             try:
                 with self.sessions() as session:
-                    held = crud.heartbeat(session, self.model, self.job_id, self.attempt)
+                    held = protocol.heartbeat(session, self.table, self.job_id, self.attempt)
             except Exception:  # a database hiccup: try again at the next beat
                 logger.exception("heartbeat of %s failed", self.job_id)
                 continue
             if not held:
-                logger.warning("%s %s: claim %d lost", self.model.__name__, self.job_id, self.attempt)
+                logger.warning("%s %s: claim %d lost", self.table.__name__, self.job_id, self.attempt)
                 self.lost.set()
                 return
 

@@ -68,7 +68,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title=settings.PROJECT_NAME, openapi_url=None, docs_url=None, lifespan=lifespan)
     app.state.api_keys = api_keys
     app.add_exception_handler(RequestValidationError, validation_error_handler)
-    app.include_router(api_router, prefix=settings.API_V1_STR)
+    app.include_router(api_router(), prefix=settings.API_V1_STR)
 
     openapi_path = f"{settings.API_V1_STR}/openapi.json"
     docs_auth = [] if settings.DOCS_PUBLIC else [Depends(get_owner)]

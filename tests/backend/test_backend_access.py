@@ -59,11 +59,12 @@ def _auth(key: str | None) -> dict[str, str]:
 
 @pytest.fixture
 def alice(client):
-    """A cancelled optimisation (so its event stream ends) and a queued simulation, both Alice's."""
+    """A cancelled optimisation and a cancelled simulation (so their event streams end), both Alice's."""
     headers = _auth(KEYS["alice"])
     job = client.post(f"{API}/optimisations/", json=BODIES[f"{API}/optimisations/"], headers=headers).json()
     client.post(f"{API}/optimisations/{job['id']}/cancel", headers=headers)
     sim = client.post(f"{API}/simulations/", json=BODIES[f"{API}/simulations/"], headers=headers).json()
+    client.post(f"{API}/simulations/{sim['id']}/cancel", headers=headers)
     return {"job_id": job["id"], "sim_id": sim["id"]}
 
 

@@ -1,13 +1,16 @@
-"""Persistence on both databases: progress is unique per generation, results land in rows."""
+"""Persistence on both databases: progress is unique per generation, results land in rows, delete cascades."""
 
 import numpy as np
+from sqlalchemy import func, select
+from sqlalchemy.orm import sessionmaker
 
 from backend.app import crud
 from backend.app.core.db import create_db_engine
 from backend.app.core.migrate import upgrade
-from backend.app.models import OptimisationProgress
-from sqlalchemy import func, select
-from sqlalchemy.orm import sessionmaker
+from backend.app.jobs import protocol
+from backend.app.jobs.optimisation import Optimisation, OptimisationProgress, ParetoSolution
+from backend.app.jobs.optimisation import store as study
+from backend.app.jobs.simulation import Simulation
 
 
 def _sessions(db_url):
@@ -15,24 +18,31 @@ def _sessions(db_url):
     return sessionmaker(bind=create_db_engine(db_url), expire_on_commit=False)
 
 
+def _claim(s, table, job_id):
+    return protocol.claim(s, table, job_id, stale_after=60.0, max_attempts=5)
+
+
+def _count(s, table) -> int:
+    return s.scalar(select(func.count()).select_from(table))
+
+
 def test_progress_is_stored_once_per_generation(db_url):
     sessions = _sessions(db_url)
     with sessions() as s:
-        job = crud.create_optimisation(s, spec={"n_gen": 5}, n_gen=5, name=None)
-        assert crud.start_optimisation(s, job.id) is not None
+        job = crud.create_job(s, Optimisation, spec={"n_gen": 5}, n_gen=5, name=None)
+        assert _claim(s, Optimisation, job.id) is not None
         X, F = np.array([[1.0, 2.0]]), np.array([[np.float64(0.5), np.nan]])
         for _ in range(2):  # a redelivered task reports generation 1 again
-            crud.record_progress(s, job.id, generation=1, n_gen=5, n_eval=24, elapsed=1.0, eta=4.0,
-                                 hypervolume=np.float64(0.3), X=X, F=F, checkpoint=b"gen1")
-        crud.record_progress(s, job.id, generation=2, n_gen=5, n_eval=36, elapsed=2.0, eta=float("inf"),
-                             hypervolume=float("nan"))
-        count = s.scalar(select(func.count()).select_from(OptimisationProgress))
-        assert count == 2
-        rows = crud.list_progress(s, job.id)
+            study.record_progress(s, job.id, generation=1, n_gen=5, n_eval=24, elapsed=1.0, eta=4.0,
+                                  hypervolume=np.float64(0.3), X=X, F=F, checkpoint=b"gen1")
+        study.record_progress(s, job.id, generation=2, n_gen=5, n_eval=36, elapsed=2.0, eta=float("inf"),
+                              hypervolume=float("nan"))
+        assert _count(s, OptimisationProgress) == 2
+        rows = study.list_progress(s, job.id)
         assert [r.generation for r in rows] == [1, 2]
         assert rows[1].eta is None and rows[1].hypervolume is None
         s.expire_all()
-        job = crud.get_optimisation(s, job.id)
+        job = crud.get_job(s, Optimisation, job.id)
         assert job.generation == 2 and job.n_eval == 36 and job.checkpoint_generation == 1 and job.checkpoint == b"gen1"
         assert job.attempts == 1 and job.status == "running"
 
@@ -40,36 +50,54 @@ def test_progress_is_stored_once_per_generation(db_url):
 def test_result_and_front_rows(db_url):
     sessions = _sessions(db_url)
     with sessions() as s:
-        job = crud.create_optimisation(s, spec={}, n_gen=3, name="x")
-        crud.start_optimisation(s, job.id)
-        crud.save_checkpoint(s, job.id, b"\x00state")
-        assert crud.load_checkpoint(s, job.id) == b"\x00state"
+        job = crud.create_job(s, Optimisation, spec={}, n_gen=3, name="x")
+        _claim(s, Optimisation, job.id)
+        study.save_checkpoint(s, job.id, b"\x00state")
+        assert study.load_checkpoint(s, job.id) == b"\x00state"
         result = {"X": np.array([[1.0, 2.0], [3.0, 4.0]]), "F": np.array([[0.1, 0.2], [0.2, 0.1]]),
                   "n_gen": 3, "n_eval": 36, "stopped": False, "hypervolume": [0.1, np.inf]}
-        crud.finish_optimisation(s, job.id, result)
+        assert protocol.finish(s, Optimisation, job.id, result, study.store_result)
         s.expire_all()
-        job = crud.get_optimisation(s, job.id)
+        job = crud.get_job(s, Optimisation, job.id)
         assert job.status == "succeeded" and "X" not in job.result
         assert job.result["hypervolume"] == [0.1, None]
-        assert [(r.x, r.f) for r in crud.list_solutions(s, job.id)] == [([1.0, 2.0], [0.1, 0.2]), ([3.0, 4.0], [0.2, 0.1])]
-        assert crud.start_optimisation(s, job.id) is None  # a late redelivery does nothing
+        assert [(r.x, r.f) for r in study.list_solutions(s, job.id)] == [([1.0, 2.0], [0.1, 0.2]), ([3.0, 4.0], [0.2, 0.1])]
+        assert _claim(s, Optimisation, job.id) is None  # a late redelivery does nothing
 
 
 def test_stopped_on_request_is_cancelled_and_failure_keeps_reason(db_url):
     sessions = _sessions(db_url)
     with sessions() as s:
-        job = crud.create_optimisation(s, spec={}, n_gen=3, name=None)
-        crud.start_optimisation(s, job.id)
-        assert not crud.should_stop(s, job.id)
-        crud.request_cancel(s, crud.get_optimisation(s, job.id))
-        assert crud.should_stop(s, job.id)
-        crud.finish_optimisation(s, job.id, {"X": [], "F": [], "n_gen": 1, "n_eval": 12, "stopped": True})
-        assert crud.get_optimisation(s, job.id).status == "cancelled"
+        job = crud.create_job(s, Optimisation, spec={}, n_gen=3, name=None)
+        _claim(s, Optimisation, job.id)
+        study.record_progress(s, job.id, generation=1, n_gen=3, n_eval=12, elapsed=0.1, eta=0.2, hypervolume=0.5)
+        assert not protocol.should_stop(s, Optimisation, job.id)
+        protocol.request_cancel(s, crud.get_job(s, Optimisation, job.id))
+        assert protocol.should_stop(s, Optimisation, job.id)
+        stopped = {"X": [[1.0]], "F": [[1.0, 2.0]], "n_gen": 1, "n_eval": 12, "stopped": True}
+        protocol.finish(s, Optimisation, job.id, stopped, study.store_result)
+        assert crud.get_job(s, Optimisation, job.id).status == "cancelled"
+        crud.delete_job(s, crud.get_job(s, Optimisation, job.id))  # its progress and front go with it
+        assert _count(s, OptimisationProgress) == 0 and _count(s, ParetoSolution) == 0
 
-        other = crud.create_optimisation(s, spec={}, n_gen=3, name=None)
-        crud.fail_optimisation(s, other.id, "ValueError: boom")
+        other = crud.create_job(s, Optimisation, spec={}, n_gen=3, name=None)
+        protocol.fail(s, Optimisation, other.id, "ValueError: boom")
         s.expire_all()
-        other = crud.get_optimisation(s, other.id)
+        other = crud.get_job(s, Optimisation, other.id)
         assert other.status == "failed" and other.error == "ValueError: boom" and other.finished_at is not None
-        crud.delete_optimisation(s, other)
-        assert crud.should_stop(s, other.id)  # gone: a running worker stops
+        crud.delete_job(s, other)
+        assert protocol.should_stop(s, Optimisation, other.id)  # gone: a running worker stops
+
+
+def test_pages_are_per_owner_and_status(db_url):
+    sessions = _sessions(db_url)
+    with sessions() as s:
+        mine = [crud.create_job(s, Simulation, owner="me", request={"n": i}) for i in range(3)]
+        crud.create_job(s, Simulation, owner="you", request={})
+        protocol.request_cancel(s, mine[0])
+        rows, count = crud.list_jobs(s, Simulation, owner="me", skip=1, limit=1)
+        assert count == 3 and [r.id for r in rows] == [mine[1].id]  # newest first
+        assert [r.id for r in crud.list_jobs(s, Simulation, owner="me", status="cancelled")[0]] == [mine[0].id]
+        assert crud.count_active(s, Simulation, "me") == 2
+        assert crud.get_job(s, Simulation, mine[1].id, owner="you") is None
+        assert crud.get_job(s, Simulation, mine[1].id, owner="me").request == {"n": 1}

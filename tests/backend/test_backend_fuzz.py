@@ -18,6 +18,11 @@ from sqlalchemy.orm import sessionmaker
 
 from backend.app import crud
 from backend.app.core.config import Settings
+from backend.app.jobs import protocol
+from backend.app.jobs.optimisation import Optimisation
+from backend.app.jobs.optimisation import store as study
+from backend.app.jobs.simulation import Simulation
+from backend.app.jobs.simulation import store as store_simulation
 from backend.app.main import create_app
 
 API = "/api/v1"
@@ -55,26 +60,32 @@ def _remove_tmp():
     shutil.rmtree(TMP, ignore_errors=True)
 
 
+def _claim(s, table, job_id):
+    return protocol.claim(s, table, job_id, stale_after=60.0, max_attempts=5)
+
+
 def _real_ids(app) -> dict[str, str]:
     """Ids of a finished-looking study and simulation of the fuzzer's key, made again if deleted."""
     sessions: sessionmaker = app.state.sessionmaker
     ids = getattr(app.state, "fuzz_ids", {})
     with sessions() as s:
-        if not ids or crud.get_optimisation(s, ids["job_id"]) is None:
-            job = crud.create_optimisation(s, spec={"variables": {"K_s": [1e4, 2e4]}, "objectives": ["f1", "f2"]},
-                                           n_gen=3, name="fuzz", owner="fuzzer")
-            crud.start_optimisation(s, job.id)
-            crud.record_progress(s, job.id, attempt=1, generation=1, n_gen=3, n_eval=8, elapsed=0.1, eta=0.2,
-                                 hypervolume=0.5, X=[[1.5e4]], F=[[1.0, 2.0]])
-            crud.request_cancel(s, job)
-            crud.finish_optimisation(s, job.id, {"X": [[1.5e4]], "F": [[1.0, 2.0]], "n_gen": 1, "n_eval": 8,
-                                                 "stopped": True, "norms": {"2": [0.0]}, "compromise": {"index": 0},
-                                                 "best": {"f1": {"index": 0}}, "knees": [0]}, attempt=1)
+        if not ids or crud.get_job(s, Optimisation, ids["job_id"]) is None:
+            job = crud.create_job(s, Optimisation, spec={"variables": {"K_s": [1e4, 2e4]}, "objectives": ["f1", "f2"]},
+                                  n_gen=3, name="fuzz", owner="fuzzer")
+            _claim(s, Optimisation, job.id)
+            study.record_progress(s, job.id, attempt=1, generation=1, n_gen=3, n_eval=8, elapsed=0.1, eta=0.2,
+                                  hypervolume=0.5, X=[[1.5e4]], F=[[1.0, 2.0]])
+            protocol.request_cancel(s, job)
+            protocol.finish(s, Optimisation, job.id, {"X": [[1.5e4]], "F": [[1.0, 2.0]], "n_gen": 1, "n_eval": 8,
+                                                      "stopped": True, "norms": {"2": [0.0]}, "compromise": {"index": 0},
+                                                      "best": {"f1": {"index": 0}}, "knees": [0]},
+                            study.store_result, attempt=1)
             ids["job_id"] = job.id
-        if "sim_id" not in ids or crud.get_simulation(s, ids["sim_id"]) is None:
-            sim = crud.create_simulation(s, {"scenario": {"kind": "step"}}, owner="fuzzer")
-            crud.start_simulation(s, sim.id)
-            crud.finish_simulation(s, sim.id, {"objectives": {"f1": 1.0}}, {"t": [0.0, 0.5, 1.0], "z": [0.0, 0.1, 0.0]})
+        if "sim_id" not in ids or crud.get_job(s, Simulation, ids["sim_id"]) is None:
+            sim = crud.create_job(s, Simulation, request={"scenario": {"kind": "step"}}, owner="fuzzer")
+            _claim(s, Simulation, sim.id)
+            outcome = {"summary": {"objectives": {"f1": 1.0}}, "histories": {"t": [0.0, 0.5, 1.0], "z": [0.0, 0.1, 0.0]}}
+            protocol.finish(s, Simulation, sim.id, outcome, store_simulation)
             ids["sim_id"] = sim.id
     app.state.fuzz_ids = ids
     return ids

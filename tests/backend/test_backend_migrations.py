@@ -18,7 +18,7 @@ from backend.app.core.migrate import (
     head_revision,
     upgrade,
 )
-from backend.app.models import Base
+from backend.app.jobs import Base  # every job kind's tables
 
 REPO = Path(__file__).resolve().parents[2]
 TABLES = {"optimisations", "optimisation_progress", "pareto_solutions", "simulations"}

@@ -13,7 +13,11 @@ from backend.app.core.db import create_db_engine
 from backend.app.core.migrate import upgrade
 from backend.app.core.queue import create_celery, prepare_broker
 from backend.app.main import create_app
-from backend.app.models import Optimisation, Simulation, utcnow
+from backend.app.jobs import protocol
+from backend.app.jobs.optimisation import Optimisation
+from backend.app.jobs.optimisation import store as study
+from backend.app.jobs.simulation import Simulation
+from backend.app.models import utcnow
 from backend.app.recovery import sweep
 
 API = "/api/v1"
@@ -52,39 +56,39 @@ def _messages(settings) -> int:
 
 
 def _claim(s, model, job_id, settings):
-    return crud.claim_job(s, model, job_id, stale_after=settings.HEARTBEAT_TIMEOUT, max_attempts=settings.MAX_JOB_ATTEMPTS)
+    return protocol.claim(s, model, job_id, stale_after=settings.HEARTBEAT_TIMEOUT, max_attempts=settings.MAX_JOB_ATTEMPTS)
 
 
 def test_one_claim_at_a_time_and_a_stale_runner_loses_its_writes(env):
     sessions, settings, _ = env
     with sessions() as s:
-        job = crud.create_optimisation(s, spec={}, n_gen=5, name=None)
+        job = crud.create_job(s, Optimisation, spec={}, n_gen=5, name=None)
         first = _claim(s, Optimisation, job.id, settings)
         assert first.attempts == 1 and first.status == "running"
         assert _claim(s, Optimisation, job.id, settings) is None  # duplicate message: fresh heartbeat
-        assert crud.heartbeat(s, Optimisation, job.id, 1)
+        assert protocol.heartbeat(s, Optimisation, job.id, 1)
     _age(sessions, Optimisation, job.id, heartbeat_at=STALE + 1)
     with sessions() as s:
         assert _claim(s, Optimisation, job.id, settings).attempts == 2
         # the first runner wakes up: every write of claim 1 is refused
-        assert not crud.heartbeat(s, Optimisation, job.id, 1)
-        assert not crud.record_progress(s, job.id, attempt=1, generation=1, n_gen=5, n_eval=8, elapsed=1, eta=1, hypervolume=0)
-        assert crud.should_stop(s, job.id, 1) and not crud.should_stop(s, job.id, 2)
-        assert not crud.finish_optimisation(s, job.id, {"X": [], "F": [], "n_gen": 5}, attempt=1)
-        assert crud.record_progress(s, job.id, attempt=2, generation=1, n_gen=5, n_eval=8, elapsed=1, eta=1, hypervolume=0)
-        assert [p.generation for p in crud.list_progress(s, job.id)] == [1]
-        assert crud.finish_optimisation(s, job.id, {"X": [], "F": [], "n_gen": 5}, attempt=2)
-        assert crud.get_optimisation(s, job.id).status == "succeeded"
+        assert not protocol.heartbeat(s, Optimisation, job.id, 1)
+        assert not study.record_progress(s, job.id, attempt=1, generation=1, n_gen=5, n_eval=8, elapsed=1, eta=1, hypervolume=0)
+        assert protocol.should_stop(s, Optimisation, job.id, 1) and not protocol.should_stop(s, Optimisation, job.id, 2)
+        assert not protocol.finish(s, Optimisation, job.id, {"X": [], "F": [], "n_gen": 5}, study.store_result, attempt=1)
+        assert study.record_progress(s, job.id, attempt=2, generation=1, n_gen=5, n_eval=8, elapsed=1, eta=1, hypervolume=0)
+        assert [p.generation for p in study.list_progress(s, job.id)] == [1]
+        assert protocol.finish(s, Optimisation, job.id, {"X": [], "F": [], "n_gen": 5}, study.store_result, attempt=2)
+        assert crud.get_job(s, Optimisation, job.id).status == "succeeded"
 
 
 def test_sweep_requeues_stale_runs_and_resends_old_queued_jobs(env):
     sessions, settings, celery = env
     with sessions() as s:
-        running = crud.create_optimisation(s, spec={}, n_gen=5, name=None)
+        running = crud.create_job(s, Optimisation, spec={}, n_gen=5, name=None)
         _claim(s, Optimisation, running.id, settings)
-        fresh = crud.create_optimisation(s, spec={}, n_gen=5, name=None)
-        lost = crud.create_simulation(s, {"scenario": {}})
-        alive = crud.create_simulation(s, {"scenario": {}})
+        fresh = crud.create_job(s, Optimisation, spec={}, n_gen=5, name=None)
+        lost = crud.create_job(s, Simulation, request={"scenario": {}})
+        alive = crud.create_job(s, Simulation, request={"scenario": {}})
         _claim(s, Simulation, alive.id, settings)
     before = _messages(settings)
     assert sweep(sessions, celery, settings) == {"requeued": [], "resent": []}
@@ -94,16 +98,16 @@ def test_sweep_requeues_stale_runs_and_resends_old_queued_jobs(env):
     assert done == {"requeued": [running.id], "resent": [lost.id]}
     assert _messages(settings) == before + 2
     with sessions() as s:
-        assert crud.get_optimisation(s, running.id).status == "queued"
-        assert crud.get_optimisation(s, fresh.id).status == "queued"
-        assert crud.get_simulation(s, alive.id).status == "running"
+        assert crud.get_job(s, Optimisation, running.id).status == "queued"
+        assert crud.get_job(s, Optimisation, fresh.id).status == "queued"
+        assert crud.get_job(s, Simulation, alive.id).status == "running"
     assert sweep(sessions, celery, settings) == {"requeued": [], "resent": []}  # sent once per period
 
 
 def test_a_job_whose_worker_keeps_dying_fails_with_its_reason(env):
     sessions, settings, celery = env
     with sessions() as s:
-        job = crud.create_optimisation(s, spec={}, n_gen=5, name=None)
+        job = crud.create_job(s, Optimisation, spec={}, n_gen=5, name=None)
     for attempt in range(1, settings.MAX_JOB_ATTEMPTS + 1):
         with sessions() as s:
             assert _claim(s, Optimisation, job.id, settings).attempts == attempt
@@ -111,7 +115,7 @@ def test_a_job_whose_worker_keeps_dying_fails_with_its_reason(env):
         assert sweep(sessions, celery, settings)["requeued"] == [job.id]
     with sessions() as s:
         assert _claim(s, Optimisation, job.id, settings) is None
-        job = crud.get_optimisation(s, job.id)
+        job = crud.get_job(s, Optimisation, job.id)
     assert job.status == "failed" and job.finished_at is not None
     assert "MAX_JOB_ATTEMPTS=3" in job.error and "3 starts" in job.error
 
@@ -126,4 +130,4 @@ def test_a_submission_while_the_broker_is_down_is_kept_and_sent_later(make_setti
         sim = r.json()
         assert client.get(f"{API}/simulations/{sim['id']}").json()["status"] == "queued"
         with client.app.state.sessionmaker() as s:
-            assert crud.get_simulation(s, sim["id"]).enqueued_at is None  # the next sweep sends it
+            assert crud.get_job(s, Simulation, sim["id"]).enqueued_at is None  # the next sweep sends it

@@ -16,7 +16,11 @@ from sqlalchemy.orm import sessionmaker
 from backend.app import crud
 from backend.app.core.db import create_db_engine
 from backend.app.core.migrate import upgrade
-from backend.app.models import Optimisation, utcnow
+from backend.app.jobs import protocol
+from backend.app.jobs.optimisation import Optimisation
+from backend.app.jobs.optimisation import store as study
+from backend.app.jobs.simulation import Simulation
+from backend.app.models import utcnow
 from wheelchair.scenarios import Scenario
 from wheelchair.study import StudySpec, run_study
 
@@ -42,7 +46,7 @@ def db(tmp_path):
 def run_task(url: str, task: str, job_id: str, tmp: Path) -> None:
     env = dict(os.environ, DATABASE_URL=url, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'b.db'}", PYTHONPATH=str(REPO))
     env.pop("REDIS_URL", None)
-    code = f"from worker.tasks import {task}; print({task}.run({job_id!r}))"
+    code = f"from worker.tasks import TASKS; print(TASKS[{task!r}].run({job_id!r}))"
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     return out.stdout.strip()
@@ -52,10 +56,10 @@ def test_a_failure_is_recorded_with_its_reason(db, tmp_path):
     url, sessions = db
     bad = SPEC.to_dict() | {"variables": {"K_s": [20000.0, 10000.0]}}
     with sessions() as s:
-        job = crud.create_optimisation(s, spec=bad, n_gen=6, name=None)
-    assert run_task(url, "run_optimisation", job.id, tmp_path) == "failed"
+        job = crud.create_job(s, Optimisation, spec=bad, n_gen=6, name=None)
+    assert run_task(url, "optimisation", job.id, tmp_path) == "failed"
     with sessions() as s:
-        job = crud.get_optimisation(s, job.id)
+        job = crud.get_job(s, Optimisation, job.id)
         assert job.status == "failed" and "StudyError" in job.error and "lower bound" in job.error
 
 
@@ -64,31 +68,32 @@ def test_a_redelivered_job_resumes_from_its_checkpoint(db, tmp_path):
     states: list[bytes] = []
     full = run_study(SPEC, checkpoint=states.append).to_dict()
     with sessions() as s:
-        job = crud.create_optimisation(s, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=None)
-        crud.start_optimisation(s, job.id)  # the first delivery: it got to generation 3, then died
-        crud.save_checkpoint(s, job.id, states[2])
+        job = crud.create_job(s, Optimisation, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=None)
+        protocol.claim(s, Optimisation, job.id, stale_after=60.0, max_attempts=5)  # the first delivery: it got to generation 3, then died
+        study.save_checkpoint(s, job.id, states[2])
     # while its heartbeat is fresh the job is someone else's: a duplicate message does nothing
-    assert run_task(url, "run_optimisation", job.id, tmp_path) == "skipped"
+    assert run_task(url, "optimisation", job.id, tmp_path) == "skipped"
     with sessions() as s:  # an hour later the heartbeat is stale
         s.execute(update(Optimisation).values(heartbeat_at=utcnow() - timedelta(hours=1)))
         s.commit()
-    assert run_task(url, "run_optimisation", job.id, tmp_path) == "done"
+    assert run_task(url, "optimisation", job.id, tmp_path) == "done"
     with sessions() as s:
-        job = crud.get_optimisation(s, job.id)
+        job = crud.get_job(s, Optimisation, job.id)
         assert job.status == "succeeded" and job.attempts == 2
-        assert [p.generation for p in crud.list_progress(s, job.id)] == [4, 5, 6]
-        F = np.array([row.f for row in crud.list_solutions(s, job.id)])
+        assert [p.generation for p in study.list_progress(s, job.id)] == [4, 5, 6]
+        F = np.array([row.f for row in study.list_solutions(s, job.id)])
     np.testing.assert_allclose(F, np.asarray(full["F"]), rtol=1e-9)
-    assert run_task(url, "run_optimisation", job.id, tmp_path) == "skipped"  # a late duplicate
+    assert run_task(url, "optimisation", job.id, tmp_path) == "skipped"  # a late duplicate
 
 
 def test_simulation_task_stores_summary_and_histories(db, tmp_path):
     url, sessions = db
     with sessions() as s:
-        sim = crud.create_simulation(s, {"scenario": {"kind": "step", "duration": 1.0}, "overrides": {}, "user_mass": True})
-    assert run_task(url, "run_simulation", sim.id, tmp_path) == "done"
+        request = {"scenario": {"kind": "step", "duration": 1.0}, "overrides": {}, "user_mass": True}
+        sim = crud.create_job(s, Simulation, request=request)
+    assert run_task(url, "simulation", sim.id, tmp_path) == "done"
     with sessions() as s:
-        sim = crud.get_simulation(s, sim.id)
+        sim = crud.get_job(s, Simulation, sim.id)
         assert sim.status == "succeeded"
         assert sim.summary["parameters"]["m_s"] > 100  # user mass added
         assert len(sim.histories["t"]) == len(sim.histories["zdd"]) > 10
@@ -99,27 +104,27 @@ def test_a_runner_that_lost_its_claim_stops_and_writes_nothing_more(db, tmp_path
     url, sessions = db
     long = StudySpec.from_dict(SPEC.to_dict() | {"n_gen": 2000})
     with sessions() as s:
-        job = crud.create_optimisation(s, spec=long.to_dict(), n_gen=long.n_gen, name=None)
+        job = crud.create_job(s, Optimisation, spec=long.to_dict(), n_gen=long.n_gen, name=None)
     env = dict(os.environ, DATABASE_URL=url, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp_path / 'b.db'}", PYTHONPATH=str(REPO))
     env.pop("REDIS_URL", None)
-    code = "from worker.tasks import run_optimisation; print(run_optimisation.run(%r))" % job.id
+    code = "from worker.tasks import TASKS; print(TASKS['optimisation'].run(%r))" % job.id
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
             with sessions() as s:
-                if crud.get_optimisation(s, job.id).generation >= 3:
+                if crud.get_job(s, Optimisation, job.id).generation >= 3:
                     break
             time.sleep(0.05)
         with sessions() as s:  # another worker takes the job over (claim 2)
             s.execute(update(Optimisation).where(Optimisation.id == job.id).values(attempts=2))
             s.commit()
-            taken_at = crud.get_optimisation(s, job.id).generation
+            taken_at = crud.get_job(s, Optimisation, job.id).generation
         out, _ = proc.communicate(timeout=60)
     finally:
         proc.kill()
     assert out.strip() == "superseded"
     with sessions() as s:
-        job = crud.get_optimisation(s, job.id)
+        job = crud.get_job(s, Optimisation, job.id)
         assert job.status == "running" and job.attempts == 2 and job.generation <= taken_at + 1
-        assert len(crud.list_progress(s, job.id)) <= taken_at + 1
+        assert len(study.list_progress(s, job.id)) <= taken_at + 1

@@ -1,11 +1,20 @@
-"""The v1 router: one sub-router per resource; all but health need an API key (when keys are set)."""
+"""The v1 router: health, defaults and every registered job kind; all but health need an API key (when keys are set)."""
+
+from collections.abc import Iterable
 
 from fastapi import APIRouter, Depends
 
 from backend.app.api.deps import get_owner
-from backend.app.api.routes import defaults, health, optimisations, simulations
+from backend.app.api.routes import defaults, health
+from backend.app.jobs import KINDS, JobKind
+from backend.app.jobs.routes import job_router
 
-api_router = APIRouter()
-api_router.include_router(health.router)
-for resource in (defaults, simulations, optimisations):
-    api_router.include_router(resource.router, dependencies=[Depends(get_owner)])
+
+def api_router(kinds: Iterable[JobKind] | None = None) -> APIRouter:
+    """The v1 routes, with the generic and own routes of each kind in `kinds` (all registered)."""
+    router = APIRouter()
+    router.include_router(health.router)
+    router.include_router(defaults.router, dependencies=[Depends(get_owner)])
+    for kind in list(KINDS.values()) if kinds is None else kinds:
+        router.include_router(job_router(kind), dependencies=[Depends(get_owner)])
+    return router

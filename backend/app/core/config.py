@@ -30,7 +30,8 @@ class Settings(BaseSettings):
     REDIS_URL: str | None = None
     CELERY_BROKER_URL: str | None = None
     EMBEDDED_BROKER_URL: str = "sqla+sqlite:///./data/broker.db"
-    # Prefix of the two queue names; lets several deployments (or test runs) share one Redis.
+    # Prefix of the queue names (one per job kind, see backend/app/jobs/); lets several
+    # deployments (or test runs) share one Redis.
     QUEUE_PREFIX: str = ""
     # Redis only: seconds before an unacknowledged message is handed to another worker.
     # Must exceed the longest study, or a running study is delivered twice.
@@ -96,18 +97,6 @@ class Settings(BaseSettings):
     def broker_url(self) -> str:
         """The Celery broker URL actually used."""
         return self.CELERY_BROKER_URL or self.REDIS_URL or self.EMBEDDED_BROKER_URL
-
-    @computed_field  # type: ignore[prop-decorator]
-    @property
-    def queue_optimisations(self) -> str:
-        """Name of the queue for long optimisation jobs."""
-        return f"{self.QUEUE_PREFIX}optimisations"
-
-    @computed_field  # type: ignore[prop-decorator]
-    @property
-    def queue_simulations(self) -> str:
-        """Name of the queue for short simulation jobs."""
-        return f"{self.QUEUE_PREFIX}simulations"
 
 
 @lru_cache

@@ -7,13 +7,12 @@ from kombu import Queue
 
 from backend.app.core import embedded_broker
 from backend.app.core.config import Settings, ensure_sqlite_dirs
-
-OPTIMISATION_TASK = "wheelchair.run_optimisation"
-SIMULATION_TASK = "wheelchair.run_simulation"
+from backend.app.jobs import KINDS
 
 
 def celery_config(settings: Settings) -> dict[str, Any]:
-    """Broker, routing and reliability settings: late acks, requeue on worker loss, prefetch 1."""
+    """Broker, routing (each job kind's task to its queue) and reliability: late acks, requeue on worker loss, prefetch 1."""
+    queues = queue_names(settings)
     transport_options: dict[str, Any] = {}
     if settings.broker_url.startswith(("redis://", "rediss://")):
         transport_options["visibility_timeout"] = settings.BROKER_VISIBILITY_TIMEOUT
@@ -35,13 +34,10 @@ def celery_config(settings: Settings) -> dict[str, Any]:
         "worker_cancel_long_running_tasks_on_connection_loss": False,
         "task_serializer": "json",
         "accept_content": ["json"],
-        "task_default_queue": settings.queue_simulations,
-        # a worker started without -Q consumes both queues
-        "task_queues": (Queue(settings.queue_simulations), Queue(settings.queue_optimisations)),
-        "task_routes": {
-            OPTIMISATION_TASK: {"queue": settings.queue_optimisations},
-            SIMULATION_TASK: {"queue": settings.queue_simulations},
-        },
+        "task_default_queue": queues[0],
+        # a worker started without -Q consumes every kind's queue
+        "task_queues": tuple(Queue(name) for name in queues),
+        "task_routes": {kind.task: {"queue": kind.queue_name(settings)} for kind in KINDS.values()},
         "worker_hijack_root_logger": False,
         "worker_send_task_events": False,
         "enable_utc": True,
@@ -56,9 +52,9 @@ def create_celery(settings: Settings, include: list[str] | None = None) -> Celer
     return app
 
 
-def queue_for(settings: Settings, task_name: str) -> str:
-    """The queue a task name is routed to."""
-    return settings.queue_optimisations if task_name == OPTIMISATION_TASK else settings.queue_simulations
+def queue_names(settings: Settings) -> list[str]:
+    """Every job kind's queue, once each (a worker's -Q)."""
+    return list(dict.fromkeys(kind.queue_name(settings) for kind in KINDS.values()))
 
 
 def prepare_broker(app: Celery, settings: Settings) -> None:

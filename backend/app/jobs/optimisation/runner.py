@@ -1,0 +1,75 @@
+"""The optimisation kind's runner: run_study with progress written in batches (in the worker)."""
+
+import logging
+import time
+from typing import Any
+
+from backend.app.jobs.optimisation.store import load_checkpoint, record_generations
+from backend.app.jobs.optimisation.tables import Optimisation
+from backend.app.jobs.protocol import ClaimLost
+from backend.app.jobs.registry import JobRun
+from wheelchair.study import StudySpec, run_study
+
+logger = logging.getLogger(__name__)
+
+
+class OptimisationRun:
+    """The callbacks run_study gets; they write to the database about once per CHECKPOINT_INTERVAL.
+
+    Every generation's progress is kept and stored, but in batches: the rows since the last
+    write go out in one transaction with the checkpoint (which run_study hands over at most
+    every CHECKPOINT_INTERVAL s and after the last generation) and the current front. A cancel
+    is looked up at most as often. On a fast study one write per generation cost more than the
+    generation itself; a lost worker costs at most the generations since the last checkpoint,
+    which the resumed run repeats exactly.
+    """
+
+    def __init__(self, job: JobRun):
+        self.job = job
+        self.state: bytes | None = None
+        self.pending: list[dict[str, Any]] = []
+        self.next_stop_check = 0.0
+
+    def checkpoint(self, state: bytes) -> None:
+        """Keep the optimiser state; progress() stores it with its generation."""
+        self.state = state
+
+    def progress(self, p) -> None:
+        """Queue generation p.generation; with a checkpoint, store the queue (raises ClaimLost)."""
+        self.pending.append(dict(generation=p.generation, n_gen=p.n_gen, n_eval=p.n_eval, elapsed=p.elapsed,
+                                 eta=p.eta, hypervolume=p.hypervolume, n_front=len(p.F)))
+        if self.state is not None:
+            self.flush(X=p.X, F=p.F)
+
+    def flush(self, **front) -> None:
+        """Store the queued generations (and the checkpoint and front, if any) in one transaction."""
+        if not self.pending:
+            return
+        with self.job.sessions() as session:
+            stored = record_generations(session, self.job.job_id, self.pending, attempt=self.job.attempt,
+                                        checkpoint=self.state, **front)
+        self.pending, self.state = [], None
+        if not stored:
+            raise ClaimLost
+
+    def should_stop(self) -> bool:
+        """A cancel was requested, the job was deleted or the claim was lost (looked up once per interval)."""
+        now = time.monotonic()
+        if now < self.next_stop_check:
+            return False
+        self.next_stop_check = now + self.job.settings.CHECKPOINT_INTERVAL
+        return self.job.should_stop()
+
+
+def run(study: Optimisation, job: JobRun) -> dict[str, Any]:
+    """Run (or, after a lost worker, resume from its checkpoint) the study to its end; its result as a dict."""
+    with job.sessions() as session:
+        resume = load_checkpoint(session, job.job_id)
+    logger.info("optimisation %s attempt %d: %s", job.job_id, job.attempt, "resuming" if resume else "starting")
+    batches = OptimisationRun(job)
+    result = run_study(
+        StudySpec.from_dict(study.spec), progress=batches.progress, checkpoint=batches.checkpoint,
+        resume=resume, should_stop=batches.should_stop, checkpoint_interval=job.settings.CHECKPOINT_INTERVAL,
+    )
+    batches.flush()  # a stopped run's last generations, which have no checkpoint
+    return result.to_dict()

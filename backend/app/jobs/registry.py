@@ -1,0 +1,87 @@
+"""A job kind is declared once, as a JobKind; the registry drives tables, routes, tasks, routing, recovery.
+
+From one entry: the generic routes (backend/app/jobs/routes.py: create, list, read, delete,
+cancel, events), the Celery task (worker/tasks.py, named `task`, routed to `queue`), the
+recovery sweep and the job protocol (backend/app/jobs/protocol.py) on `table`.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from fastapi import APIRouter
+from pydantic import BaseModel
+from sqlalchemy.orm import Session, sessionmaker
+
+from backend.app.core.config import Settings
+from backend.app.jobs import protocol
+from backend.app.models import JobMixin
+
+
+@dataclass(frozen=True)
+class JobRun:
+    """What a runner gets besides its job: its claim, sessions and settings."""
+
+    table: type[JobMixin]
+    job_id: str
+    attempt: int
+    sessions: sessionmaker[Session]
+    settings: Settings
+
+    def should_stop(self) -> bool:
+        """A cancel was requested, the job was deleted or the claim was lost."""
+        with self.sessions() as session:
+            return protocol.should_stop(session, self.table, self.job_id, self.attempt)
+
+
+def no_options() -> dict[str, Any]:
+    """Read route with no extra query parameters."""
+    return {}
+
+
+@dataclass(frozen=True)
+class JobKind:
+    """One kind of job: everything the generic machinery needs to know about it."""
+
+    name: str  # singular, in messages: "simulation"
+    path: str  # URL prefix, OpenAPI tag and plural in messages: "simulations"
+    table: type[JobMixin]  # a table with JobMixin's columns plus the kind's own
+    create_model: type[BaseModel]  # request body of POST /{path}/
+    public_model: type[BaseModel]  # response body of one job
+    page_model: type[BaseModel]  # response body of a list: {data, count}
+    # the request checked against the science and the service limits (422s), as the new row's own columns
+    columns: Callable[[Any, Settings], dict[str, Any]]
+    to_public: Callable[..., BaseModel]  # (job, **read options) -> public_model
+    limit_setting: str  # Settings field: most unfinished jobs of this kind per key (429 beyond)
+    task: str  # Celery task name
+    queue: str  # queue name, without QUEUE_PREFIX
+    # (claimed job, JobRun) -> outcome; runs in the worker and calls the science; may raise ClaimLost
+    runner: Callable[[Any, JobRun], Any]
+    store: protocol.Store  # writes the outcome onto the job; True if it stopped early on request
+    cancels: bool = True  # POST /{path}/{id}/cancel exists (a running job stops at the runner's next check)
+    # rows after an event id as (event id, data), streamed as `progress` events; None = status events only
+    progress: Callable[[Session, str, int], list[tuple[int, dict[str, Any]]]] | None = None
+    read_options: Callable[..., dict[str, Any]] = no_options  # a dependency: query parameters of the read route
+    event_exclude: frozenset[str] = frozenset()  # public fields left out of `status` events
+    id_param: str = "job_id"  # name of the id in the paths
+    routes: APIRouter | None = None  # the kind's own routes under /{path}
+
+    def queue_name(self, settings: Settings) -> str:
+        """The queue its tasks go to (QUEUE_PREFIX lets deployments and test runs share one broker)."""
+        return f"{settings.QUEUE_PREFIX}{self.queue}"
+
+
+KINDS: dict[str, JobKind] = {}
+
+
+def register(kind: JobKind) -> JobKind:
+    """Add a kind to the registry (its module does this when imported)."""
+    if kind.name in KINDS and KINDS[kind.name] is not kind:
+        raise ValueError(f"job kind {kind.name!r} is already registered")
+    KINDS[kind.name] = kind
+    return kind
+
+
+def kind_of(table: type[JobMixin]) -> JobKind:
+    """The registered kind whose table this is."""
+    return next(kind for kind in KINDS.values() if kind.table is table)
