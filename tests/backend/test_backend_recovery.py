@@ -12,11 +12,11 @@ from backend.app import crud
 from backend.app.core.db import create_db_engine
 from backend.app.core.migrate import upgrade
 from backend.app.core.queue import create_celery, prepare_broker
-from backend.app.main import create_app
 from backend.app.jobs import protocol
 from backend.app.jobs.optimisation import Optimisation
 from backend.app.jobs.optimisation import store as study
 from backend.app.jobs.simulation import Simulation
+from backend.app.main import create_app
 from backend.app.models import utcnow
 from backend.app.recovery import sweep
 

@@ -2,6 +2,9 @@
 
 from fastapi.testclient import TestClient
 
+from backend.app.jobs import protocol
+from backend.app.jobs.simulation import Simulation
+from backend.app.jobs.simulation import store as store_simulation
 from backend.app.main import create_app
 from wheelchair.model import PARAMETER_INFO
 from wheelchair.study import DESIGN_VARIABLES, OBJECTIVES
@@ -85,3 +88,29 @@ def test_simulation_is_queued(client):
     assert client.get(f"{API}/simulations/").json()["count"] == 1
     assert client.delete(f"{API}/simulations/{sim['id']}").status_code == 204
     assert client.get(f"{API}/simulations/{sim['id']}").status_code == 404
+
+
+def test_simulation_cancel_and_events(client):
+    """The generic routes serve simulations too: cancel, and an event stream that ends."""
+    step = {"scenario": {"kind": "step", "duration": 0.5}}
+    queued = client.post(f"{API}/simulations/", json=step).json()
+    r = client.post(f"{API}/simulations/{queued['id']}/cancel")
+    assert r.status_code == 202 and r.json()["status"] == "cancelled"
+    assert client.post(f"{API}/simulations/{queued['id']}/cancel").json()["status"] == "cancelled"
+    listed = client.get(f"{API}/simulations/", params={"status": "cancelled"}).json()
+    assert [s["id"] for s in listed["data"]] == [queued["id"]]
+    events = client.get(f"{API}/simulations/{queued['id']}/events").text
+    assert "event: status" in events and "event: end" in events and "cancelled" in events
+    assert "event: progress" not in events
+
+    done = client.post(f"{API}/simulations/", json=step).json()
+    with client.app.state.sessionmaker() as s:  # a worker ran it
+        protocol.claim(s, Simulation, done["id"], stale_after=60, max_attempts=5)
+        outcome = {"summary": {"f1": 1.0}, "histories": {"t": [0.0, 1.0]}, "stopped": False}
+        assert protocol.finish(s, Simulation, done["id"], outcome, store_simulation)
+    r = client.post(f"{API}/simulations/{done['id']}/cancel")
+    assert r.status_code == 409 and "already succeeded" in r.json()["detail"]
+    events = client.get(f"{API}/simulations/{done['id']}/events").text
+    assert "succeeded" in events and "event: end" in events and '"t"' not in events  # histories left out
+    assert client.get(f"{API}/simulations/{done['id']}", params={"max_points": 2}).json()["histories"] == {"t": [0.0, 1.0]}
+    assert client.get(f"{API}/simulations/nope/events").status_code == 404

@@ -155,8 +155,8 @@ def requeue_stale(session: Session, table: type[JobMixin], *, stale_after: float
     )
     requeued = []
     for job_id, attempts in session.execute(select(table.id, table.attempts).where(*stale)).all():
-        values = dict(status=JobStatus.queued.value, enqueued_at=now)
-        if session.execute(update(table).where(table.id == job_id, table.attempts == attempts, *stale).values(**values)).rowcount:
+        requeue = update(table).where(table.id == job_id, table.attempts == attempts, *stale)
+        if session.execute(requeue.values(status=JobStatus.queued.value, enqueued_at=now)).rowcount:
             requeued.append(job_id)
     session.commit()
     return requeued

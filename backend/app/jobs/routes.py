@@ -117,8 +117,9 @@ async def _events(request: Request, kind: JobKind, job_id: str, owner: str, last
         if state is None:
             yield {"event": "end", "data": json.dumps({"id": job_id, "status": "deleted"})}
             return
-        for last, row in rows:
-            yield {"event": "progress", "id": str(last), "data": json.dumps(row)}
+        for step, row in rows:
+            last = step
+            yield {"event": "progress", "id": str(step), "data": json.dumps(row)}
         if state["status"] != sent_status:
             sent_status = state["status"]
             yield {"event": "status", "data": json.dumps(state)}
