@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 from datetime import datetime, timezone
 from typing import Any, TypeVar
 
-from sqlalchemy import func, select
+from sqlalchemy import CursorResult, Executable, func, select
 from sqlalchemy.orm import Session
 
 from backend.app.models import ACTIVE, JobMixin, JobStatus, new_id, utcnow
@@ -49,13 +49,18 @@ def as_utc(value: datetime | None) -> datetime | None:
     return value.replace(tzinfo=timezone.utc)
 
 
+def rows_changed(session: Session, statement: Executable) -> int:
+    """Execute an UPDATE or DELETE; the number of rows it changed (a conditional write's outcome)."""
+    result: CursorResult[Any] = session.execute(statement)  # type: ignore[assignment]
+    return result.rowcount
+
+
 def create_job(session: Session, table: type[Job], *, owner: str = "", **columns: Any) -> Job:
     """Insert a queued job with the kind's own `columns` (made JSON-safe); its id is also its task id."""
     job_id = new_id()
-    job = table(
-        id=job_id, task_id=job_id, owner=owner, status=JobStatus.queued.value, enqueued_at=utcnow(),
-        **{name: to_jsonable(value) for name, value in columns.items()},
-    )
+    values: dict[str, Any] = {name: to_jsonable(value) for name, value in columns.items()}
+    values.update(id=job_id, task_id=job_id, owner=owner, status=JobStatus.queued.value, enqueued_at=utcnow())
+    job = table(**values)
     session.add(job)
     session.commit()
     return job

@@ -14,7 +14,7 @@ from typing import Any, TypeVar
 from sqlalchemy import ColumnElement, func, or_, select, update
 from sqlalchemy.orm import Session
 
-from backend.app.crud import as_utc
+from backend.app.crud import as_utc, rows_changed
 from backend.app.models import ACTIVE, TERMINAL_VALUES, JobMixin, JobStatus, utcnow
 
 Job = TypeVar("Job", bound=JobMixin)
@@ -59,7 +59,7 @@ def claim(session: Session, table: type[Job], job_id: str, *, stale_after: float
         _end(job, JobStatus.failed)
         session.commit()
         return None
-    claimed = session.execute(
+    start = (
         update(table)
         .where(table.id == job_id, table.attempts == job.attempts, table.status.in_(ACTIVE))
         .values(
@@ -69,7 +69,8 @@ def claim(session: Session, table: type[Job], job_id: str, *, stale_after: float
             started_at=func.coalesce(table.started_at, now),
             updated_at=now,
         )
-    ).rowcount
+    )
+    claimed = rows_changed(session, start)
     session.commit()
     if claimed != 1:
         return None
@@ -79,7 +80,7 @@ def claim(session: Session, table: type[Job], job_id: str, *, stale_after: float
 
 def heartbeat(session: Session, table: type[JobMixin], job_id: str, attempt: int) -> bool:
     """Refresh the lease of claim `attempt`; False once the claim is lost (requeued, reclaimed, deleted)."""
-    beat = session.execute(update(table).where(*held(table, job_id, attempt)).values(heartbeat_at=utcnow())).rowcount
+    beat = rows_changed(session, update(table).where(*held(table, job_id, attempt)).values(heartbeat_at=utcnow()))
     session.commit()
     return beat == 1
 
@@ -156,7 +157,7 @@ def requeue_stale(session: Session, table: type[JobMixin], *, stale_after: float
     requeued = []
     for job_id, attempts in session.execute(select(table.id, table.attempts).where(*stale)).all():
         requeue = update(table).where(table.id == job_id, table.attempts == attempts, *stale)
-        if session.execute(requeue.values(status=JobStatus.queued.value, enqueued_at=now)).rowcount:
+        if rows_changed(session, requeue.values(status=JobStatus.queued.value, enqueued_at=now)):
             requeued.append(job_id)
     session.commit()
     return requeued
@@ -171,7 +172,7 @@ def due_for_resend(session: Session, table: type[JobMixin], *, requeue_after: fl
     )
     resend = []
     for job_id in session.scalars(select(table.id).where(*due)).all():
-        if session.execute(update(table).where(table.id == job_id, *due).values(enqueued_at=now)).rowcount:
+        if rows_changed(session, update(table).where(table.id == job_id, *due).values(enqueued_at=now)):
             resend.append(job_id)
     session.commit()
     return resend

@@ -47,17 +47,17 @@ def downsample(histories: dict[str, list[Any]], max_points: int | None) -> dict[
 
 def to_public(sim: Simulation, histories: bool = False, max_points: int | None = None) -> SimulationPublic:
     """Response body of one simulation, with its histories (downsampled) on request."""
-    return SimulationPublic(
-        id=sim.id,
-        status=sim.status,
-        error=sim.error,
-        request=sim.request,
-        summary=sim.summary,
-        histories=downsample(sim.histories, max_points) if histories and sim.histories is not None else None,
-        created_at=crud.as_utc(sim.created_at),
-        started_at=crud.as_utc(sim.started_at),
-        finished_at=crud.as_utc(sim.finished_at),
-    )
+    return SimulationPublic.model_validate({
+        "id": sim.id,
+        "status": sim.status,
+        "error": sim.error,
+        "request": sim.request,
+        "summary": sim.summary,
+        "histories": downsample(sim.histories, max_points) if histories and sim.histories is not None else None,
+        "created_at": crud.as_utc(sim.created_at),
+        "started_at": crud.as_utc(sim.started_at),
+        "finished_at": crud.as_utc(sim.finished_at),
+    })
 
 
 def read_options(histories: bool = False, max_points: MaxPoints = None) -> dict[str, Any]:

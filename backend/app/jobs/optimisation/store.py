@@ -7,7 +7,7 @@ from sqlalchemy import delete, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
-from backend.app.crud import finite_or_none, to_jsonable
+from backend.app.crud import finite_or_none, rows_changed, to_jsonable
 from backend.app.jobs.optimisation.tables import Optimisation, OptimisationProgress, ParetoSolution
 from backend.app.jobs.protocol import held
 from backend.app.models import utcnow
@@ -42,7 +42,7 @@ def record_generations(session: Session, job_id: str, rows: Sequence[dict[str, A
         values["live_front"] = to_jsonable({"X": X, "F": F})
     if checkpoint is not None:
         values.update(checkpoint=bytes(checkpoint), checkpoint_generation=int(last["generation"]))
-    if session.execute(update(Optimisation).where(*condition).values(**values)).rowcount != 1:
+    if rows_changed(session, update(Optimisation).where(*condition).values(**values)) != 1:
         session.rollback()
         return False
     generations = [int(r["generation"]) for r in rows]
