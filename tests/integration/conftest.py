@@ -139,10 +139,10 @@ class Service:
             time.sleep(0.2)
         raise TimeoutError(f"{job_path}: {body}\nworker log:\n{self.log('worker')}")
 
-    def follow_events(self, job_id: str, timeout: float = 300.0) -> list[tuple[str, dict]]:
-        """Read the SSE stream of a job to its `end` event; returns (event, data) pairs."""
+    def follow_events(self, job_id: str, timeout: float = 300.0, path: str = "optimisations") -> list[tuple[str, dict]]:
+        """Read the SSE stream of a job (of the kind at `path`) to its `end` event; returns (event, data) pairs."""
         events, event, data = [], "message", []
-        with self.http.stream("GET", f"/optimisations/{job_id}/events", timeout=timeout) as response:
+        with self.http.stream("GET", f"/{path}/{job_id}/events", timeout=timeout) as response:
             assert response.status_code == 200
             assert response.headers["content-type"].startswith("text/event-stream")
             for line in response.iter_lines():

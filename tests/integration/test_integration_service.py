@@ -91,7 +91,10 @@ def test_simulation_end_to_end(service):
         "/simulations/", json={"scenario": {"kind": "step", "duration": 2.0}, "overrides": {"K_s": 12000.0}}
     )
     assert r.status_code == 202, r.text
-    sim = service.wait(f"/simulations/{r.json()['id']}", lambda b: b["status"] in {"succeeded", "failed"}, 120)
+    events = service.follow_events(r.json()["id"], timeout=120, path="simulations")  # the generic event stream
+    assert events[-1][0] == "end" and {e for e, _ in events} <= {"status", "end"}
+    assert [d["status"] for e, d in events if e == "status"][-1] == events[-1][1]["status"]
+    sim = service.http.get(f"/simulations/{r.json()['id']}").json()
     assert sim["status"] == "succeeded", sim["error"]
     assert {"f1", "f2", "f3"} <= set(sim["summary"]["objectives"])
     assert sim["summary"]["parameters"]["K_s"] == 12000.0
