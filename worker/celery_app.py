@@ -1,4 +1,7 @@
-"""The Celery app the worker runs: `celery -A worker.celery_app worker -Q simulations,optimisations` (without -Q: every job kind's queue)."""
+"""The Celery app the worker runs: `celery -A worker.celery_app worker -Q simulations,optimisations`.
+
+Without -Q a worker consumes every job kind's queue.
+"""
 
 from backend.app.core.config import get_settings
 from backend.app.core.queue import create_celery

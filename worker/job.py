@@ -45,4 +45,5 @@ def run_job(kind: JobKind, job_id: str, settings: Settings) -> str:
             protocol.fail(session, kind.table, job_id, _reason(exc), run.attempt)
         return "failed"
     with sessions() as session:
-        return "done" if protocol.finish(session, kind.table, job_id, outcome, kind.store, run.attempt) else "superseded"
+        finished = protocol.finish(session, kind.table, job_id, outcome, kind.store, run.attempt)
+    return "done" if finished else "superseded"

@@ -18,7 +18,8 @@ class Lease:
     task's own writes are conditional on the claim as well, so `lost` is only a hint.
     """
 
-    def __init__(self, sessions: sessionmaker[Session], table: type[JobMixin], job_id: str, attempt: int, interval: float):
+    def __init__(self, sessions: sessionmaker[Session], table: type[JobMixin], job_id: str, attempt: int,
+                 interval: float):
         self.sessions, self.table, self.job_id, self.attempt, self.interval = sessions, table, job_id, attempt, interval
         self.lost = threading.Event()
         self._done = threading.Event()

@@ -1,4 +1,4 @@
-"""Sending a job's task, and the recovery sweep: jobs whose worker vanished, or whose message the broker lost, are sent again.
+"""Sending a job's task, and the recovery sweep: a job whose worker vanished or whose message was lost is sent again.
 
 A broker can lose a message (Redis restarted without persistence) and a worker can vanish with
 an unacknowledged one (SIGKILL, a lost machine; Redis would hand it on only after
@@ -31,7 +31,8 @@ def send(session: Session, celery: Celery, settings: Settings, kind: JobKind, jo
     try:
         celery.send_task(kind.task, args=[job_id], task_id=job_id, queue=kind.queue_name(settings))
     except Exception as exc:  # the broker is down: the job stays queued in the database
-        logger.warning("could not send %s %s (%s: %s); the recovery sweep will retry", kind.task, job_id, type(exc).__name__, exc)
+        logger.warning("could not send %s %s (%s: %s); the recovery sweep will retry",
+                       kind.task, job_id, type(exc).__name__, exc)
         protocol.mark_unsent(session, kind.table, job_id)
         return False
     return True
@@ -39,7 +40,7 @@ def send(session: Session, celery: Celery, settings: Settings, kind: JobKind, jo
 
 def sweep(sessions: sessionmaker[Session], celery: Celery, settings: Settings,
           kinds: Iterable[JobKind] | None = None) -> dict[str, list[str]]:
-    """One pass over `kinds` (all registered); returns the ids requeued (stale heartbeat) and re-sent (queued too long)."""
+    """One pass over `kinds` (default: all registered); the ids requeued (stale) and re-sent (sent too long ago)."""
     done: dict[str, list[str]] = {"requeued": [], "resent": []}
     with sessions() as session:
         for kind in list(KINDS.values()) if kinds is None else kinds:
@@ -49,7 +50,8 @@ def sweep(sessions: sessionmaker[Session], celery: Celery, settings: Settings,
                 if send(session, celery, settings, kind, job_id):
                     done["requeued" if job_id in stale else "resent"].append(job_id)
     if done["requeued"] or done["resent"]:
-        logger.warning("recovery: requeued %s (worker lost), re-sent %s (message may be lost)", done["requeued"], done["resent"])
+        logger.warning("recovery: requeued %s (worker lost), re-sent %s (message may be lost)",
+                       done["requeued"], done["resent"])
     return done
 
 

@@ -9,15 +9,14 @@ re-sends queued jobs whose message may be lost. The functions take the kind's ta
 
 from collections.abc import Callable
 from datetime import timedelta
-from typing import Any, TypeVar
+from typing import Any
 
 from sqlalchemy import ColumnElement, func, or_, select, update
 from sqlalchemy.orm import Session
 
-from backend.app.crud import as_utc, rows_changed
+from backend.app.crud import Job, as_utc, rows_changed
 from backend.app.models import ACTIVE, TERMINAL_VALUES, JobMixin, JobStatus, utcnow
 
-Job = TypeVar("Job", bound=JobMixin)
 # writes a runner's outcome onto its claimed job; True if the run stopped early on request
 Store = Callable[[Session, Any, Any], bool]
 
@@ -48,7 +47,8 @@ def claim(session: Session, table: type[Job], job_id: str, *, stale_after: float
         session.commit()
         return None
     heartbeat = as_utc(job.heartbeat_at)
-    if job.status == JobStatus.running.value and heartbeat is not None and heartbeat > now - timedelta(seconds=stale_after):
+    fresh = heartbeat is not None and heartbeat > now - timedelta(seconds=stale_after)
+    if job.status == JobStatus.running.value and fresh:
         session.rollback()
         return None
     if job.attempts >= max_attempts:

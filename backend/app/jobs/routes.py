@@ -60,13 +60,15 @@ def job_router(kind: JobKind) -> APIRouter:
 
     options_doc = "" if kind.read_options is no_options else f" {kind.read_options.__doc__}"
 
-    @router.get(one, response_model=Public, name=f"read_{kind.name}", description=f"State of one {kind.name}.{options_doc}")
+    @router.get(one, response_model=Public, name=f"read_{kind.name}",
+                description=f"State of one {kind.name}.{options_doc}")
     def read_job(job_id: JobId, session: SessionDep, owner: OwnerDep, options: ReadOptions) -> Any:
         return kind.to_public(get_or_404(session, kind.table, job_id, owner), **options)
 
+    progress_doc = "" if kind.progress is None else "`progress` per step (event id = step, `Last-Event-ID` resumes), "
+
     @router.get(f"{one}/events", response_class=EventSourceResponse, name=f"stream_{kind.name}_events",
-                description="Server-Sent Events: `progress` per step (event id = step, `Last-Event-ID` resumes) "
-                "for a kind that reports progress, `status` on change, then `end`.")
+                description=f"Server-Sent Events: {progress_doc}`status` on change, then `end`.")
     async def stream_events(job_id: JobId, request: Request, settings: SettingsDep, owner: OwnerDep,
                             last_event_id: Annotated[int | None, Header(ge=-1, le=MAX_STEP)] = None,
                             after: Annotated[int, Query(ge=-1, le=MAX_STEP)] = -1) -> EventSourceResponse:
@@ -88,7 +90,8 @@ def job_router(kind: JobKind) -> APIRouter:
             return kind.to_public(protocol.request_cancel(session, job))
 
     @router.delete(one, status_code=status.HTTP_204_NO_CONTENT, name=f"delete_{kind.name}",
-                   description=f"Delete the {kind.name} and everything stored with it (a running one stops at its next check).")
+                   description=f"Delete the {kind.name} and everything stored with it "
+                   "(a running one stops at its next check).")
     def delete_job(job_id: JobId, session: SessionDep, owner: OwnerDep) -> Response:
         crud.delete_job(session, get_or_404(session, kind.table, job_id, owner))
         return Response(status_code=status.HTTP_204_NO_CONTENT)

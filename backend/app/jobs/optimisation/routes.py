@@ -33,7 +33,8 @@ def to_public(job: Optimisation) -> OptimisationPublic:
 
 def progress_events(session: Session, job_id: str, after: int) -> list[tuple[int, dict[str, Any]]]:
     """The generations after `after` as (generation, row) for the event stream."""
-    return [(row.generation, ProgressPublic.model_validate(row).model_dump()) for row in list_progress(session, job_id, after)]
+    rows = list_progress(session, job_id, after)
+    return [(row.generation, ProgressPublic.model_validate(row).model_dump()) for row in rows]
 
 
 @router.get("/{job_id}/progress", response_model=OptimisationProgressPublic)
