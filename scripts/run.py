@@ -16,7 +16,7 @@ sys.path.insert(0, str(REPO))
 
 from backend.app.core.config import ensure_sqlite_dirs, get_settings  # noqa: E402
 from backend.app.core.migrate import upgrade  # noqa: E402
-from backend.app.core.queue import create_celery, prepare_broker  # noqa: E402
+from backend.app.core.queue import create_celery, prepare_broker, queue_names  # noqa: E402
 
 
 def api_command(settings, python: str = sys.executable) -> list[str]:
@@ -33,11 +33,8 @@ def worker_command(queue: str, concurrency: int, python: str = sys.executable) -
 
 def commands(settings) -> dict[str, list[str]]:
     """The API and one worker per queue, so that a simulation never waits behind a study."""
-    return {
-        "api": api_command(settings),
-        "worker-simulations": worker_command(settings.queue_simulations, settings.WORKER_CONCURRENCY),
-        "worker-optimisations": worker_command(settings.queue_optimisations, settings.WORKER_CONCURRENCY),
-    }
+    workers = {f"worker-{queue}": worker_command(queue, settings.WORKER_CONCURRENCY) for queue in queue_names(settings)}
+    return {"api": api_command(settings)} | workers
 
 
 def main() -> int:

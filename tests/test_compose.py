@@ -78,13 +78,15 @@ def test_commands_point_at_real_entry_points(compose):
 
     celery_app = _module_attr("worker.celery_app:celery_app")
     celery_app.loader.import_default_modules()
-    assert {"wheelchair.run_optimisation", "wheelchair.run_simulation"} <= set(celery_app.tasks)
+    kinds = _module_attr("backend.app.jobs:KINDS").values()
+    assert {kind.task for kind in kinds} <= set(celery_app.tasks)
     consumed = []
     for name in ("worker", "worker-simulations"):
         worker = services[name]["command"]
         assert worker[0] == "celery" and worker[worker.index("-A") + 1] == "worker.celery_app"
         consumed += worker[worker.index("-Q") + 1].split(",")
-    assert sorted(consumed) == ["optimisations", "simulations"]  # a queue each: no simulation behind a study
+    # a queue each (no simulation behind a study), and every kind's queue consumed
+    assert sorted(consumed) == sorted({kind.queue for kind in kinds}) == ["optimisations", "simulations"]
     for name in ("alembic", "uvicorn", "celery"):
         assert importlib.util.find_spec(name) is not None, name
 

@@ -30,6 +30,7 @@ from pydantic import BaseModel, ValidationError
 
 from backend.app import crud
 from backend.app.core.config import Settings
+from backend.app.jobs.optimisation import Optimisation
 from backend.app.main import create_app
 from wheelchair import cli
 from wheelchair.parameters import PARAMETER_RULES, Parameters
@@ -391,7 +392,7 @@ STORED_SIMULATION = {"scenario": {**STORED_SCENARIO, "kind": "step", "road_class
 @pytest.mark.parametrize("stored", [*STORED_SPECS, STORED_SPECS[0] | {"scenario": STORED_SCENARIO}])
 def test_stored_specs_decode_as_the_worker_reads_them_and_keep_their_shape(api, stored):
     with api.app.state.sessionmaker() as session:  # the JSON column, as the worker reads it
-        job = crud.create_optimisation(session, spec=stored, n_gen=stored["n_gen"], name=None)
+        job = crud.create_job(session, Optimisation, spec=stored, n_gen=stored["n_gen"], name=None)
     column = api.get(f"{API}/optimisations/{job.id}").json()["spec"]
     spec = StudySpec.model_validate(column)
     expected = dict(stored, scenario={k: v for k, v in stored["scenario"].items() if k != "run_time"})
