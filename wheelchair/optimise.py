@@ -43,29 +43,56 @@ the checkpoint) so that the values are comparable across generations. If
 the first generation that has a feasible design, w, moved outwards:
 w + 0.1 |w| + 1e-9 (that is 1.1 w + ε for positive objectives).
 
-Checkpoints are pickles of the algorithm itself, its numpy Generator
-included (pymoo 0.6.2 draws every random number from `algorithm.random_state`,
-never from the global np.random), so a resumed run repeats the uninterrupted
-one exactly. The user's `evaluate` is left out (it need not pickle) and
-re-attached on resume. A checkpoint is code: load only your own.
+Checkpoints are plain data, UTF-8 JSON that `load` validates field by field
+before it builds anything: the settings, the population in the unit cube (X,
+F, G and the rank and crowding distance that NSGA-II's tournament reads), the
+counters, the state of the numpy Generator (pymoo 0.6.2 draws every random
+number from `algorithm.random_state`, never from the global np.random), the
+sliding windows of the tolerance termination, and the wrapper's reference
+point, hypervolumes and clock. A resumed run therefore repeats the
+uninterrupted one exactly, and a checkpoint can hold no code: one that is not
+JSON of this shape (a pickle, say) is refused with a ValueError. Arrays are
+stored as their little-endian bytes in base64: exact, compact, and strict JSON
+even for the infinite crowding distance of a front's extremes.
 """
 
-import pickle
+import base64
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    NonNegativeFloat,
+    NonNegativeInt,
+    PositiveFloat,
+    PositiveInt,
+    PrivateAttr,
+    ValidationError,
+    model_validator,
+)
 from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.indicators.hv import HV
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
-from pymoo.termination.default import DefaultMultiObjectiveTermination
+from pymoo.termination.default import (
+    DefaultMultiObjectiveTermination,
+    DefaultTermination,
+)
+from pymoo.termination.delta import DeltaToleranceTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
+from pymoo.termination.robust import RobustTermination
 
 FAILED_F = 1e30
-CHECKPOINT_VERSION = 1
+CHECKPOINT_FORMAT: Literal["wheelchair.optimise"] = "wheelchair.optimise"
+CHECKPOINT_VERSION: Literal[2] = 2
 
 
 @dataclass(frozen=True)
@@ -105,8 +132,7 @@ class ScaledProblem(Problem):
     """The unit cube pymoo searches; `function` sees physical units."""
 
     def __init__(self, function, xl, xu, n_obj):
-        super().__init__(n_var=len(xl), n_obj=n_obj, n_ieq_constr=1, xl=0.0, xu=1.0,
-                         exclude_from_serialization=["function"])
+        super().__init__(n_var=len(xl), n_obj=n_obj, n_ieq_constr=1, xl=0.0, xu=1.0)
         self.function = function
         self.lower, self.upper = xl, xu
 
@@ -136,24 +162,27 @@ def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *
 
     `checkpoint` is called after every generation, or, with `checkpoint_interval`
     > 0, after the first generation that ends at least that many seconds after
-    the previous checkpoint, and always after the last one: pickling the
-    algorithm costs milliseconds, a generation of a large study not much more.
+    the previous checkpoint, and always after the last one: writing a checkpoint
+    costs a few milliseconds, a generation of a large study not much more.
     A run resumed from an older checkpoint repeats the generations since then
     exactly, so nothing but time is lost.
 
     With `resume` the run continues from that checkpoint; the settings stored
     in it (population, operators, termination, seed) win over the arguments.
+    A checkpoint that is not one of ours, or was made for other bounds or
+    objectives, raises ValueError.
     """
     xl, xu = _bounds(xl, xu)
+    problem = ScaledProblem(evaluate, xl, xu, n_obj)
     if resume is None:
-        problem = ScaledProblem(evaluate, xl, xu, n_obj)
-        algorithm = NSGA2(pop_size=pop_size,
-                          crossover=SBX(**_given(prob=crossover_prob, eta=crossover_eta)),
-                          mutation=PM(**_given(prob=mutation_prob, eta=mutation_eta)))
-        algorithm.setup(problem, termination=_termination(termination, n_gen, ftol), seed=seed)
-        run = _Run(algorithm, n_gen, None if ref_point is None else np.asarray(ref_point, float))
+        settings = _Settings(pop_size=pop_size, n_gen=n_gen, seed=seed,
+                             crossover_prob=crossover_prob, crossover_eta=crossover_eta,
+                             mutation_prob=mutation_prob, mutation_eta=mutation_eta,
+                             termination=termination, ftol=ftol)
+        run = _Run(settings, _algorithm(settings, problem),
+                   None if ref_point is None else np.asarray(ref_point, float))
     else:
-        run = _Run.load(resume, evaluate, xl, xu, n_obj)
+        run = _Run.load(resume, problem)
     return run.loop(progress, checkpoint, should_stop, checkpoint_interval)
 
 
@@ -178,41 +207,40 @@ def _termination(name, n_gen, ftol):
     raise ValueError(f"termination must be 'n_gen' or 'tolerance', not {name!r}")
 
 
+def _algorithm(settings, problem):
+    """A fresh NSGA-II set up on `problem`: the same for a new run and a resumed one."""
+    s = settings
+    algorithm = NSGA2(pop_size=s.pop_size,
+                      crossover=SBX(**_given(prob=s.crossover_prob, eta=s.crossover_eta)),
+                      mutation=PM(**_given(prob=s.mutation_prob, eta=s.mutation_eta)))
+    algorithm.setup(problem, termination=_termination(s.termination, s.n_gen, s.ftol), seed=s.seed)
+    return algorithm
+
+
 class _Run:
     """The algorithm plus what the wrapper adds to it: reference point, HV, clock."""
 
-    def __init__(self, algorithm, n_gen, ref_point, hypervolume=(), elapsed=0.0):
-        self.algorithm, self.n_gen = algorithm, n_gen
+    def __init__(self, settings, algorithm, ref_point, hypervolume=(), elapsed=0.0):
+        self.settings, self.algorithm, self.n_gen = settings, algorithm, settings.n_gen
         self.ref_point = ref_point
         self.hypervolume = list(hypervolume)
         self.elapsed_before = elapsed
 
     @classmethod
-    def load(cls, state, evaluate, xl, xu, n_obj):
-        """Rebuild a run from `dump`, re-attaching the evaluate callable."""
-        saved = pickle.loads(state)
-        if saved.get("version") != CHECKPOINT_VERSION:
-            raise ValueError("unknown checkpoint version")
-        problem = saved["algorithm"].problem
-        if (problem.n_obj != n_obj or not np.array_equal(problem.lower, xl)
-                or not np.array_equal(problem.upper, xu)):
+    def load(cls, state: bytes, problem):
+        """Rebuild a run from `dump` for `problem`, whose function is the user's evaluate."""
+        saved = _Checkpoint.parse(state)
+        if (saved.n_obj != problem.n_obj or saved.xl != problem.lower.tolist()
+                or saved.xu != problem.upper.tolist()):
             raise ValueError("checkpoint was made for other bounds or objectives")
-        problem.function = evaluate
-        return cls(saved["algorithm"], saved["n_gen"], saved["ref_point"],
-                   saved["hypervolume"], saved["elapsed"])
+        algorithm = _algorithm(saved.settings, problem)
+        saved.restore(algorithm)
+        ref_point = None if saved.ref_point is None else np.array(saved.ref_point)
+        return cls(saved.settings, algorithm, ref_point, saved.hypervolume, saved.elapsed)
 
-    def dump(self, elapsed):
-        """Everything `load` needs; the problem pickles without its function.
-
-        The last offspring (`algorithm.off`) are dropped: the survivors are in `pop`
-        and pymoo never reads `off` again, and leaving it out halves the pickling
-        time, which is paid once per generation.
-        """
-        self.algorithm.off = None
-        return pickle.dumps({"version": CHECKPOINT_VERSION, "algorithm": self.algorithm,
-                             "n_gen": self.n_gen, "ref_point": self.ref_point,
-                             "hypervolume": self.hypervolume, "elapsed": elapsed},
-                            protocol=pickle.HIGHEST_PROTOCOL)
+    def dump(self, elapsed) -> bytes:
+        """The run as UTF-8 JSON: everything `load` needs, nothing that runs."""
+        return _Checkpoint.capture(self, elapsed).model_dump_json().encode()
 
     def loop(self, progress, checkpoint, should_stop, checkpoint_interval=0.0):
         """Advance one generation at a time, reporting and saving after each."""
@@ -259,3 +287,237 @@ class _Run:
             worst = feasible.get("F").max(axis=0)
             self.ref_point = worst + 0.1 * np.abs(worst) + 1e-9
         return float(HV(ref_point=self.ref_point)(F))
+
+
+# --- checkpoints: the run as plain data ---------------------------------------------------------
+
+class _Plain(BaseModel):
+    """Strict plain data: unknown fields are refused, infinities written as strings."""
+
+    model_config = ConfigDict(extra="forbid", ser_json_inf_nan="strings")
+
+
+_Dtype = Literal["<f8", "<i8", "|b1"]
+_DTYPES: dict[str, _Dtype] = {"f": "<f8", "i": "<i8", "b": "|b1"}
+
+
+class _Array(_Plain):
+    """A numpy array: dtype, shape and its little-endian bytes in base64."""
+
+    dtype: _Dtype
+    shape: list[NonNegativeInt]
+    data: str
+    _value: np.ndarray = PrivateAttr()
+
+    @classmethod
+    def of(cls, array) -> "_Array":
+        array = np.asarray(array)
+        dtype = _DTYPES[array.dtype.kind]
+        return cls(dtype=dtype, shape=list(array.shape),
+                   data=base64.b64encode(array.astype(dtype).tobytes()).decode("ascii"))
+
+    @model_validator(mode="after")
+    def _decode(self):
+        raw = base64.b64decode(self.data, validate=True)
+        if len(raw) != math.prod(self.shape) * np.dtype(self.dtype).itemsize:
+            raise ValueError("array data does not match its shape")
+        self._value = np.frombuffer(raw, self.dtype).reshape(self.shape).astype(self.dtype[1:])
+        return self
+
+    @property
+    def value(self) -> np.ndarray:
+        return self._value.copy()
+
+
+def _array(value):
+    return None if value is None else _Array.of(value)
+
+
+def _value(array):
+    return None if array is None else array.value
+
+
+class _SpaceData(_Plain):
+    """What MultiObjectiveSpaceTermination keeps of the previous front."""
+
+    ideal: _Array | None
+    nadir: _Array | None
+    F: _Array
+    feas: bool
+
+
+class _Criterion(_Plain):
+    """The mutable state of one pymoo termination criterion; its structure comes from the settings.
+
+    MultiObjectiveSpaceTermination's delta_* attributes are left out: pymoo only
+    writes them (for its verbose display), it never reads them back.
+    """
+
+    perc: float
+    force: bool
+    counter: NonNegativeInt | None = None  # DeltaToleranceTermination: data of the previous update
+    data: _Array | _SpaceData | float | None = None
+    history: list[float] | None = None  # RobustTermination: its sliding window, and the criterion
+    inner: "_Criterion | None" = None
+    criteria: list["_Criterion"] | None = None  # DefaultTermination's criteria
+
+    @classmethod
+    def capture(cls, t) -> "_Criterion":
+        state = cls(perc=float(t.perc), force=t.force_termination)
+        if isinstance(t, DefaultTermination):
+            state.criteria = [cls.capture(c) for c in t.criteria]
+        if isinstance(t, RobustTermination):
+            state.history, state.inner = [float(p) for p in t.history], cls.capture(t.termination)
+        if isinstance(t, DeltaToleranceTermination):
+            state.counter, state.data = t.counter, cls._plain(t.data)
+        return state
+
+    @staticmethod
+    def _plain(data):
+        if isinstance(data, dict):
+            return _SpaceData(ideal=_array(data["ideal"]), nadir=_array(data["nadir"]),
+                              F=_Array.of(data["F"]), feas=bool(data["feas"]))
+        return _array(data) if isinstance(data, np.ndarray) else data
+
+    def restore(self, t) -> None:
+        t.perc, t.force_termination = self.perc, self.force
+        if isinstance(t, DefaultTermination):
+            if self.criteria is None or len(self.criteria) != len(t.criteria):
+                raise ValueError("checkpoint does not match its termination")
+            for state, criterion in zip(self.criteria, t.criteria):
+                state.restore(criterion)
+        if isinstance(t, RobustTermination):
+            if self.history is None or self.inner is None:
+                raise ValueError("checkpoint does not match its termination")
+            for perc in self.history:
+                t.history.append(perc)
+            self.inner.restore(t.termination)
+        if isinstance(t, DeltaToleranceTermination):
+            if self.counter is None:
+                raise ValueError("checkpoint does not match its termination")
+            t.counter, t.data = self.counter, self._live(self.data)
+
+    @staticmethod
+    def _live(data):
+        if isinstance(data, _SpaceData):
+            return dict(ideal=_value(data.ideal), nadir=_value(data.nadir), F=data.F.value, feas=data.feas)
+        if isinstance(data, _Array):
+            return data.value
+        return None if data is None else np.float64(data)  # what pymoo's CV.min() returns
+
+
+class _PCG64(_Plain):
+    """numpy's `Generator.bit_generator.state` for PCG64, the default_rng that pymoo uses."""
+
+    bit_generator: Literal["PCG64"]
+    state: dict[Literal["state", "inc"], int] = Field(min_length=2)
+    has_uint32: Literal[0, 1]
+    uinteger: int = Field(ge=0, lt=2**32)
+
+    @model_validator(mode="after")
+    def _in_range(self):
+        if not all(0 <= v < 2**128 for v in self.state.values()):
+            raise ValueError("PCG64 state out of range")
+        return self
+
+
+class _Settings(_Plain):
+    """The run's settings: a resumed run is built from these, not from its arguments."""
+
+    pop_size: PositiveInt
+    n_gen: PositiveInt
+    seed: int | None
+    crossover_prob: float | None
+    crossover_eta: float | None
+    mutation_prob: float | None
+    mutation_eta: float | None
+    termination: str  # checked where the termination is built
+    ftol: PositiveFloat
+
+
+class _Population(_Plain):
+    """NSGA-II's survivors in the unit cube; rank -1 marks an unranked (infeasible) one."""
+
+    X: _Array
+    F: _Array
+    G: _Array
+    rank: _Array
+    crowding: _Array
+
+    def shapes(self, n_var, n_obj):
+        n = self.X.shape[0] if self.X.shape else 0
+        expected = dict(X=("<f8", [n, n_var]), F=("<f8", [n, n_obj]), G=("<f8", [n, 1]),
+                        rank=("<i8", [n]), crowding=("<f8", [n]))
+        for name, (dtype, shape) in expected.items():
+            array = getattr(self, name)
+            if n == 0 or (array.dtype, array.shape) != (dtype, shape):
+                raise ValueError(f"population {name}: expected {dtype} of shape {shape}")
+
+
+class _Checkpoint(_Plain):
+    """Everything a resumed run needs, as plain data."""
+
+    format: Literal["wheelchair.optimise"]  # = CHECKPOINT_FORMAT
+    version: Literal[2]  # = CHECKPOINT_VERSION
+    xl: list[float]
+    xu: list[float]
+    n_obj: PositiveInt
+    settings: _Settings
+    n_iter: PositiveInt  # pymoo's counter: the number of the next generation
+    n_eval: NonNegativeInt
+    random_state: _PCG64
+    population: _Population
+    termination: _Criterion
+    ref_point: list[float] | None
+    hypervolume: list[float]
+    elapsed: NonNegativeFloat
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        self.population.shapes(len(self.xl), self.n_obj)
+        if len(self.xu) != len(self.xl) or len(self.hypervolume) != self.n_iter - 1:
+            raise ValueError("bounds or hypervolumes do not match the population")
+        if self.ref_point is not None and len(self.ref_point) != self.n_obj:
+            raise ValueError("reference point does not match the objectives")
+        return self
+
+    @classmethod
+    def parse(cls, state: bytes) -> "_Checkpoint":
+        """Validate `state` as JSON of this shape; nothing in it is executed."""
+        try:
+            return cls.model_validate_json(state)
+        except ValidationError as err:
+            first = err.errors()[0]
+            where = ".".join(str(part) for part in first["loc"])
+            raise ValueError(f"not a checkpoint of this optimiser (version {CHECKPOINT_VERSION}): "
+                             f"{where + ': ' if where else ''}{first['msg']}") from None
+
+    @classmethod
+    def capture(cls, run, elapsed) -> "_Checkpoint":
+        algorithm, problem = run.algorithm, run.algorithm.problem
+        pop = algorithm.pop
+        rank = np.array([-1 if r is None else r for r in pop.get("rank")], dtype=np.int64)
+        crowding = np.array([np.nan if c is None else c for c in pop.get("crowding")], dtype=float)
+        population = _Population(X=_Array.of(pop.get("X")), F=_Array.of(pop.get("F")),
+                                 G=_Array.of(pop.get("G")), rank=_Array.of(rank),
+                                 crowding=_Array.of(crowding))
+        return cls(format=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION,
+                   xl=problem.lower.tolist(), xu=problem.upper.tolist(), n_obj=problem.n_obj,
+                   settings=run.settings, n_iter=algorithm.n_iter, n_eval=algorithm.evaluator.n_eval,
+                   random_state=algorithm.random_state.bit_generator.state, population=population,
+                   termination=_Criterion.capture(algorithm.termination),
+                   ref_point=None if run.ref_point is None else run.ref_point.tolist(),
+                   hypervolume=run.hypervolume, elapsed=elapsed)
+
+    def restore(self, algorithm) -> None:
+        """Put the saved state into `algorithm`, freshly built from the same settings."""
+        p = self.population
+        rank = [None if r < 0 else int(r) for r in p.rank.value]
+        crowding = [None if r is None else c for r, c in zip(rank, p.crowding.value)]
+        algorithm.pop = Population.new("X", p.X.value, "F", p.F.value, "G", p.G.value,
+                                       "rank", rank, "crowding", crowding)
+        algorithm.n_iter, algorithm.evaluator.n_eval = self.n_iter, self.n_eval
+        algorithm.random_state.bit_generator.state = self.random_state.model_dump()
+        algorithm.is_initialized, algorithm.start_time = True, time.time()
+        algorithm._set_optimum()  # opt is a function of pop, as after the last survival
+        self.termination.restore(algorithm.termination)

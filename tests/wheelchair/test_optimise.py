@@ -1,6 +1,9 @@
 """The NSGA-II runner on pymoo's own test problems, with the real pymoo."""
 
+import base64
+import json
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -70,21 +73,106 @@ def test_resumed_run_ends_like_an_uninterrupted_one(termination):
     np.testing.assert_array_equal(resumed.ref_point, whole.ref_point)
 
 
-def test_resume_rejects_a_checkpoint_of_another_problem():
+def test_tolerance_run_resumed_inside_its_sliding_window_stops_where_it_would_have():
+    """The termination's windows are restored: a resume at any point stops at the same generation."""
+    states = []
+    args = dict(pop_size=20, n_gen=1000, seed=1, termination="tolerance", ftol=0.1)
+    whole = optimise(two_parabolas, [0, 0], [1, 1], 2, **args, checkpoint=states.append)
+    assert whole.n_gen < 1000 and len(states) == whole.n_gen
+    for k in (1, 30, whole.n_gen - 3):
+        resumed = optimise(two_parabolas, [0, 0], [1, 1], 2, **args, resume=states[k - 1])
+        assert (resumed.n_gen, resumed.n_eval) == (whole.n_gen, whole.n_eval)
+        assert np.array_equal(resumed.F, whole.F) and resumed.hypervolume == whole.hypervolume
+
+
+@pytest.mark.parametrize("change", [dict(xu=ZDT1.xu + 1), dict(xl=ZDT1.xl[:-1], xu=ZDT1.xu[:-1]),
+                                    dict(n_obj=3)])
+def test_resume_rejects_a_checkpoint_of_another_problem(change):
     states = []
     run_zdt1(n_gen=2, checkpoint=states.append)
-    with pytest.raises(ValueError):
-        optimise(zdt1, ZDT1.xl, ZDT1.xu + 1, 2, **SMALL, resume=states[-1])
+    problem = dict(xl=ZDT1.xl, xu=ZDT1.xu, n_obj=2) | change
+    with pytest.raises(ValueError, match="other bounds or objectives"):
+        optimise(zdt1, **problem, **SMALL, resume=states[-1])
 
 
-def test_checkpoint_is_bytes_and_holds_the_chosen_operators():
+def refuse_infinity(name):
+    raise AssertionError(f"{name} is not JSON")
+
+
+def test_checkpoint_is_strict_json_and_holds_the_chosen_operators():
+    chosen = dict(crossover_prob=0.8, crossover_eta=10, mutation_prob=0.5, mutation_eta=30)
     states = []
-    run_zdt1(n_gen=3, checkpoint=states.append, crossover_prob=0.8, crossover_eta=10,
-             mutation_prob=0.5, mutation_eta=30)
+    run_zdt1(n_gen=6, checkpoint=states.append, should_stop=lambda: len(states) >= 3, **chosen)
     assert len(states) == 3 and all(isinstance(s, bytes) for s in states)
-    mating = pickle.loads(states[-1])["algorithm"].mating
-    assert (mating.crossover.prob.value, mating.crossover.eta.value) == (0.8, 10)
-    assert (mating.mutation.prob.value, mating.mutation.eta.value) == (0.5, 30)
+    saved = json.loads(states[-1].decode("utf-8"), parse_constant=refuse_infinity)
+    assert {k: saved["settings"][k] for k in chosen} == chosen
+    # the stored operators win over the arguments of the resumed call
+    resumed = run_zdt1(n_gen=6, resume=states[-1])
+    assert np.array_equal(resumed.F, run_zdt1(n_gen=6, **chosen).F)
+    assert not np.array_equal(resumed.F, run_zdt1(n_gen=6).F)
+
+
+class Trap:
+    """A pickle that creates a file when it is loaded: what a hostile checkpoint row could hold."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return Path.touch, (self.marker,)
+
+
+def test_a_pickled_checkpoint_is_refused_and_runs_no_code(tmp_path):
+    marker = tmp_path / "pickle-ran"
+    payload = pickle.dumps(Trap(marker))
+    with pytest.raises(ValueError, match="not a checkpoint of this optimiser"):
+        run_zdt1(resume=payload)
+    assert not marker.exists()
+    pickle.loads(payload)  # the trap is live: unpickling it does create the file
+    assert marker.exists()
+
+
+def a_checkpoint():
+    states = []
+    run_zdt1(n_gen=3, checkpoint=states.append)
+    return json.loads(states[-1])
+
+
+def reshaped(array, rows):
+    """An _Array of `rows` rows whose data matches its shape."""
+    data = np.frombuffer(base64.b64decode(array["data"]), array["dtype"])
+    data = data.reshape(array["shape"])[:rows]
+    return array | {"shape": list(data.shape),
+                    "data": base64.b64encode(data.tobytes()).decode()}
+
+
+MALFORMED = {
+    "not UTF-8": lambda c: b"\xff\xfe\x00",
+    "empty": lambda c: b"",
+    "a list": lambda c: b"[]",
+    "version 1": lambda c: c | {"version": 1},
+    "other format": lambda c: c | {"format": "pickle"},
+    "missing field": lambda c: {k: v for k, v in c.items() if k != "random_state"},
+    "extra field": lambda c: c | {"code": "__import__('os')"},
+    "bad base64": lambda c: c | {"population": c["population"] | {"X": c["population"]["X"] | {"data": "@@"}}},
+    "data not its shape": lambda c: c | {"population": c["population"] | {
+        "X": c["population"]["X"] | {"shape": [3, 30]}}},
+    "object dtype": lambda c: c | {"population": c["population"] | {"X": c["population"]["X"] | {"dtype": "|O"}}},
+    "F of fewer rows": lambda c: c | {"population": c["population"] | {"F": reshaped(c["population"]["F"], 5)}},
+    "hypervolumes": lambda c: c | {"hypervolume": c["hypervolume"][:1]},
+    "other generator": lambda c: c | {"random_state": c["random_state"] | {"bit_generator": "MT19937"}},
+    "generator out of range": lambda c: c | {"random_state": c["random_state"] | {"state": {"state": 2**129, "inc": 1}}},
+    "other termination": lambda c: c | {"settings": c["settings"] | {"termination": "tolerance"}},
+}
+
+
+@pytest.mark.parametrize("name", MALFORMED)
+def test_a_malformed_checkpoint_is_refused_with_a_clear_error(name):
+    state = MALFORMED[name](a_checkpoint())
+    state = state if isinstance(state, bytes) else json.dumps(state).encode()
+    with pytest.raises(ValueError, match="checkpoint") as refused:
+        run_zdt1(resume=state)
+    assert "\n" not in str(refused.value)  # one line, fit for a CLI or a job's error column
 
 
 def test_progress_once_per_generation():
@@ -151,7 +239,7 @@ def test_reference_point_comes_from_the_first_generation_and_stays():
     result = optimise(evaluate, ZDT1.xl, ZDT1.xu, 2, **SMALL, checkpoint=states.append)
     expected = 1.1 * evaluated[0].max(axis=0) + 1e-9  # generation 1 = initial sample
     np.testing.assert_allclose(result.ref_point, expected)
-    np.testing.assert_array_equal(pickle.loads(states[0])["ref_point"], result.ref_point)
+    assert json.loads(states[0])["ref_point"] == result.ref_point.tolist()
 
 
 class TwoParabolas(Problem):

@@ -1,6 +1,7 @@
 """The task bodies, run in a fresh process against a real database (no broker needed for .run())."""
 
 import os
+import pickle
 import subprocess
 import time
 import sys
@@ -80,6 +81,29 @@ def test_a_redelivered_job_resumes_from_its_checkpoint(db, tmp_path):
         F = np.array([row.f for row in crud.list_solutions(s, job.id)])
     np.testing.assert_allclose(F, np.asarray(full["F"]), rtol=1e-9)
     assert run_task(url, "run_optimisation", job.id, tmp_path) == "skipped"  # a late duplicate
+
+
+class Trap:
+    """A pickle that creates a file when it is loaded: what a hostile checkpoint row could hold."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return Path.touch, (self.marker,)
+
+
+def test_a_pickled_checkpoint_fails_the_job_and_runs_no_code_on_the_worker(db, tmp_path):
+    url, sessions = db
+    marker = tmp_path / "pickle-ran"
+    with sessions() as s:
+        job = crud.create_optimisation(s, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=None)
+        crud.save_checkpoint(s, job.id, pickle.dumps(Trap(marker)))
+    assert run_task(url, "run_optimisation", job.id, tmp_path) == "failed"
+    with sessions() as s:
+        job = crud.get_optimisation(s, job.id)
+        assert job.status == "failed" and "not a checkpoint of this optimiser" in job.error
+    assert not marker.exists()
 
 
 def test_simulation_task_stores_summary_and_histories(db, tmp_path):
