@@ -100,6 +100,58 @@ def kernel_choice(pop_size: int = 250) -> tuple[float, float]:
     return compiled, vectorised
 
 
+def nsga2_bookkeeping(pop_size: int = 250, n_gen: int = 80, repeats: int = 3) -> str:
+    """ms per generation of the optimiser itself, pymoo's stock NSGA2 against optimise's ArrayNSGA2.
+
+    The objective is DTLZ2 (8 variables, 3 objectives, vectorised; its own time is
+    measured and subtracted). "Before" steps pymoo's NSGA2 and reads the front and its
+    hypervolume each generation, as optimise did until ArrayNSGA2; "after" is optimise.
+    The two are interleaved, best of `repeats`, and must give the identical front.
+    CPU time of this process (one thread), which other load on a shared machine
+    disturbs less than wall time.
+    """
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.indicators.hv import HV
+    from pymoo.problems import get_problem
+
+    from .optimise import ScaledProblem, optimise
+
+    dtlz2 = get_problem("dtlz2", n_var=8, n_obj=3)
+
+    def before():
+        algorithm = NSGA2(pop_size=pop_size)
+        algorithm.setup(ScaledProblem(dtlz2.evaluate, dtlz2.xl, dtlz2.xu, 3), termination=("n_gen", n_gen), seed=1)
+        ref_point = None
+        while algorithm.has_next():
+            algorithm.next()
+            front = algorithm.opt[algorithm.opt.get("feas")]
+            front.get("X")  # read as optimise did, for progress
+            F = front.get("F")
+            ref_point = 1.1 * F.max(axis=0) + 1e-9 if ref_point is None else ref_point
+            HV(ref_point=ref_point)(F)
+        return F
+
+    def after():
+        return optimise(dtlz2.evaluate, dtlz2.xl, dtlz2.xu, 3, pop_size=pop_size, n_gen=n_gen, seed=1).F
+
+    best, fronts = {}, {}
+    for _ in range(repeats):
+        for name, run in (("before", before), ("after", after)):
+            start = time.process_time()
+            fronts[name] = run()
+            best[name] = min(best.get(name, np.inf), (time.process_time() - start) / n_gen)
+    X = np.random.default_rng(0).random((pop_size, 8))
+    start = time.process_time()
+    for _ in range(200):
+        dtlz2.evaluate(X)
+    objective = (time.process_time() - start) / 200
+    old, new = best["before"] - objective, best["after"] - objective
+    same = np.array_equal(fronts["before"], fronts["after"])
+    return (f"NSGA-II bookkeeping per generation of {pop_size} (DTLZ2 objective, {objective * 1e3:.2f} ms, "
+            f"subtracted; CPU): pymoo's NSGA2 {old * 1e3:.1f} ms, optimise (ArrayNSGA2) {new * 1e3:.1f} ms "
+            f"({old / new:.1f}x less); same front: {same}")
+
+
 def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400) -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}")
@@ -110,6 +162,7 @@ def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400) -> None:
     compiled, vectorised = kernel_choice(pop_size)
     print(f"one population of {pop_size}, one thread: numba RK4 {compiled * 1e3:.0f} ms, "
           f"numpy-vectorised RK4 {vectorised * 1e3:.0f} ms ({vectorised / compiled:.1f}x slower)")
+    print(nsga2_bookkeeping(pop_size))
     print("largest relative difference over {} designs: f1 {:.2e}, f2 {:.2e}, f3 {:.2e}".format(
         n_designs, *c["max_rel_error"]))
     spec = StudySpec(pop_size=pop_size, n_gen=n_gen, seed=1)

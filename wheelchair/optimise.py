@@ -2,7 +2,10 @@
 
 `optimise` is generic: it knows nothing about wheelchairs. It drives pymoo's
 NSGA-II one generation at a time so that a long study can report progress,
-be checkpointed and be stopped or resumed between generations.
+be checkpointed and be stopped or resumed between generations. The NSGA-II is
+`nsga2.ArrayNSGA2`: pymoo's NSGA2 with its population held as arrays, which
+gives pymoo's result bit for bit at about a fifth of its bookkeeping time
+(≈ 2-3 ms instead of 13 ms per generation of 250 designs; `make bench`).
 
 Search space. pymoo searches the unit cube, V̂ = (V − xl)/(xu − xl) ∈ [0, 1]
 (MODEL.md Eq. 52), so SBX and PM act alike on a mass in kg and a stiffness in
@@ -36,12 +39,13 @@ algorithms are not identical, so the mapping is approximate:
   measure is noisier, so a tolerance as small as 1e-4 seldom stops a run
   before the cap (on ZDT1 with 20 individuals, not even 1e-2 does).
 
-Hypervolume. Measured per generation on the feasible non-dominated set, in
-the units of F, against one reference point kept for the whole study (and in
-the checkpoint) so that the values are comparable across generations. If
-`ref_point` is not given it is the worst feasible value of each objective in
-the first generation that has a feasible design, w, moved outwards:
-w + 0.1 |w| + 1e-9 (that is 1.1 w + ε for positive objectives).
+Hypervolume. Measured every generation on the feasible non-dominated set,
+in the units of F (progress shows it; it costs ~0.15 ms for 250 points in
+3-D, so it is not thinned), against one reference point kept for the whole
+study (and in the checkpoint) so that the values are comparable across
+generations. If `ref_point` is not given it is the worst feasible value of
+each objective in the first generation that has a feasible design, w, moved
+outwards: w + 0.1 |w| + 1e-9 (that is 1.1 w + ε for positive objectives).
 
 Checkpoints are plain data, UTF-8 JSON that `load` validates field by field
 before it builds anything: the settings, the population in the unit cube (X,
@@ -76,8 +80,6 @@ from pydantic import (
     ValidationError,
     model_validator,
 )
-from pymoo.algorithms.moo.nsga2 import NSGA2
-from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.indicators.hv import HV
 from pymoo.operators.crossover.sbx import SBX
@@ -89,6 +91,8 @@ from pymoo.termination.default import (
 from pymoo.termination.delta import DeltaToleranceTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.termination.robust import RobustTermination
+
+from .nsga2 import ArrayNSGA2, Individuals
 
 FAILED_F = 1e30
 CHECKPOINT_FORMAT: Literal["wheelchair.optimise"] = "wheelchair.optimise"
@@ -163,7 +167,7 @@ def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *
     `checkpoint` is called after every generation, or, with `checkpoint_interval`
     > 0, after the first generation that ends at least that many seconds after
     the previous checkpoint, and always after the last one: writing a checkpoint
-    costs a few milliseconds, a generation of a large study not much more.
+    of 250 designs costs about a millisecond, a generation of a large study more.
     A run resumed from an older checkpoint repeats the generations since then
     exactly, so nothing but time is lost.
 
@@ -210,9 +214,9 @@ def _termination(name, n_gen, ftol):
 def _algorithm(settings, problem):
     """A fresh NSGA-II set up on `problem`: the same for a new run and a resumed one."""
     s = settings
-    algorithm = NSGA2(pop_size=s.pop_size,
-                      crossover=SBX(**_given(prob=s.crossover_prob, eta=s.crossover_eta)),
-                      mutation=PM(**_given(prob=s.mutation_prob, eta=s.mutation_eta)))
+    algorithm = ArrayNSGA2(pop_size=s.pop_size,
+                           crossover=SBX(**_given(prob=s.crossover_prob, eta=s.crossover_eta)),
+                           mutation=PM(**_given(prob=s.mutation_prob, eta=s.mutation_eta)))
     algorithm.setup(problem, termination=_termination(s.termination, s.n_gen, s.ftol), seed=s.seed)
     return algorithm
 
@@ -273,18 +277,17 @@ class _Run:
     def front(self):
         """The feasible non-dominated set of the current population, X physical."""
         problem, opt = self.algorithm.problem, self.algorithm.opt
-        opt = opt[opt.get("feas")] if opt is not None else []
-        if len(opt) == 0:
+        if opt is None:
             return np.empty((0, problem.n_var)), np.empty((0, problem.n_obj))
-        return problem.to_physical(opt.get("X")), opt.get("F")
+        return problem.to_physical(opt.X[opt.feas]), opt.F[opt.feas]
 
     def measure(self, F):
         """Hypervolume of F, fixing the reference point at the first chance."""
         if len(F) == 0:
             return 0.0
         if self.ref_point is None:
-            feasible = self.algorithm.pop[self.algorithm.pop.get("feas")]
-            worst = feasible.get("F").max(axis=0)
+            pop = self.algorithm.pop
+            worst = pop.F[pop.feas].max(axis=0)
             self.ref_point = worst + 0.1 * np.abs(worst) + 1e-9
         return float(HV(ref_point=self.ref_point)(F))
 
@@ -496,11 +499,8 @@ class _Checkpoint(_Plain):
     def capture(cls, run, elapsed) -> "_Checkpoint":
         algorithm, problem = run.algorithm, run.algorithm.problem
         pop = algorithm.pop
-        rank = np.array([-1 if r is None else r for r in pop.get("rank")], dtype=np.int64)
-        crowding = np.array([np.nan if c is None else c for c in pop.get("crowding")], dtype=float)
-        population = _Population(X=_Array.of(pop.get("X")), F=_Array.of(pop.get("F")),
-                                 G=_Array.of(pop.get("G")), rank=_Array.of(rank),
-                                 crowding=_Array.of(crowding))
+        population = _Population(X=_Array.of(pop.X), F=_Array.of(pop.F), G=_Array.of(pop.G),
+                                 rank=_Array.of(pop.rank), crowding=_Array.of(pop.crowding))
         return cls(format=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION,
                    xl=problem.lower.tolist(), xu=problem.upper.tolist(), n_obj=problem.n_obj,
                    settings=run.settings, n_iter=algorithm.n_iter, n_eval=algorithm.evaluator.n_eval,
@@ -512,10 +512,7 @@ class _Checkpoint(_Plain):
     def restore(self, algorithm) -> None:
         """Put the saved state into `algorithm`, freshly built from the same settings."""
         p = self.population
-        rank = [None if r < 0 else int(r) for r in p.rank.value]
-        crowding = [None if r is None else c for r, c in zip(rank, p.crowding.value)]
-        algorithm.pop = Population.new("X", p.X.value, "F", p.F.value, "G", p.G.value,
-                                       "rank", rank, "crowding", crowding)
+        algorithm.pop = Individuals(p.X.value, p.F.value, p.G.value, p.rank.value, p.crowding.value)
         algorithm.n_iter, algorithm.evaluator.n_eval = self.n_iter, self.n_eval
         algorithm.random_state.bit_generator.state = self.random_state.model_dump()
         algorithm.is_initialized, algorithm.start_time = True, time.time()

@@ -12,9 +12,12 @@ from pymoo.core.problem import Problem
 from pymoo.indicators.hv import HV
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
+from pymoo.core.individual import Individual
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
 from pymoo.termination.default import DefaultMultiObjectiveTermination
 
-from wheelchair.optimise import OptimisationResult, Progress, optimise
+from wheelchair.optimise import OptimisationResult, Progress, ScaledProblem, optimise
 
 ZDT1 = get_problem("zdt1")
 SMALL = dict(pop_size=40, n_gen=60, seed=1)
@@ -31,6 +34,19 @@ def run_zdt1(**kwargs):
 def two_parabolas(X):
     """Bi-objective toy with a known front: x on the segment from 0 to 1."""
     return np.column_stack([(X**2).sum(axis=1), ((X - 1) ** 2).sum(axis=1)])
+
+
+def fragile(X):
+    """two_parabolas failing (NaN, inf) where x0 > 0.5 or x1 > 0.5: infeasible designs, CV ties."""
+    F = two_parabolas(X)
+    F[X[:, 0] > 0.5, 0] = np.nan
+    F[X[:, 1] > 0.5, 1] = np.inf
+    return F
+
+
+def coarse(X):
+    """two_parabolas on X rounded to 0.1: equal objectives, crowding ties."""
+    return two_parabolas(np.round(X, 1))
 
 
 def test_same_seed_gives_identical_front():
@@ -55,6 +71,64 @@ def test_not_weaker_than_plain_nsga2_on_zdt1():
     expected = HV(ref_point=ref_point)(plain.F)
     assert ours.hypervolume[-1] == pytest.approx(expected, rel=0.01)
     np.testing.assert_array_equal(ours.ref_point, ref_point)
+
+
+def pymoos_own(function, xl, xu, n_obj, *, pop_size, n_gen, seed, termination="n_gen", ftol=1e-4,
+               crossover=None, mutation=None):
+    """The feasible front of pymoo's own NSGA2 (Individual objects) on the same scaled problem."""
+    problem = ScaledProblem(function, np.asarray(xl, float), np.asarray(xu, float), n_obj)
+    algorithm = NSGA2(pop_size=pop_size, crossover=SBX(**crossover or {}), mutation=PM(**mutation or {}))
+    criterion = (("n_gen", n_gen) if termination == "n_gen" else
+                 DefaultMultiObjectiveTermination(ftol=ftol, n_max_gen=n_gen, n_max_evals=None))
+    res = minimize(problem, algorithm, criterion, seed=seed)
+    opt = res.algorithm.opt
+    front = opt[opt.get("feas")]
+    return problem.to_physical(front.get("X")), front.get("F"), res.algorithm.n_gen - 1
+
+
+SAME_AS_PYMOO = {
+    "zdt1": (zdt1, ZDT1.xl, ZDT1.xu, dict(pop_size=40, n_gen=60, seed=1), {}, {}),
+    "failures": (fragile, [0, 0], [1, 1], dict(pop_size=20, n_gen=30, seed=2), {}, {}),
+    "ties and duplicates": (coarse, [0, 0, 0], [1, 1, 1], dict(pop_size=30, n_gen=40, seed=3),
+                            dict(prob=0.5), dict(prob=0.2)),
+    "odd population, operators": (zdt1, ZDT1.xl, ZDT1.xu, dict(pop_size=25, n_gen=30, seed=7),
+                                  dict(prob=0.8, eta=10), dict(prob=0.5, eta=30)),
+    "tolerance, failures": (fragile, [0, 0], [1, 1],
+                            dict(pop_size=20, n_gen=300, seed=1, termination="tolerance", ftol=0.05), {}, {}),
+}
+
+
+@pytest.mark.parametrize("case", SAME_AS_PYMOO)
+def test_same_front_as_pymoos_own_nsga2(case):
+    """ArrayNSGA2 repeats pymoo's NSGA2 bit for bit: same operators, same draws, same survivors."""
+    function, xl, xu, settings, crossover, mutation = SAME_AS_PYMOO[case]
+    X, F, n_gen = pymoos_own(function, xl, xu, 2, **settings, crossover=crossover, mutation=mutation)
+    ours = optimise(function, xl, xu, 2, **settings, **{f"crossover_{k}": v for k, v in crossover.items()},
+                    **{f"mutation_{k}": v for k, v in mutation.items()})
+    assert ours.n_gen == n_gen and len(F) > 0
+    assert np.array_equal(ours.F, F) and np.array_equal(ours.X, X)
+
+
+def test_a_run_creates_no_pymoo_individuals(monkeypatch):
+    """The population lives in arrays: no per-design objects whose attributes cost ~10 ms a generation."""
+    created = []
+    original = Individual.__init__
+    monkeypatch.setattr(Individual, "__init__", lambda self, *a, **k: created.append(1) or original(self, *a, **k))
+    run_zdt1(n_gen=5, termination="tolerance")
+    assert created == []
+    pymoos_own(zdt1, ZDT1.xl, ZDT1.xu, 2, pop_size=40, n_gen=5, seed=1)
+    assert len(created) >= 5 * 40  # the check sees pymoo's own individuals
+
+
+@pytest.mark.parametrize("termination", ["n_gen", "tolerance"])
+def test_a_run_with_failed_designs_resumes_exactly(termination):
+    """Unranked (infeasible) designs and tie draws survive the checkpoint too."""
+    states = []
+    args = dict(pop_size=20, n_gen=40, seed=2, termination=termination, ftol=0.05)
+    whole = optimise(fragile, [0, 0], [1, 1], 2, **args, checkpoint=states.append)
+    resumed = optimise(fragile, [0, 0], [1, 1], 2, **args, resume=states[9])
+    assert np.array_equal(resumed.F, whole.F) and resumed.hypervolume == whole.hypervolume
+    assert (resumed.n_gen, resumed.n_eval) == (whole.n_gen, whole.n_eval)
 
 
 @pytest.mark.parametrize("termination", ["n_gen", "tolerance"])
@@ -210,12 +284,6 @@ def test_evaluate_sees_the_whole_population_in_physical_units():
 
 
 def test_failed_designs_stay_out_of_the_front():
-    def fragile(X):
-        F = two_parabolas(X)
-        F[X[:, 0] > 0.5, 0] = np.nan
-        F[X[:, 1] > 0.5, 1] = np.inf
-        return F
-
     result = optimise(fragile, [0, 0], [1, 1], 2, pop_size=20, n_gen=15, seed=1)
     assert len(result.F) > 0 and np.all(np.isfinite(result.F))
     assert np.all(result.X <= 0.5)
