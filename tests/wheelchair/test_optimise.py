@@ -1,6 +1,9 @@
 """The NSGA-II runner on pymoo's own test problems, with the real pymoo."""
 
+import base64
+import json
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,9 +12,12 @@ from pymoo.core.problem import Problem
 from pymoo.indicators.hv import HV
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
+from pymoo.core.individual import Individual
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
 from pymoo.termination.default import DefaultMultiObjectiveTermination
 
-from wheelchair.optimise import OptimisationResult, Progress, optimise
+from wheelchair.optimise import OptimisationResult, Progress, ScaledProblem, optimise
 
 ZDT1 = get_problem("zdt1")
 SMALL = dict(pop_size=40, n_gen=60, seed=1)
@@ -28,6 +34,19 @@ def run_zdt1(**kwargs):
 def two_parabolas(X):
     """Bi-objective toy with a known front: x on the segment from 0 to 1."""
     return np.column_stack([(X**2).sum(axis=1), ((X - 1) ** 2).sum(axis=1)])
+
+
+def fragile(X):
+    """two_parabolas failing (NaN, inf) where x0 > 0.5 or x1 > 0.5: infeasible designs, CV ties."""
+    F = two_parabolas(X)
+    F[X[:, 0] > 0.5, 0] = np.nan
+    F[X[:, 1] > 0.5, 1] = np.inf
+    return F
+
+
+def coarse(X):
+    """two_parabolas on X rounded to 0.1: equal objectives, crowding ties."""
+    return two_parabolas(np.round(X, 1))
 
 
 def test_same_seed_gives_identical_front():
@@ -54,6 +73,64 @@ def test_not_weaker_than_plain_nsga2_on_zdt1():
     np.testing.assert_array_equal(ours.ref_point, ref_point)
 
 
+def pymoos_own(function, xl, xu, n_obj, *, pop_size, n_gen, seed, termination="n_gen", ftol=1e-4,
+               crossover=None, mutation=None):
+    """The feasible front of pymoo's own NSGA2 (Individual objects) on the same scaled problem."""
+    problem = ScaledProblem(function, np.asarray(xl, float), np.asarray(xu, float), n_obj)
+    algorithm = NSGA2(pop_size=pop_size, crossover=SBX(**crossover or {}), mutation=PM(**mutation or {}))
+    criterion = (("n_gen", n_gen) if termination == "n_gen" else
+                 DefaultMultiObjectiveTermination(ftol=ftol, n_max_gen=n_gen, n_max_evals=None))
+    res = minimize(problem, algorithm, criterion, seed=seed)
+    opt = res.algorithm.opt
+    front = opt[opt.get("feas")]
+    return problem.to_physical(front.get("X")), front.get("F"), res.algorithm.n_gen - 1
+
+
+SAME_AS_PYMOO = {
+    "zdt1": (zdt1, ZDT1.xl, ZDT1.xu, dict(pop_size=40, n_gen=60, seed=1), {}, {}),
+    "failures": (fragile, [0, 0], [1, 1], dict(pop_size=20, n_gen=30, seed=2), {}, {}),
+    "ties and duplicates": (coarse, [0, 0, 0], [1, 1, 1], dict(pop_size=30, n_gen=40, seed=3),
+                            dict(prob=0.5), dict(prob=0.2)),
+    "odd population, operators": (zdt1, ZDT1.xl, ZDT1.xu, dict(pop_size=25, n_gen=30, seed=7),
+                                  dict(prob=0.8, eta=10), dict(prob=0.5, eta=30)),
+    "tolerance, failures": (fragile, [0, 0], [1, 1],
+                            dict(pop_size=20, n_gen=300, seed=1, termination="tolerance", ftol=0.05), {}, {}),
+}
+
+
+@pytest.mark.parametrize("case", SAME_AS_PYMOO)
+def test_same_front_as_pymoos_own_nsga2(case):
+    """ArrayNSGA2 repeats pymoo's NSGA2 bit for bit: same operators, same draws, same survivors."""
+    function, xl, xu, settings, crossover, mutation = SAME_AS_PYMOO[case]
+    X, F, n_gen = pymoos_own(function, xl, xu, 2, **settings, crossover=crossover, mutation=mutation)
+    ours = optimise(function, xl, xu, 2, **settings, **{f"crossover_{k}": v for k, v in crossover.items()},
+                    **{f"mutation_{k}": v for k, v in mutation.items()})
+    assert ours.n_gen == n_gen and len(F) > 0
+    assert np.array_equal(ours.F, F) and np.array_equal(ours.X, X)
+
+
+def test_a_run_creates_no_pymoo_individuals(monkeypatch):
+    """The population lives in arrays: no per-design objects whose attributes cost ~10 ms a generation."""
+    created = []
+    original = Individual.__init__
+    monkeypatch.setattr(Individual, "__init__", lambda self, *a, **k: created.append(1) or original(self, *a, **k))
+    run_zdt1(n_gen=5, termination="tolerance")
+    assert created == []
+    pymoos_own(zdt1, ZDT1.xl, ZDT1.xu, 2, pop_size=40, n_gen=5, seed=1)
+    assert len(created) >= 5 * 40  # the check sees pymoo's own individuals
+
+
+@pytest.mark.parametrize("termination", ["n_gen", "tolerance"])
+def test_a_run_with_failed_designs_resumes_exactly(termination):
+    """Unranked (infeasible) designs and tie draws survive the checkpoint too."""
+    states = []
+    args = dict(pop_size=20, n_gen=40, seed=2, termination=termination, ftol=0.05)
+    whole = optimise(fragile, [0, 0], [1, 1], 2, **args, checkpoint=states.append)
+    resumed = optimise(fragile, [0, 0], [1, 1], 2, **args, resume=states[9])
+    assert np.array_equal(resumed.F, whole.F) and resumed.hypervolume == whole.hypervolume
+    assert (resumed.n_gen, resumed.n_eval) == (whole.n_gen, whole.n_eval)
+
+
 @pytest.mark.parametrize("termination", ["n_gen", "tolerance"])
 def test_resumed_run_ends_like_an_uninterrupted_one(termination):
     states = []
@@ -70,21 +147,106 @@ def test_resumed_run_ends_like_an_uninterrupted_one(termination):
     np.testing.assert_array_equal(resumed.ref_point, whole.ref_point)
 
 
-def test_resume_rejects_a_checkpoint_of_another_problem():
+def test_tolerance_run_resumed_inside_its_sliding_window_stops_where_it_would_have():
+    """The termination's windows are restored: a resume at any point stops at the same generation."""
+    states = []
+    args = dict(pop_size=20, n_gen=1000, seed=1, termination="tolerance", ftol=0.1)
+    whole = optimise(two_parabolas, [0, 0], [1, 1], 2, **args, checkpoint=states.append)
+    assert whole.n_gen < 1000 and len(states) == whole.n_gen
+    for k in (1, 30, whole.n_gen - 3):
+        resumed = optimise(two_parabolas, [0, 0], [1, 1], 2, **args, resume=states[k - 1])
+        assert (resumed.n_gen, resumed.n_eval) == (whole.n_gen, whole.n_eval)
+        assert np.array_equal(resumed.F, whole.F) and resumed.hypervolume == whole.hypervolume
+
+
+@pytest.mark.parametrize("change", [dict(xu=ZDT1.xu + 1), dict(xl=ZDT1.xl[:-1], xu=ZDT1.xu[:-1]),
+                                    dict(n_obj=3)])
+def test_resume_rejects_a_checkpoint_of_another_problem(change):
     states = []
     run_zdt1(n_gen=2, checkpoint=states.append)
-    with pytest.raises(ValueError):
-        optimise(zdt1, ZDT1.xl, ZDT1.xu + 1, 2, **SMALL, resume=states[-1])
+    problem = dict(xl=ZDT1.xl, xu=ZDT1.xu, n_obj=2) | change
+    with pytest.raises(ValueError, match="other bounds or objectives"):
+        optimise(zdt1, **problem, **SMALL, resume=states[-1])
 
 
-def test_checkpoint_is_bytes_and_holds_the_chosen_operators():
+def refuse_infinity(name):
+    raise AssertionError(f"{name} is not JSON")
+
+
+def test_checkpoint_is_strict_json_and_holds_the_chosen_operators():
+    chosen = dict(crossover_prob=0.8, crossover_eta=10, mutation_prob=0.5, mutation_eta=30)
     states = []
-    run_zdt1(n_gen=3, checkpoint=states.append, crossover_prob=0.8, crossover_eta=10,
-             mutation_prob=0.5, mutation_eta=30)
+    run_zdt1(n_gen=6, checkpoint=states.append, should_stop=lambda: len(states) >= 3, **chosen)
     assert len(states) == 3 and all(isinstance(s, bytes) for s in states)
-    mating = pickle.loads(states[-1])["algorithm"].mating
-    assert (mating.crossover.prob.value, mating.crossover.eta.value) == (0.8, 10)
-    assert (mating.mutation.prob.value, mating.mutation.eta.value) == (0.5, 30)
+    saved = json.loads(states[-1].decode("utf-8"), parse_constant=refuse_infinity)
+    assert {k: saved["settings"][k] for k in chosen} == chosen
+    # the stored operators win over the arguments of the resumed call
+    resumed = run_zdt1(n_gen=6, resume=states[-1])
+    assert np.array_equal(resumed.F, run_zdt1(n_gen=6, **chosen).F)
+    assert not np.array_equal(resumed.F, run_zdt1(n_gen=6).F)
+
+
+class Trap:
+    """A pickle that creates a file when it is loaded: what a hostile checkpoint row could hold."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return Path.touch, (self.marker,)
+
+
+def test_a_pickled_checkpoint_is_refused_and_runs_no_code(tmp_path):
+    marker = tmp_path / "pickle-ran"
+    payload = pickle.dumps(Trap(marker))
+    with pytest.raises(ValueError, match="not a checkpoint of this optimiser"):
+        run_zdt1(resume=payload)
+    assert not marker.exists()
+    pickle.loads(payload)  # the trap is live: unpickling it does create the file
+    assert marker.exists()
+
+
+def a_checkpoint():
+    states = []
+    run_zdt1(n_gen=3, checkpoint=states.append)
+    return json.loads(states[-1])
+
+
+def reshaped(array, rows):
+    """An _Array of `rows` rows whose data matches its shape."""
+    data = np.frombuffer(base64.b64decode(array["data"]), array["dtype"])
+    data = data.reshape(array["shape"])[:rows]
+    return array | {"shape": list(data.shape),
+                    "data": base64.b64encode(data.tobytes()).decode()}
+
+
+MALFORMED = {
+    "not UTF-8": lambda c: b"\xff\xfe\x00",
+    "empty": lambda c: b"",
+    "a list": lambda c: b"[]",
+    "version 1": lambda c: c | {"version": 1},
+    "other format": lambda c: c | {"format": "pickle"},
+    "missing field": lambda c: {k: v for k, v in c.items() if k != "random_state"},
+    "extra field": lambda c: c | {"code": "__import__('os')"},
+    "bad base64": lambda c: c | {"population": c["population"] | {"X": c["population"]["X"] | {"data": "@@"}}},
+    "data not its shape": lambda c: c | {"population": c["population"] | {
+        "X": c["population"]["X"] | {"shape": [3, 30]}}},
+    "object dtype": lambda c: c | {"population": c["population"] | {"X": c["population"]["X"] | {"dtype": "|O"}}},
+    "F of fewer rows": lambda c: c | {"population": c["population"] | {"F": reshaped(c["population"]["F"], 5)}},
+    "hypervolumes": lambda c: c | {"hypervolume": c["hypervolume"][:1]},
+    "other generator": lambda c: c | {"random_state": c["random_state"] | {"bit_generator": "MT19937"}},
+    "generator out of range": lambda c: c | {"random_state": c["random_state"] | {"state": {"state": 2**129, "inc": 1}}},
+    "other termination": lambda c: c | {"settings": c["settings"] | {"termination": "tolerance"}},
+}
+
+
+@pytest.mark.parametrize("name", MALFORMED)
+def test_a_malformed_checkpoint_is_refused_with_a_clear_error(name):
+    state = MALFORMED[name](a_checkpoint())
+    state = state if isinstance(state, bytes) else json.dumps(state).encode()
+    with pytest.raises(ValueError, match="checkpoint") as refused:
+        run_zdt1(resume=state)
+    assert "\n" not in str(refused.value)  # one line, fit for a CLI or a job's error column
 
 
 def test_progress_once_per_generation():
@@ -122,12 +284,6 @@ def test_evaluate_sees_the_whole_population_in_physical_units():
 
 
 def test_failed_designs_stay_out_of_the_front():
-    def fragile(X):
-        F = two_parabolas(X)
-        F[X[:, 0] > 0.5, 0] = np.nan
-        F[X[:, 1] > 0.5, 1] = np.inf
-        return F
-
     result = optimise(fragile, [0, 0], [1, 1], 2, pop_size=20, n_gen=15, seed=1)
     assert len(result.F) > 0 and np.all(np.isfinite(result.F))
     assert np.all(result.X <= 0.5)
@@ -151,7 +307,7 @@ def test_reference_point_comes_from_the_first_generation_and_stays():
     result = optimise(evaluate, ZDT1.xl, ZDT1.xu, 2, **SMALL, checkpoint=states.append)
     expected = 1.1 * evaluated[0].max(axis=0) + 1e-9  # generation 1 = initial sample
     np.testing.assert_allclose(result.ref_point, expected)
-    np.testing.assert_array_equal(pickle.loads(states[0])["ref_point"], result.ref_point)
+    assert json.loads(states[0])["ref_point"] == result.ref_point.tolist()
 
 
 class TwoParabolas(Problem):
