@@ -134,7 +134,8 @@ def nsga2_bookkeeping(pop_size: int = 250, n_gen: int = 80, repeats: int = 3) ->
     def after():
         return optimise(dtlz2.evaluate, dtlz2.xl, dtlz2.xu, 3, pop_size=pop_size, n_gen=n_gen, seed=1).F
 
-    best, fronts = {}, {}
+    best: dict[str, float] = {}
+    fronts: dict[str, np.ndarray] = {}
     for _ in range(repeats):
         for name, run in (("before", before), ("after", after)):
             start = time.process_time()
