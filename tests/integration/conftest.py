@@ -109,14 +109,17 @@ class Service:
     def start_api(self) -> None:
         self._spawn(
             "api",
-            [sys.executable, "-m", "uvicorn", "backend.app.main:app", "--host", "127.0.0.1", "--port", str(self.port)],
+            [sys.executable, "-m", "uvicorn", "backend.app.main:app", "--host", "127.0.0.1", "--port", str(self.port),
+             "--http", "backend.app.core.server:TimedH11Protocol"],  # as make run serves it
         )
+        keys = [entry.rpartition(":")[2] for entry in self.env.get("API_KEYS", "").split(",") if entry]
+        headers = {"Authorization": f"Bearer {keys[0]}"} if keys else {}
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             if self.procs["api"].poll() is not None:
                 raise RuntimeError(f"API exited:\n{self.log('api')}")
             with contextlib.suppress(httpx.HTTPError):
-                health = self.http.get("/health/details")
+                health = self.http.get("/health/details", headers=headers)
                 if health.status_code == 200:
                     # make sure it is ours, not another service that got the port first
                     assert health.json()["database"]["url"] == self.env["DATABASE_URL"], "another service has this port"
