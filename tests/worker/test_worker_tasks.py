@@ -101,11 +101,11 @@ def test_a_pickled_checkpoint_fails_the_job_and_runs_no_code_on_the_worker(db, t
     url, sessions = db
     marker = tmp_path / "pickle-ran"
     with sessions() as s:
-        job = crud.create_optimisation(s, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=None)
-        crud.save_checkpoint(s, job.id, pickle.dumps(Trap(marker)))
-    assert run_task(url, "run_optimisation", job.id, tmp_path) == "failed"
+        job = crud.create_job(s, Optimisation, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=None)
+        study.save_checkpoint(s, job.id, pickle.dumps(Trap(marker)))
+    assert run_task(url, "optimisation", job.id, tmp_path) == "failed"
     with sessions() as s:
-        job = crud.get_optimisation(s, job.id)
+        job = crud.get_job(s, Optimisation, job.id)
         assert job.status == "failed" and "not a checkpoint of this optimiser" in job.error
     assert not marker.exists()
 
