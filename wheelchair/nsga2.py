@@ -17,7 +17,8 @@ vectorised; each method names the pymoo code it stands for. A run therefore
 gives pymoo's result bit for bit: tests/wheelchair/test_optimise.py checks it
 against pymoo's own NSGA2. It supports what `optimise` builds: real variables,
 the default sampling, tournament, survival and duplicate elimination, SBX with
-two children, no repair, and one inequality constraint column G.
+two children, no repair, and inequality constraints G (any number of columns,
+feasibility first as in pymoo: see `tournament` and `survive`).
 """
 
 import functools

@@ -1,4 +1,4 @@
-"""NSGA-II runner: scaled search space, failed designs, progress, checkpoints.
+"""NSGA-II runner: scaled search space, constraints, failed designs, progress, checkpoints.
 
 `optimise` is generic: it knows nothing about wheelchairs. It drives pymoo's
 NSGA-II one generation at a time so that a long study can report progress,
@@ -11,10 +11,33 @@ Search space. pymoo searches the unit cube, V̂ = (V − xl)/(xu − xl) ∈ [0,
 (MODEL.md Eq. 52), so SBX and PM act alike on a mass in kg and a stiffness in
 N/m; `evaluate` always receives the whole population in physical units.
 
-Failed designs. A row of F that is not finite (a simulation that diverged)
-becomes infeasible through one inequality constraint, G = 1 > 0, and its F is
-replaced by the finite `FAILED_F`, so NaN never reaches pymoo's sorting and a
-failed design never enters the front.
+The interface (what a study's problem implements). `evaluate(X)` gets the
+population, X of shape (n, n_var) in physical units, and returns F of shape
+(n, n_obj), every objective minimised; with `n_constr` > 0 it returns the tuple
+(F, G), G of shape (n, n_constr), a design satisfying constraint j when
+G[:, j] <= 0 (a tuple with G of 0 columns is accepted when n_constr = 0). The
+result (and each Progress) carries the current front: X, F, G (n_front,
+n_constr) and `feasible` (n_front,), and says whether any design was feasible.
+
+Constraints. pymoo's NSGA-II handles them, feasibility first: the constraint
+violation of a design is CV = sum_j max(0, G_j); a feasible design (CV = 0)
+beats an infeasible one in the tournament and in survival, two infeasible ones
+are compared by CV alone, and survival fills the places the feasible designs
+leave with the least infeasible. The front is the feasible non-dominated set.
+When the population holds no feasible design, the result says so
+(`feasible_found` False) and its front is the least infeasible designs instead:
+pymoo's `opt` (the design of smallest CV) and any that share its CV. G is not
+scaled: a constraint in N counts a thousand times one in kN, so the caller
+states its constraints in comparable units (relative ones, say) when it has
+several.
+
+Failed designs. A row of F or G that is not finite (a simulation that diverged)
+makes the design infeasible and its F the finite `FAILED_F`, so NaN never
+reaches pymoo's sorting and a failed design never enters a front, not even as
+a least infeasible one. Without user constraints the failure is pymoo's one
+inequality constraint, G = 1 > 0 (a column the caller never sees); with them
+every G_j of a failed design becomes `FAILED_G`, a violation larger than any
+real design's.
 
 Relation to MATLAB gamultiobj, used by the paper (Tab. 7: population 250,
 400 generations, crossover fraction 0.8, function tolerance 1e-4). The two
@@ -39,7 +62,8 @@ algorithms are not identical, so the mapping is approximate:
   measure is noisier, so a tolerance as small as 1e-4 seldom stops a run
   before the cap (on ZDT1 with 20 individuals, not even 1e-2 does).
 
-Hypervolume. Measured every generation on the feasible non-dominated set,
+Hypervolume. Measured every generation on the feasible non-dominated set (0
+while there is none),
 in the units of F (progress shows it; it costs ~0.15 ms for 250 points in
 3-D, so it is not thinned), against one reference point kept for the whole
 study (and in the checkpoint) so that the values are comparable across
@@ -48,8 +72,9 @@ each objective in the first generation that has a feasible design, w, moved
 outwards: w + 0.1 |w| + 1e-9 (that is 1.1 w + ε for positive objectives).
 
 Checkpoints are plain data, UTF-8 JSON that `load` validates field by field
-before it builds anything: the settings, the population in the unit cube (X,
-F, G and the rank and crowding distance that NSGA-II's tournament reads), the
+before it builds anything: the settings, the number of constraints, the
+population in the unit cube (X, F, G and the rank and crowding distance that
+NSGA-II's tournament reads), the
 counters, the state of the numpy Generator (pymoo 0.6.2 draws every random
 number from `algorithm.random_state`, never from the global np.random), the
 sliding windows of the tolerance termination, and the wrapper's reference
@@ -95,8 +120,9 @@ from pymoo.termination.robust import RobustTermination
 from .nsga2 import ArrayNSGA2, Individuals
 
 FAILED_F = 1e30
+FAILED_G = 1e30
 CHECKPOINT_FORMAT: Literal["wheelchair.optimise"] = "wheelchair.optimise"
-CHECKPOINT_VERSION: Literal[2] = 2
+CHECKPOINT_VERSION: Literal[3] = 3  # 3 added n_constr; a version 2 checkpoint reads as n_constr = 0
 
 
 @dataclass(frozen=True)
@@ -106,7 +132,7 @@ class Progress:
     `elapsed` counts the time of earlier sessions too (it is checkpointed);
     `eta` extrapolates this session's time per generation up to `n_gen`, which
     under tolerance termination is the cap, so there it is an upper bound.
-    X (physical) and F are the current feasible non-dominated set.
+    X (physical), F, G and `feasible` are the current front (see `front`).
     """
 
     generation: int
@@ -116,42 +142,77 @@ class Progress:
     eta: float
     X: np.ndarray
     F: np.ndarray
+    G: np.ndarray
+    feasible: np.ndarray
     hypervolume: float
+
+    @property
+    def feasible_found(self) -> bool:
+        return bool(self.feasible.any())
 
 
 @dataclass(frozen=True)
 class OptimisationResult:
-    """The feasible non-dominated set found (X physical) and how it was found."""
+    """The front found (X physical, F, G, feasible per design) and how it was found.
+
+    The front is the feasible non-dominated set of the final population; if
+    that population has no feasible design, `feasible_found` is False and the
+    front holds its least infeasible designs (empty if every design failed).
+    """
 
     X: np.ndarray
     F: np.ndarray
+    G: np.ndarray
+    feasible: np.ndarray
     n_gen: int
     n_eval: int
     hypervolume: list[float] = field(default_factory=list)
     ref_point: np.ndarray | None = None
     stopped: bool = False
 
+    @property
+    def feasible_found(self) -> bool:
+        return bool(self.feasible.any())
+
 
 class ScaledProblem(Problem):
-    """The unit cube pymoo searches; `function` sees physical units."""
+    """The unit cube pymoo searches; `function` sees physical units.
 
-    def __init__(self, function, xl, xu, n_obj):
-        super().__init__(n_var=len(xl), n_obj=n_obj, n_ieq_constr=1, xl=0.0, xu=1.0)
-        self.function = function
+    pymoo's G has the caller's n_constr columns, or without them the one column
+    that marks failed designs.
+    """
+
+    def __init__(self, function, xl, xu, n_obj, n_constr=0):
+        super().__init__(n_var=len(xl), n_obj=n_obj, n_ieq_constr=max(n_constr, 1), xl=0.0, xu=1.0)
+        self.function, self.n_user_constr = function, n_constr  # pymoo's n_constr counts the failure column
         self.lower, self.upper = xl, xu
 
     def to_physical(self, X):
         return self.lower + X * (self.upper - self.lower)
 
     def _evaluate(self, X, out, *args, **kwargs):
-        F = np.asarray(self.function(self.to_physical(X)), dtype=float)
-        F = F.reshape(len(X), self.n_obj)
-        failed = ~np.isfinite(F).all(axis=1)
+        F, G = self.split(self.function(self.to_physical(X)), len(X))
+        failed = ~(np.isfinite(F).all(axis=1) & np.isfinite(G).all(axis=1))
         out["F"] = np.where(failed[:, None], FAILED_F, F)
-        out["G"] = failed[:, None].astype(float)
+        if self.n_user_constr == 0:
+            out["G"] = failed[:, None].astype(float)
+        else:
+            out["G"] = np.where(failed[:, None], FAILED_G, G)
+
+    def split(self, values, n):
+        """F (n, n_obj) and G (n, n_constr) of what `function` returned: F, or (F, G)."""
+        if isinstance(values, tuple):
+            F, G = values
+        elif self.n_user_constr == 0:
+            F, G = values, np.empty((n, 0))
+        else:
+            raise TypeError(f"evaluate must return (F, G) for {self.n_user_constr} constraints")
+        return (np.asarray(F, dtype=float).reshape(n, self.n_obj),
+                np.asarray(G, dtype=float).reshape(n, self.n_user_constr))
 
 
-def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *,
+def optimise(evaluate: Callable[[np.ndarray], np.ndarray | tuple[np.ndarray, np.ndarray]], xl, xu,
+             n_obj: int, n_constr: int = 0, *,
              pop_size: int, n_gen: int, seed: int | None,
              crossover_prob: float | None = None, crossover_eta: float | None = None,
              mutation_prob: float | None = None, mutation_eta: float | None = None,
@@ -164,6 +225,8 @@ def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *
              ref_point=None) -> OptimisationResult:
     """Run NSGA-II on `evaluate` over the box [xl, xu] and return the front.
 
+    `evaluate(X)` returns F, or (F, G) when `n_constr` > 0 (module docstring).
+
     `checkpoint` is called after every generation, or, with `checkpoint_interval`
     > 0, after the first generation that ends at least that many seconds after
     the previous checkpoint, and always after the last one: writing a checkpoint
@@ -173,11 +236,13 @@ def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *
 
     With `resume` the run continues from that checkpoint; the settings stored
     in it (population, operators, termination, seed) win over the arguments.
-    A checkpoint that is not one of ours, or was made for other bounds or
-    objectives, raises ValueError.
+    A checkpoint that is not one of ours, or was made for other bounds,
+    objectives or constraints, raises ValueError.
     """
     xl, xu = _bounds(xl, xu)
-    problem = ScaledProblem(evaluate, xl, xu, n_obj)
+    if not (isinstance(n_constr, int) and n_constr >= 0):
+        raise ValueError(f"n_constr must be a whole number >= 0, not {n_constr!r}")
+    problem = ScaledProblem(evaluate, xl, xu, n_obj, n_constr)
     if resume is None:
         settings = _Settings(pop_size=pop_size, n_gen=n_gen, seed=seed,
                              crossover_prob=crossover_prob, crossover_eta=crossover_eta,
@@ -234,9 +299,9 @@ class _Run:
     def load(cls, state: bytes, problem):
         """Rebuild a run from `dump` for `problem`, whose function is the user's evaluate."""
         saved = _Checkpoint.parse(state)
-        if (saved.n_obj != problem.n_obj or saved.xl != problem.lower.tolist()
-                or saved.xu != problem.upper.tolist()):
-            raise ValueError("checkpoint was made for other bounds or objectives")
+        if (saved.n_obj != problem.n_obj or saved.n_constr != problem.n_user_constr
+                or saved.xl != problem.lower.tolist() or saved.xu != problem.upper.tolist()):
+            raise ValueError("checkpoint was made for other bounds, objectives or constraints")
         algorithm = _algorithm(saved.settings, problem)
         saved.restore(algorithm)
         ref_point = None if saved.ref_point is None else np.array(saved.ref_point)
@@ -254,8 +319,8 @@ class _Run:
         while algorithm.has_next():
             algorithm.next()
             generation = algorithm.n_iter - 1
-            X, F = self.front()
-            self.hypervolume.append(self.measure(F))
+            front = self.front()
+            self.hypervolume.append(self.measure(front.F[front.feasible]))
             session = time.perf_counter() - start
             if checkpoint is not None and (session - last_checkpoint >= checkpoint_interval
                                            or not algorithm.has_next()):
@@ -264,25 +329,35 @@ class _Run:
             if progress is not None:
                 eta = session / (generation - first + 1) * (self.n_gen - generation)
                 progress(Progress(generation, self.n_gen, algorithm.evaluator.n_eval,
-                                  self.elapsed_before + session, eta, X, F,
-                                  self.hypervolume[-1]))
+                                  self.elapsed_before + session, eta, **vars(front),
+                                  hypervolume=self.hypervolume[-1]))
             # a run that has just finished is complete, not stopped
             if should_stop is not None and algorithm.has_next() and should_stop():
                 stopped = True
                 break
-        X, F = self.front()
-        return OptimisationResult(X, F, algorithm.n_iter - 1, algorithm.evaluator.n_eval,
-                                  list(self.hypervolume), self.ref_point, stopped)
+        return OptimisationResult(**vars(self.front()), n_gen=algorithm.n_iter - 1,
+                                  n_eval=algorithm.evaluator.n_eval, hypervolume=list(self.hypervolume),
+                                  ref_point=self.ref_point, stopped=stopped)
 
-    def front(self):
-        """The feasible non-dominated set of the current population, X physical."""
-        problem, opt = self.algorithm.problem, self.algorithm.opt
-        if opt is None:
-            return np.empty((0, problem.n_var)), np.empty((0, problem.n_obj))
-        return problem.to_physical(opt.X[opt.feas]), opt.F[opt.feas]
+    def front(self) -> "_Front":
+        """The feasible non-dominated set of the population, else its least infeasible designs.
+
+        The first is pymoo's `opt`. Without a feasible design, pymoo's `opt` is the
+        one design of smallest CV; the front adds those that tie with it, and leaves
+        out failed designs.
+        """
+        problem, pop = self.algorithm.problem, self.algorithm.pop
+        if pop.feas.any():
+            chosen = pop.rank == 0  # _set_optimum's opt
+        else:
+            real = ~(pop.F == FAILED_F).all(axis=1)
+            chosen = real & (pop.CV == pop.CV[real].min(initial=np.inf))
+        designs = pop.take(chosen)
+        return _Front(problem.to_physical(designs.X), designs.F, designs.G[:, :problem.n_user_constr],
+                      designs.feas)
 
     def measure(self, F):
-        """Hypervolume of F, fixing the reference point at the first chance."""
+        """Hypervolume of the feasible front F, fixing the reference point at the first chance."""
         if len(F) == 0:
             return 0.0
         if self.ref_point is None:
@@ -290,6 +365,16 @@ class _Run:
             worst = pop.F[pop.feas].max(axis=0)
             self.ref_point = worst + 0.1 * np.abs(worst) + 1e-9
         return float(HV(ref_point=self.ref_point)(F))
+
+
+@dataclass
+class _Front:
+    """A front as the caller sees it: X physical, F, G (n, n_constr), feasible (n,)."""
+
+    X: np.ndarray
+    F: np.ndarray
+    G: np.ndarray
+    feasible: np.ndarray
 
 
 # --- checkpoints: the run as plain data ---------------------------------------------------------
@@ -439,7 +524,10 @@ class _Settings(_Plain):
 
 
 class _Population(_Plain):
-    """NSGA-II's survivors in the unit cube; rank -1 marks an unranked (infeasible) one."""
+    """NSGA-II's survivors in the unit cube; rank -1 marks an unranked (infeasible) one.
+
+    G has pymoo's columns: the n_constr constraints, or the failure column without them.
+    """
 
     X: _Array
     F: _Array
@@ -447,9 +535,9 @@ class _Population(_Plain):
     rank: _Array
     crowding: _Array
 
-    def shapes(self, n_var, n_obj):
+    def shapes(self, n_var, n_obj, n_constr):
         n = self.X.shape[0] if self.X.shape else 0
-        expected = dict(X=("<f8", [n, n_var]), F=("<f8", [n, n_obj]), G=("<f8", [n, 1]),
+        expected = dict(X=("<f8", [n, n_var]), F=("<f8", [n, n_obj]), G=("<f8", [n, max(n_constr, 1)]),
                         rank=("<i8", [n]), crowding=("<f8", [n]))
         for name, (dtype, shape) in expected.items():
             array = getattr(self, name)
@@ -461,10 +549,11 @@ class _Checkpoint(_Plain):
     """Everything a resumed run needs, as plain data."""
 
     format: Literal["wheelchair.optimise"]  # = CHECKPOINT_FORMAT
-    version: Literal[2]  # = CHECKPOINT_VERSION
+    version: Literal[2, 3]  # CHECKPOINT_VERSION, or 2: the same without n_constr
     xl: list[float]
     xu: list[float]
     n_obj: PositiveInt
+    n_constr: NonNegativeInt = 0
     settings: _Settings
     n_iter: PositiveInt  # pymoo's counter: the number of the next generation
     n_eval: NonNegativeInt
@@ -477,7 +566,7 @@ class _Checkpoint(_Plain):
 
     @model_validator(mode="after")
     def _consistent(self):
-        self.population.shapes(len(self.xl), self.n_obj)
+        self.population.shapes(len(self.xl), self.n_obj, self.n_constr)
         if len(self.xu) != len(self.xl) or len(self.hypervolume) != self.n_iter - 1:
             raise ValueError("bounds or hypervolumes do not match the population")
         if self.ref_point is not None and len(self.ref_point) != self.n_obj:
@@ -503,7 +592,8 @@ class _Checkpoint(_Plain):
                                  rank=_Array.of(pop.rank), crowding=_Array.of(pop.crowding))
         return cls(format=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION,
                    xl=problem.lower.tolist(), xu=problem.upper.tolist(), n_obj=problem.n_obj,
-                   settings=run.settings, n_iter=algorithm.n_iter, n_eval=algorithm.evaluator.n_eval,
+                   n_constr=problem.n_user_constr, settings=run.settings, n_iter=algorithm.n_iter,
+                   n_eval=algorithm.evaluator.n_eval,
                    random_state=algorithm.random_state.bit_generator.state, population=population,
                    termination=_Criterion.capture(algorithm.termination),
                    ref_point=None if run.ref_point is None else run.ref_point.tolist(),

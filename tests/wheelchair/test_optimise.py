@@ -73,40 +73,95 @@ def test_not_weaker_than_plain_nsga2_on_zdt1():
     np.testing.assert_array_equal(ours.ref_point, ref_point)
 
 
-def pymoos_own(function, xl, xu, n_obj, *, pop_size, n_gen, seed, termination="n_gen", ftol=1e-4,
+def pymoos_own(function, xl, xu, n_obj, n_constr=0, *, pop_size, n_gen, seed, termination="n_gen", ftol=1e-4,
                crossover=None, mutation=None):
-    """The feasible front of pymoo's own NSGA2 (Individual objects) on the same scaled problem."""
-    problem = ScaledProblem(function, np.asarray(xl, float), np.asarray(xu, float), n_obj)
+    """The front of pymoo's own NSGA2 (Individual objects) on the same scaled problem.
+
+    Its `opt`: the feasible first front, or, with no feasible design, the least infeasible one.
+    """
+    problem = ScaledProblem(function, np.asarray(xl, float), np.asarray(xu, float), n_obj, n_constr)
     algorithm = NSGA2(pop_size=pop_size, crossover=SBX(**crossover or {}), mutation=PM(**mutation or {}))
     criterion = (("n_gen", n_gen) if termination == "n_gen" else
                  DefaultMultiObjectiveTermination(ftol=ftol, n_max_gen=n_gen, n_max_evals=None))
     res = minimize(problem, algorithm, criterion, seed=seed)
     opt = res.algorithm.opt
-    front = opt[opt.get("feas")]
-    return problem.to_physical(front.get("X")), front.get("F"), res.algorithm.n_gen - 1
+    front = opt[opt.get("feas")] if opt.get("feas").any() else opt
+    X, F, G = front.get("X", "F", "G")
+    return problem.to_physical(X), F, G[:, :n_constr], res.algorithm.n_gen - 1
+
+
+def pymoo_function(problem):
+    """A pymoo test problem as `optimise` calls it: X physical -> (F, G)."""
+    def evaluate(X):
+        out = problem.evaluate(X, return_values_of=["F", "G"], return_as_dictionary=True)
+        return out["F"], out["G"]
+    return evaluate
+
+
+BNH, TNK = get_problem("bnh"), get_problem("tnk")
+
+
+def notched(X):
+    """two_parabolas whose front x0 = x1 = t loses 0.4 < t < 0.6: feasible iff |x0 + x1 - 1| >= 0.2."""
+    return two_parabolas(X), (0.2 - np.abs(X.sum(axis=1) - 1))[:, None]
+
+
+def fragile_notched(X):
+    """notched failing where x0 > 0.8 (NaN in F) or x1 > 0.8 (NaN in G)."""
+    F, G = notched(X)
+    F[X[:, 0] > 0.8, 0] = np.nan
+    G[X[:, 1] > 0.8, 0] = np.nan
+    return F, G
+
+
+def out_of_reach(X):
+    """Nothing feasible in [0, 1]^2: x0 + x1 >= 3 and x0 <= -1; least infeasible at x = (0, 1)."""
+    return two_parabolas(X), np.column_stack([3 - X.sum(axis=1), X[:, 0] + 1])
+
+
+def two_sides(X):
+    """Nothing feasible: x0 <= 0.2 and x0 >= 0.8. CV = 0.6 for every 0.2 <= x0 <= 0.8: ties."""
+    return two_parabolas(X), np.column_stack([X[:, 0] - 0.2, 0.8 - X[:, 0]])
 
 
 SAME_AS_PYMOO = {
-    "zdt1": (zdt1, ZDT1.xl, ZDT1.xu, dict(pop_size=40, n_gen=60, seed=1), {}, {}),
-    "failures": (fragile, [0, 0], [1, 1], dict(pop_size=20, n_gen=30, seed=2), {}, {}),
-    "ties and duplicates": (coarse, [0, 0, 0], [1, 1, 1], dict(pop_size=30, n_gen=40, seed=3),
+    "zdt1": (zdt1, ZDT1.xl, ZDT1.xu, 0, dict(pop_size=40, n_gen=60, seed=1), {}, {}),
+    "failures": (fragile, [0, 0], [1, 1], 0, dict(pop_size=20, n_gen=30, seed=2), {}, {}),
+    "ties and duplicates": (coarse, [0, 0, 0], [1, 1, 1], 0, dict(pop_size=30, n_gen=40, seed=3),
                             dict(prob=0.5), dict(prob=0.2)),
-    "odd population, operators": (zdt1, ZDT1.xl, ZDT1.xu, dict(pop_size=25, n_gen=30, seed=7),
+    "odd population, operators": (zdt1, ZDT1.xl, ZDT1.xu, 0, dict(pop_size=25, n_gen=30, seed=7),
                                   dict(prob=0.8, eta=10), dict(prob=0.5, eta=30)),
-    "tolerance, failures": (fragile, [0, 0], [1, 1],
+    "tolerance, failures": (fragile, [0, 0], [1, 1], 0,
                             dict(pop_size=20, n_gen=300, seed=1, termination="tolerance", ftol=0.05), {}, {}),
+    "bnh, two constraints": (pymoo_function(BNH), BNH.xl, BNH.xu, 2, dict(pop_size=40, n_gen=50, seed=4), {}, {}),
+    "tnk, two constraints": (pymoo_function(TNK), TNK.xl, TNK.xu, 2, dict(pop_size=30, n_gen=60, seed=5),
+                             dict(prob=0.8), {}),
+    "notched, failures": (fragile_notched, [0, 0], [1, 1], 1, dict(pop_size=20, n_gen=40, seed=6), {}, {}),
+    "tolerance, tnk": (pymoo_function(TNK), TNK.xl, TNK.xu, 2,
+                       dict(pop_size=20, n_gen=400, seed=2, termination="tolerance", ftol=0.05), {}, {}),
+    "nothing feasible": (out_of_reach, [0, 0], [1, 1], 2, dict(pop_size=20, n_gen=30, seed=1), {}, {}),
+    "nothing feasible, CV ties": (two_sides, [0, 0], [1, 1], 2, dict(pop_size=20, n_gen=30, seed=1), {}, {}),
+    "tolerance, nothing feasible": (out_of_reach, [0, 0], [1, 1], 2,
+                                    dict(pop_size=20, n_gen=400, seed=3, termination="tolerance", ftol=0.05),
+                                    {}, {}),
 }
 
 
 @pytest.mark.parametrize("case", SAME_AS_PYMOO)
 def test_same_front_as_pymoos_own_nsga2(case):
     """ArrayNSGA2 repeats pymoo's NSGA2 bit for bit: same operators, same draws, same survivors."""
-    function, xl, xu, settings, crossover, mutation = SAME_AS_PYMOO[case]
-    X, F, n_gen = pymoos_own(function, xl, xu, 2, **settings, crossover=crossover, mutation=mutation)
-    ours = optimise(function, xl, xu, 2, **settings, **{f"crossover_{k}": v for k, v in crossover.items()},
+    function, xl, xu, n_constr, settings, crossover, mutation = SAME_AS_PYMOO[case]
+    X, F, G, n_gen = pymoos_own(function, xl, xu, 2, n_constr, **settings, crossover=crossover, mutation=mutation)
+    ours = optimise(function, xl, xu, 2, n_constr, **settings,
+                    **{f"crossover_{k}": v for k, v in crossover.items()},
                     **{f"mutation_{k}": v for k, v in mutation.items()})
     assert ours.n_gen == n_gen and len(F) > 0
-    assert np.array_equal(ours.F, F) and np.array_equal(ours.X, X)
+    if ours.feasible_found:
+        assert np.array_equal(ours.F, F) and np.array_equal(ours.X, X) and np.array_equal(ours.G, G)
+    else:  # pymoo's opt is one least infeasible design; the front holds those tied with it too
+        assert np.array_equal(ours.F[:1], F) and np.array_equal(ours.X[:1], X) and np.array_equal(ours.G[:1], G)
+        cv = np.maximum(ours.G, 0).sum(axis=1)
+        assert np.all(cv == cv[0]) and (len(cv) > 1 or not case.endswith("ties"))
 
 
 def test_a_run_creates_no_pymoo_individuals(monkeypatch):
@@ -165,7 +220,7 @@ def test_resume_rejects_a_checkpoint_of_another_problem(change):
     states = []
     run_zdt1(n_gen=2, checkpoint=states.append)
     problem = dict(xl=ZDT1.xl, xu=ZDT1.xu, n_obj=2) | change
-    with pytest.raises(ValueError, match="other bounds or objectives"):
+    with pytest.raises(ValueError, match="other bounds, objectives or constraints"):
         optimise(zdt1, **problem, **SMALL, resume=states[-1])
 
 
