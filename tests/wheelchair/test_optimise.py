@@ -115,8 +115,8 @@ def fragile_notched(X):
 
 
 def out_of_reach(X):
-    """Nothing feasible in [0, 1]^2: x0 + x1 >= 3 and x0 <= -1; least infeasible at x = (0, 1)."""
-    return two_parabolas(X), np.column_stack([3 - X.sum(axis=1), X[:, 0] + 1])
+    """Nothing feasible in [0, 1]^2: x0 + x1 >= 3 and x0 <= -0.5; CV = 4 + x0 - x1, least at x = (0, 1)."""
+    return two_parabolas(X), np.column_stack([3 - X.sum(axis=1), 2 * X[:, 0] + 1])
 
 
 def two_sides(X):
@@ -292,6 +292,7 @@ MALFORMED = {
     "other generator": lambda c: c | {"random_state": c["random_state"] | {"bit_generator": "MT19937"}},
     "generator out of range": lambda c: c | {"random_state": c["random_state"] | {"state": {"state": 2**129, "inc": 1}}},
     "other termination": lambda c: c | {"settings": c["settings"] | {"termination": "tolerance"}},
+    "G of other constraints": lambda c: c | {"n_constr": 2},
 }
 
 
@@ -399,3 +400,175 @@ def test_checkpoint_interval_thins_checkpoints_and_resume_stays_exact():
     assert len(saved) == 2 and np.array_equal(thin.F, whole.F)
     resumed = run_zdt1(n_gen=12, resume=saved[0])
     assert np.array_equal(resumed.F, whole.F) and np.array_equal(resumed.X, whole.X)
+
+
+# --- constraints -------------------------------------------------------------------------------
+
+def test_an_unconstrained_front_is_feasible_with_no_constraint_columns():
+    result = run_zdt1(n_gen=5)
+    assert result.G.shape == (len(result.F), 0) and result.feasible.all() and result.feasible_found
+    # (F, G) with G of no column is the same as F alone
+    tupled = optimise(lambda X: (zdt1(X), np.empty((len(X), 0))), ZDT1.xl, ZDT1.xu, 2, **SMALL | dict(n_gen=5))
+    assert np.array_equal(tupled.F, result.F) and np.array_equal(tupled.X, result.X)
+
+
+def distance_to(F, curve, scale):
+    """Each row of F's distance to the nearest point of `curve`, objectives divided by `scale`."""
+    return np.sqrt((((F[:, None, :] - curve[None]) / scale) ** 2).sum(axis=-1)).min(axis=1)
+
+
+def bnh_front():
+    """BNH's analytic Pareto front (Deb 2001): x1 = x2 = t in [0, 3], then x2 = 3, x1 = s in [3, 5]."""
+    t, s = np.linspace(0, 3, 20_001), np.linspace(3, 5, 20_001)
+    return np.vstack([np.column_stack([8 * t**2, 2 * (t - 5) ** 2]), np.column_stack([4 * s**2 + 36, (s - 5) ** 2 + 4])])
+
+
+def test_bnh_front_is_feasible_and_approaches_the_analytic_front():
+    result = optimise(pymoo_function(BNH), BNH.xl, BNH.xu, 2, 2, pop_size=60, n_gen=150, seed=1)
+    x1, x2 = result.X.T
+    # the constraints as published, not pymoo's scaled G
+    assert np.all((x1 - 5) ** 2 + x2**2 <= 25) and np.all((x1 - 8) ** 2 + (x2 + 3) ** 2 >= 7.7)
+    assert result.feasible.all() and np.all(result.G <= 0) and len(result.F) == 60
+    f1, f2 = result.F.T
+    t, s = np.sqrt(np.minimum(f1, 72) / 8), np.sqrt(np.maximum(f1 - 36, 36) / 4)
+    assert np.all(f2 >= np.where(f1 <= 72, 2 * (t - 5) ** 2, (s - 5) ** 2 + 4) - 1e-9)  # nothing beats it
+    assert distance_to(result.F, bnh_front(), [136, 50]).max() < 0.02  # 0.007 measured
+    assert f1.min() < 0.5 and f1.max() > 130  # the front's whole length (f1 0 .. 136)
+
+
+def tnk_c1(X):
+    return X[:, 0] ** 2 + X[:, 1] ** 2 - 1 - 0.1 * np.cos(16 * np.arctan(X[:, 0] / X[:, 1]))
+
+
+def test_tnk_front_is_feasible_and_lies_on_its_constraint_boundary():
+    """TNK's front is the part of the boundary c1 = 0 that is not dominated (Tanaka 1995)."""
+    result = optimise(pymoo_function(TNK), TNK.xl, TNK.xu, 2, 2, pop_size=60, n_gen=150, seed=1)
+    X = result.X
+    assert np.all(tnk_c1(X) >= 0) and np.all((X[:, 0] - 0.5) ** 2 + (X[:, 1] - 0.5) ** 2 <= 0.5)
+    assert result.feasible.all() and np.all(result.G <= 0)
+    assert np.median(tnk_c1(X)) < 0.005 and tnk_c1(X).max() < 0.03  # 0.017 measured
+    assert X[:, 0].min() < 0.1 and X[:, 1].min() < 0.1  # from one end of the front to the other
+
+
+def test_notched_front_keeps_both_branches_up_to_the_constraint():
+    """Feasible iff |x0 + x1 - 1| >= 0.2: the front is f = (2 t^2, 2 (1 - t)^2), t in [0, 0.4] or [0.6, 1]."""
+    result = optimise(notched, [0, 0], [1, 1], 2, 1, pop_size=40, n_gen=100, seed=1)
+    assert np.all(np.abs(result.X.sum(axis=1) - 1) >= 0.2) and np.all(result.G <= 0) and result.feasible.all()
+    t = np.r_[np.linspace(0, 0.4, 20_001), np.linspace(0.6, 1, 20_001)]
+    assert distance_to(result.F, np.column_stack([2 * t**2, 2 * (1 - t) ** 2]), [2, 2]).max() < 0.03
+    f1 = result.F[:, 0]
+    near, far = f1[f1 < 0.5], f1[f1 > 0.5]  # both branches, up to the constraint (f1 0.32 and 0.72)
+    assert near.min() < 1e-3 and near.max() > 0.30 and far.min() < 0.74 and far.max() > 1.99
+
+
+def recording(function, seen):
+    def evaluate(X):
+        F, G = function(X)
+        seen.append(G)
+        return F, G
+    return evaluate
+
+
+@pytest.mark.parametrize("function", [out_of_reach, two_sides])
+def test_nothing_feasible_returns_the_least_infeasible_designs(function):
+    seen, reports = [], []
+    result = optimise(recording(function, seen), [0, 0], [1, 1], 2, 2, pop_size=20, n_gen=30, seed=1,
+                      progress=reports.append)
+    assert not result.feasible_found and not result.feasible.any() and len(result.F) >= 1
+    assert np.all(result.G.max(axis=1) > 0)
+    cv = np.maximum(result.G, 0).sum(axis=1)
+    assert np.all(cv == np.maximum(np.vstack(seen), 0).sum(axis=1).min())  # the least of all evaluated
+    assert result.hypervolume == [0.0] * 30 and result.ref_point is None
+    assert not any(p.feasible_found for p in reports)
+    if function is out_of_reach:
+        np.testing.assert_allclose(result.X, [[0, 1]] * len(result.X), atol=0.02)
+
+
+def test_failed_designs_never_enter_a_constrained_front():
+    result = optimise(fragile_notched, [0, 0], [1, 1], 2, 1, pop_size=20, n_gen=30, seed=1)
+    assert result.feasible.all() and np.all(result.G <= 0) and np.all(result.X <= 0.8)
+    assert np.all(np.isfinite(result.F)) and np.all(np.isfinite(result.hypervolume))
+
+
+def test_all_failed_constrained_designs_give_an_empty_front():
+    result = optimise(lambda X: (two_parabolas(X), np.full((len(X), 3), np.nan)), [0, 0], [1, 1], 2, 3,
+                      pop_size=10, n_gen=3, seed=1)
+    assert result.X.shape == (0, 2) and result.F.shape == (0, 2) and result.G.shape == (0, 3)
+    assert not result.feasible_found and result.hypervolume == [0.0] * 3
+
+
+def test_a_failed_design_ranks_behind_every_real_infeasible_one():
+    """x0 > 0.5 fails; every real design is infeasible (G = 5 - x0 - x1 > 0): the front is real, near x0 = 0.5."""
+    def evaluate(X):
+        F, G = two_parabolas(X), 5 - X.sum(axis=1, keepdims=True)
+        F[X[:, 0] > 0.5] = np.nan
+        return F, G
+    result = optimise(evaluate, [0, 0], [1, 1], 2, 1, pop_size=20, n_gen=30, seed=1)
+    assert not result.feasible_found and len(result.F) >= 1 and np.all(np.isfinite(result.F))
+    assert np.all(result.X[:, 0] <= 0.5) and np.all(result.X[:, 0] > 0.45) and np.all(result.X[:, 1] > 0.95)
+
+
+def test_progress_reports_the_front_as_feasibility_is_reached():
+    """Feasible iff x0 + x1 >= 1.9 (0.5 % of the box): the first generations have no feasible design."""
+    def evaluate(X):
+        return two_parabolas(X), 1.9 - X.sum(axis=1, keepdims=True)
+    reports = []
+    result = optimise(evaluate, [0, 0], [1, 1], 2, 1, pop_size=20, n_gen=20, seed=1, progress=reports.append)
+    found = [p.feasible_found for p in reports]
+    first = found.index(True)
+    assert 0 < first and all(found[first:])  # feasibility, once reached, is kept (survival is elitist)
+    for p in reports:
+        assert len(p.X) == len(p.F) == len(p.G) == len(p.feasible) > 0 and p.G.shape[1] == 1
+        assert np.all(p.feasible == p.feasible_found) and np.all((p.G[:, 0] <= 0) == p.feasible)
+        assert (p.hypervolume > 0) == p.feasible_found
+    assert np.array_equal(reports[-1].G, result.G) and np.array_equal(reports[-1].feasible, result.feasible)
+    assert np.all(result.X.sum(axis=1) >= 1.9)
+
+
+def test_constrained_evaluate_must_return_g():
+    with pytest.raises(TypeError, match=r"\(F, G\)"):
+        optimise(two_parabolas, [0, 0], [1, 1], 2, 1, pop_size=10, n_gen=2, seed=1)
+    with pytest.raises(ValueError, match="n_constr"):
+        optimise(two_parabolas, [0, 0], [1, 1], 2, -1, pop_size=10, n_gen=2, seed=1)
+
+
+RESUMABLE = {
+    "notched, failures": (fragile_notched, [0, 0], [1, 1], 1),
+    "tnk": (pymoo_function(TNK), TNK.xl, TNK.xu, 2),
+    "nothing feasible": (out_of_reach, [0, 0], [1, 1], 2),
+}
+
+
+@pytest.mark.parametrize("termination", ["n_gen", "tolerance"])
+@pytest.mark.parametrize("case", RESUMABLE)
+def test_a_constrained_run_resumes_exactly(case, termination):
+    function, xl, xu, n_constr = RESUMABLE[case]
+    states = []
+    args = dict(pop_size=20, n_gen=60, seed=3, termination=termination, ftol=0.05)
+    whole = optimise(function, xl, xu, 2, n_constr, **args, checkpoint=states.append)
+    assert json.loads(states[0])["n_constr"] == n_constr
+    for k in (1, 10, 25):
+        resumed = optimise(function, xl, xu, 2, n_constr, **args, resume=states[k - 1])
+        for name in ("X", "F", "G", "feasible"):
+            assert np.array_equal(getattr(resumed, name), getattr(whole, name))
+        assert resumed.hypervolume == whole.hypervolume
+        assert (resumed.n_gen, resumed.n_eval) == (whole.n_gen, whole.n_eval)
+
+
+def test_resume_rejects_a_checkpoint_of_other_constraints():
+    states = []
+    optimise(notched, [0, 0], [1, 1], 2, 1, pop_size=10, n_gen=2, seed=1, checkpoint=states.append)
+    with pytest.raises(ValueError, match="other bounds, objectives or constraints"):
+        optimise(two_parabolas, [0, 0], [1, 1], 2, pop_size=10, n_gen=2, seed=1, resume=states[-1])
+    with pytest.raises(ValueError, match="other bounds, objectives or constraints"):
+        optimise(lambda X: (two_parabolas(X), np.zeros((len(X), 2))), [0, 0], [1, 1], 2, 2,
+                 pop_size=10, n_gen=2, seed=1, resume=states[-1])
+
+
+def test_a_version_2_checkpoint_resumes_as_unconstrained():
+    """Checkpoints written before constraints (version 2, no n_constr) still resume, exactly."""
+    states = []
+    whole = run_zdt1(n_gen=12, checkpoint=states.append)
+    old = {k: v for k, v in json.loads(states[4]).items() if k != "n_constr"} | {"version": 2}
+    resumed = run_zdt1(n_gen=12, resume=json.dumps(old).encode())
+    assert np.array_equal(resumed.F, whole.F) and resumed.hypervolume == whole.hypervolume
