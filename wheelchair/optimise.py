@@ -11,7 +11,9 @@ Search space. pymoo searches the unit cube, V̂ = (V − xl)/(xu − xl) ∈ [0,
 (MODEL.md Eq. 52), so SBX and PM act alike on a mass in kg and a stiffness in
 N/m; `evaluate` always receives the whole population in physical units.
 
-The interface (what a study's problem implements). `evaluate(X)` gets the
+The interface (what a study's problem implements; `study.StudyProblem` returns
+F of its objectives and G of its constraints, and `run_study` passes
+n_constr = the number of constraints). `evaluate(X)` gets the
 population, X of shape (n, n_var) in physical units, and returns F of shape
 (n, n_obj), every objective minimised; with `n_constr` > 0 it returns the tuple
 (F, G), G of shape (n, n_constr), a design satisfying constraint j when
@@ -63,26 +65,26 @@ algorithms are not identical, so the mapping is approximate:
   before the cap (on ZDT1 with 20 individuals, not even 1e-2 does).
 
 Hypervolume. Measured every generation on the feasible non-dominated set (0
-while there is none),
-in the units of F (progress shows it; it costs ~0.15 ms for 250 points in
-3-D, so it is not thinned), against one reference point kept for the whole
-study (and in the checkpoint) so that the values are comparable across
-generations. If `ref_point` is not given it is the worst feasible value of
-each objective in the first generation that has a feasible design, w, moved
-outwards: w + 0.1 |w| + 1e-9 (that is 1.1 w + ε for positive objectives).
+while there is none), in the units of F (progress shows it; it costs ~0.15 ms
+for 250 points in 3-D, so it is not thinned), against one reference point
+kept for the whole study (and in the checkpoint) so that the values are
+comparable across generations. If `ref_point` is not given it is the worst
+feasible value of each objective in the first generation that has a feasible
+design, w, moved outwards: w + 0.1 |w| + 1e-9 (that is 1.1 w + ε for positive
+objectives).
 
 Checkpoints are plain data, UTF-8 JSON that `load` validates field by field
 before it builds anything: the settings, the number of constraints, the
 population in the unit cube (X, F, G and the rank and crowding distance that
-NSGA-II's tournament reads), the
-counters, the state of the numpy Generator (pymoo 0.6.2 draws every random
-number from `algorithm.random_state`, never from the global np.random), the
-sliding windows of the tolerance termination, and the wrapper's reference
-point, hypervolumes and clock. A resumed run therefore repeats the
-uninterrupted one exactly, and a checkpoint can hold no code: one that is not
-JSON of this shape (a pickle, say) is refused with a ValueError. Arrays are
-stored as their little-endian bytes in base64: exact, compact, and strict JSON
-even for the infinite crowding distance of a front's extremes.
+NSGA-II's tournament reads), the counters, the state of the numpy Generator
+(pymoo 0.6.2 draws every random number from `algorithm.random_state`, never
+from the global np.random), the sliding windows of the tolerance termination,
+and the wrapper's reference point, hypervolumes and clock. A resumed run
+therefore repeats the uninterrupted one exactly, and a checkpoint can hold no
+code: one that is not JSON of this shape (a pickle, say) is refused with a
+ValueError. Arrays are stored as their little-endian bytes in base64: exact,
+compact, and strict JSON even for the infinite crowding distance of a front's
+extremes.
 """
 
 import base64
@@ -240,9 +242,9 @@ def optimise(evaluate: Callable[[np.ndarray], np.ndarray | tuple[np.ndarray, np.
     objectives or constraints, raises ValueError.
     """
     xl, xu = _bounds(xl, xu)
-    if not (isinstance(n_constr, int) and n_constr >= 0):
+    if not (isinstance(n_constr, (int, np.integer)) and n_constr >= 0):
         raise ValueError(f"n_constr must be a whole number >= 0, not {n_constr!r}")
-    problem = ScaledProblem(evaluate, xl, xu, n_obj, n_constr)
+    problem = ScaledProblem(evaluate, xl, xu, n_obj, int(n_constr))
     if resume is None:
         settings = _Settings(pop_size=pop_size, n_gen=n_gen, seed=seed,
                              crossover_prob=crossover_prob, crossover_eta=crossover_eta,
@@ -350,7 +352,7 @@ class _Run:
         if pop.feas.any():
             chosen = pop.rank == 0  # _set_optimum's opt
         else:
-            real = ~(pop.F == FAILED_F).all(axis=1)
+            real = ~(pop.F == FAILED_F).all(axis=1)  # failed designs carry FAILED_F
             chosen = real & (pop.CV == pop.CV[real].min(initial=np.inf))
         designs = pop.take(chosen)
         return _Front(problem.to_physical(designs.X), designs.F, designs.G[:, :problem.n_user_constr],
