@@ -1,0 +1,95 @@
+"""The pre-issue-12 kernel, kept only so that `python -m wheelchair bench` can measure the new one's ratio.
+
+Scalar RK4, one design per thread (prange), six states, the road read from the same
+InputTable; it is batch.py as of commit 2e04ed7, trimmed to the kernel. Nothing but
+the bench uses it: do not improve it, or the ratio stops meaning "against today's".
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from . import compiled, model
+from .batch import BatchEvaluator, BatchResult, start_states
+from .model import L0
+from .objectives import road_holding, weighted_rms
+
+_response, _wheelbase = compiled.response, compiled.wheelbase
+
+
+@numba.njit(error_model="numpy")
+def _lookup(table, x0, dx, x):
+    pos = (x - x0) / dx
+    i = min(max(int(np.floor(pos)), 0), len(table) - 2)
+    w = pos - i
+    return (1.0 - w) * table[i] + w * table[i + 1]
+
+
+@numba.njit(error_model="numpy")
+def _stage(s, t, p, front, rear, x0, dx, speed, follow):
+    """Rates of the six states and the four integrands at one RK4 stage."""
+    z, gam, phi, zd, gd, pd = s[0], s[1], s[2], s[3], s[4], s[5]
+    x_f = speed * t
+    u_f = _lookup(front, x0, dx, x_f)
+    u_r = _lookup(rear, x0, dx, x_f - follow * _wheelbase(gam, p))
+    _, (zdd, gdd, _, pdd), (F_zf, F_zr, _, _), length, _ = _response(z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r, p)
+    deformation = length - p[L0]
+    return (zd, gd, pd, zdd, gdd, pdd), (zdd * zdd, F_zf * F_zf, F_zr * F_zr, deformation * deformation)
+
+
+@numba.njit(parallel=True, nogil=True, error_model="numpy", cache=True)
+def _integrate(P, X0, front, rear, x0, dx, speed, follow, dt, n_steps, acc_out):
+    """RK4 for every design (row of P, start X0); mean squares and a divergence flag per design."""
+    n = P.shape[0]
+    result = np.full((n, 4), np.nan)
+    store = acc_out.shape[1] > 0
+    for i in numba.prange(n):
+        p = P[i]
+        s = X0[i].copy()
+        q = np.zeros(4)
+        s2 = np.empty(6)  # the stage state, allocated once per design: this loop is the hot path
+        ok = True
+        for k in range(n_steps):
+            t = k * dt
+            r1, g1 = _stage(s, t, p, front, rear, x0, dx, speed, follow)
+            if store:
+                acc_out[i, k] = r1[3]
+            for j in range(6):
+                s2[j] = s[j] + 0.5 * dt * r1[j]
+            r2, g2 = _stage(s2, t + 0.5 * dt, p, front, rear, x0, dx, speed, follow)
+            for j in range(6):
+                s2[j] = s[j] + 0.5 * dt * r2[j]
+            r3, g3 = _stage(s2, t + 0.5 * dt, p, front, rear, x0, dx, speed, follow)
+            for j in range(6):
+                s2[j] = s[j] + dt * r3[j]
+            r4, g4 = _stage(s2, t + dt, p, front, rear, x0, dx, speed, follow)
+            for j in range(6):
+                s[j] += dt / 6.0 * (r1[j] + 2.0 * r2[j] + 2.0 * r3[j] + r4[j])
+            for j in range(4):
+                q[j] += dt / 6.0 * (g1[j] + 2.0 * g2[j] + 2.0 * g3[j] + g4[j])
+            if not (abs(s[0]) < 1.0 and abs(s[1]) < 1.5 and np.isfinite(s[3]) and np.isfinite(s[5])):
+                ok = False
+                break
+        if ok:
+            for j in range(4):
+                result[i, j] = q[j] / (n_steps * dt)
+    return result
+
+
+class BaselineEvaluator(BatchEvaluator):
+    """BatchEvaluator as it was before issue 12: the same tables and equilibria, the old kernel."""
+
+    def evaluate(self, designs, weighted: bool = False) -> BatchResult:
+        P = np.ascontiguousarray(designs, dtype=float)
+        X0 = start_states(P, self.table, self.start)
+        acc = np.zeros((len(P), self.n_steps if weighted else 0))
+        t = self.table
+        # A design without an equilibrium starts 10 m up: the kernel drops it at its first step.
+        ms = _integrate(P, np.nan_to_num(X0, nan=10.0), t.front, t.rear, t.x0, t.dx, t.speed, t.follow,
+                        self.dt, self.n_steps, acc)
+        ms[np.isnan(X0[:, 0])] = np.nan
+        F = {"f1": np.sqrt(ms[:, 0]), "f2": road_holding(ms[:, 1], ms[:, 2]), "f3": np.sqrt(ms[:, 3])}
+        diverged = np.isnan(ms[:, 0])
+        if weighted:
+            F["f1w"] = np.where(diverged, np.nan, weighted_rms(np.nan_to_num(acc), self.dt, axis=1))
+        return BatchResult(F, diverged, acc if weighted else None)
