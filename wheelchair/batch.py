@@ -57,20 +57,22 @@ from numba.extending import intrinsic
 
 from . import compiled, model
 from .model import L0, Parameters
-from .objectives import road_holding, weighted_rms
+from .objectives import _wk_sos, road_holding  # the W_k filter of weighted_rms, for a sample interval
 from .parameters import PARAMETER_NAMES
 from .road import ActuatorInputs, RoadExcitation
 from .simulate import START_OPTIONS
 
 DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (README)
 TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input values
-LANES = 8  # rows per SIMD block: two AVX2 vectors of doubles (README, Performance)
+LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (README)
 N_PARAMS = len(PARAMETER_NAMES) + 1  # model.vector: the parameters, then l_0
 STATE = ("z", "gamma", "phi", "zd", "gammad", "phid")
 # Running integrals of each row; `_integrands` gives their integrands in this order.
 # A new metric that is a time average is one more name here and one more value there.
 INTEGRALS = ("zdd^2", "F_zf^2", "F_zr^2", "deformation^2")
 N_STATE, N_INTEGRALS = len(STATE), len(INTEGRALS)
+MAX_SECTIONS = 6  # second-order sections of the sample filter (W_k has 4)
+_FILTER_STATES = 2 * MAX_SECTIONS  # a literal for _block_array
 # FMA contraction only: it rounds less, not more. No 'nnan'/'ninf' (divergence is detected by NaN and inf),
 # and 'arcp' or 'reassoc' measured no faster.
 FASTMATH = {"contract"}
@@ -110,19 +112,6 @@ class InputTable:
             as_array = lambda v: np.broadcast_to(np.asarray(v, dtype=float), x.shape).copy()  # noqa: E731
             return cls(0.0, step, as_array(front), as_array(rear), 1.0, 0.0)
         raise TypeError(f"cannot tabulate an excitation of type {type(excitation).__name__}")
-
-    def at_start(self, gam, p):
-        """(U_f, U_r) at t = 0 for arm angles gam (numpy, any shape) and parameter vector(s) p."""
-        x_r = -self.follow * model.wheelbase(gam, p)
-        return _lookup_many(self.front, self.x0, self.dx, 0.0 * x_r), _lookup_many(self.rear, self.x0, self.dx, x_r)
-
-
-def _lookup_many(table, x0, dx, x):
-    """Linear interpolation in a table for a numpy array of positions, clamped at its ends."""
-    pos = (np.asarray(x, dtype=float) - x0) / dx
-    i = np.clip(np.floor(pos).astype(int), 0, len(table) - 2)
-    w = pos - i
-    return (1.0 - w) * table[i] + w * table[i + 1]
 
 
 @dataclass(frozen=True)
@@ -176,7 +165,7 @@ def _lane_model() -> dict:
     lane_np.cos, lane_np.sin = _taylor("cos", False, 13), _taylor("sin", True, 12)
     lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
     namespace = dict(vars(model)) | {"np": lane_np}
-    for name in compiled._CLOSED_FORM:
+    for name in compiled._CLOSED_FORM + ("relaxed_rear_spin",):
         source = getattr(model, name)
         python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
         namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
@@ -184,7 +173,8 @@ def _lane_model() -> dict:
 
 
 _lane = _lane_model()
-_response, _wheelbase, _params_of = _lane["response"], _lane["wheelbase"], _lane_params()
+_response, _wheelbase, _relaxed_rear_spin = _lane["response"], _lane["wheelbase"], _lane["relaxed_rear_spin"]
+_params_of = _lane_params()
 
 
 @intrinsic
@@ -247,13 +237,40 @@ def _stage(stage, t, dt, S, Y, KS, KG, P, T, values, A):
         A[0, j] = zdd
 
 
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _filter(sos, Z, X):
+    """The samples X (one per lane) through the cascade of second-order sections `sos` in place,
+    section states in Z: direct form II transposed, as scipy.signal.sosfilt (a0 = 1)."""
+    for s in range(sos.shape[0]):
+        b0, b1, b2, a1, a2 = sos[s, 0], sos[s, 1], sos[s, 2], sos[s, 4], sos[s, 5]
+        for j in range(LANES):
+            x = X[0, j]
+            y = b0 * x + Z[2 * s, j]
+            Z[2 * s, j] = b1 * x - a1 * y + Z[2 * s + 1, j]
+            Z[2 * s + 1, j] = b2 * x - a2 * y
+            X[0, j] = y
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _take_sample(index, first, x, live, sos, Z, F, samples):
+    """One z'' sample per lane: stored if asked, filtered, and its square added to F where the lane is live."""
+    if samples.shape[0] > 0:
+        for j in range(LANES):
+            samples[index, first + j] = x[0, j]
+    if sos.shape[0] > 0:
+        _filter(sos, Z, x)
+        for j in range(LANES):
+            F[0, j] += x[0, j] * x[0, j] if live[0, j] > 0.0 else 0.0
+
+
 @numba.njit(error_model="numpy", fastmath=FASTMATH, cache=True)
-def _block(first, P, X0, row_table, n_steps, values, info, dt, means, ok, samples):
+def _block(first, P, X0, row_table, n_steps, values, info, dt, sos, means, filtered, ok, samples):
     """RK4 for the rows first .. first + LANES - 1 (the last block repeats its last row in the spare lanes)."""
     n = P.shape[0]
     Pb, T, S, Y = _block_array(N_PARAMS), _block_array(7), _block_array(N_STATE), _block_array(N_STATE)
     KS, KG, Q = _block_array(N_STATE), _block_array(N_INTEGRALS), _block_array(N_INTEGRALS)
-    steps, good, acc = _block_array(1), _block_array(1), _block_array(1)
+    Z, F = _block_array(_FILTER_STATES), _block_array(1)
+    steps, good, live, acc, mid = _block_array(1), _block_array(1), _block_array(1), _block_array(1), _block_array(1)
     longest = 0
     for j in range(LANES):
         r = min(first + j, n - 1)
@@ -268,25 +285,34 @@ def _block(first, P, X0, row_table, n_steps, values, info, dt, means, ok, sample
             Y[i, j] = S[i, j]
         for i in range(N_INTEGRALS):
             Q[i, j] = 0.0
+        for i in range(_FILTER_STATES):
+            Z[i, j] = 0.0
+        F[0, j] = 0.0
         good[0, j] = 1.0 if finite else 0.0
         steps[0, j] = n_steps[r]
         longest = max(longest, n_steps[r])
-    store = samples.shape[0] > 0
     for k in range(longest):
         t = k * dt
+        for j in range(LANES):
+            live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
             _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, T, values, acc)
-            if stage == 0 and store:
+            if stage == 0:  # z'' at t_k
+                _take_sample(2 * k, first, acc, live, sos, Z, F, samples)
+            elif stage == 1:
                 for j in range(LANES):
-                    samples[k, first + j] = acc[0, j]  # z'' at t_k
+                    mid[0, j] = acc[0, j]
+            elif stage == 2:  # z'' at t_k + dt / 2: the mean of the two midpoint stages, O(dt^3)
+                for j in range(LANES):
+                    mid[0, j] = 0.5 * (mid[0, j] + acc[0, j])
+                _take_sample(2 * k + 1, first, mid, live, sos, Z, F, samples)
         for j in range(LANES):
-            live = k < steps[0, j]
             for i in range(N_INTEGRALS):
-                Q[i, j] += dt / 6.0 * KG[i, j] if live else 0.0
+                Q[i, j] += dt / 6.0 * KG[i, j] if live[0, j] > 0.0 else 0.0
             for i in range(N_STATE):
                 S[i, j] += dt / 6.0 * KS[i, j]
             inside = (abs(S[0, j]) < 1.0) & (abs(S[1, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[5, j]) < np.inf)
-            good[0, j] = good[0, j] if inside or not live else 0.0
+            good[0, j] = good[0, j] if inside or live[0, j] == 0.0 else 0.0
             for i in range(N_STATE):  # a diverged lane restarts from rest, so no NaN reaches a table index
                 S[i, j] = S[i, j] if inside else 0.0
                 Y[i, j] = S[i, j]
@@ -296,28 +322,38 @@ def _block(first, P, X0, row_table, n_steps, values, info, dt, means, ok, sample
             ok[r] = good[0, j] > 0.0
             for i in range(N_INTEGRALS):
                 means[r, i] = Q[i, j] / (steps[0, j] * dt)
+            filtered[r, 0] = F[0, j] / (2.0 * steps[0, j])
 
 
 @numba.njit(parallel=True, error_model="numpy", fastmath=FASTMATH, cache=True)
-def _integrate_rows(P, X0, row_table, n_steps, values, info, dt, means, ok, samples):
+def _integrate_rows(P, X0, row_table, n_steps, values, info, dt, sos, means, filtered, ok, samples):
     for b in numba.prange((P.shape[0] + LANES - 1) // LANES):
-        _block(b * LANES, P, X0, row_table, n_steps, values, info, dt, means, ok, samples)
+        _block(b * LANES, P, X0, row_table, n_steps, values, info, dt, sos, means, filtered, ok, samples)
 
 
 @dataclass
 class RowResult:
-    """What the kernel returns per row: `means` (n, N_INTEGRALS) of INTEGRALS over each row's run
-    (NaN where the row diverged, `ok` False), and if asked z'' sampled at every step, (max steps, n)."""
+    """What the kernel returns per row (NaN where the row diverged, `ok` False).
+
+    `means` (n, N_INTEGRALS): the time averages of INTEGRALS over the row's run.
+    `filtered` (n, 1): the mean square of z'' sampled every dt / 2 and passed through
+    the filter given (the W_k weighting for f1w), NaN without one. At t_k the sample is
+    RK4's first stage; at t_k + dt / 2, the mean of its two midpoint stages, which is the
+    midpoint value to O(dt^3). Sampled every 5 ms instead, f1w came out 0.5 % low.
+    `samples` (2 max steps, n), if asked: those samples, the first 2 n_steps[r] of row r.
+    """
 
     means: np.ndarray
+    filtered: np.ndarray
     ok: np.ndarray
     samples: np.ndarray | None = None
 
 
-def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table: np.ndarray, n_steps: np.ndarray,
-                  dt: float = DEFAULT_DT, samples: bool = False) -> RowResult:
+def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_steps, dt: float = DEFAULT_DT,
+                  sos: np.ndarray | None = None, samples: bool = False) -> RowResult:
     """Run the kernel on rows: parameter vectors P (n, N_PARAMS), start states X0 (n, 6, STATE order),
-    the index of each row's table in `tables` and its number of RK4 steps of dt.
+    the index of each row's table in `tables` and its number of RK4 steps of dt (scalars apply to all).
+    `sos`: second-order sections (scipy's layout) for `filtered`, designed for a sample interval dt / 2.
 
     Rows are sorted by length before they are cut into blocks, so that a block's
     lanes finish together; results come back in the caller's order.
@@ -329,17 +365,19 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table: np.nda
     table, n_steps = np.broadcast_to(table, n).astype(np.int64), np.broadcast_to(n_steps, n).astype(np.int64)
     if n and not (0 <= table.min() and table.max() < len(tables.info) and n_steps.min() >= 1):
         raise ValueError("every row needs a table of the set and at least one step")
+    sos = np.zeros((0, 6)) if sos is None else np.ascontiguousarray(sos, dtype=float)
+    if sos.ndim != 2 or sos.shape[1] != 6 or len(sos) > MAX_SECTIONS or not np.all(sos[:, 3] == 1.0):
+        raise ValueError(f"sos must be at most {MAX_SECTIONS} second-order sections with a0 = 1")
     order = np.argsort(-n_steps, kind="stable")
-    padded = -(-n // LANES) * LANES
-    trace = np.zeros((int(n_steps.max(initial=0)) if samples else 0, padded))
-    means, ok = np.full((n, N_INTEGRALS), np.nan), np.zeros(n, dtype=np.bool_)
+    trace = np.zeros((2 * int(n_steps.max(initial=0)) if samples else 0, -(-n // LANES) * LANES))
+    means, filtered, ok = np.empty((n, N_INTEGRALS)), np.empty((n, 1)), np.zeros(n, dtype=np.bool_)
     if n:
         _integrate_rows(P[order], np.ascontiguousarray(X0, dtype=float)[order], table[order], n_steps[order],
-                        tables.values, tables.info, float(dt), means, ok, trace)
+                        tables.values, tables.info, float(dt), sos, means, filtered, ok, trace)
     back = np.argsort(order)
-    means, ok = means[back], ok[back]
-    means[~ok] = np.nan
-    return RowResult(means, ok, trace[:, :n][:, back] if samples else None)
+    means, filtered, ok = means[back], filtered[back], ok[back]
+    means[~ok], filtered[~ok | (len(sos) == 0)] = np.nan, np.nan
+    return RowResult(means, filtered, ok, trace[:, :n][:, back] if samples else None)
 
 
 def warm_up() -> float:
@@ -354,51 +392,72 @@ def warm_up() -> float:
 
 
 # --------------------------------------------------------------------------- one scenario, many designs
-def equilibria(P: np.ndarray, table: InputTable, relax_slip: bool = False, max_iterations: int = 50,
-               tol: float = 1e-10) -> np.ndarray:
-    """Static equilibrium (z, gamma, phi) of every design at once: Newton's method, vectorised.
+@numba.njit(error_model="numpy", cache=True)
+def _equilibria(P, values, info, row_table, relax_slip, max_iterations, tol, out):
+    """Newton's method on q_z = q_gamma = 0 for each row, from the design pose; a finite-difference Jacobian."""
+    h = 1e-7
+    for r in range(P.shape[0]):
+        p, T = P[r], info[row_table[r]]
+        total = p[model.M_S] + p[model.M_C] + p[model.M_FT] + p[model.M_RT]
+        u_f = _lookup(values, np.int64(T[_OFF_F]), T[_LAST], T[_X0], T[_INV_DX], 0.0)
+        z = u_f - total * p[model.G] / (p[model.C_ZF] + p[model.C_ZR])
+        gam = np.arcsin(min(max((p[model.R0_R] - (p[model.B] - p[model.A])) / p[model.D], -1.0), 1.0))
+        for _ in range(max_iterations):
+            r1, r2 = _static_residual(z, gam, p, T, values, relax_slip, total)
+            if max(abs(r1), abs(r2)) < tol:
+                break
+            a1, a2 = _static_residual(z + h, gam, p, T, values, relax_slip, total)
+            b1, b2 = _static_residual(z, gam + h, p, T, values, relax_slip, total)
+            j11, j21, j12, j22 = (a1 - r1) / h, (a2 - r2) / h, (b1 - r1) / h, (b2 - r2) / h
+            det = j11 * j22 - j12 * j21
+            z, gam = z - (j22 * r1 - j12 * r2) / det, gam - (j11 * r2 - j21 * r1) / det
+        r1, r2 = _static_residual(z, gam, p, T, values, relax_slip, total)
+        if abs(r1) < 1e-8 and abs(r2) < 1e-8:
+            out[r, 0], out[r, 1], out[r, 2] = z, gam, _static_spin(z, gam, p, T, values, relax_slip)
+        else:
+            out[r, 0], out[r, 1], out[r, 2] = np.nan, np.nan, np.nan
+
+
+@numba.njit(inline="always", error_model="numpy")
+def _static_spin(z, gam, p, T, values, relax_slip):
+    """phi at rest: 0 (MODEL.md §5), or with `relax_slip` the slack-slip phi."""
+    if not relax_slip:
+        return 0.0
+    u_r = _lookup(values, np.int64(T[_OFF_R]), T[_LAST], T[_X0], T[_INV_DX], -T[_FOLLOW] * _wheelbase(gam, p))
+    return _relaxed_rear_spin(z, gam, u_r, p)
+
+
+@numba.njit(inline="always", error_model="numpy")
+def _static_residual(z, gam, p, T, values, relax_slip, total):
+    """(q_z / total mass, q_gamma) at rest at (z, gamma), with the inputs under the tyres at t = 0."""
+    u_f = _lookup(values, np.int64(T[_OFF_F]), T[_LAST], T[_X0], T[_INV_DX], 0.0)
+    u_r = _lookup(values, np.int64(T[_OFF_R]), T[_LAST], T[_X0], T[_INV_DX], -T[_FOLLOW] * _wheelbase(gam, p))
+    phi = _static_spin(z, gam, p, T, values, relax_slip)
+    (q_z, q_g, _, _), _, _, _, _ = _response(z, gam, 0.0, phi, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
+    return q_z / total, q_g
+
+
+def equilibria(P: np.ndarray, tables: InputTable | TableSet, relax_slip: bool = False, row_table=0,
+               max_iterations: int = 50, tol: float = 1e-10) -> np.ndarray:
+    """Static equilibrium (z, gamma, phi) of each row on its table at t = 0; NaN rows did not converge.
 
     The same equations as model.equilibrium (q_z = q_gamma = 0 at rest, beta = 0, phi = 0
-    or, with `relax_slip`, the slack-slip phi), with a finite-difference Jacobian;
-    rows that do not converge are NaN.
+    or, with `relax_slip`, the slack-slip phi), solved per row by Newton's method, so a
+    row's result does not depend on its batch.
     """
-    p = P.T
-    total = p[model.M_S] + p[model.M_C] + p[model.M_FT] + p[model.M_RT]
-    z = table.at_start(np.zeros(len(P)), p)[0] - total * p[model.G] / (p[model.C_ZF] + p[model.C_ZR])
-    gam = np.arcsin(np.clip((p[model.R0_R] - (p[model.B] - p[model.A])) / p[model.D], -1, 1))
-
-    def rear_spin(z, gam):
-        return model.relaxed_rear_spin(z, gam, table.at_start(gam, p)[1], p) if relax_slip else 0.0 * z
-
-    def residual(z, gam):
-        u_f, u_r = table.at_start(gam, p)
-        q_z, q_g, _, _ = model.forcing(z, gam, 0.0, rear_spin(z, gam), 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
-        return q_z / total, q_g
-
-    h = 1e-7
-    for _ in range(max_iterations):
-        r1, r2 = residual(z, gam)
-        # Each design stops at its own convergence, so its result does not depend on its batch.
-        active = ~(np.maximum(np.abs(r1), np.abs(r2)) < tol)
-        if not active.any():
-            break
-        a1, a2 = residual(z + h, gam)
-        b1, b2 = residual(z, gam + h)
-        j11, j21, j12, j22 = (a1 - r1) / h, (a2 - r2) / h, (b1 - r1) / h, (b2 - r2) / h
-        det = j11 * j22 - j12 * j21
-        z = np.where(active, z - (j22 * r1 - j12 * r2) / det, z)
-        gam = np.where(active, gam - (j11 * r2 - j21 * r1) / det, gam)
-    r1, r2 = residual(z, gam)
-    bad = ~((np.abs(r1) < 1e-8) & (np.abs(r2) < 1e-8))
-    z[bad], gam[bad] = np.nan, np.nan
-    return np.stack([z, gam, rear_spin(z, gam)], axis=1)
+    tables = TableSet.pack([tables]) if isinstance(tables, InputTable) else tables
+    P = np.ascontiguousarray(P, dtype=float)
+    out = np.empty((len(P), 3))
+    _equilibria(P, tables.values, tables.info, np.broadcast_to(row_table, len(P)).astype(np.int64),
+                bool(relax_slip), int(max_iterations), float(tol), out)
+    return out
 
 
-def start_states(P: np.ndarray, table: InputTable, start: str = "equilibrium") -> np.ndarray:
-    """X0 (n, 6) of each design for a start of START_OPTIONS; NaN rows have no equilibrium."""
+def start_states(P: np.ndarray, tables: InputTable | TableSet, start: str = "equilibrium", row_table=0) -> np.ndarray:
+    """X0 (n, 6) of each row for a start of START_OPTIONS; NaN rows have no equilibrium."""
     X0 = np.zeros((len(P), N_STATE))
     if start != "zero":
-        X0[:, :3] = equilibria(P, table, relax_slip=start == "rest")
+        X0[:, :3] = equilibria(P, tables, start == "rest", row_table)
     return X0
 
 
@@ -408,7 +467,6 @@ class BatchResult:
 
     F: dict[str, np.ndarray]
     diverged: np.ndarray
-    acceleration: np.ndarray | None = None
 
     def matrix(self, names) -> np.ndarray:
         return np.stack([self.F[name] for name in names], axis=1)
@@ -432,13 +490,10 @@ class BatchEvaluator:
         if not isinstance(designs, np.ndarray):
             designs = np.array([model.vector(d) for d in designs])
         P = np.ascontiguousarray(designs, dtype=float)
-        run = simulate_rows(self.tables, P, start_states(P, self.table, self.start), 0, self.n_steps, self.dt,
-                            samples=weighted)
+        run = simulate_rows(self.tables, P, start_states(P, self.tables, self.start), 0, self.n_steps, self.dt,
+                            sos=_wk_sos(self.dt / 2) if weighted else None)
         ms = run.means
         F = {"f1": np.sqrt(ms[:, 0]), "f2": road_holding(ms[:, 1], ms[:, 2]), "f3": np.sqrt(ms[:, 3])}
-        diverged = ~run.ok
-        acc = None
         if weighted:
-            acc = run.samples.T
-            F["f1w"] = np.where(diverged, np.nan, weighted_rms(np.nan_to_num(acc), self.dt, axis=1))
-        return BatchResult(F, diverged, acc)
+            F["f1w"] = np.sqrt(run.filtered[:, 0])
+        return BatchResult(F, ~run.ok)

@@ -1,27 +1,37 @@
 """`python -m wheelchair bench`: the figures behind the README's performance section.
 
 Measures, in one run on this machine: designs per second of the accurate
-simulator (solve_ivp, rtol 1e-9) and of the batched evaluator on the paper's
-random road, their ratio, the largest relative difference of f_1..f_3 between
-them over random designs inside the paper's bounds, and the wall time and final
-hypervolume of a study of the paper's scale (population 250, 400 generations).
-Figures, not assertions: the machines are shared and noisy.
+simulator (solve_ivp, rtol 1e-9); the batched evaluator's throughput in
+design-seconds per second beside the pre-issue-12 kernel's (bench_baseline.py),
+their ratio and the nanoseconds per RK4 stage per design on one core, each as
+the median and spread of three paired runs; the largest relative difference of
+both from the accurate simulator over random designs inside the paper's bounds;
+the kernel's first-call compile time and its load time from numba's cache; and
+the wall time and final hypervolume of a study of the paper's scale (population
+250, 400 generations). Figures, not assertions: the machines are shared and noisy.
 """
 from __future__ import annotations
 
 import os
 import platform
+import subprocess
+import sys
+import tempfile
 import time
 
 import numba
 import numpy as np
 
-from . import batch, model
+from . import batch, bench_baseline, model
 from .batch import BatchEvaluator
+from .bench_baseline import BaselineEvaluator
 from .parameters import Parameters
 from .scenarios import Scenario
 from .simulate import simulate
 from .study import DESIGN_VARIABLES, StudyProblem, StudySpec, run_study
+
+OBJECTIVES = ("f1", "f2", "f3")
+REPEATS = 3  # paired runs of old and new kernel; the median and the spread are printed
 
 
 def random_designs(n: int, seed: int = 0) -> np.ndarray:
@@ -30,23 +40,65 @@ def random_designs(n: int, seed: int = 0) -> np.ndarray:
     return np.random.default_rng(seed).uniform(low, high, (n, len(low)))
 
 
-def compare(n_designs: int) -> dict:
-    """Accurate vs batched on the same designs: throughput and largest relative difference."""
+def _paper_population(n: int, seed: int = 0):
     problem = StudyProblem(StudySpec())
-    P = problem.parameter_vectors(random_designs(n_designs))
     scenario = problem.spec.scenario
+    return problem.parameter_vectors(random_designs(n, seed)), scenario.excitation(), scenario.run_time
+
+
+def accuracy(n_designs: int) -> dict:
+    """Accurate vs both batched kernels on the same designs: throughput and largest relative differences."""
+    P, excitation, duration = _paper_population(n_designs)
     start = time.perf_counter()
-    accurate = np.array([[simulate(params, scenario.excitation(), scenario.run_time, weighted=False).objectives[k]
-                          for k in ("f1", "f2", "f3")] for params in map(Parameters.from_array, P)])
+    runs = [simulate(params, excitation, duration) for params in map(Parameters.from_array, P)]
     accurate_rate = n_designs / (time.perf_counter() - start)
-    evaluator = BatchEvaluator(scenario.excitation(), scenario.run_time)
-    fast = evaluator.evaluate(P).matrix(("f1", "f2", "f3"))  # also compiles, if needed
-    population = np.tile(P, (max(1, 1000 // n_designs), 1))
-    start = time.perf_counter()
-    evaluator.evaluate(population)
-    batch_rate = len(population) / (time.perf_counter() - start)
-    return {"accurate_rate": accurate_rate, "batch_rate": batch_rate,
-            "max_rel_error": np.max(np.abs(fast / accurate - 1), axis=0)}
+    accurate = np.array([[run.objectives[k] for k in (*OBJECTIVES, "f1w")] for run in runs])
+    old, new = (kernel(excitation, duration).evaluate(P, weighted=True).matrix((*OBJECTIVES, "f1w"))
+                for kernel in (BaselineEvaluator, BatchEvaluator))
+    return {"accurate_rate": accurate_rate,
+            "old": np.max(np.abs(old / accurate - 1), axis=0),
+            "new": np.max(np.abs(new / accurate - 1), axis=0)}
+
+
+def _timed(evaluator, P, weighted: bool) -> tuple[float, float]:
+    """(wall, CPU) seconds of one evaluation."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    evaluator.evaluate(P, weighted=weighted)
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
+def throughput(pop_size: int = 250, threads: int | None = None, weighted: bool = False, pairs: int = 5) -> dict:
+    """Seconds per population of both evaluators on `threads` threads (default all): REPEATS runs,
+    each the median of `pairs` evaluations alternating old and new, so that both see the same machine."""
+    P, excitation, duration = _paper_population(pop_size)
+    kernels = {"old": BaselineEvaluator(excitation, duration), "new": BatchEvaluator(excitation, duration)}
+    for evaluator in kernels.values():
+        evaluator.evaluate(P[:2], weighted=weighted)  # compile, or load from the cache
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads or before)
+    try:
+        wall, cpu = ({name: [] for name in kernels} for _ in range(2))
+        for _ in range(REPEATS):
+            runs = {name: [] for name in kernels}
+            for _ in range(pairs):
+                for name, evaluator in kernels.items():
+                    runs[name].append(_timed(evaluator, P, weighted))
+            for name, times in runs.items():
+                wall[name].append(np.median([w for w, _ in times]))
+                cpu[name].append(np.median([c for _, c in times]))
+    finally:
+        numba.set_num_threads(before)
+    return {"wall": {k: np.array(v) for k, v in wall.items()}, "cpu": {k: np.array(v) for k, v in cpu.items()},
+            "design_seconds": pop_size * duration, "stages": pop_size * kernels["new"].n_steps * 4}
+
+
+def compile_times() -> tuple[float, float]:
+    """warm_up() in a fresh process with an empty numba cache (compiles), then again (loads the cache)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        code = "from wheelchair import batch; print(batch.warm_up())"
+        return tuple(float(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                          check=True).stdout.split()[-1]) for _ in range(2))
 
 
 def numpy_rk4(evaluator: BatchEvaluator, P: np.ndarray) -> np.ndarray:
@@ -55,12 +107,13 @@ def numpy_rk4(evaluator: BatchEvaluator, P: np.ndarray) -> np.ndarray:
     Kept only to measure the choice made in batch.py; returns f1, f2, f3 per design.
     """
     table, p, dt = evaluator.table, P.T, evaluator.dt
+    lookup = bench_baseline._lookup_many
 
     def rates(s, t):
         z, gam, phi, zd, gd, pd = s
         x_f = table.speed * t
-        u_f = batch._lookup_many(table.front, table.x0, table.dx, np.full_like(z, x_f))
-        u_r = batch._lookup_many(table.rear, table.x0, table.dx, x_f - table.follow * model.wheelbase(gam, p))
+        u_f = lookup(table.front, table.x0, table.dx, np.full_like(z, x_f))
+        u_r = lookup(table.rear, table.x0, table.dx, x_f - table.follow * model.wheelbase(gam, p))
         _, (zdd, gdd, _, pdd), (F_zf, F_zr, _, _), length, _ = model.response(
             z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r, p)
         return np.array([zd, gd, pd, zdd, gdd, pdd]), np.array([zdd**2, F_zf**2, F_zr**2, (length - p[model.L0])**2])
@@ -81,15 +134,14 @@ def numpy_rk4(evaluator: BatchEvaluator, P: np.ndarray) -> np.ndarray:
 
 def kernel_choice(pop_size: int = 250) -> tuple[float, float]:
     """Seconds per population for the numba kernel and for numpy_rk4, one thread each."""
-    problem = StudyProblem(StudySpec())
-    P = problem.parameter_vectors(random_designs(pop_size))
-    evaluator = BatchEvaluator(problem.spec.scenario.excitation(), problem.spec.scenario.run_time)
+    P, excitation, duration = _paper_population(pop_size)
+    evaluator = BatchEvaluator(excitation, duration)
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
         evaluator.evaluate(P[:2])
         start = time.perf_counter()
-        fast = evaluator.evaluate(P).matrix(("f1", "f2", "f3"))
+        fast = evaluator.evaluate(P).matrix(OBJECTIVES)
         compiled = time.perf_counter() - start
         start = time.perf_counter()
         slow = numpy_rk4(evaluator, P)
@@ -100,18 +152,40 @@ def kernel_choice(pop_size: int = 250) -> tuple[float, float]:
     return compiled, vectorised
 
 
+def _spread(values, scale=1.0, digits=0) -> str:
+    v = np.asarray(values) * scale
+    return f"{np.median(v):,.{digits}f} [{v.min():,.{digits}f}-{v.max():,.{digits}f}]"
+
+
+def print_throughput(label: str, t: dict, per_stage: bool = False) -> None:
+    rate = {name: t["design_seconds"] / t["wall"][name] for name in ("old", "new")}
+    print(f"{label}: design-seconds per second, median [min-max] of {REPEATS} runs")
+    print(f"  pre-issue-12 kernel (scalar, one design per thread): {_spread(rate['old'])}")
+    print(f"  SIMD kernel ({batch.LANES} lanes per block):             {_spread(rate['new'])}")
+    print(f"  ratio new / old: {_spread(rate['new'] / rate['old'], digits=2)}")
+    if per_stage:  # CPU time, which other jobs on the machine do not inflate
+        print(f"  CPU ns per RK4 stage per design: old {_spread(t['cpu']['old'] / t['stages'], 1e9, 1)}, "
+              f"new {_spread(t['cpu']['new'] / t['stages'], 1e9, 1)}")
+
+
 def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400) -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}")
-    c = compare(n_designs)
-    print(f"accurate simulator (solve_ivp DOP853, rtol 1e-9): {c['accurate_rate']:10.2f} designs/s")
-    print(f"batched evaluator (RK4, numba, all cores):        {c['batch_rate']:10.1f} designs/s")
-    print(f"speed-up: {c['batch_rate'] / c['accurate_rate']:.0f}x")
+          f"Python {platform.python_version()}, numba {numba.__version__}")
+    cold, cached = compile_times()
+    print(f"kernel first call (batch.warm_up): {cold:.1f} s compiling, {cached:.2f} s from numba's cache")
+    print_throughput(f"one thread, population {pop_size} on the paper road (5 s)", throughput(pop_size, threads=1),
+                     per_stage=True)
+    threads = numba.get_num_threads()
+    print_throughput(f"{threads} threads, population {pop_size}", throughput(pop_size))
+    print_throughput(f"{threads} threads, population {pop_size}, with f1w", throughput(pop_size, weighted=True))
+    a = accuracy(n_designs)
+    print(f"accurate simulator (solve_ivp DOP853, rtol 1e-9): {a['accurate_rate']:10.2f} designs/s")
+    for name in ("new", "old"):
+        print("largest relative difference from it over {} designs, {} kernel: f1 {:.2e}, f2 {:.2e}, f3 {:.2e}, "
+              "f1w {:.2e}".format(n_designs, "SIMD" if name == "new" else "pre-issue-12", *a[name]))
     compiled, vectorised = kernel_choice(pop_size)
     print(f"one population of {pop_size}, one thread: numba RK4 {compiled * 1e3:.0f} ms, "
           f"numpy-vectorised RK4 {vectorised * 1e3:.0f} ms ({vectorised / compiled:.1f}x slower)")
-    print("largest relative difference over {} designs: f1 {:.2e}, f2 {:.2e}, f3 {:.2e}".format(
-        n_designs, *c["max_rel_error"]))
     spec = StudySpec(pop_size=pop_size, n_gen=n_gen, seed=1)
     start = time.perf_counter()
     result = run_study(spec)

@@ -1,7 +1,8 @@
 """The pre-issue-12 kernel, kept only so that `python -m wheelchair bench` can measure the new one's ratio.
 
 Scalar RK4, one design per thread (prange), six states, the road read from the same
-InputTable; it is batch.py as of commit 2e04ed7, trimmed to the kernel. Nothing but
+InputTable, and the numpy-vectorised equilibria; it is batch.py as of commit 2e04ed7,
+trimmed to the evaluator. Nothing but
 the bench uses it: do not improve it, or the ratio stops meaning "against today's".
 """
 from __future__ import annotations
@@ -10,7 +11,7 @@ import numba
 import numpy as np
 
 from . import compiled, model
-from .batch import BatchEvaluator, BatchResult, start_states
+from .batch import BatchEvaluator, BatchResult
 from .model import L0
 from .objectives import road_holding, weighted_rms
 
@@ -76,12 +77,62 @@ def _integrate(P, X0, front, rear, x0, dx, speed, follow, dt, n_steps, acc_out):
     return result
 
 
+def _lookup_many(table, x0, dx, x):
+    """`_lookup` for a numpy array of positions."""
+    pos = (np.asarray(x, dtype=float) - x0) / dx
+    i = np.clip(np.floor(pos).astype(int), 0, len(table) - 2)
+    w = pos - i
+    return (1.0 - w) * table[i] + w * table[i + 1]
+
+
+def _at_start(table, gam, p):
+    """(U_f, U_r) at t = 0 for arm angles gam (numpy, any shape) and parameter vector(s) p."""
+    x_r = -table.follow * model.wheelbase(gam, p)
+    return _lookup_many(table.front, table.x0, table.dx, 0.0 * x_r), _lookup_many(table.rear, table.x0, table.dx, x_r)
+
+
+def equilibria(P: np.ndarray, table, relax_slip: bool = False, max_iterations: int = 50,
+               tol: float = 1e-10) -> np.ndarray:
+    """Static equilibrium (z, gamma, phi) of every design at once: Newton's method, vectorised with numpy."""
+    p = P.T
+    total = p[model.M_S] + p[model.M_C] + p[model.M_FT] + p[model.M_RT]
+    z = _at_start(table, np.zeros(len(P)), p)[0] - total * p[model.G] / (p[model.C_ZF] + p[model.C_ZR])
+    gam = np.arcsin(np.clip((p[model.R0_R] - (p[model.B] - p[model.A])) / p[model.D], -1, 1))
+
+    def rear_spin(z, gam):
+        return model.relaxed_rear_spin(z, gam, _at_start(table, gam, p)[1], p) if relax_slip else 0.0 * z
+
+    def residual(z, gam):
+        u_f, u_r = _at_start(table, gam, p)
+        q_z, q_g, _, _ = model.forcing(z, gam, 0.0, rear_spin(z, gam), 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
+        return q_z / total, q_g
+
+    h = 1e-7
+    for _ in range(max_iterations):
+        r1, r2 = residual(z, gam)
+        active = ~(np.maximum(np.abs(r1), np.abs(r2)) < tol)
+        if not active.any():
+            break
+        a1, a2 = residual(z + h, gam)
+        b1, b2 = residual(z, gam + h)
+        j11, j21, j12, j22 = (a1 - r1) / h, (a2 - r2) / h, (b1 - r1) / h, (b2 - r2) / h
+        det = j11 * j22 - j12 * j21
+        z = np.where(active, z - (j22 * r1 - j12 * r2) / det, z)
+        gam = np.where(active, gam - (j11 * r2 - j21 * r1) / det, gam)
+    r1, r2 = residual(z, gam)
+    bad = ~((np.abs(r1) < 1e-8) & (np.abs(r2) < 1e-8))
+    z[bad], gam[bad] = np.nan, np.nan
+    return np.stack([z, gam, rear_spin(z, gam)], axis=1)
+
+
 class BaselineEvaluator(BatchEvaluator):
-    """BatchEvaluator as it was before issue 12: the same tables and equilibria, the old kernel."""
+    """BatchEvaluator as it was before issue 12: the same input table, the old equilibria and kernel."""
 
     def evaluate(self, designs, weighted: bool = False) -> BatchResult:
         P = np.ascontiguousarray(designs, dtype=float)
-        X0 = start_states(P, self.table, self.start)
+        X0 = np.zeros((len(P), 6))
+        if self.start != "zero":
+            X0[:, :3] = equilibria(P, self.table, relax_slip=self.start == "rest")
         acc = np.zeros((len(P), self.n_steps if weighted else 0))
         t = self.table
         # A design without an equilibrium starts 10 m up: the kernel drops it at its first step.
@@ -92,4 +143,4 @@ class BaselineEvaluator(BatchEvaluator):
         diverged = np.isnan(ms[:, 0])
         if weighted:
             F["f1w"] = np.where(diverged, np.nan, weighted_rms(np.nan_to_num(acc), self.dt, axis=1))
-        return BatchResult(F, diverged, acc if weighted else None)
+        return BatchResult(F, diverged)

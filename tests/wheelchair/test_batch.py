@@ -1,10 +1,12 @@
-"""The batched RK4 evaluator against the accurate scipy simulator (issue 3)."""
+"""The batched RK4 evaluator against the accurate scipy simulator (issue 3) and its rows (issue 12)."""
 import numpy as np
 import pytest
 
 from wheelchair import model
-from wheelchair.batch import BatchEvaluator, equilibria
+from wheelchair.batch import (DEFAULT_DT, LANES, BatchEvaluator, InputTable, TableSet, _integrate_rows, equilibria,
+                              simulate_rows, start_states, warm_up)
 from wheelchair.bench import random_designs
+from wheelchair.objectives import _wk_sos, weighted_rms
 from wheelchair.parameters import Parameters
 from wheelchair.scenarios import Scenario
 from wheelchair.simulate import scenario_parameters, simulate, simulate_design
@@ -41,7 +43,7 @@ def test_weighted_f1_is_close_to_the_accurate_one():
     params = scenario_parameters(scenario)
     accurate = simulate_design(scenario).objectives["f1w"]
     fast = BatchEvaluator(scenario.excitation(), scenario.run_time).evaluate([params], weighted=True).F["f1w"][0]
-    assert fast == pytest.approx(accurate, rel=1e-2)  # sampled every 5 ms instead of 1 ms
+    assert fast == pytest.approx(accurate, rel=3e-3)  # sampled every 2.5 ms instead of 1 ms
 
 
 @pytest.mark.parametrize("relax_slip", [False, True])
@@ -93,3 +95,73 @@ def test_results_do_not_depend_on_the_batch_they_are_in():
     alone = np.concatenate([evaluator.evaluate(P[i:i + 1]).matrix(OBJECTIVES) for i in range(6)])
     together = evaluator.evaluate(P).matrix(OBJECTIVES)
     assert np.array_equal(alone, together)
+
+
+# --------------------------------------------------------------------------- rows: design x scenario pairs in one call
+MIXED = [Scenario(), Scenario(kind="step"), Scenario(kind="bump"), Scenario(kind="road_bump"), Scenario(duration=2.0),
+         Scenario(road_seed=3, speed_kmh=5.0)]
+
+
+def _rows(scenarios, P):
+    """Every design on every scenario, scenario-major, as simulate_rows takes them."""
+    tables = [InputTable.build(s.excitation(), s.run_time) for s in scenarios]
+    table_set = TableSet.pack(tables)
+    index = np.repeat(np.arange(len(scenarios)), len(P))
+    rows = np.tile(P, (len(scenarios), 1))
+    steps = np.array([int(round(s.run_time / DEFAULT_DT)) for s in scenarios])[index]
+    return table_set, rows, start_states(rows, table_set, row_table=index), index, steps
+
+
+def test_rows_of_different_roads_rigs_and_durations_in_one_call_equal_separate_calls():
+    """18 rows (not a multiple of LANES): blocks mix tables, lengths and lift-off; no row feels its neighbours."""
+    P = StudyProblem(StudySpec()).parameter_vectors(random_designs(3, seed=2))
+    tables, rows, X0, index, steps = _rows(MIXED, P)
+    assert len(rows) % LANES and len(set(steps)) == 3
+    run = simulate_rows(tables, rows, X0, index, steps, sos=_wk_sos(DEFAULT_DT / 2), samples=True)
+    assert run.ok.all()
+    for k, scenario in enumerate(MIXED):
+        alone = BatchEvaluator(scenario.excitation(), scenario.run_time).evaluate(P, weighted=True).F
+        mine = index == k
+        F = run.means[mine]
+        assert np.array_equal(np.sqrt(F[:, 0]), alone["f1"]) and np.array_equal(np.sqrt(F[:, 3]), alone["f3"])
+        assert np.array_equal(np.sqrt(run.filtered[mine, 0]), alone["f1w"])
+        # the filter in the kernel is scipy's, on each row's own samples
+        trace = run.samples[:2 * steps[mine][0], mine].T
+        np.testing.assert_allclose(run.filtered[mine, 0], weighted_rms(trace, DEFAULT_DT / 2, axis=1) ** 2, rtol=1e-9)
+
+
+def test_a_row_of_its_own_duration_agrees_with_the_accurate_simulator():
+    scenario = Scenario(duration=2.0)
+    params = scenario_parameters(scenario)
+    tables, rows, X0, index, steps = _rows([Scenario(), scenario], model.vector(params)[None])
+    means = simulate_rows(tables, rows, X0, index, steps).means
+    accurate = simulate_design(scenario, weighted=False).objectives
+    assert np.sqrt(means[1, 0]) == pytest.approx(accurate["f1"], rel=5e-3)
+    assert np.sqrt(means[1, 3]) == pytest.approx(accurate["f3"], rel=5e-3)
+
+
+def test_a_diverging_row_and_a_row_without_a_start_leave_their_block_untouched():
+    calm, wild = Scenario(), Scenario(road_class="H")
+    P = StudyProblem(StudySpec()).parameter_vectors(random_designs(LANES - 1, seed=4))
+    tables, rows, X0, index, steps = _rows([calm, wild], P[:1])
+    rows, X0 = np.vstack([rows, P]), np.vstack([X0, start_states(P, tables)])
+    index, steps = np.append(index, np.zeros(len(P), int)), np.append(steps, np.full(len(P), steps[0]))
+    X0[-1] = np.nan  # no equilibrium found
+    run = simulate_rows(tables, rows, X0, index, steps)
+    assert list(run.ok) == [True, False] + [True] * (len(P) - 1) + [False]
+    assert np.isnan(run.means[~run.ok]).all()
+    alone = simulate_rows(tables, P[:-1], start_states(P[:-1], tables), 0, steps[0]).means
+    assert np.array_equal(run.means[2:-1], alone)
+
+
+def test_rows_are_checked():
+    tables, rows, X0, index, steps = _rows([Scenario()], np.tile(model.vector(Parameters()), (2, 1)))
+    with pytest.raises(ValueError, match="table"):
+        simulate_rows(tables, rows, X0, 1, steps)
+    with pytest.raises(ValueError, match="X0"):
+        simulate_rows(tables, rows, X0[:1], index, steps)
+
+
+def test_warm_up_leaves_the_kernel_compiled():
+    assert warm_up() > 0
+    assert _integrate_rows.signatures  # so the worker's first generation compiles nothing
