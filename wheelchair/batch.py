@@ -31,14 +31,16 @@ Choices, by measurement (`python -m wheelchair bench`, README "Performance"):
   beta and beta'), so it stays exactly 0 from rest. Six states remain.
 - the INTEGRALS are integrated along with the motion with the same RK4 weights,
   so the RMS values are continuous-time ones, as in the accurate simulator.
+- the ISO W_k weighting runs inside the kernel too, on z'' every dt / 2
+  (RowResult), so f1w needs no stored history and costs ~10 % more time.
 - a row whose state leaves a physical range (|z| > 1 m, |gamma| > 1.5 rad),
   turns non-finite, or starts from a non-finite state is flagged as diverged
   and gets NaN.
 
-numba caches the compiled kernel on disk (`cache=True`), keyed on this file:
-after a change to model.py's closed form, touch this file. `warm_up()` loads
-or compiles it (about 20 s the first time on the 2-core machine, well under a
-second from the cache).
+numba caches the compiled kernel on disk (`cache=True`), keyed on this file
+only: after a change to model.py's closed form, touch this file. `warm_up()`
+loads or compiles it: about 4 s the first time on the 2-core machine, 0.3 s
+from the cache (`python -m wheelchair bench` measures both).
 """
 from __future__ import annotations
 
@@ -137,7 +139,8 @@ class TableSet:
 
 # --------------------------------------------------------------------------- the model, for SIMD lanes
 def _taylor(name: str, odd: bool, terms: int):
-    """cos or sin as a polynomial in Horner form: within 2e-16 of libm for |x| <= 2.
+    """cos or sin as a Taylor polynomial in Horner form: within 4e-16 of libm for |x| <= 2, 6e-14 at 3
+    (a row whose |gamma| passes 1.5 is dropped as diverged).
 
     LLVM vectorises a loop only if every call in it has a vector form; numba's
     cos and sin call libm, which has none (no SVML in pip's llvmlite).
