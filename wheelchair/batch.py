@@ -46,8 +46,8 @@ from __future__ import annotations
 
 import math
 import types
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numba
 import numpy as np
@@ -204,9 +204,10 @@ def _block_array(rows):
 def _lookup(values, offset, last, x0, inv_dx, x):
     """Linear interpolation, branch-free: the position is clamped before it becomes an index."""
     pos = (x - x0) * inv_dx
+    # Comparisons, not min/max, and np.int64, not int(): those are calls, which stop the vectoriser.
     pos = pos if pos > 0.0 else 0.0  # also maps NaN to 0
     pos = pos if pos < last else last
-    i = np.int64(pos)  # np.int64, not int(): int() is a call that stops the vectoriser
+    i = np.int64(pos)
     w = pos - i
     return (1.0 - w) * values[offset + i] + w * values[offset + i + 1]
 
@@ -384,13 +385,13 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
 
 
 def warm_up() -> float:
-    """Compile the kernel, or load it from numba's cache, by running it once; returns the seconds it took."""
+    """Compile the kernel and the equilibria, or load them from numba's cache, by running them once;
+    returns the seconds it took."""
     import time
 
     start = time.perf_counter()
-    table = InputTable.build(ActuatorInputs(), 0.01)
-    simulate_rows(TableSet.pack([table]), model.vector(Parameters())[None], np.zeros((1, N_STATE)), 0, 1,
-                  samples=True)
+    tables, P = TableSet.pack([InputTable.build(ActuatorInputs(), 0.01)]), model.vector(Parameters())[None]
+    simulate_rows(tables, P, start_states(P, tables), 0, 1, samples=True)
     return time.perf_counter() - start
 
 

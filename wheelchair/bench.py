@@ -194,7 +194,7 @@ def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400) -> None:
     print(f"study {pop_size} x {n_gen} on {Scenario().kind} road: {wall:.1f} s wall, "
           f"{result.run.n_eval} evaluations, {len(result.run.F)} designs on the front, "
           f"final hypervolume {front['hypervolume'][-1]:.6g} (ref point {front['ref_point']})")
-    print("paper: 64 679 s of CPU time; ratio {:.0f}x".format(64679 / wall))
+    print(f"paper: 64 679 s of CPU time; ratio {64679 / wall:.0f}x")
     for row in front["table"]["rows"]:
         x = ", ".join(f"{k} {v:.5g}" for k, v in row["x"].items())
         f = ", ".join(f"{k} {v:.5g}" for k, v in row["f"].items())

@@ -3,8 +3,19 @@ import numpy as np
 import pytest
 
 from wheelchair import model
-from wheelchair.batch import (DEFAULT_DT, LANES, BatchEvaluator, InputTable, TableSet, _integrate_rows, equilibria,
-                              simulate_rows, start_states, warm_up)
+from wheelchair.batch import (
+    DEFAULT_DT,
+    LANES,
+    BatchEvaluator,
+    InputTable,
+    TableSet,
+    _equilibria,
+    _integrate_rows,
+    equilibria,
+    simulate_rows,
+    start_states,
+    warm_up,
+)
 from wheelchair.bench import random_designs
 from wheelchair.objectives import _wk_sos, weighted_rms
 from wheelchair.parameters import Parameters
@@ -164,4 +175,4 @@ def test_rows_are_checked():
 
 def test_warm_up_leaves_the_kernel_compiled():
     assert warm_up() > 0
-    assert _integrate_rows.signatures  # so the worker's first generation compiles nothing
+    assert _integrate_rows.signatures and _equilibria.signatures  # so a worker's first generation compiles nothing
