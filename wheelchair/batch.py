@@ -39,12 +39,13 @@ Choices, by measurement (`python -m wheelchair bench`, README "Performance"):
 
 numba caches the compiled kernel on disk (`cache=True`), keyed on this file
 only: after a change to model.py's closed form, touch this file. `warm_up()`
-loads or compiles it: about 4 s the first time on the 2-core machine, 0.3 s
-from the cache (`python -m wheelchair bench` measures both).
+loads or compiles it (with the equilibria): 4-10 s the first time on the 2-core
+machine, depending on its load, and 0.2-0.3 s from the cache (the bench measures both).
 """
 from __future__ import annotations
 
 import math
+import time
 import types
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -387,15 +388,13 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
 def warm_up() -> float:
     """Compile the kernel and the equilibria, or load them from numba's cache, by running them once;
     returns the seconds it took."""
-    import time
-
     start = time.perf_counter()
     tables, P = TableSet.pack([InputTable.build(ActuatorInputs(), 0.01)]), model.vector(Parameters())[None]
     simulate_rows(tables, P, start_states(P, tables), 0, 1, samples=True)
     return time.perf_counter() - start
 
 
-# --------------------------------------------------------------------------- one scenario, many designs
+# --------------------------------------------------------------------------- start states; one scenario, many designs
 @numba.njit(error_model="numpy", cache=True)
 def _equilibria(P, values, info, row_table, relax_slip, max_iterations, tol, out):
     """Newton's method on q_z = q_gamma = 0 for each row, from the design pose; a finite-difference Jacobian."""
