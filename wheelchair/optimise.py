@@ -102,10 +102,14 @@ class OptimisationResult:
 
 
 class ScaledProblem(Problem):
-    """The unit cube pymoo searches; `function` sees physical units."""
+    """The unit cube pymoo searches; `function` sees physical units.
 
-    def __init__(self, function, xl, xu, n_obj):
-        super().__init__(n_var=len(xl), n_obj=n_obj, n_ieq_constr=1, xl=0.0, xu=1.0,
+    `function` returns F, or (F, G) with `n_constr` columns of inequality constraints
+    (G <= 0 satisfied); a failed design's G is FAILED_F, after its own failure column.
+    """
+
+    def __init__(self, function, xl, xu, n_obj, n_constr=0):
+        super().__init__(n_var=len(xl), n_obj=n_obj, n_ieq_constr=1 + n_constr, xl=0.0, xu=1.0,
                          exclude_from_serialization=["function"])
         self.function = function
         self.lower, self.upper = xl, xu
@@ -114,15 +118,17 @@ class ScaledProblem(Problem):
         return self.lower + X * (self.upper - self.lower)
 
     def _evaluate(self, X, out, *args, **kwargs):
-        F = np.asarray(self.function(self.to_physical(X)), dtype=float)
-        F = F.reshape(len(X), self.n_obj)
-        failed = ~np.isfinite(F).all(axis=1)
+        values = self.function(self.to_physical(X))
+        F, G = values if isinstance(values, tuple) else (values, np.empty((len(X), 0)))
+        F = np.asarray(F, dtype=float).reshape(len(X), self.n_obj)
+        G = np.asarray(G, dtype=float).reshape(len(X), self.n_ieq_constr - 1)
+        failed = ~(np.isfinite(F).all(axis=1) & np.isfinite(G).all(axis=1))
         out["F"] = np.where(failed[:, None], FAILED_F, F)
-        out["G"] = failed[:, None].astype(float)
+        out["G"] = np.column_stack([failed.astype(float), np.where(failed[:, None], FAILED_F, G)])
 
 
 def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *,
-             pop_size: int, n_gen: int, seed: int | None,
+             pop_size: int, n_gen: int, seed: int | None, n_constr: int = 0,
              crossover_prob: float | None = None, crossover_eta: float | None = None,
              mutation_prob: float | None = None, mutation_eta: float | None = None,
              termination: str = "n_gen", ftol: float = 1e-4,
@@ -143,10 +149,11 @@ def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *
 
     With `resume` the run continues from that checkpoint; the settings stored
     in it (population, operators, termination, seed) win over the arguments.
+    With `n_constr` > 0, `evaluate` returns (F, G) (see ScaledProblem).
     """
     xl, xu = _bounds(xl, xu)
     if resume is None:
-        problem = ScaledProblem(evaluate, xl, xu, n_obj)
+        problem = ScaledProblem(evaluate, xl, xu, n_obj, n_constr)
         algorithm = NSGA2(pop_size=pop_size,
                           crossover=SBX(**_given(prob=crossover_prob, eta=crossover_eta)),
                           mutation=PM(**_given(prob=mutation_prob, eta=mutation_eta)))

@@ -32,3 +32,10 @@ def refuse(loc: tuple[str | int, ...], message: str, value: Any, kind: str = "va
 def error(message: str, kind: str = "value_error") -> PydanticCustomError:
     """An error at the validator's own field, with the message as written."""
     return PydanticCustomError(kind, message)
+
+
+def relocate(err: ValidationError, prefix: tuple[str | int, ...]) -> ValidationError:
+    """The errors of `err` moved under `prefix`, messages as written (a value read in place of another field)."""
+    details = [InitErrorDetails(type=PydanticCustomError(e["type"], e["msg"]), loc=(*prefix, *e["loc"]),
+                                input=e.get("input")) for e in err.errors()]
+    return ValidationError.from_exception_data("request", details)

@@ -198,10 +198,17 @@ def _event_slopes(sol, i, event, h=1e-7):
     return [event(t + h, sol.sol(t + h)) - event(t - h, sol.sol(t - h)) for t in sol.t_events[i]]
 
 
+def chair_parameters(scenario: Scenario, overrides: dict[str, float] | None = None) -> Parameters:
+    """The paper's chair for this scenario (its m_s) with overrides, before the user boards."""
+    return Parameters(m_s=scenario.default_mass()).replace(**(overrides or {}))
+
+
 def scenario_parameters(scenario: Scenario, overrides: dict[str, float] | None = None,
                         user_mass: bool = False) -> Parameters:
-    """The paper's chair for this scenario (its m_s), with overrides, plus the user's 80 kg on request."""
-    params = Parameters(m_s=scenario.default_mass()).replace(**(overrides or {}))
+    """The chair of `chair_parameters` with the scenario's user_mass_kg on board, plus the paper's 80 kg on request."""
+    params = chair_parameters(scenario, overrides)
+    if scenario.user_mass_kg > 0:
+        params = params.replace(m_s=params.m_s + scenario.user_mass_kg)
     return params.with_user() if user_mass else params
 
 
@@ -213,6 +220,7 @@ def simulate_design(scenario: Scenario, overrides: dict[str, float] | None = Non
                     scenario=scenario, **integrator)
 
 
+ONE_USER = (f"adds the paper's {USER_MASS:g} kg user: give it or the scenario's user_mass_kg, not both")
 START_NAMES = tuple(START_OPTIONS)
 StartOption = Literal[START_NAMES]  # type: ignore[valid-type]
 ParameterName = Literal[PARAMETER_NAMES]  # type: ignore[valid-type]
@@ -225,10 +233,18 @@ class SimulationRequest(Request):
     overrides: dict[ParameterName, float] = Field(
         default_factory=dict, description="parameter name -> value (SI units) replacing the paper's; "
         "the scenario's m_s unless m_s is given")
-    user_mass: bool = Field(default=False, description=f"add the user's {USER_MASS:g} kg to the sprung mass")
+    user_mass: bool = Field(
+        default=False, description=f"add the paper's user, {USER_MASS:g} kg, to the sprung mass (the scenario's "
+        "user_mass_kg sets any other mass)")
     start: StartOption = Field(
         default="equilibrium", description="initial state: " + "; ".join(f"{k}: {v}" for k, v in START_OPTIONS.items()))
     weighted: bool = Field(default=True, description="also compute f1w, the ISO 2631-1 W_k-weighted f1")
+
+    @model_validator(mode="after")
+    def _one_user(self) -> "SimulationRequest":
+        if self.user_mass and self.scenario.user_mass_kg > 0:
+            refuse(("user_mass",), ONE_USER, self.user_mass)
+        return self
 
     @model_validator(mode="after")
     def _a_valid_chair(self) -> "SimulationRequest":

@@ -1,31 +1,36 @@
-"""A wheelchair design study: NSGA-II over suspension variables on one scenario.
+"""A wheelchair design study: NSGA-II over suspension variables on a set of scenarios.
 
 This binds the generic optimiser (optimise.py) to the chair: a `StudySpec` names
-the design variables and bounds (MODEL.md §8), the objectives, the scenario and
-the GA settings; `run_study` evaluates whole populations with the batched
-integrator on a road tabulated once, and returns the front with the decision
-support of MODEL.md §9. The workers, the API and the CLI all call `run_study`.
+the design variables and bounds (MODEL.md §8), the objectives and constraints (each a
+metric of metrics.py aggregated over the scenarios by mean or max), the scenarios (load
+cases, each with its own user mass) and the GA settings; `run_study` evaluates whole
+populations on every scenario with the batched integrator (roads tabulated once), and
+returns the front with every metric per scenario and the decision support of MODEL.md §9.
+The workers, the API and the CLI all call `run_study`; presets.py names ready studies.
 """
 from __future__ import annotations
 
 import csv
 import io
-from dataclasses import dataclass
-from typing import Annotated, Literal
+import re
+from dataclasses import dataclass, field
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AfterValidator, Field, field_validator
+from pydantic import AfterValidator, Field, ValidationError, field_validator, model_validator
 
 from . import decision, model
 from .batch import BatchEvaluator
-from .objectives import OBJECTIVES
+from .metrics import AGGREGATES, METRICS, aggregate
+from .objectives import OBJECTIVES, wk_filter
 from .optimise import OptimisationResult, optimise
 from .parameters import INDEX, USER_MASS
-from .request import Request, error, refuse
-from .scenarios import Scenario
-from .simulate import scenario_parameters
+from .request import Request, error, refuse, relocate
+from .scenarios import PAPER_DURATION, Scenario
+from .simulate import chair_parameters
 
-__all__ = ["DESIGN_VARIABLES", "OBJECTIVES", "PHYSICAL_LIMITS", "StudySpec", "StudyResult", "run_study"]
+__all__ = ["DESIGN_VARIABLES", "OBJECTIVES", "PHYSICAL_LIMITS", "Constraint", "Objective", "StudySpec", "StudyResult",
+           "run_study"]
 
 # name: (unit, lower bound, upper bound) of the paper's Tab. 5.
 DESIGN_VARIABLES: dict[str, tuple[str, float, float]] = {
@@ -47,10 +52,14 @@ PHYSICAL_LIMITS: dict[str, tuple[float, float]] = {
 }
 TERMINATIONS = ("n_gen", "tolerance")
 
-VARIABLE_NAMES, OBJECTIVE_NAMES = tuple(DESIGN_VARIABLES), tuple(OBJECTIVES)
+VARIABLE_NAMES, METRIC_NAMES, OPERATORS = tuple(DESIGN_VARIABLES), tuple(METRICS), ("<=", ">=")
 VariableName = Literal[VARIABLE_NAMES]  # type: ignore[valid-type]
-ObjectiveName = Literal[OBJECTIVE_NAMES]  # type: ignore[valid-type]
+MetricName = Literal[METRIC_NAMES]  # type: ignore[valid-type]
+Aggregate = Literal[AGGREGATES]  # type: ignore[valid-type]
+Operator = Literal[OPERATORS]  # type: ignore[valid-type]
 Termination = Literal[TERMINATIONS]  # type: ignore[valid-type]
+WEIGHTED_METRICS = ("f1w", "vdv", "crest")  # need the W_k-weighted acceleration of the run
+MAX_SCENARIOS, MAX_CONSTRAINTS = 20, 10
 
 
 def _lower_below_upper(bounds: tuple[float, float]) -> tuple[float, float]:
@@ -67,12 +76,86 @@ def _default_variables() -> dict[str, tuple[float, float]]:
     return {name: (lb, ub) for name, (_, lb, ub) in DESIGN_VARIABLES.items()}
 
 
-class StudySpec(Request):
-    """Everything that defines a study: design variables and bounds, objectives, scenario, GA settings.
+class Objective(Request):
+    """A metric to minimise, aggregated over the study's scenarios. Text form: 'f2d:max' ('f1' means 'f1:mean')."""
 
-    GA settings left None take pymoo's defaults (see optimise.py for their relation
-    to the paper's gamultiobj settings). `model_dump(mode="json")` (alias `to_dict`) is
-    the JSON a service stores; `model_validate` (alias `from_dict`) reads it back.
+    metric: MetricName = Field(description="a metric of the catalogue: " + ", ".join(METRICS))
+    aggregate: Aggregate = Field(default="mean", description="over the scenarios: mean or max")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_text(cls, data: Any) -> Any:
+        if isinstance(data, str):
+            metric, colon, how = data.partition(":")
+            return {"metric": metric, "aggregate": how} if colon else {"metric": metric}
+        return data
+
+    def __str__(self) -> str:
+        return f"{self.metric}:{self.aggregate}"
+
+
+_CONSTRAINT_TEXT = re.compile(r"^\s*(?P<metric>[^:<>=\s]+)\s*(:\s*(?P<aggregate>[^<>=\s]*))?\s*"
+                              r"(?P<op><=|>=)\s*(?P<limit>.*?)\s*$")
+
+
+class Constraint(Request):
+    """aggregate(metric) op limit over the study's scenarios. Text form: 'liftoff_f:max<=0.02' (max unless given).
+
+    Its value G is aggregate - limit for '<=' and limit - aggregate for '>=': G <= 0 is satisfied.
+    """
+
+    metric: MetricName = Field(description="a metric of the catalogue: " + ", ".join(METRICS))
+    aggregate: Aggregate = Field(default="max", description="over the scenarios: max (in every scenario) or mean")
+    op: Operator = Field(default="<=", description="<= (at most the limit) or >= (at least)")
+    limit: float = Field(description="the limit, in the metric's unit")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_text(cls, data: Any) -> Any:
+        if not isinstance(data, str):
+            return data
+        found = _CONSTRAINT_TEXT.match(data)
+        if found is None:
+            raise error("expected METRIC[:AGGREGATE]<=LIMIT or METRIC[:AGGREGATE]>=LIMIT, e.g. liftoff_f:max<=0.02")
+        parts = {"metric": found["metric"], "op": found["op"], "limit": found["limit"]}
+        return parts if found["aggregate"] is None else parts | {"aggregate": found["aggregate"]}
+
+    def value(self, aggregated):
+        """G of the aggregated metric (<= 0: satisfied)."""
+        return aggregated - self.limit if self.op == "<=" else self.limit - aggregated
+
+    def __str__(self) -> str:
+        return f"{self.metric}:{self.aggregate}{self.op}{self.limit:g}"
+
+
+PAPER_OBJECTIVES = (Objective(metric="f1"), Objective(metric="f2"), Objective(metric="f3"))
+ONE_USER = (f"adds the paper's {USER_MASS:g} kg user to every scenario: give it or the scenarios' user_mass_kg, "
+            "not both")
+
+
+def _single_scenario(value: Any) -> Scenario:
+    """The `scenario` of a request older than scenario sets, as it was meant then.
+
+    Errors keep their place (`scenario`, ...); a random road without a duration ran for the
+    paper's 5 s then, and still does when given this way.
+    """
+    try:
+        scenario = Scenario.model_validate(value)
+    except ValidationError as err:
+        raise relocate(err, ("scenario",)) from None
+    if scenario.kind == "random" and scenario.duration is None:
+        scenario = Scenario.model_validate(scenario.model_dump() | {"duration": PAPER_DURATION})
+    return scenario
+
+
+class StudySpec(Request):
+    """Everything that defines a study: variables and bounds, objectives, constraints, scenarios, GA settings.
+
+    The defaults are the paper's study (presets.PRESETS["paper"]). GA settings left None take
+    pymoo's defaults (see optimise.py for their relation to the paper's gamultiobj settings).
+    `model_dump(mode="json")` (alias `to_dict`) is the JSON a service stores; `model_validate`
+    (alias `from_dict`) reads it back, and reads the older shape too: one `scenario` object
+    and objectives as plain names.
     """
 
     variables: dict[VariableName, Bounds] = Field(
@@ -80,11 +163,22 @@ class StudySpec(Request):
         description="design variable -> [lower, upper] in physical units, within its physical limits ("
         + ", ".join(f"{k} [{lo:g}, {hi:g}]" for k, (lo, hi) in PHYSICAL_LIMITS.items())
         + "); default: all eight at the paper's Tab. 5 bounds")
-    objectives: tuple[ObjectiveName, ...] = Field(
-        default=("f1", "f2", "f3"), min_length=2, max_length=3,
-        description="two or three different objectives to minimise (f1w, the ISO-weighted f1, replaces f1)")
-    scenario: Scenario = Field(default_factory=Scenario, description="the load case every design is evaluated on")
-    user_mass: bool = Field(default=False, description=f"add the user's {USER_MASS:g} kg to each design's sprung mass")
+    objectives: list[Objective] = Field(
+        default_factory=lambda: list(PAPER_OBJECTIVES), min_length=2, max_length=3,
+        description="two or three metrics to minimise, each {metric, aggregate} or the text 'metric[:aggregate]', "
+        "aggregated over the scenarios by mean (the default) or max; no metric twice, and f1w (the ISO-weighted f1) "
+        "replaces f1")
+    constraints: list[Constraint] = Field(
+        default_factory=list, max_length=MAX_CONSTRAINTS,
+        description="constraints {metric, aggregate, op, limit} or the text 'metric[:aggregate]<=limit' (or >=), "
+        "aggregated over the scenarios by max (the default) or mean; the search puts feasible designs first")
+    scenarios: list[Scenario] = Field(
+        default_factory=lambda: [Scenario(duration=PAPER_DURATION)], min_length=1, max_length=MAX_SCENARIOS,
+        description="the load cases every design is evaluated on, each with its own user_mass_kg; names unique "
+        "(unset names are made from kind and load). A single `scenario` object, as older requests give, reads as "
+        f"one scenario, and a random road in it without a duration runs the paper's {PAPER_DURATION:g} s")
+    user_mass: bool = Field(
+        default=False, description=f"the paper's shorthand: the user's {USER_MASS:g} kg on board in every scenario")
     pop_size: int = Field(default=250, ge=4, le=5000, description="population size (the default is the paper's)")
     n_gen: int = Field(default=400, ge=1, le=10_000,
                        description="generations, the cap with termination=tolerance (the default is the paper's)")
@@ -103,6 +197,16 @@ class StudySpec(Request):
     ftol: float = Field(
         default=1e-4, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's)")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _read_single_scenario(cls, data: Any) -> Any:
+        if not (isinstance(data, dict) and "scenario" in data):
+            return data
+        if "scenarios" in data:
+            refuse(("scenario",), "give scenarios, or the single scenario of older requests, not both", data["scenario"])
+        rest = {k: v for k, v in data.items() if k != "scenario"}
+        return rest | {"scenarios": [_single_scenario(data["scenario"])]}
+
     @field_validator("variables")
     @classmethod
     def _within_physical_limits(cls, variables: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
@@ -114,15 +218,34 @@ class StudySpec(Request):
 
     @field_validator("objectives")
     @classmethod
-    def _different_objectives(cls, names: tuple[str, ...]) -> tuple[str, ...]:
+    def _different_metrics(cls, objectives: list[Objective]) -> list[Objective]:
+        names = [o.metric for o in objectives]
         if len(set(names)) != len(names):
-            raise error("choose two or three different objectives")
+            raise error("choose two or three different metrics (each at most once)")
         if "f1" in names and "f1w" in names:
             raise error("f1w is the ISO-weighted alternative to f1: choose one of them")
-        return names
+        return objectives
+
+    @field_validator("scenarios")
+    @classmethod
+    def _unique_names(cls, scenarios: list[Scenario]) -> list[Scenario]:
+        seen: dict[str, int] = {}
+        for i, scenario in enumerate(scenarios):
+            if scenario.name is not None and scenario.name in seen:
+                refuse((i, "name"), f"scenario {seen[scenario.name]} has this name already: names must be unique",
+                       scenario.name)
+            seen.setdefault(scenario.name or "", i)
+        return scenarios
+
+    @model_validator(mode="after")
+    def _one_user(self) -> "StudySpec":
+        if self.user_mass and any(s.user_mass_kg > 0 for s in self.scenarios):
+            refuse(("user_mass",), ONE_USER, self.user_mass)
+        return self
 
     @property
     def names(self) -> list[str]:
+        """The design variables."""
         return list(self.variables)
 
     @property
@@ -130,52 +253,173 @@ class StudySpec(Request):
         lb, ub = zip(*self.variables.values())
         return np.array(lb), np.array(ub)
 
+    @property
+    def objective_names(self) -> list[str]:
+        """The objectives' metrics: the columns of F (unique)."""
+        return [o.metric for o in self.objectives]
+
+    @property
+    def user_masses(self) -> list[float]:
+        """The user's mass on board in each scenario, kg (user_mass adds the paper's user)."""
+        return [s.user_mass_kg + (USER_MASS if self.user_mass else 0.0) for s in self.scenarios]
+
+    @property
+    def scenario_names(self) -> list[str]:
+        """Each scenario's name: its own, else its label, numbered ('road #2') where labels repeat."""
+        taken = {s.name for s in self.scenarios if s.name is not None}
+        names = []
+        for scenario, mass in zip(self.scenarios, self.user_masses):
+            name = scenario.name
+            if name is None:
+                label, n = scenario.label(mass), 1
+                name = label
+                while name in taken:
+                    n += 1
+                    name = f"{label} #{n}"
+                taken.add(name)
+            names.append(name)
+        return names
+
     def to_dict(self) -> dict:
-        """The stored JSON: {"variables": {name: [lb, ub]}, "objectives": [...], "scenario": {...}, ...}."""
+        """The stored JSON: {"variables": {name: [lb, ub]}, "objectives": [{metric, aggregate}], "scenarios": [...]}."""
         return self.model_dump(mode="json")
 
     @classmethod
     def from_dict(cls, d: dict) -> "StudySpec":
-        """The inverse of to_dict (a scenario with its run_time reads too)."""
+        """The inverse of to_dict (older shapes and scenarios with their run_time read too)."""
         return cls.model_validate(d)
 
 
+class LoopedCases:
+    """TEMPORARY stand-in for the kernel's one-call `BatchEvaluator.for_cases` (ISSUE10.md), until it lands.
+
+    It loops over the cases with today's BatchEvaluator and gives the metrics today's kernel
+    computes: f1, f2, f3, and with `weighted` f1w, vdv and crest from its sampled acceleration.
+    Every other metric is NaN, so a study on it has no finite design.
+    """
+
+    def __init__(self, cases, max_wheelbase: float, weighted: bool):
+        self.evaluators = [BatchEvaluator(excitation, duration, max_wheelbase=max_wheelbase)
+                           for excitation, duration in cases]
+        self.weighted = weighted
+
+    def evaluate_cases(self, P: np.ndarray) -> dict[str, np.ndarray]:
+        """{metric: (n_cases, n_designs)} for rows P (n_cases, n_designs, n_vector)."""
+        out = {name: np.full(P.shape[:2], np.nan) for name in METRICS}
+        for c, evaluator in enumerate(self.evaluators):
+            result = evaluator.evaluate(P[c], weighted=self.weighted)
+            for name, values in result.F.items():
+                out[name][c] = values
+            if self.weighted and result.acceleration is not None:
+                a_w = wk_filter(np.nan_to_num(result.acceleration), evaluator.dt, axis=1)
+                dose = (np.sum(a_w**4, axis=1) * evaluator.dt) ** 0.25
+                crest = np.max(np.abs(a_w), axis=1) / out["f1w"][c]
+                out["vdv"][c] = np.where(result.diverged, np.nan, dose)
+                out["crest"][c] = np.where(result.diverged, np.nan, crest)
+        return out
+
+
+def case_evaluator(cases, max_wheelbase: float, weighted: bool = True):
+    """The batched evaluator of every case at once (the kernel's), else the temporary loop (LoopedCases)."""
+    if hasattr(BatchEvaluator, "for_cases"):
+        return BatchEvaluator.for_cases(cases, max_wheelbase=max_wheelbase)
+    return LoopedCases(cases, max_wheelbase, weighted)
+
+
+def objective_values(spec: StudySpec, metrics: dict[str, np.ndarray]) -> np.ndarray:
+    """F (n_designs, n_obj): each objective's metric aggregated over the cases (axis 0)."""
+    return np.stack([aggregate(metrics[o.metric], o.aggregate) for o in spec.objectives], axis=1)
+
+
+def constraint_values(spec: StudySpec, metrics: dict[str, np.ndarray]) -> np.ndarray:
+    """G (n_designs, n_constraints): each constraint's value, <= 0 where satisfied."""
+    n = next(iter(metrics.values())).shape[1]
+    columns = [c.value(aggregate(metrics[c.metric], c.aggregate)) for c in spec.constraints]
+    return np.stack(columns, axis=1) if columns else np.empty((n, 0))
+
+
 class StudyProblem:
-    """Maps design-variable rows (physical units) to objective rows with the batched evaluator."""
+    """Maps design-variable rows (physical units) to objectives F and constraints G, on every scenario at once."""
 
     def __init__(self, spec: StudySpec):
         self.spec = spec
-        self.base = scenario_parameters(spec.scenario)
-        self.base_vector = model.vector(self.base)
+        chairs = [chair_parameters(s) for s in spec.scenarios]
+        self.bases = np.stack([model.vector(chair) for chair in chairs])  # l_0 is geometry: one value for all
+        self.masses = spec.user_masses
         self.columns = [INDEX[name] for name in spec.names]
-        scenario = spec.scenario
-        self.evaluator = BatchEvaluator(scenario.excitation(), scenario.run_time, max_wheelbase=self.base.d2 + self.base.d)
-        self.weighted = "f1w" in spec.objectives
+        self.cases = [(s.excitation(), s.run_time) for s in spec.scenarios]
+        self.max_wheelbase = max(chair.d2 + chair.d for chair in chairs)
+        needed = {o.metric for o in spec.objectives} | {c.metric for c in spec.constraints}
+        self.evaluator = case_evaluator(self.cases, self.max_wheelbase, weighted=bool(needed & set(WEIGHTED_METRICS)))
 
-    def parameter_vectors(self, X: np.ndarray) -> np.ndarray:
-        """One model.vector row per design; the user's mass rides on top of the design's m_s."""
-        P = np.tile(self.base_vector, (len(X), 1))
-        P[:, self.columns] = X
-        if self.spec.user_mass:
-            P[:, INDEX["m_s"]] += USER_MASS
-        return P  # l_0 is geometry only, so the base value holds for every design
+    def parameter_rows(self, X: np.ndarray) -> np.ndarray:
+        """(n_cases, n_designs, n_vector): each design in each scenario, its user's mass on top of the design's m_s."""
+        X = np.atleast_2d(X)
+        P = np.repeat(self.bases[:, None, :], len(X), axis=1)
+        P[:, :, self.columns] = X
+        for c, mass in enumerate(self.masses):
+            if mass > 0:
+                P[c, :, INDEX["m_s"]] += mass
+        return P
+
+    def metrics(self, X: np.ndarray, evaluator=None) -> dict[str, np.ndarray]:
+        """{metric: (n_cases, n_designs)} of designs X."""
+        return (evaluator or self.evaluator).evaluate_cases(self.parameter_rows(X))
+
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(F, G) of designs X: the optimiser's call."""
+        values = self.metrics(X)
+        return objective_values(self.spec, values), constraint_values(self.spec, values)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        result = self.evaluator.evaluate(self.parameter_vectors(np.atleast_2d(X)), weighted=self.weighted)
-        return result.matrix(self.spec.objectives)
+        return self.evaluate(X)[0]
+
+    def every_metric(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Every metric the evaluator computes for designs X (the weighted ones included)."""
+        return self.metrics(X, case_evaluator(self.cases, self.max_wheelbase, weighted=True))
+
+
+def _finite(values) -> list:
+    """A JSON list: non-finite values (a metric the evaluator does not compute) become null."""
+    return [float(v) if np.isfinite(v) else None for v in np.asarray(values, dtype=float).ravel()]
 
 
 @dataclass
 class StudyResult:
-    """The front of a study and the figures that help choose on it."""
+    """The front of a study, every metric of its designs per scenario, and the figures that help choose on it.
+
+    `metrics` holds {metric: (n_cases, n_front)}; `G` (n_front, n_constraints) the constraints' values.
+    """
 
     spec: StudySpec
     run: OptimisationResult
+    metrics: dict[str, np.ndarray] = field(default_factory=dict)
+    G: np.ndarray | None = None
+
+    @property
+    def feasible(self) -> np.ndarray:
+        G = self.G if self.G is not None else np.empty((len(self.run.X), 0))
+        return np.all(G <= 0.0, axis=1)
+
+    def scenarios(self) -> list[dict]:
+        """Each scenario's settings with its name and the user's mass on board (user_mass included)."""
+        return [s.as_dict() | {"name": name, "mass_on_board_kg": mass}
+                for s, name, mass in zip(self.spec.scenarios, self.spec.scenario_names, self.spec.user_masses)]
+
+    def scenario_metrics(self) -> dict[str, dict[str, list]]:
+        """{scenario name: {metric: [value per front design]}} (null where not computed)."""
+        names = self.spec.scenario_names
+        return {name: {metric: _finite(values[c]) for metric, values in self.metrics.items()}
+                for c, name in enumerate(names)}
 
     def to_dict(self, norm: str = "2") -> dict:
-        """JSON-ready: X (physical), F, level-diagram norms, compromise, best per objective, knees, Tab. 8."""
-        X, F, names, objectives = self.run.X, self.run.F, self.spec.names, list(self.spec.objectives)
-        out = {"variables": names, "objectives": objectives, "X": X.tolist(), "F": F.tolist(),
+        """JSON-ready: X (physical), F, G, feasibility, metrics per scenario, level-diagram norms, compromise, Tab. 8."""
+        X, F, names, objectives = self.run.X, self.run.F, self.spec.names, self.spec.objective_names
+        G, feasible = (self.G if self.G is not None else np.empty((len(X), 0))), self.feasible
+        out = {"variables": names, "objectives": objectives, "aggregates": [o.aggregate for o in self.spec.objectives],
+               "scenarios": self.scenarios(), "constraints": [c.model_dump(mode="json") for c in self.spec.constraints],
+               "X": X.tolist(), "F": F.tolist(), "G": G.tolist(), "feasible": feasible.tolist(),
+               "feasible_found": bool(feasible.any()), "metrics": self.scenario_metrics(),
                "hypervolume": list(self.run.hypervolume),
                "ref_point": None if self.run.ref_point is None else list(map(float, self.run.ref_point)),
                "n_gen": self.run.n_gen, "n_eval": self.run.n_eval, "stopped": self.run.stopped}
@@ -195,13 +439,26 @@ class StudyResult:
         }
 
     def to_csv(self) -> str:
-        """One row per solution: the variables (physical units), then the objectives."""
+        """One row per solution: the variables (physical units), the objectives, then each constraint's G and feasible."""
         buffer = io.StringIO()
         writer = csv.writer(buffer)
-        writer.writerow(self.spec.names + list(self.spec.objectives))
-        for x, f in zip(self.run.X, self.run.F):
-            writer.writerow([repr(float(v)) for v in (*x, *f)])
+        constrained = bool(self.spec.constraints)
+        extra = [f"G {c}" for c in self.spec.constraints] + ["feasible"] if constrained else []
+        writer.writerow(self.spec.names + self.spec.objective_names + extra)
+        G = self.G if self.G is not None else np.empty((len(self.run.X), 0))
+        for x, f, g, ok in zip(self.run.X, self.run.F, G, self.feasible):
+            row = [repr(float(v)) for v in (*x, *f)]
+            writer.writerow(row + ([repr(float(v)) for v in g] + [int(ok)] if constrained else []))
         return buffer.getvalue()
+
+
+def front_result(spec: StudySpec, problem: StudyProblem, run: OptimisationResult) -> StudyResult:
+    """The StudyResult of a run: every metric of its front on every scenario, and the constraints' values."""
+    if len(run.X) == 0:
+        empty = {name: np.empty((len(spec.scenarios), 0)) for name in METRICS}
+        return StudyResult(spec, run, empty, np.empty((0, len(spec.constraints))))
+    values = problem.every_metric(run.X)
+    return StudyResult(spec, run, values, constraint_values(spec, values))
 
 
 def run_study(spec: StudySpec, progress=None, checkpoint=None, resume: bytes | None = None,
@@ -209,10 +466,11 @@ def run_study(spec: StudySpec, progress=None, checkpoint=None, resume: bytes | N
     """Run (or resume) a study; the callbacks are those of optimise.optimise."""
     problem = StudyProblem(spec)
     xl, xu = spec.bounds
-    run = optimise(problem, xl, xu, len(spec.objectives), pop_size=spec.pop_size, n_gen=spec.n_gen, seed=spec.seed,
+    run = optimise(problem.evaluate, xl, xu, len(spec.objectives), n_constr=len(spec.constraints),
+                   pop_size=spec.pop_size, n_gen=spec.n_gen, seed=spec.seed,
                    crossover_prob=spec.crossover_prob, crossover_eta=spec.crossover_eta,
                    mutation_prob=spec.mutation_prob, mutation_eta=spec.mutation_eta,
                    termination=spec.termination, ftol=spec.ftol, progress=progress,
                    checkpoint=checkpoint, checkpoint_interval=checkpoint_interval, resume=resume,
                    should_stop=should_stop)
-    return StudyResult(spec, run)
+    return front_result(spec, problem, run)
