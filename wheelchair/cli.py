@@ -12,11 +12,13 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 from pydantic import ValidationError
 
 from . import bench
-from .objectives import OBJECTIVES
+from .metrics import METRICS
 from .parameters import PARAMETER_NAMES, ParameterError
+from .presets import PRESETS
 from .road import ROAD_CLASSES
 from .scenarios import SCENARIOS, Scenario
 from .simulate import START_OPTIONS, SimulationError, SimulationRequest
@@ -25,13 +27,16 @@ from .study import DESIGN_VARIABLES, TERMINATIONS, StudySpec, run_study
 # Where each field of a request comes from on the command line. A refused field is reported
 # as `FLAG: MESSAGE`, the message being the request's own (the API's 422 says the same).
 SCENARIO_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0", "speed_kmh": "--speed-kmh",
-                  "duration": "--duration", "road_seed": "--road-seed", "n_sines": "--n-sines"}
+                  "duration": "--duration", "road_seed": "--road-seed", "n_sines": "--n-sines",
+                  "curb_start": "--curb-start", "curb_height": "--curb-height", "user_mass_kg": "--user-mass-kg"}
 SIMULATE_FLAGS = {"user_mass": "--user-mass", "start": "--start"}  # and --set NAME=VALUE for overrides
-STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "pop_size": "--pop-size",
-               "n_gen": "--generations", "seed": "--seed", "crossover_prob": "--crossover-prob",
-               "crossover_eta": "--crossover-eta", "mutation_prob": "--mutation-prob",
-               "mutation_eta": "--mutation-eta", "termination": "--termination", "ftol": "--ftol"}
+STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "constraints": "--constraint",
+               "pop_size": "--pop-size", "n_gen": "--generations", "seed": "--seed",
+               "crossover_prob": "--crossover-prob", "crossover_eta": "--crossover-eta",
+               "mutation_prob": "--mutation-prob", "mutation_eta": "--mutation-eta", "termination": "--termination",
+               "ftol": "--ftol"}
 ROAD_KINDS = ("random", "road_bump")  # the kinds the road flags may be given with
+MAX_ROAD_SEEDS = 100  # simulate --road-seeds: one accurate run per seed
 
 
 def _dest(flag: str) -> str:
@@ -83,11 +88,17 @@ def _given(args, flags: dict[str, str]) -> dict:
     return {name: _value(v) if isinstance(v, str) else v for name, v in values.items() if v is not None}
 
 
+def _dotted(loc: tuple) -> str:
+    return ".".join(map(str, loc))
+
+
 def _flag_of(loc: tuple, flags: dict[str, str]) -> str:
-    """The flag of a field, a scenario field included."""
+    """The flag of a field, a scenario field included (`scenario.x`, or `scenarios.i.x` of a study)."""
     if loc[0] == "scenario" and len(loc) > 1:
-        return SCENARIO_FLAGS.get(loc[1], ".".join(map(str, loc)))
-    return flags.get(loc[0], ".".join(map(str, loc)))
+        return SCENARIO_FLAGS.get(loc[1], _dotted(loc))
+    if loc[0] == "scenarios" and len(loc) > 2:
+        return SCENARIO_FLAGS.get(loc[2], _dotted(loc))
+    return flags.get(loc[0], _dotted(loc))
 
 
 def build(parser: argparse.ArgumentParser, model, data: dict, flag_of):
@@ -107,6 +118,9 @@ def add_road_flags(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", help=_help(Scenario, "duration"))
     parser.add_argument("--road-seed", help=_help(Scenario, "road_seed"))
     parser.add_argument("--n-sines", help=_help(Scenario, "n_sines"))
+    parser.add_argument("--curb-start", help=_help(Scenario, "curb_start"))
+    parser.add_argument("--curb-height", help=_help(Scenario, "curb_height"))
+    parser.add_argument("--user-mass-kg", metavar="KG", help=_help(Scenario, "user_mass_kg"))
     parser.add_argument("--user-mass", action="store_true", default=None,
                         help=_help(SimulationRequest, "user_mass", False))
 
@@ -144,9 +158,38 @@ def _add_simulate(sub) -> None:
     add_road_flags(p)
     p.add_argument("--start", metavar=_choices(START_OPTIONS), help=_help(SimulationRequest, "start"))
     p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance of the integrator (default 1e-9)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--road-seeds", metavar="0-9", type=_seed_list,
+                   help="simulate once per road seed (e.g. 0-9 or 0,3,7) and report each metric's mean, standard "
+                   f"deviation (n - 1), minimum and maximum over the seeds; random roads only, at most {MAX_ROAD_SEEDS}")
+    p.add_argument("--json", action="store_true", help="print one JSON object (every metric included)")
     p.add_argument("--plot", metavar="FILE.png", help="also draw the time histories to a PNG")
     p.set_defaults(run=run_simulate, parser=p)
+
+
+def _seed_list(text: str) -> list[int]:
+    """'0-9', '0,3,7' or '0-4,9' as the seeds, in order, each once."""
+    seeds: list[int] = []
+    try:
+        for part in filter(None, text.split(",")):
+            low, dash, high = part.partition("-")
+            span = range(int(low), int(high) + 1) if dash else [int(low)]
+            seeds += [seed for seed in span if seed not in seeds]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seeds like 0-9 or 0,3,7, got {text!r}") from None
+    if not seeds:
+        raise argparse.ArgumentTypeError(f"expected seeds like 0-9 or 0,3,7, got {text!r}")
+    return seeds
+
+
+def _simulate_once(parser, request: SimulationRequest, rtol: float):
+    """The run of a request, or None (reported) if the integration failed; exit 2 if the chair has no equilibrium."""
+    try:
+        return request.run(rtol=rtol)
+    except ParameterError as err:  # no static equilibrium for this design
+        parser.error(f"--set {err.name}: {err.reason}")
+    except SimulationError as err:
+        print(f"simulation failed: {err}", file=sys.stderr)
+    return None
 
 
 def run_simulate(parser, args) -> int:
@@ -154,12 +197,10 @@ def run_simulate(parser, args) -> int:
     scenario = request.scenario
     if not 0 < args.rtol < 1:
         parser.error("--rtol: must be between 0 and 1")
-    try:
-        result = request.run(rtol=args.rtol)
-    except ParameterError as err:  # no static equilibrium for this design
-        parser.error(f"--set {err.name}: {err.reason}")
-    except SimulationError as err:
-        print(f"simulation failed: {err}", file=sys.stderr)
+    if args.road_seeds is not None:
+        return run_road_seeds(parser, args, request)
+    result = _simulate_once(parser, request, args.rtol)
+    if result is None:
         return 1
     summary = result.summary()
     if args.plot:
@@ -167,6 +208,59 @@ def run_simulate(parser, args) -> int:
         plot_histories({"design": result}, args.plot, f"{scenario.kind}: {SCENARIOS[scenario.kind]}")
     print(json.dumps(summary, indent=2) if args.json else _readable(summary))
     return 0
+
+
+def seed_requests(parser, args, request: SimulationRequest) -> list[SimulationRequest]:
+    """The request once per seed of --road-seeds (exit 2 naming the flag if one is refused)."""
+    if args.road_seed is not None:
+        parser.error("--road-seeds: give --road-seed or --road-seeds, not both")
+    if request.scenario.kind != "random":
+        parser.error(f"--road-seeds: applies to random roads only, not {request.scenario.kind!r}")
+    if len(args.road_seeds) > MAX_ROAD_SEEDS:
+        parser.error(f"--road-seeds: at most {MAX_ROAD_SEEDS} seeds, got {len(args.road_seeds)}")
+    body = request.model_dump(mode="json")
+
+    def flag_of(loc):
+        return "--road-seeds" if loc[-1] == "road_seed" else _flag_of(loc, SIMULATE_FLAGS)
+
+    return [build(parser, SimulationRequest, body | {"scenario": body["scenario"] | {"road_seed": seed}}, flag_of)
+            for seed in args.road_seeds]
+
+
+def spread(values) -> dict[str, float]:
+    """Mean, sample standard deviation (n - 1; 0 for one value), minimum and maximum."""
+    values = np.asarray(values, dtype=float)
+    std = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+    return {"mean": float(np.mean(values)), "std": std, "min": float(np.min(values)), "max": float(np.max(values))}
+
+
+def run_road_seeds(parser, args, request: SimulationRequest) -> int:
+    """`simulate --road-seeds`: every metric once per road seed, and its spread over the seeds."""
+    if args.plot:
+        parser.error("--plot: draws one run, not --road-seeds")
+    runs = []
+    for seeded in seed_requests(parser, args, request):
+        result = _simulate_once(parser, seeded, args.rtol)
+        if result is None:
+            return 1
+        runs.append({"road_seed": seeded.scenario.road_seed, "metrics": result.metrics})
+    names = [name for name in METRICS if all(name in r["metrics"] for r in runs)]
+    report = {"scenario": request.scenario.as_dict(), "parameters": request.parameters().as_dict(),
+              "road_seeds": [r["road_seed"] for r in runs],
+              "spread": {name: spread([r["metrics"][name] for r in runs]) for name in names}, "runs": runs}
+    print(json.dumps(report, indent=2) if args.json else _readable_spread(report))
+    return 0
+
+
+def _readable_spread(report: dict) -> str:
+    seeds = report["road_seeds"]
+    lines = [f"{len(seeds)} road seeds ({', '.join(map(str, seeds))}), {report['scenario']['run_time']:g} s each, "
+             f"m_s = {report['parameters']['m_s']:g} kg",
+             f"{'metric':<12}{'mean':>12}{'std':>12}{'min':>12}{'max':>12}  unit"]
+    for name, s in report["spread"].items():
+        lines.append(f"{name:<12}" + "".join(f"{s[k]:>12.5g}" for k in ("mean", "std", "min", "max"))
+                     + f"  {METRICS[name].unit}")
+    return "\n".join(lines)
 
 
 def _readable(s: dict) -> str:
@@ -185,6 +279,11 @@ def _readable(s: dict) -> str:
     for tyre, spans in s["lift_off"].items():
         text = ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in spans) or "none"
         lines.append(f"lift-off     {tyre}: {text}")
+    lines.append("metrics (MODEL.md §7 and §11)")
+    for name, value in s["metrics"].items():
+        lines.append(f"  {name:<12}{value:>12.5g} {METRICS[name].unit:<9} {METRICS[name].description}")
+    if s.get("comfort_note"):
+        lines.append(f"note         {s['comfort_note']}")
     return "\n".join(lines)
 
 
@@ -198,14 +297,22 @@ def _bound(text: str) -> tuple[str, tuple[int | float | str, int | float | str]]
 
 def _add_optimise(sub) -> None:
     p = sub.add_parser("optimise", help="NSGA-II over the suspension design variables")
+    p.add_argument("--preset", choices=list(PRESETS), help="start from a ready study (README 'Studies and presets'); "
+                   "the other flags change it, a scenario flag in each of its scenarios")
+    p.add_argument("--spec", metavar="STUDY.json", help="start from a study file, the API's request body; the other "
+                   "flags change it, a scenario flag in each of its scenarios")
     p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(Scenario, "kind"))
     p.add_argument("--variables", type=_comma_list,
                    help=f"comma-separated design variables (default all: {','.join(DESIGN_VARIABLES)})")
     p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
                    help="bounds of a design variable (default: the paper's Tab. 5)")
-    p.add_argument("--objectives", type=_comma_list, metavar=",".join(OBJECTIVES), help=_help(StudySpec, "objectives"))
+    p.add_argument("--objectives", type=_comma_list, metavar="f1w:mean,f2d:max,...",
+                   help=_help(StudySpec, "objectives", False) + "; metrics: " + ", ".join(METRICS) + " (default f1,f2,f3)")
+    p.add_argument("--constraint", action="append", metavar="liftoff_f:max<=0.02",
+                   help="a constraint, repeatable; the flags replace the preset's or the file's constraints. "
+                   + _help(StudySpec, "constraints", False))
     for name, flag in STUDY_FLAGS.items():
-        if name not in ("user_mass", "objectives", "termination"):
+        if name not in ("user_mass", "objectives", "constraints", "termination"):
             p.add_argument(flag, help=_help(StudySpec, name))
     p.add_argument("--termination", metavar=_choices(TERMINATIONS), help=_help(StudySpec, "termination"))
     add_road_flags(p)
@@ -217,25 +324,63 @@ def _add_optimise(sub) -> None:
     p.set_defaults(run=run_optimise, parser=p)
 
 
+def study_base(parser: argparse.ArgumentParser, args) -> tuple[dict, str | None]:
+    """The study the flags change: a preset's, a file's (its label `name` dropped) or the default; and its source."""
+    if args.preset is not None and args.spec is not None:
+        parser.error("--spec: give --preset or --spec, not both")
+    if args.preset is not None:
+        return PRESETS[args.preset].to_dict(), f"--preset {args.preset}"
+    if args.spec is None:
+        return {}, None
+    try:
+        data = json.loads(Path(args.spec).read_text())
+    except OSError as err:
+        parser.error(f"--spec: cannot read {args.spec}: {err.strerror}")
+    except ValueError as err:
+        parser.error(f"--spec: {args.spec} is not JSON: {err}")
+    if not isinstance(data, dict):
+        parser.error(f"--spec: {args.spec} must hold one JSON object, the study")
+    return {k: v for k, v in data.items() if k != "name"}, "--spec"
+
+
+def _with_scenario_flags(data: dict, flags: dict) -> dict:
+    """The scenario flags in each scenario; a study without `scenarios` gets the default one, as older requests do."""
+    if "scenarios" in data:
+        if flags and isinstance(data["scenarios"], list):
+            return data | {"scenarios": [s | flags if isinstance(s, dict) else s for s in data["scenarios"]]}
+        return data
+    scenario = data.get("scenario", {})
+    return data | {"scenario": scenario | flags if isinstance(scenario, dict) else scenario}
+
+
 def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
     """The StudySpec of the `optimise` flags (exit 2 naming the flag if it is refused)."""
+    base, source = study_base(parser, args)
+    given, scenario_given = _given(args, STUDY_FLAGS), scenario_fields(args)
     bounds = dict(args.bounds)
-    names = args.variables if args.variables is not None else list(DESIGN_VARIABLES)
+    base_variables = base.get("variables") if isinstance(base.get("variables"), dict) else None
+    names = args.variables if args.variables is not None else list(base_variables or DESIGN_VARIABLES)
     for name in bounds:
         if name not in names:
             parser.error(f"--bounds {name}: not among --variables")
-    data = _given(args, STUDY_FLAGS) | {"scenario": scenario_fields(args)}
+    data = _with_scenario_flags(base | given, scenario_given)
     if args.variables is not None or bounds:
-        default = {name: (lb, ub) for name, (_, lb, ub) in DESIGN_VARIABLES.items()}
+        default = {name: (lb, ub) for name, (_, lb, ub) in DESIGN_VARIABLES.items()} | (base_variables or {})
         data["variables"] = {name: bounds.get(name, default.get(name)) for name in names}
 
     def flag_of(loc):
-        if loc[0] == "variables" and len(loc) > 1:
-            return f"--bounds {loc[1]}" if loc[1] in bounds else f"--variables {loc[1]}"
-        return "--variables" if loc[0] == "variables" else _flag_of(loc, STUDY_FLAGS)
+        if loc[0] == "variables" and (args.variables is not None or bounds):
+            if len(loc) > 1:
+                return f"--bounds {loc[1]}" if loc[1] in bounds else f"--variables {loc[1]}"
+            return "--variables"
+        scenario_field = loc[1] if loc[0] == "scenario" else loc[2] if loc[0] == "scenarios" and len(loc) > 2 else None
+        if loc[0] in given or scenario_field in scenario_given or source is None:
+            return _flag_of(loc, STUDY_FLAGS)
+        return f"{source} {_dotted(loc)}"
 
     spec = build(parser, StudySpec, data, flag_of)
-    check_road_flags(parser, args, spec.scenario)
+    for scenario in spec.scenarios:
+        check_road_flags(parser, args, scenario)
     return spec
 
 
@@ -273,7 +418,8 @@ def run_optimise(parser, args) -> int:
 
 
 def _front_summary(front: dict) -> str:
-    """The paper's Tab. 8: compromise and best design per criterion, variables included."""
+    """The paper's Tab. 8 (compromise and best design per criterion, variables included), then the
+    compromise's metrics in each scenario and its constraints."""
     table = front["table"]
     if table is None:
         return "no feasible design found"
@@ -281,11 +427,31 @@ def _front_summary(front: dict) -> str:
     names = table["variables"] + table["objectives"]
     lines = [f"{len(front['F'])} non-dominated designs after {front['n_gen']} generations, "
              f"{front['n_eval']} evaluations, hypervolume {front['hypervolume'][-1]:.5g}",
-             f"{'':>12}" + "".join(f"{r['label']:>14}" for r in rows)]
+             "objectives " + ", ".join(f"{o}:{a}" for o, a in zip(front["objectives"], front["aggregates"]))
+             + " over " + "; ".join(f"{s['name']} ({s['run_time']:.4g} s)" for s in front["scenarios"])]
+    if not front["feasible_found"]:
+        lines.append("no feasible design found: these are the least infeasible")
+    lines.append(f"{'':>12}" + "".join(f"{r['label']:>14}" for r in rows))
     for name in names:
         values = [r["x"].get(name, r["f"].get(name)) for r in rows]
         lines.append(f"{name:>12}" + "".join(f"{v:>14.6g}" for v in values))
-    return "\n".join(lines)
+    return "\n".join(lines + _compromise_metrics(front))
+
+
+def _compromise_metrics(front: dict) -> list[str]:
+    """Every metric of the compromise in each scenario, and each constraint's value G (<= 0 satisfied)."""
+    i = front["compromise"]["index"]
+    scenarios = list(front["metrics"])
+    lines = ["compromise in each scenario", f"{'':>12}" + "".join(f"{name[:18]:>20}" for name in scenarios)]
+    for metric in METRICS:
+        values = [front["metrics"][name].get(metric, [None] * (i + 1))[i] for name in scenarios]
+        if any(v is not None for v in values):
+            lines.append(f"{metric:>12}" + "".join(f"{'-' if v is None else f'{v:.5g}':>20}" for v in values)
+                         + f"  {METRICS[metric].unit}")
+    for c, g in zip(front["constraints"], front["G"][i]):
+        lines.append(f"constraint {c['metric']}:{c['aggregate']}{c['op']}{c['limit']:g}: G = {g:.4g} "
+                     f"({'satisfied' if g <= 0 else 'violated'})")
+    return lines
 
 
 def _add_bench(sub) -> None:

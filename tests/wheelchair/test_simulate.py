@@ -15,7 +15,9 @@ CONSERVATIVE = dict(N_s=0.0, d_xf=0.0, d_xr=0.0, c_xf=0.0, c_xr=0.0)
 
 @pytest.fixture(scope="module")
 def runs():
-    return {kind: simulate_design(Scenario(kind=kind)) for kind in ("step", "bump", "random")}
+    """The paper's cases (its random road for the 5 s of its study; unset, a road runs one period)."""
+    durations = {"random": 5.0}
+    return {kind: simulate_design(Scenario(kind=kind, duration=durations.get(kind))) for kind in ("step", "bump", "random")}
 
 
 def energy(result, p, u_f=0.0, u_r=0.0):

@@ -1,23 +1,28 @@
-"""The wheelchair study: specification, evaluation, reproducibility, resume, outputs (issue 3)."""
+"""The wheelchair study: specification, evaluation, reproducibility, resume, outputs (issues 3 and 10)."""
 import json
 
 import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from wheelchair.parameters import USER_MASS
-from wheelchair.scenarios import Scenario
-from wheelchair.study import DESIGN_VARIABLES, StudyProblem, StudySpec, run_study
+from wheelchair.metrics import METRICS
+from wheelchair.parameters import INDEX, USER_MASS
+from wheelchair.presets import ENGINEERING, PAPER, PRESETS, RATTLE_SPACE
+from wheelchair.scenarios import PAPER_DURATION, Scenario
+from wheelchair.study import DESIGN_VARIABLES, Constraint, Objective, StudyProblem, StudySpec, run_study
 
 SMALL = dict(variables={"m_s": (46, 80), "K_s": (10_000, 20_000), "N_s": (1_000, 2_500)},
-             scenario=Scenario(duration=1.0), pop_size=16, n_gen=6, seed=4)
+             scenarios=[Scenario(duration=1.0)], pop_size=16, n_gen=6, seed=4)
 
 
 def test_defaults_are_the_paper_study():
     spec = StudySpec()
-    assert spec.pop_size == 250 and spec.n_gen == 400 and spec.objectives == ("f1", "f2", "f3")
+    assert spec.pop_size == 250 and spec.n_gen == 400 and spec.seed == 1 and spec.objective_names == ["f1", "f2", "f3"]
+    assert [o.aggregate for o in spec.objectives] == ["mean"] * 3 and spec.constraints == []
+    assert spec.scenarios == [Scenario(kind="random", duration=5.0)] and not spec.user_mass
     assert spec.variables == {k: (lb, ub) for k, (_, lb, ub) in DESIGN_VARIABLES.items()}
     assert spec.variables["K_s"] == (10_000.0, 20_000.0)
+    assert PRESETS["paper"] == PAPER == spec
 
 
 @pytest.mark.parametrize("change, loc", [
@@ -28,7 +33,20 @@ def test_defaults_are_the_paper_study():
     (dict(variables={}), ("variables",)),
     (dict(objectives=("f1",)), ("objectives",)),
     (dict(objectives=("f1", "f1w")), ("objectives",)),
-    (dict(objectives=("f1", "f9")), ("objectives", 1)),
+    (dict(objectives=("f1", "f9")), ("objectives", 1, "metric")),
+    (dict(objectives=("f1", "f2:median")), ("objectives", 1, "aggregate")),
+    (dict(objectives=("f2d:max", "f2d:mean")), ("objectives",)),
+    (dict(constraints=["liftoff_f<0.02"]), ("constraints", 0)),
+    (dict(constraints=["liftoff_f:max<=inf"]), ("constraints", 0, "limit")),
+    (dict(constraints=[{"metric": "lift", "limit": 1}]), ("constraints", 0, "metric")),
+    (dict(constraints=[{"metric": "sag", "op": "==", "limit": 1}]), ("constraints", 0, "op")),
+    (dict(scenarios=[]), ("scenarios",)),
+    (dict(scenarios=[{"name": "a"}, {"name": "b"}, {"name": "a"}]), ("scenarios", 2, "name")),
+    (dict(scenarios=[{"name": ""}]), ("scenarios", 0, "name")),
+    (dict(scenarios=[{"speed_kmh": 61}]), ("scenarios", 0, "speed_kmh")),
+    (dict(scenario={"speed_kmh": 61}), ("scenario", "speed_kmh")),  # the older shape keeps its place
+    (dict(scenario={}, scenarios=[{}]), ("scenario",)),
+    (dict(user_mass=True, scenarios=[{}, {"user_mass_kg": 70}]), ("user_mass",)),
     (dict(pop_size=2), ("pop_size",)),
     (dict(n_gen=0), ("n_gen",)),
     (dict(crossover_prob=1.5), ("crossover_prob",)),
@@ -47,15 +65,115 @@ def test_spec_round_trips_through_json():
     spec = StudySpec(**SMALL, user_mass=True, crossover_prob=0.8)
     again = StudySpec.from_dict(json.loads(json.dumps(spec.to_dict())))
     assert again == spec
+    for preset in PRESETS.values():
+        assert StudySpec.from_dict(json.loads(json.dumps(preset.to_dict()))) == preset
+
+
+def test_the_older_shape_reads_as_it_was_meant():
+    """One `scenario` and objectives as names (stored specs, older clients): a one-element list, the same run."""
+    old = StudySpec.model_validate({"scenario": {"kind": "random", "duration": None}, "objectives": ["f1", "f2"]})
+    assert old.scenarios == [Scenario(duration=PAPER_DURATION)]  # a random road without a duration ran 5 s then
+    assert old.objectives == [Objective(metric="f1"), Objective(metric="f2", aggregate="mean")]
+    assert StudySpec.model_validate({"scenario": {"kind": "step"}}).scenarios[0].run_time == 3.0
+    assert old.to_dict()["scenarios"][0]["duration"] == 5.0 and old.to_dict()["objectives"][1] == {
+        "metric": "f2", "aggregate": "mean"}
+    assert StudySpec.model_validate({"scenarios": [{"kind": "random"}]}).scenarios[0].run_time == pytest.approx(17.1647,
+                                                                                                                 abs=1e-4)
+
+
+def test_objectives_and_constraints_read_their_text_forms():
+    assert Objective.model_validate("f2d:max") == Objective(metric="f2d", aggregate="max")
+    assert str(Objective.model_validate("f1")) == "f1:mean"
+    c = Constraint.model_validate(" liftoff_f : max <= 0.02 ")
+    assert c == Constraint(metric="liftoff_f", aggregate="max", op="<=", limit=0.02) and str(c) == "liftoff_f:max<=0.02"
+    assert Constraint.model_validate("sag>=-0.03") == Constraint(metric="sag", op=">=", limit=-0.03)  # max by default
+    # G <= 0 is satisfied: aggregate - limit for <=, limit - aggregate for >=
+    assert c.value(0.05) == pytest.approx(0.03) and c.value(0.01) == pytest.approx(-0.01)
+    at_least = Constraint(metric="f1", op=">=", limit=1.0)
+    assert at_least.value(0.5) == 0.5 and at_least.value(2.0) == -1.0
+
+
+def test_scenario_names_are_their_own_or_made_from_kind_and_load():
+    spec = StudySpec(scenarios=[{}, {"user_mass_kg": 95.5}, {"kind": "curb", "curb_height": 0.1}, {"road_seed": 3},
+                                {"name": "road #2", "road_seed": 4}])
+    assert spec.scenario_names == ["road", "road, 95.5 kg", "curb 10 cm", "road #3", "road #2"]
+    assert StudySpec(user_mass=True, scenarios=[{}, {"kind": "step"}]).scenario_names == ["road, 80 kg", "step, 80 kg"]
+    assert ENGINEERING.scenario_names == ["road", "road, 80 kg"]
 
 
 def test_user_mass_rides_on_the_design_mass():
-    X = np.array([[50.0, 15_000.0, 2_000.0]])
-    plain = StudyProblem(StudySpec(**SMALL)).parameter_vectors(X)
-    laden = StudyProblem(StudySpec(**SMALL, user_mass=True)).parameter_vectors(X)
-    assert plain[0, 0] == 50.0 and laden[0, 0] == 50.0 + USER_MASS
+    X = np.array([[50.0, 15_000.0, 2_000.0], [60.0, 15_000.0, 2_000.0]])
+    plain = StudyProblem(StudySpec(**SMALL)).parameter_rows(X)
+    laden = StudyProblem(StudySpec(**SMALL, user_mass=True)).parameter_rows(X)
+    assert plain.shape[:2] == (1, 2) and plain[0, 0, 0] == 50.0 and laden[0, 0, 0] == 50.0 + USER_MASS
+    two = StudyProblem(StudySpec(**(SMALL | {"scenarios": [{"duration": 1.0}, {"duration": 1.0, "user_mass_kg": 95.5}]})))
+    rows = two.parameter_rows(X)
+    assert rows[:, :, INDEX["m_s"]].tolist() == [[50.0, 60.0], [145.5, 155.5]]
+    assert np.array_equal(rows[0, :, INDEX["K_s"]], X[:, 1]) and np.array_equal(rows[1, :, INDEX["N_s"]], X[:, 2])
     F_plain, F_laden = StudyProblem(StudySpec(**SMALL))(X), StudyProblem(StudySpec(**SMALL, user_mass=True))(X)
     assert F_laden[0, 1] > 2 * F_plain[0, 1]  # tyre loads carry the user
+
+
+def test_objectives_aggregate_the_scenarios_by_mean_and_max():
+    """The oracle: each scenario evaluated on its own, as a one-scenario study."""
+    X = np.array([[50.0, 15_000.0, 2_000.0], [70.0, 11_000.0, 1_200.0], [46.0, 19_000.0, 2_400.0]])
+    cases = [{"duration": 1.0}, {"duration": 1.0, "user_mass_kg": 80.0}, {"duration": 1.0, "road_seed": 7}]
+    alone = [StudyProblem(StudySpec(**(SMALL | {"scenarios": [case]})))(X) for case in cases]
+    spec = StudySpec(**(SMALL | {"scenarios": cases, "objectives": ["f1:mean", "f2:max", "f3:mean"],
+                                 "constraints": ["f1:max<=1.5", "f3:mean>=0.02"]}))
+    F, G = StudyProblem(spec).evaluate(X)
+    f1, f2, f3 = (np.array([a[:, j] for a in alone]) for j in range(3))
+    assert np.allclose(F[:, 0], f1.mean(axis=0), rtol=1e-14) and np.array_equal(F[:, 1], f2.max(axis=0))
+    assert np.allclose(F[:, 2], f3.mean(axis=0), rtol=1e-14)
+    assert np.allclose(G[:, 0], f1.max(axis=0) - 1.5, rtol=1e-14)
+    assert np.allclose(G[:, 1], 0.02 - f3.mean(axis=0), rtol=1e-14)
+    assert f2.argmax(axis=0).tolist() == [1, 1, 1]  # the laden case carries the tyre loads
+
+
+# The paper preset at pop 20 x 5 generations gave these before scenario sets (issue 10): the same to 1e-12.
+PAPER_SMALL_F = [[1.8474750954692667, 296.27258302616508, 0.021546993649627807],
+                 [1.9837345927997834, 250.21670331137568, 0.022813780071474155],
+                 [1.7651010777125382, 292.67189529976366, 0.021963992943971819]]
+
+
+def test_the_paper_preset_gives_the_numbers_it_gave_before_scenario_sets():
+    result = run_study(PAPER.model_copy(update={"pop_size": 20, "n_gen": 5}))
+    assert result.run.F.shape == (15, 3)
+    assert result.run.F[:3] == pytest.approx(np.array(PAPER_SMALL_F), rel=1e-12)
+    older = StudySpec.model_validate({"scenario": {"kind": "random"}, "objectives": ["f1", "f2", "f3"]})
+    assert older == PAPER  # the stored paper study reads as the preset
+
+
+def test_the_engineering_preset():
+    spec = ENGINEERING
+    assert spec.objective_names == ["f1w", "f2d", "travel_rms"] and [o.aggregate for o in spec.objectives] == [
+        "mean", "max", "max"]
+    assert [str(c) for c in spec.constraints] == ["liftoff_f:max<=0.02", "liftoff_r:max<=0.02",
+                                                   f"travel_peak:max<={RATTLE_SPACE:g}"]
+    assert [s.user_mass_kg for s in spec.scenarios] == [0.0, 80.0] and not spec.user_mass
+    assert all(s.kind == "random" and s.duration is None and s.road_phi0 == 5e-6 for s in spec.scenarios)
+    assert [s.run_time for s in spec.scenarios] == pytest.approx([2 * np.pi * 199 / (32.83 - 0.05) / (8 / 3.6)] * 2)
+    assert (spec.pop_size, spec.n_gen, spec.seed) == (250, 400, 1)
+
+
+def test_constraints_are_honoured_by_the_feasible_designs():
+    base = SMALL | {"pop_size": 20, "n_gen": 8, "objectives": ["f1", "f2"]}
+    free = run_study(StudySpec(**base))
+    limit = float(np.median(free.metrics["f3"][0]))  # a limit that half of the free front breaks
+    assert (free.metrics["f3"][0] > limit).any()
+    bound = run_study(StudySpec(**(base | {"constraints": [f"f3:max<={limit!r}", "f1:mean>=0.5"]})))
+    front = bound.to_dict()
+    assert front["feasible_found"] and len(front["F"]) > 0 and all(front["feasible"])
+    f3 = np.array(front["metrics"]["road"]["f3"])
+    assert np.all(f3 <= limit) and np.allclose(np.array(front["G"])[:, 0], f3 - limit, rtol=1e-12)
+    assert np.all(np.array(front["metrics"]["road"]["f1"]) >= 0.5)
+
+
+def test_a_study_without_a_feasible_design_says_so():
+    result = run_study(StudySpec(**(SMALL | {"constraints": ["f1<=0.001"]})))
+    front = result.to_dict()
+    assert front["feasible_found"] is False and not any(front["feasible"])
+    assert all(g[0] > 0 for g in front["G"])  # whatever the front returns is infeasible
 
 
 def test_same_seed_same_front_and_the_front_is_non_dominated_inside_the_bounds():
@@ -97,6 +215,12 @@ def test_result_dict_and_csv_describe_the_front():
     front = result.to_dict()
     n = len(front["F"])
     assert front["variables"] == ["m_s", "K_s", "N_s"] and front["objectives"] == ["f1w", "f2"]
+    assert front["aggregates"] == ["mean", "mean"] and front["constraints"] == [] and front["G"] == [[]] * n
+    assert front["feasible"] == [True] * n and front["feasible_found"]
+    assert [s["name"] for s in front["scenarios"]] == ["road"] and front["scenarios"][0]["run_time"] == 1.0
+    assert set(front["metrics"]) == {"road"} and set(front["metrics"]["road"]) == set(METRICS)
+    assert front["metrics"]["road"]["f1w"] == [f[0] for f in front["F"]]  # the front's own values
+    assert front["metrics"]["road"]["f2"] == [f[1] for f in front["F"]]
     assert set(front["norms"]) == {"1", "2", "inf", "f1wf2"} and all(len(v) == n for v in front["norms"].values())
     best = front["compromise"]["index"]
     assert front["norms"]["2"][best] == min(front["norms"]["2"])
@@ -105,4 +229,20 @@ def test_result_dict_and_csv_describe_the_front():
     assert [r["label"] for r in front["table"]["rows"]] == ["compromise", "best f1w", "best f2"]
     lines = result.to_csv().strip().splitlines()
     assert lines[0] == "m_s,K_s,N_s,f1w,f2" and len(lines) == n + 1
-    json.dumps(front)  # JSON-ready
+    json.dumps(front, allow_nan=False)  # JSON-ready, a metric not computed is null
+
+
+def test_result_of_a_scenario_set_with_constraints():
+    spec = StudySpec(**(SMALL | {"scenarios": [{"duration": 1.0}, {"duration": 1.0, "user_mass_kg": 80, "name": "laden"}],
+                                 "objectives": ["f1:max", "f2:mean"], "constraints": ["f3:max<=0.05"]}))
+    result = run_study(spec)
+    front = result.to_dict()
+    n = len(front["F"])
+    assert [s["name"] for s in front["scenarios"]] == ["road", "laden"]
+    assert [s["mass_on_board_kg"] for s in front["scenarios"]] == [0.0, 80.0]
+    assert front["constraints"] == [{"metric": "f3", "aggregate": "max", "op": "<=", "limit": 0.05}]
+    per = {name: np.array(front["metrics"][name]["f1"]) for name in ("road", "laden")}
+    assert np.allclose([f[0] for f in front["F"]], np.maximum(per["road"], per["laden"]), rtol=1e-14)
+    assert len(front["G"]) == n and all(len(g) == 1 for g in front["G"])
+    header = result.to_csv().splitlines()[0]
+    assert header == "m_s,K_s,N_s,f1,f2,G f3:max<=0.05,feasible"

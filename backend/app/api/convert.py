@@ -37,7 +37,8 @@ def build_spec(body: OptimisationCreate, settings: Settings) -> StudySpec:
     _at_most(("n_gen",), "n_gen", spec.n_gen, "MAX_GENERATIONS", settings.MAX_GENERATIONS)
     evaluations = spec.pop_size * spec.n_gen
     _at_most(("n_gen",), "pop_size * n_gen evaluations", evaluations, "MAX_EVALUATIONS", settings.MAX_EVALUATIONS)
-    check_scenario_limits(spec.scenario, settings)
+    for scenario in spec.scenarios:  # issue 10 (spec helper): the service helper owns the limits per scenario set
+        check_scenario_limits(scenario, settings)
     return spec
 
 
