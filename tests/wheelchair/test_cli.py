@@ -14,8 +14,10 @@ import numpy as np
 import pytest
 
 from wheelchair import cli, model
+from wheelchair.metrics import METRICS
 from wheelchair.parameters import Parameters
 from wheelchair.road import RandomRoad
+from wheelchair.scenarios import Scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 # MODEL.md §5
@@ -75,6 +77,14 @@ def test_paper_case_from_the_command_line(paper_cases, kind):
     assert 0.001 < o["f3"] < 0.1
 
 
+def test_json_reports_every_metric_and_a_road_runs_one_period(paper_cases):
+    for s in paper_cases.values():
+        assert set(s["metrics"]) == set(METRICS) and all(np.isfinite(v) for v in s["metrics"].values())
+        assert s["metrics"]["f1"] == s["objectives"]["f1"]
+    assert paper_cases["random"]["scenario"]["run_time"] == pytest.approx(Scenario().run_time) == pytest.approx(
+        17.165, abs=5e-4)
+
+
 def test_step_lifts_a_tyre(paper_cases):
     lift = paper_cases["step"]["lift_off"]
     assert lift["front"] or lift["rear"]
@@ -116,6 +126,41 @@ def test_readable_output(capsys):
     code, captured = run(["simulate", "--scenario", "step", "--duration", "0.2"], capsys)
     assert code == 0
     assert "f1" in captured.out and "-0.003181" in captured.out and "313.92" in captured.out
+    assert all(f"  {name} " in captured.out for name in METRICS)  # every metric, with its unit and meaning
+
+
+def test_road_seeds_report_each_metric_over_the_seeds(capsys):
+    """The oracle: one run per seed through the same command, and numpy's statistics of them."""
+    short = ["--duration", "0.5", "--set", "K_s=15000"]
+    report = simulate_json([*short, "--road-seeds", "0-2,5"], capsys)
+    assert report["road_seeds"] == [0, 1, 2, 5] and len(report["runs"]) == 4
+    single = [simulate_json([*short, "--road-seed", str(seed)], capsys)["metrics"] for seed in (0, 1, 2, 5)]
+    assert [r["metrics"] for r in report["runs"]] == single
+    assert set(report["spread"]) == set(METRICS)
+    for name, s in report["spread"].items():
+        values = np.array([m[name] for m in single])
+        assert s == pytest.approx({"mean": values.mean(), "std": values.std(ddof=1), "min": values.min(),
+                                   "max": values.max()}, rel=1e-12), name
+    assert report["spread"]["f1"]["std"] > 0  # the seeds make different roads
+    code, captured = run(["simulate", *short, "--road-seeds", "3,4"], capsys)
+    assert code == 0 and "2 road seeds (3, 4)" in captured.out and captured.out.count("\n") == len(METRICS) + 2
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--road-seeds", "0-2", "--road-seed", "1"], "--road-seeds: give --road-seed or --road-seeds"),
+    (["--road-seeds", "0-2", "--scenario", "curb"], "--road-seeds: applies to random roads only"),
+    (["--road-seeds", "a-b"], "argument --road-seeds: expected seeds like 0-9"),
+    (["--road-seeds", "0-200"], "--road-seeds: at most 100 seeds"),
+    (["--road-seeds", "4294967296"], "--road-seeds: Input should be less than or equal to 4294967295"),
+    (["--user-mass-kg", "251"], "--user-mass-kg: Input should be less than or equal to 250"),
+    (["--user-mass-kg", "70", "--user-mass"], "--user-mass: adds the paper's 80 kg user"),
+    (["--curb-height", "0", "--scenario", "curb"], "--curb-height: Input should be greater than 0"),
+])
+def test_bad_seed_and_load_flags_exit_2_naming_the_flag(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["simulate", *argv, "--duration", "0.1"])
+    assert exit_.value.code == 2
+    assert message in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("argv, flag", [

@@ -1,9 +1,15 @@
 """`python -m wheelchair optimise`: files, JSON, resume and bad flags (issue 3)."""
+import contextlib
+import io
 import json
 import subprocess
 import sys
 
 import pytest
+
+from wheelchair import cli
+from wheelchair.presets import ENGINEERING, PAPER
+from wheelchair.study import Constraint, Objective, StudySpec
 
 SMALL = ["--pop-size", "12", "--generations", "4", "--variables", "m_s,K_s", "--duration", "1", "--seed", "3"]
 
@@ -51,3 +57,82 @@ def test_bad_flags_exit_2_naming_the_flag(args, flag):
     done = run(*args)
     assert done.returncode == 2
     assert flag in done.stderr.splitlines()[-1]
+
+
+def study(*argv):
+    """The StudySpec the flags build, or the last line of the error when they exit 2 (in-process)."""
+    parser, stderr = cli.build_parser(), io.StringIO()
+    with contextlib.redirect_stderr(stderr):
+        try:
+            args = parser.parse_args(["optimise", *argv])
+            return cli.study_from_args(args.parser, args)
+        except SystemExit as exit_:
+            assert exit_.code == 2
+    return stderr.getvalue().strip().splitlines()[-1]
+
+
+def test_presets_and_study_files_build_the_same_specification(tmp_path):
+    assert study() == study("--preset", "paper") == PAPER == StudySpec()
+    assert study("--preset", "engineering") == ENGINEERING
+    body = tmp_path / "study.json"
+    body.write_text(json.dumps(ENGINEERING.to_dict() | {"name": "a label, as the API body may carry"}))
+    assert study("--spec", str(body)) == ENGINEERING
+    older = tmp_path / "older.json"  # the API body of older clients: one scenario, objectives as names
+    older.write_text(json.dumps({"scenario": {"kind": "step"}, "objectives": ["f1", "f2"], "pop_size": 8}))
+    assert study("--spec", str(older), "--duration", "2").scenarios[0].run_time == 2.0
+
+
+def test_flags_change_a_preset_and_a_scenario_flag_each_of_its_scenarios():
+    spec = study("--preset", "engineering", "--duration", "2", "--road-seed", "3", "--pop-size", "10",
+                 "--bounds", "K_s=12000:18000")
+    assert [(s.duration, s.road_seed, s.user_mass_kg) for s in spec.scenarios] == [(2.0, 3, 0.0), (2.0, 3, 80.0)]
+    assert spec.pop_size == 10 and spec.constraints == ENGINEERING.constraints
+    assert spec.variables == ENGINEERING.variables | {"K_s": (12_000.0, 18_000.0)}
+    spec = study("--objectives", "f1w:mean,f2d:max", "--constraint", "liftoff_f<=0.01",
+                 "--constraint", "sag:mean>=-0.03", "--user-mass-kg", "95", "--scenario", "curb")
+    assert spec.objectives == [Objective(metric="f1w"), Objective(metric="f2d", aggregate="max")]
+    assert spec.constraints == [Constraint(metric="liftoff_f", limit=0.01),
+                                Constraint(metric="sag", aggregate="mean", op=">=", limit=-0.03)]
+    assert spec.scenarios[0].kind == "curb" and spec.scenarios[0].user_mass_kg == 95.0
+    assert study("--preset", "engineering", "--constraint", "f1<=3").constraints == [
+        Constraint(metric="f1", limit=3.0)]  # the flags replace the preset's constraints
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--preset", "engineering", "--user-mass"], "--user-mass: adds the paper's 80 kg user"),
+    (["--preset", "engineering", "--speed-kmh", "61"], "--speed-kmh: Input should be less than or equal to 60"),
+    (["--preset", "engineering", "--spec", "x.json"], "--spec: give --preset or --spec, not both"),
+    (["--spec", "/nonexistent/study.json"], "--spec: cannot read"),
+    (["--constraint", "liftoff_f<0.02"], "--constraint: expected METRIC[:AGGREGATE]<=LIMIT"),
+    (["--constraint", "liftoff_f:max<=x"], "--constraint: Input should be a valid number"),
+    (["--objectives", "f1,f2:median"], "--objectives: Input should be 'mean' or 'max'"),
+    (["--objectives", "f2d:max,f2d"], "--objectives: choose two or three different metrics"),
+    (["--objectives", "f1,comfort"], "--objectives: Input should be 'f1', 'f2'"),
+    (["--preset", "cobbles"], "argument --preset: invalid choice"),
+])
+def test_bad_study_flags_exit_2_naming_the_flag(argv, message):
+    assert message in study(*argv)
+
+
+def test_an_error_in_a_study_file_names_its_place(tmp_path):
+    body = tmp_path / "study.json"
+    body.write_text(json.dumps({"scenarios": [{}, {"speed_kmh": 99}]}))
+    assert study("--spec", str(body)).endswith("error: --spec scenarios.1.speed_kmh: "
+                                               "Input should be less than or equal to 60")
+    body.write_text("[1, 2]")
+    assert "--spec: " in study("--spec", str(body)) and "one JSON object" in study("--spec", str(body))
+    body.write_text("{")
+    assert "is not JSON" in study("--spec", str(body))
+
+
+def test_optimise_writes_a_scenario_set_with_constraints(tmp_path):
+    out = tmp_path / "front.json"
+    done = run(*SMALL, "--user-mass-kg", "0", "--objectives", "f1:max,f2", "--constraint", "f3:max<=0.05",
+               "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    front = json.loads(out.read_text())
+    assert front["objectives"] == ["f1", "f2"] and front["aggregates"] == ["max", "mean"]
+    assert front["constraints"] == [{"metric": "f3", "aggregate": "max", "op": "<=", "limit": 0.05}]
+    assert len(front["G"]) == len(front["feasible"]) == len(front["F"]) and front["feasible_found"]
+    assert set(front["metrics"]) == {"road"} and "compromise in each scenario" in done.stdout
+    assert "constraint f3:max<=0.05: G = " in done.stdout

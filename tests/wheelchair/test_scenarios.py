@@ -1,0 +1,78 @@
+"""Scenarios of issue 10: one road period, the curb descent, the user's mass per scenario."""
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from wheelchair.batch import BatchEvaluator
+from wheelchair.parameters import USER_MASS
+from wheelchair.road import RoadCurb, RoadExcitation
+from wheelchair.scenarios import Scenario
+from wheelchair.simulate import SimulationRequest, scenario_parameters, simulate_design
+
+
+def test_a_random_road_without_a_duration_runs_one_period():
+    road = Scenario()
+    period = 2 * np.pi * (200 - 1) / (32.83 - 0.05)  # 2 pi / dOmega, m (MODEL.md §11)
+    assert road.run_time == pytest.approx(period / (8 / 3.6), rel=1e-12) == pytest.approx(17.165, abs=5e-4)
+    assert Scenario(speed_kmh=4).run_time == pytest.approx(2 * road.run_time, rel=1e-12)
+    assert Scenario(n_sines=400).run_time == pytest.approx(399 / 199 * road.run_time, rel=1e-12)
+    assert Scenario(duration=5.0).run_time == 5.0 and Scenario(kind="curb").run_time == 3.0
+
+
+def test_a_period_beyond_the_longest_run_asks_for_a_duration():
+    with pytest.raises(ValidationError) as err:
+        Scenario(speed_kmh=0.2)  # 686 s
+    assert err.value.errors()[0]["loc"] == ("duration",) and "give a duration" in err.value.errors()[0]["msg"]
+    assert Scenario(speed_kmh=0.2, duration=10.0).run_time == 10.0
+
+
+@pytest.mark.parametrize("scenario", [Scenario(), Scenario(kind="curb", curb_height=0.1), Scenario(duration=2.0),
+                                      Scenario(kind="bump", name="rig", user_mass_kg=12.5)])
+def test_a_scenario_with_its_run_time_reads_back(scenario):
+    assert Scenario.model_validate(scenario.as_dict()) == scenario
+
+
+def test_a_record_from_before_one_period_roads_reads_as_it_ran():
+    """as_dict of a random road without a duration wrote run_time 5.0 before issue 10: it ran 5 s."""
+    old = {"kind": "random", "duration": None, "run_time": 5.0}
+    assert Scenario.model_validate(old) == Scenario(duration=5.0)
+    with pytest.raises(ValidationError) as err:
+        Scenario.model_validate({"kind": "random", "duration": None, "run_time": 7.0})
+    assert err.value.errors()[0]["loc"] == ("run_time",)
+
+
+def test_the_curb_descent_drops_the_road_at_the_kerb():
+    scenario = Scenario(kind="curb", curb_start=0.8, curb_height=0.1, speed_kmh=7.2)
+    excitation = scenario.excitation()
+    assert isinstance(excitation, RoadExcitation) and excitation.profile == RoadCurb(0.8, 0.1, 0.005)
+    t = np.array([0.0, 0.39, 0.41, 1.0])  # 2 m/s: the front tyre reaches the kerb at 0.4 s
+    front, rear = excitation.inputs(t, 0.5)
+    assert front.tolist() == [0.0, 0.0, -0.1, -0.1]
+    assert rear.tolist() == [0.0, 0.0, 0.0, -0.1]  # the rear follows a wheelbase (0.5 m, 0.25 s) later
+
+
+def test_rolling_off_a_kerb_lifts_the_tyres_and_the_batch_agrees():
+    scenario = Scenario(kind="curb", curb_height=0.1, duration=2.0)
+    accurate = simulate_design(scenario)
+    assert accurate.metrics["liftoff_f"] > 0.05 and accurate.metrics["liftoff_r"] > 0.05
+    spans = accurate.lift_off["front"]
+    assert spans[0][0] == pytest.approx(1.0 / (8 / 3.6), abs=0.02)  # off the road at the kerb's edge
+    fast = BatchEvaluator(scenario.excitation(), scenario.run_time).evaluate([scenario_parameters(scenario)]).F
+    for name in ("f1", "f2", "f3"):
+        assert fast[name][0] == pytest.approx(accurate.metrics[name], rel=0.01), name
+
+
+def test_the_users_mass_of_a_scenario_rides_on_the_sprung_mass():
+    assert scenario_parameters(Scenario(user_mass_kg=95.5)).m_s == 50.0 + 95.5
+    assert scenario_parameters(Scenario(user_mass_kg=20), {"m_s": 60.0}).m_s == 80.0
+    paper = SimulationRequest(user_mass=True).parameters()
+    assert SimulationRequest(scenario=Scenario(user_mass_kg=USER_MASS)).parameters() == paper
+    with pytest.raises(ValidationError) as err:
+        SimulationRequest(user_mass=True, scenario=Scenario(user_mass_kg=70))
+    assert err.value.errors()[0]["loc"] == ("user_mass",)
+
+
+def test_scenario_labels():
+    assert Scenario().label() == "road" and Scenario(user_mass_kg=80).label() == "road, 80 kg"
+    assert Scenario(kind="curb", curb_height=0.15).label() == "curb 15 cm"
+    assert Scenario(kind="road_bump").label(80.0) == "road bump, 80 kg" and Scenario(kind="step").label() == "step"
