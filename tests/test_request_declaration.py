@@ -1,9 +1,11 @@
 """One declaration of every request, three doors: the CLI, the science and the API agree on every field.
 
 The walk goes through every field of SimulationRequest and StudySpec, and of the Scenario inside
-each (the three declarations of wheelchair/), derives values from the field's own constraints and
-type (at each bound and just past it, a wrong type, null, each choice of a Literal, each key of a
-dict), and puts each value through
+each (the declarations of wheelchair/): the study's list of scenarios, walked in its first entry
+(spelled on the command line by a flag on `--preset paper`), and the single `scenario` that older
+requests give (spelled by the flags alone); objectives and constraints, in their object and text
+forms. It derives values from the field's own constraints and type (at each bound and just past it,
+a wrong type, null, each choice of a Literal, each key of a dict), and puts each value through
 - the science: Model.model_validate(body);
 - the API: POST of the same JSON body to the real app (SQLite, embedded broker, no worker), its
   MAX_* ceilings lifted far above the declaration's bounds, so that the bounds seen are the
@@ -32,33 +34,43 @@ from backend.app import crud
 from backend.app.core.config import Settings
 from backend.app.main import create_app
 from wheelchair import cli
+from wheelchair.metrics import METRICS
 from wheelchair.parameters import PARAMETER_RULES, Parameters
-from wheelchair.scenarios import Scenario
+from wheelchair.presets import ENGINEERING, PAPER
+from wheelchair.scenarios import PAPER_DURATION, Scenario
 from wheelchair.simulate import SimulationRequest
-from wheelchair.study import PHYSICAL_LIMITS, StudySpec
+from wheelchair.study import MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, Constraint, Objective, StudySpec
 
 API = "/api/v1"
 COMMANDS = {"simulate": (SimulationRequest, "simulations"), "optimise": (StudySpec, "optimisations")}
 
 # How the CLI spells each field (this test's own table; cli.py has its own and must agree).
-SCENARIO_FLAGS = {("scenario", "kind"): "--scenario", ("scenario", "road_class"): "--road-class",
-                  ("scenario", "phi0"): "--phi0", ("scenario", "speed_kmh"): "--speed-kmh",
-                  ("scenario", "duration"): "--duration", ("scenario", "road_seed"): "--road-seed",
-                  ("scenario", "n_sines"): "--n-sines"}
+SCENARIO_FIELD_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0",
+                        "speed_kmh": "--speed-kmh", "duration": "--duration", "road_seed": "--road-seed",
+                        "n_sines": "--n-sines", "curb_start": "--curb-start", "curb_height": "--curb-height",
+                        "user_mass_kg": "--user-mass-kg"}
+SCENARIO_FLAGS = {("scenario", name): flag for name, flag in SCENARIO_FIELD_FLAGS.items()}
+# A study's scenarios: the scenario flags on a preset set the field in each of its scenarios.
+STUDY_SCENARIO_FLAGS = {("scenarios", 0, name): flag for name, flag in SCENARIO_FIELD_FLAGS.items()}
+ON_PRESET = ["--preset=paper"]
+PAPER_SCENARIO = PAPER.scenarios[0].model_dump(mode="json")
 CLI_FLAGS = {
     "simulate": SCENARIO_FLAGS | {("overrides",): "--set", ("user_mass",): "--user-mass", ("start",): "--start"},
-    "optimise": SCENARIO_FLAGS | {
-        ("variables",): "--variables/--bounds", ("objectives",): "--objectives", ("user_mass",): "--user-mass",
-        ("pop_size",): "--pop-size", ("n_gen",): "--generations", ("seed",): "--seed",
+    "optimise": SCENARIO_FLAGS | STUDY_SCENARIO_FLAGS | {
+        ("variables",): "--variables/--bounds", ("objectives",): "--objectives", ("constraints",): "--constraint",
+        ("user_mass",): "--user-mass", ("pop_size",): "--pop-size", ("n_gen",): "--generations", ("seed",): "--seed",
         ("crossover_prob",): "--crossover-prob", ("crossover_eta",): "--crossover-eta",
         ("mutation_prob",): "--mutation-prob", ("mutation_eta",): "--mutation-eta",
         ("termination",): "--termination", ("ftol",): "--ftol"},
 }
 # Fields the command line has no flag for: the shape of the road bump (the CLI drives it with its
-# defaults), and `weighted` (the CLI always reports the weighted f1). They are walked through the
-# science and the API only.
-BUMP_SHAPE = [("scenario", "bump_start"), ("scenario", "bump_length"), ("scenario", "bump_height")]
-NO_CLI_FLAG = {"simulate": BUMP_SHAPE + [("weighted",)], "optimise": BUMP_SHAPE}
+# defaults), a scenario's name (a study file names its scenarios), the list of scenarios itself
+# (a preset or a study file gives it), and `weighted` (the CLI always reports the weighted f1).
+# They are walked through the science and the API only.
+NO_FLAG_FIELDS = ("bump_start", "bump_length", "bump_height", "name")
+NO_CLI_FLAG = {"simulate": [("scenario", name) for name in NO_FLAG_FIELDS] + [("weighted",)],
+               "optimise": [("scenario", name) for name in NO_FLAG_FIELDS]
+               + [("scenarios", 0, name) for name in NO_FLAG_FIELDS] + [("scenarios",)]}
 BOOLEAN_FLAGS = {"--user-mass"}  # store_true: the CLI spells True (flag given) and False (not given) only
 
 
@@ -75,19 +87,36 @@ class Case:
 
     @property
     def id(self) -> str:
-        return f"{self.command}:{'.'.join(self.path)}={self.value!r}"[:120]
+        return f"{self.command}:{'.'.join(map(str, self.path))}={self.value!r}"[:120]
 
 
-def _leaves(model: type[BaseModel], prefix=()) -> list[tuple[tuple[str, ...], Any]]:
-    """(path, FieldInfo) of every field, nested request models walked into."""
+def _is_model(annotation) -> bool:
+    return isinstance(annotation, type) and issubclass(annotation, BaseModel)
+
+
+def _leaves(model: type[BaseModel], prefix=()) -> list[tuple[tuple, Any]]:
+    """(path, FieldInfo) of every field, nested request models walked into, a list of them in its first entry.
+
+    A list of scenarios is a field itself (its length) and its entry's fields; a list of another
+    model (objectives, constraints) is one field, its values made by a COMPOUND function.
+    """
     out = []
     for name, field in model.model_fields.items():
         inner = field.annotation
-        if isinstance(inner, type) and issubclass(inner, BaseModel):
+        (item,) = typing.get_args(inner) if typing.get_origin(inner) is list else (None,)
+        if _is_model(inner):
             out += _leaves(inner, (*prefix, name))
+        elif item is Scenario:
+            out += [((*prefix, name), field)] + _leaves(item, (*prefix, name, 0))
         else:
             out.append(((*prefix, name), field))
     return out
+
+
+def paths(command) -> list[tuple[tuple, Any]]:
+    """Every field a command's request has, and for a study the single `scenario` of older requests."""
+    model, _ = COMMANDS[command]
+    return _leaves(model) + (_leaves(Scenario, ("scenario",)) if command == "optimise" else [])
 
 
 def _constraints(field) -> dict[str, Any]:
@@ -140,12 +169,19 @@ def _leaf_values(field) -> list[tuple[Any, bool]]:
         values = [(True, True), (False, True), ("maybe", False)]
     elif kind in (int, float):
         values = _number_values(kind, _constraints(field))
+    elif kind is str:
+        c = _constraints(field)
+        values = [("x" * c["min_length"], True), ("x" * (c["min_length"] - 1), False), ("x" * c["max_length"], True),
+                  ("x" * (c["max_length"] + 1), False), (12, False)]
     else:
         raise AssertionError(f"no values for {field.annotation}: teach the walk this type")
     return values + [(None, optional)]
 
 
-def _with(path: tuple[str, ...], value) -> dict:
+def _with(path: tuple, value) -> dict:
+    """The body with `value` at `path`; a study's scenario is the paper's with that one field changed."""
+    if path[:2] == ("scenarios", 0):
+        return {"scenarios": [PAPER_SCENARIO | {path[2]: value}]}
     body: dict = {}
     node = body
     for key in path[:-1]:
@@ -164,17 +200,61 @@ def _leaf_argv(command, path, value) -> list[str] | None:
         return None
     if flag in BOOLEAN_FLAGS:
         return {True: [flag], False: []}.get(value) if isinstance(value, bool) else None
-    return [f"{flag}={_text(value)}"]
+    return (ON_PRESET if path[0] == "scenarios" else []) + [f"{flag}={_text(value)}"]
 
 
 def _objective_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
-    (choice,) = typing.get_args(field.annotation)[:1]
-    names, c = list(typing.get_args(choice)), _constraints(field)
+    """Two or three metrics, as text ('f2d:max', 'f1' = mean) or objects; each aggregate; every metric once."""
+    c, names = _constraints(field), list(METRICS)
+    assert names[:3] == ["f1", "f2", "f3"]
     lists = [(names[: c["min_length"]], True), (names[: c["max_length"]], True),
              (names[: c["min_length"] - 1], False), (names[: c["max_length"] + 1], False),
-             (["f1", "no-such"], False), (["f1", "f1"], False), (["f1", "f1w"], False), (["f2", "f1w"], True)]
+             (["f1", "no-such"], False), (["f1", "f1"], False), (["f1", "f1w"], False), (["f2", "f1w"], True),
+             (["f1w:mean", "f2d:max", "travel_rms:max"], True), (["f2:median", "f3"], False), (["f2:", "f3"], False),
+             (["f2d:max", "f2d:mean"], False), (["f2:max:mean", "f3"], False)]
+    lists += [([name, "f3" if name != "f3" else "f2"], True) for name in names if name not in ("f1", "f2", "f3")]
     cases = [(v, [f"--objectives={','.join(v)}"], ok) for v, ok in lists]
-    return cases + [("f1,f2", None, False), (None, None, False)]
+    objects = [([{"metric": "f1w"}, {"metric": "f2d", "aggregate": "max"}], True),
+               ([{"metric": "f1w", "aggregate": "max"}, "f2d:max"], True),
+               ([{"metric": "f1"}, {"aggregate": "max"}], False), ([{"metric": "f1", "weight": 2}, "f2"], False),
+               (["f1", 12], False)]
+    return cases + [(v, None, ok) for v, ok in objects] + [("f1,f2", None, False), (None, None, False)]
+
+
+def _constraint_argv(constraints) -> list[str]:
+    return [f"--constraint={text}" for text in constraints]
+
+
+def _constraint_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
+    """None to the most, as text ('liftoff_f:max<=0.02', max by default) or objects; each part wrong in turn."""
+    most = MAX_CONSTRAINTS
+    assert _constraints(field) == {"max_length": most}
+    texts = [([], True), (["liftoff_f:max<=0.02"], True), (["liftoff_f<=0.02", "sag:mean>=-0.03"], True),
+             ([f"travel_peak<={0.01 * i}" for i in range(most)], True),
+             ([f"travel_peak<={0.01 * i}" for i in range(most + 1)], False),
+             (["liftoff_f<0.02"], False), (["liftoff_f:median<=0.02"], False), (["lift<=0.02"], False),
+             (["liftoff_f<=abc"], False), (["liftoff_f<=inf"], False), (["liftoff_f<=nan"], False),
+             (["liftoff_f<="], False), (["<=0.02"], False), (["liftoff_f:max<=0.02<=1"], False)]
+    texts += [([f"{name}>=0"], True) for name in METRICS]
+    cases = [(v, _constraint_argv(v), ok) for v, ok in texts]
+    objects = [([{"metric": "liftoff_f", "limit": 0.02}], True),
+               ([{"metric": "f2d", "aggregate": "mean", "op": ">=", "limit": -1e300}], True),
+               ([{"metric": "f2d", "op": "==", "limit": 1}], False), ([{"metric": "f2d"}], False),
+               ([{"metric": "f2d", "limit": math.inf}], False), ([{"metric": "f2d", "limit": 1, "why": 0}], False),
+               ([{"metric": "f2d", "limit": "abc"}], False), ([12], False)]
+    return cases + [(v, None, ok) for v, ok in objects] + [("liftoff_f<=0.02", None, False), (None, None, False)]
+
+
+def _scenario_list_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
+    """The list itself: one to the most scenarios, names unique (unset names are made unique)."""
+    assert _constraints(field) == {"min_length": 1, "max_length": MAX_SCENARIOS}
+    short = {"duration": 1.0}
+    lists = [([], False), ([short], True), ([short] * MAX_SCENARIOS, True), ([short] * (MAX_SCENARIOS + 1), False),
+             ([short | {"name": "a"}, short | {"name": "b"}], True),
+             ([short | {"name": "a"}, short | {"name": "a"}], False), ([short, short | {"name": "road"}], True),
+             ([{"kind": "curb"}, {"kind": "random"}, {"kind": "step", "user_mass_kg": 80}], True),
+             ([short, 12], False), ({"duration": 1.0}, False)]
+    return [(v, None, ok) for v, ok in lists] + [(None, None, False)]
 
 
 def _bounds_argv(bounds: dict) -> list[str]:
@@ -209,17 +289,27 @@ def _override_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
     return cases + [({"spring": 1.0}, ["--set=spring=1.0"], False), ("K_s", None, False), (None, None, False)]
 
 
-COMPOUND = {("objectives",): _objective_cases, ("variables",): _variable_cases, ("overrides",): _override_cases}
+COMPOUND = {("objectives",): _objective_cases, ("constraints",): _constraint_cases, ("variables",): _variable_cases,
+            ("overrides",): _override_cases, ("scenarios",): _scenario_list_cases}
+
+
+def _verdict(command, path, value, ok):
+    """A road without a duration runs one period, which must fit in the longest run: at a speed near 0 that
+    cross-field rule decides. A study's scenarios here have the paper's duration, older requests' the paper's 5 s."""
+    if command == "simulate" and path == ("scenario", "speed_kmh") and ok and isinstance(value, (int, float)):
+        return ok if value >= 1 else None
+    return ok
 
 
 def walk() -> list[Case]:
     cases = []
-    for command, (model, _) in COMMANDS.items():
-        for path, field in _leaves(model):
+    for command in COMMANDS:
+        for path, field in paths(command):
             if path in COMPOUND:
                 found = COMPOUND[path](field)
             else:
-                found = [(v, _leaf_argv(command, path, v), ok) for v, ok in _leaf_values(field)]
+                found = [(v, _leaf_argv(command, path, v), _verdict(command, path, v, ok))
+                         for v, ok in _leaf_values(field)]
             cases += [Case(command, path, v, _with(path, v), argv, ok) for v, argv, ok in found]
     return cases
 
@@ -239,6 +329,28 @@ RULES = [
     Case("optimise", (), "unknown", {"scenario": {"no_such_field": 1}}, None, False),
     Case("optimise", (), "pairs", {"variables": {"K_s": [1e4, 2e4], "N_s": [2e3, 1e3]}, "objectives": ["f3", "f1w"]},
          _bounds_argv({"K_s": (1e4, 2e4), "N_s": (2e3, 1e3)}) + ["--objectives=f3,f1w"], False),
+    # issue 10: one road period, one user, presets, the older shape beside the new
+    Case("simulate", ("scenario",), "period", {"scenario": {"speed_kmh": 0.2}}, ["--speed-kmh=0.2"], False),
+    Case("simulate", ("scenario",), "period+duration", {"scenario": {"speed_kmh": 0.2, "duration": 10}},
+         ["--speed-kmh=0.2", "--duration=10"], True),
+    Case("optimise", ("scenarios",), "period", {"scenarios": [{"speed_kmh": 0.2}]}, None, False),
+    Case("optimise", ("scenario",), "period", {"scenario": {"speed_kmh": 0.2}}, ["--speed-kmh=0.2"], True),  # 5 s
+    Case("simulate", ("user_mass",), "two users", {"user_mass": True, "scenario": {"user_mass_kg": 70}},
+         ["--user-mass", "--user-mass-kg=70"], False),
+    Case("optimise", ("user_mass",), "two users", {"user_mass": True, "scenario": {"user_mass_kg": 70}},
+         ["--user-mass", "--user-mass-kg=70"], False),
+    Case("optimise", ("user_mass",), "engineering", ENGINEERING.to_dict() | {"user_mass": True},
+         ["--preset=engineering", "--user-mass"], False),
+    Case("optimise", (), "engineering", ENGINEERING.to_dict(), ["--preset=engineering"], True),
+    Case("optimise", (), "engineering, 2 s", ENGINEERING.to_dict() | {
+        "scenarios": [s | {"duration": 2.0} for s in ENGINEERING.to_dict()["scenarios"]]},
+        ["--preset=engineering", "--duration=2"], True),
+    Case("optimise", (), "paper", PAPER.to_dict(), ["--preset=paper"], True),
+    Case("optimise", (), "older shape", {"scenario": {"kind": "random"}, "objectives": ["f1", "f2"]},
+         ["--objectives=f1,f2"], True),
+    Case("optimise", ("scenario",), "and scenarios", {"scenario": {}, "scenarios": [{}]}, None, False),
+    Case("optimise", ("scenario",), "as_dict", {"scenario": Scenario().as_dict()}, None, True),
+    Case("optimise", ("scenarios",), "as_dict", {"scenarios": [Scenario(kind="curb").as_dict()]}, None, True),
 ]
 # The drift that issue 9 found: bounds the API had and the science did not, now in the declaration.
 DRIFT = [Case("simulate", ("scenario", "speed_kmh"), 61, {"scenario": {"speed_kmh": 61}}, ["--speed-kmh=61"], False),
@@ -332,21 +444,22 @@ def test_cross_field_rules_and_the_old_drift_alike_everywhere(api, case):
 
 
 def test_every_field_has_a_flag_or_is_listed_without_one():
-    for command, (model, _) in COMMANDS.items():
-        paths = {path for path, _ in _leaves(model)}
+    for command in COMMANDS:
+        found = {path for path, _ in paths(command)}
         flagged, listed = set(CLI_FLAGS[command]), set(NO_CLI_FLAG[command])
-        assert paths == flagged | listed and not flagged & listed, command
+        assert found == flagged | listed and not flagged & listed, command
 
 
 def test_the_walk_reaches_every_field_and_both_verdicts():
-    for command, (model, _) in COMMANDS.items():
+    for command in COMMANDS:
         walked = {c.path for c in CASES if c.command == command}
-        assert walked == {path for path, _ in _leaves(model)}
+        assert walked == {path for path, _ in paths(command)}
         for path in walked:
             verdicts = {c.expect for c in CASES if c.command == command and c.path == path}
             assert {True, False} <= verdicts, (command, path)
     spelled = [c for c in CASES if c.argv is not None]
-    assert len(spelled) > 300 and len(CASES) > 500  # the walk is real, not a handful of cases
+    assert len(spelled) > 500 and len(CASES) > 700  # the walk is real, not a handful of cases
+    assert {("scenarios", 0, "curb_height"), ("scenario", "user_mass_kg"), ("constraints",)} <= {c.path for c in spelled}
 
 
 @pytest.mark.parametrize("command", COMMANDS)
@@ -388,14 +501,30 @@ STORED_SIMULATION = {"scenario": {**STORED_SCENARIO, "kind": "step", "road_class
                      "overrides": {"K_s": 12000.0}, "user_mass": False, "start": "equilibrium", "weighted": True}
 
 
+def _as_meant(stored: dict) -> dict:
+    """What an older stored spec means in today's shape: one scenario in a list (a random road without a
+    duration ran the paper's 5 s; a record's run_time is the run time it ran), objectives as objects."""
+    scenario = dict(stored["scenario"])
+    if scenario.get("kind") == "random" and scenario.get("duration") is None:
+        scenario["duration"] = scenario.get("run_time", PAPER_DURATION)
+    scenario.pop("run_time", None)
+    rest = {k: v for k, v in stored.items() if k not in ("scenario", "objectives")}
+    return rest | {"scenarios": [scenario], "objectives": [{"metric": name} for name in stored["objectives"]]}
+
+
 @pytest.mark.parametrize("stored", [*STORED_SPECS, STORED_SPECS[0] | {"scenario": STORED_SCENARIO}])
-def test_stored_specs_decode_as_the_worker_reads_them_and_keep_their_shape(api, stored):
+def test_stored_specs_decode_as_the_worker_reads_them_and_mean_what_they_meant(api, stored):
     with api.app.state.sessionmaker() as session:  # the JSON column, as the worker reads it
         job = crud.create_optimisation(session, spec=stored, n_gen=stored["n_gen"], name=None)
     column = api.get(f"{API}/optimisations/{job.id}").json()["spec"]
     spec = StudySpec.model_validate(column)
-    expected = dict(stored, scenario={k: v for k, v in stored["scenario"].items() if k != "run_time"})
-    assert spec.to_dict() == json.loads(json.dumps(expected)) and StudySpec.from_dict(stored) == spec
+    assert spec == StudySpec.model_validate(_as_meant(stored)) and StudySpec.from_dict(stored) == spec
+    assert [s.run_time for s in spec.scenarios] == [Scenario.model_validate(stored["scenario"]).run_time
+                                                    if stored["scenario"]["kind"] != "random" else 5.0]
+    assert spec.objective_names == stored["objectives"] and [o.aggregate for o in spec.objectives] == ["mean"] * 2 + [
+        "mean"] * (len(stored["objectives"]) - 2)
+    again = StudySpec.model_validate(json.loads(json.dumps(spec.to_dict())))  # and today's shape reads back
+    assert again == spec and "scenario" not in spec.to_dict()
 
 
 def test_a_stored_simulation_request_decodes():
@@ -416,12 +545,15 @@ def test_the_openapi_request_bodies_are_the_declarations(api):
     keys = {"ge": "minimum", "gt": "exclusiveMinimum", "le": "maximum", "lt": "exclusiveMaximum",
             "min_length": "minItems", "max_length": "maxItems"}
     for name, model in [("Scenario", Scenario), ("SimulationRequest", SimulationRequest),
-                        ("OptimisationCreate", StudySpec)]:
+                        ("OptimisationCreate", StudySpec), ("Objective", Objective), ("Constraint", Constraint)]:
         for field_name, field in model.model_fields.items():
             prop = schemas[name]["properties"][field_name]
             assert prop["description"] == field.description, (name, field_name)
             number = next((b for b in prop.get("anyOf", [prop]) if b.get("type") in ("number", "integer")), {})
+            text = next((b for b in prop.get("anyOf", [prop]) if b.get("type") == "string"), {})
             for constraint, value in _constraints(field).items():
-                where = prop if constraint.endswith("length") else number
+                where = (text or prop) if constraint.endswith("length") else number
                 key = "minProperties" if prop.get("type") == "object" and "min" in constraint else keys[constraint]
+                if text:
+                    key = {"min_length": "minLength", "max_length": "maxLength"}[constraint]
                 assert where[key] == value, (name, field_name, constraint)

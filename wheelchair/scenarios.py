@@ -10,7 +10,7 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
-from .request import Request, refuse
+from .request import Request, error, refuse
 from .road import ROAD_CLASSES, RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs, step_inputs
 
 SCENARIOS: dict[str, str] = {
@@ -90,6 +90,8 @@ class Scenario(Request):
     @model_validator(mode="before")
     @classmethod
     def _read_run_time(cls, data: Any) -> Any:
+        if not isinstance(data, (dict, Scenario)):  # one message in python and JSON modes
+            raise error("expected an object of the scenario's fields")
         return _without_derived_run_time(data)
 
     @model_validator(mode="after")
@@ -111,7 +113,7 @@ class Scenario(Request):
         if self.duration is not None:
             return float(self.duration)
         if self.kind == "random":
-            return self.road_period() / self.speed
+            return self.road_period() * 3.6 / self.speed_kmh  # not / speed, which underflows to 0 for tiny speeds
         return DEFAULT_DURATION[self.kind]
 
     def road_period(self) -> float:

@@ -88,6 +88,8 @@ class Objective(Request):
         if isinstance(data, str):
             metric, colon, how = data.partition(":")
             return {"metric": metric, "aggregate": how} if colon else {"metric": metric}
+        if not isinstance(data, (dict, Objective)):  # one message in python and JSON modes
+            raise error("expected a metric's name, 'metric:aggregate' or {metric, aggregate}")
         return data
 
     def __str__(self) -> str:
@@ -113,6 +115,8 @@ class Constraint(Request):
     @classmethod
     def _from_text(cls, data: Any) -> Any:
         if not isinstance(data, str):
+            if not isinstance(data, (dict, Constraint)):  # one message in python and JSON modes
+                raise error("expected 'metric[:aggregate]<=limit' (or >=) or {metric, aggregate, op, limit}")
             return data
         found = _CONSTRAINT_TEXT.match(data)
         if found is None:
@@ -137,15 +141,17 @@ def _single_scenario(value: Any) -> Scenario:
     """The `scenario` of a request older than scenario sets, as it was meant then.
 
     Errors keep their place (`scenario`, ...); a random road without a duration ran for the
-    paper's 5 s then, and still does when given this way.
+    paper's 5 s then, and still does when given this way (a record with its run_time keeps it).
     """
+    if isinstance(value, Scenario) and value.kind == "random" and value.duration is None:
+        value = value.model_dump()
+    if (isinstance(value, dict) and "run_time" not in value and value.get("kind", "random") == "random"
+            and value.get("duration") is None):
+        value = value | {"duration": PAPER_DURATION}
     try:
-        scenario = Scenario.model_validate(value)
+        return Scenario.model_validate(value)
     except ValidationError as err:
         raise relocate(err, ("scenario",)) from None
-    if scenario.kind == "random" and scenario.duration is None:
-        scenario = Scenario.model_validate(scenario.model_dump() | {"duration": PAPER_DURATION})
-    return scenario
 
 
 class StudySpec(Request):
