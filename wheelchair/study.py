@@ -76,6 +76,14 @@ def _default_variables() -> dict[str, tuple[float, float]]:
     return {name: (lb, ub) for name, (_, lb, ub) in DESIGN_VARIABLES.items()}
 
 
+def _known(metric: str, how: str | None) -> None:
+    """A text form's metric and aggregate, refused at the text's own place (it has no fields to point at)."""
+    if metric not in METRICS:
+        raise error(f"{metric!r} is not a metric; the metrics are " + ", ".join(METRICS))
+    if how is not None and how not in AGGREGATES:
+        raise error(f"{how!r} is not an aggregate; use mean or max")
+
+
 class Objective(Request):
     """A metric to minimise, aggregated over the study's scenarios. Text form: 'f2d:max' ('f1' means 'f1:mean')."""
 
@@ -87,6 +95,7 @@ class Objective(Request):
     def _from_text(cls, data: Any) -> Any:
         if isinstance(data, str):
             metric, colon, how = data.partition(":")
+            _known(metric, how if colon else None)
             return {"metric": metric, "aggregate": how} if colon else {"metric": metric}
         if not isinstance(data, (dict, Objective)):  # one message in python and JSON modes
             raise error("expected a metric's name, 'metric:aggregate' or {metric, aggregate}")
@@ -121,6 +130,7 @@ class Constraint(Request):
         found = _CONSTRAINT_TEXT.match(data)
         if found is None:
             raise error("expected METRIC[:AGGREGATE]<=LIMIT or METRIC[:AGGREGATE]>=LIMIT, e.g. liftoff_f:max<=0.02")
+        _known(found["metric"], found["aggregate"])
         parts = {"metric": found["metric"], "op": found["op"], "limit": found["limit"]}
         return parts if found["aggregate"] is None else parts | {"aggregate": found["aggregate"]}
 

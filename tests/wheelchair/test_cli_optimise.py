@@ -105,9 +105,10 @@ def test_flags_change_a_preset_and_a_scenario_flag_each_of_its_scenarios():
     (["--spec", "/nonexistent/study.json"], "--spec: cannot read"),
     (["--constraint", "liftoff_f<0.02"], "--constraint: expected METRIC[:AGGREGATE]<=LIMIT"),
     (["--constraint", "liftoff_f:max<=x"], "--constraint: Input should be a valid number"),
-    (["--objectives", "f1,f2:median"], "--objectives: Input should be 'mean' or 'max'"),
+    (["--objectives", "f1,f2:median"], "--objectives: 'median' is not an aggregate; use mean or max"),
     (["--objectives", "f2d:max,f2d"], "--objectives: choose two or three different metrics"),
-    (["--objectives", "f1,comfort"], "--objectives: Input should be 'f1', 'f2'"),
+    (["--objectives", "f1,comfort"], "--objectives: 'comfort' is not a metric; the metrics are f1, f2, f3, f1w"),
+    (["--constraint", "lift<=1"], "--constraint: 'lift' is not a metric"),
     (["--preset", "cobbles"], "argument --preset: invalid choice"),
 ])
 def test_bad_study_flags_exit_2_naming_the_flag(argv, message):

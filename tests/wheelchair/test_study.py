@@ -33,8 +33,9 @@ def test_defaults_are_the_paper_study():
     (dict(variables={}), ("variables",)),
     (dict(objectives=("f1",)), ("objectives",)),
     (dict(objectives=("f1", "f1w")), ("objectives",)),
-    (dict(objectives=("f1", "f9")), ("objectives", 1, "metric")),
-    (dict(objectives=("f1", "f2:median")), ("objectives", 1, "aggregate")),
+    (dict(objectives=("f1", "f9")), ("objectives", 1)),  # a text form is refused at its place
+    (dict(objectives=("f1", "f2:median")), ("objectives", 1)),
+    (dict(objectives=("f1", {"metric": "f9"})), ("objectives", 1, "metric")),  # an object at its field
     (dict(objectives=("f2d:max", "f2d:mean")), ("objectives",)),
     (dict(constraints=["liftoff_f<0.02"]), ("constraints", 0)),
     (dict(constraints=["liftoff_f:max<=inf"]), ("constraints", 0, "limit")),

@@ -161,7 +161,8 @@ async def stream_optimisation_events(
 def build_front(session: Session, job: Optimisation) -> FrontPublic:
     """The stored front of a finished job, or the current one of a running job."""
     variables = list(job.spec.get("variables", {}))
-    objectives = list(job.spec.get("objectives", []))
+    # a stored objective is a name (older specs) or {metric, aggregate} (issue 10; spec helper's minimal fix)
+    objectives = [o["metric"] if isinstance(o, dict) else o for o in job.spec.get("objectives", [])]
     if job.result is not None:
         solutions = crud.list_solutions(session, job.id)
         result = {k: v for k, v in job.result.items() if k not in {"variables", "objectives"}}
