@@ -7,6 +7,7 @@ from fastapi.testclient import TestClient
 
 from backend.app.main import create_app
 from backend.app.schemas import OptimisationCreate, SimulationCreate
+from wheelchair.scenarios import Scenario
 
 API = "/api/v1"
 SMALL = {"pop_size": 12, "n_gen": 4, "variables": {"K_s": [10000, 20000]}}
@@ -45,7 +46,8 @@ def _refused(response, loc: tuple, setting: str) -> None:
         ("optimisations", SMALL | {"scenario": {"duration": 10.5}}, ("scenario", "duration"), "MAX_RUN_DURATION"),
         ("optimisations", SMALL | {"scenario": {"n_sines": 301}}, ("scenario", "n_sines"), "MAX_SINES"),
         ("simulations", {"scenario": {"kind": "random", "duration": 11}}, ("scenario", "duration"), "MAX_RUN_DURATION"),
-        ("simulations", {"scenario": {"kind": "random", "n_sines": 400}}, ("scenario", "n_sines"), "MAX_SINES"),
+        ("simulations", {"scenario": {"kind": "random", "n_sines": 400, "duration": 1.0}}, ("scenario", "n_sines"),
+         "MAX_SINES"),  # a duration: one period of 400 sines (34 s) would exceed MAX_RUN_DURATION first
     ],
 )
 def test_request_limits_are_422_naming_the_setting(client, path, body, loc, setting):
@@ -123,7 +125,7 @@ def _with(body: dict, path: tuple[str, ...], literal: str) -> str:
 
 FLOAT_CASES = [("optimisations", p) for p in _float_fields(OptimisationCreate)] + [
     ("simulations", p) for p in _float_fields(SimulationCreate)
-]
+] + [("optimisations", ("scenario", *p)) for p in _float_fields(Scenario)]  # a study's scenario, as older bodies give it
 
 
 def test_float_field_list_is_complete():
