@@ -127,7 +127,7 @@ class ScaledProblem(Problem):
         out["G"] = np.column_stack([failed.astype(float), np.where(failed[:, None], FAILED_F, G)])
 
 
-def optimise(evaluate: Callable[[np.ndarray], np.ndarray], xl, xu, n_obj: int, *,
+def optimise(evaluate: Callable[[np.ndarray], np.ndarray | tuple[np.ndarray, np.ndarray]], xl, xu, n_obj: int, *,
              pop_size: int, n_gen: int, seed: int | None, n_constr: int = 0,
              crossover_prob: float | None = None, crossover_eta: float | None = None,
              mutation_prob: float | None = None, mutation_eta: float | None = None,
