@@ -5,10 +5,12 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from wheelchair.batch import BatchEvaluator
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import INDEX, USER_MASS
 from wheelchair.presets import ENGINEERING, PAPER, PRESETS, RATTLE_SPACE
 from wheelchair.scenarios import PAPER_DURATION, Scenario
+from wheelchair.simulate import simulate_design
 from wheelchair.study import DESIGN_VARIABLES, Constraint, Objective, StudyProblem, StudySpec, run_study
 
 SMALL = dict(variables={"m_s": (46, 80), "K_s": (10_000, 20_000), "N_s": (1_000, 2_500)},
@@ -131,6 +133,26 @@ def test_objectives_aggregate_the_scenarios_by_mean_and_max():
     assert f2.argmax(axis=0).tolist() == [1, 1, 1]  # the laden case carries the tyre loads
 
 
+def test_a_study_measures_each_design_in_each_scenario_as_the_accurate_simulator_does():
+    """Rows (scenario, design) with each scenario's load and road: every metric the batched path gives, against
+    the accurate simulator run on that scenario alone (RK4 at 5 ms; the weighted ones sampled at 5 ms, not 1 ms)."""
+    spec = StudySpec(variables={"K_s": (10_000, 20_000), "N_s": (1_000, 2_500)},
+                     scenarios=[{"duration": 2.0}, {"duration": 2.0, "user_mass_kg": 80, "road_seed": 3},
+                                {"kind": "curb", "curb_height": 0.05, "duration": 2.0}])
+    X = np.array([[10_000.0, 2_150.0], [16_000.0, 1_200.0]])
+    values = StudyProblem(spec).every_metric(X)
+    given = {name for name, v in values.items() if np.isfinite(v).all()}
+    assert given == set(METRICS) if hasattr(BatchEvaluator, "for_cases") else {"f1", "f2", "f3", "f1w", "vdv",
+                                                                                "crest"} <= given
+    for c, scenario in enumerate(spec.scenarios):
+        for i, (K_s, N_s) in enumerate(X):
+            accurate = simulate_design(scenario, overrides={"K_s": K_s, "N_s": N_s}).metrics
+            for name in given:
+                rel = 2e-3 if name in ("f1", "f2", "f3") else 1e-2
+                assert values[name][c, i] == pytest.approx(accurate[name], rel=rel, abs=1e-3 * (
+                    name.startswith("liftoff"))), (scenario.label(), i, name)
+
+
 # The paper preset at pop 20 x 5 generations gave these before scenario sets (issue 10): the same to 1e-12.
 PAPER_SMALL_F = [[1.8474750954692667, 296.27258302616508, 0.021546993649627807],
                  [1.9837345927997834, 250.21670331137568, 0.022813780071474155],
@@ -190,8 +212,9 @@ def test_same_seed_same_front_and_the_front_is_non_dominated_inside_the_bounds()
     assert not np.array_equal(other.run.F, F)
 
 
-def test_resumed_study_ends_with_the_uninterrupted_front():
-    spec = StudySpec(**SMALL)
+@pytest.mark.parametrize("constraints", [[], ["f3:max<=0.022"]])
+def test_resumed_study_ends_with_the_uninterrupted_front(constraints):
+    spec = StudySpec(**SMALL, constraints=constraints)
     whole = run_study(spec)
     saved = []
     stopped = run_study(spec, checkpoint=saved.append, should_stop=lambda: len(saved) >= 3)
