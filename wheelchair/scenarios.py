@@ -117,7 +117,8 @@ class Scenario(Request):
         return DEFAULT_DURATION[self.kind]
 
     def road_period(self) -> float:
-        """The distance after which a random road repeats, m (MODEL.md §11)."""
+        """One period of a random road's sum of sines, 2 pi / dOmega, m (MODEL.md §11): the beats between its
+        sines repeat over it (the profile itself only if omega_min is a multiple of dOmega)."""
         return RandomRoad(n_sines=self.n_sines).period()
 
     @property
