@@ -15,8 +15,8 @@ OBJECTIVES = ("f1", "f2", "f3")
 
 def test_fifty_random_designs_agree_with_the_accurate_simulator_within_half_a_percent():
     problem = StudyProblem(StudySpec())  # the paper's random road, Tab. 5 bounds
-    P = problem.parameter_vectors(random_designs(50, seed=7))
-    scenario = problem.spec.scenario
+    P = problem.parameter_rows(random_designs(50, seed=7))[0]  # its one scenario (issue 10: a list)
+    scenario = problem.spec.scenarios[0]
     fast = BatchEvaluator(scenario.excitation(), scenario.run_time).evaluate(P).matrix(OBJECTIVES)
     accurate = np.array([
         [simulate(Parameters.from_array(row), scenario.excitation(), scenario.run_time, rtol=1e-9,
@@ -89,7 +89,7 @@ def test_a_diverging_design_is_flagged_not_returned_as_numbers():
 def test_results_do_not_depend_on_the_batch_they_are_in():
     scenario = Scenario()
     evaluator = BatchEvaluator(scenario.excitation(), scenario.run_time)
-    P = StudyProblem(StudySpec()).parameter_vectors(random_designs(6))
+    P = StudyProblem(StudySpec()).parameter_rows(random_designs(6))[0]
     alone = np.concatenate([evaluator.evaluate(P[i:i + 1]).matrix(OBJECTIVES) for i in range(6)])
     together = evaluator.evaluate(P).matrix(OBJECTIVES)
     assert np.array_equal(alone, together)
