@@ -378,6 +378,10 @@ class StudyProblem:
                 P[c, :, INDEX["m_s"]] += mass
         return P
 
+    def parameter_vectors(self, X: np.ndarray) -> np.ndarray:
+        """(n_designs, n_vector): the rows of the first scenario, those of a one-scenario study."""
+        return self.parameter_rows(X)[0]
+
     def metrics(self, X: np.ndarray, evaluator=None) -> dict[str, np.ndarray]:
         """{metric: (n_cases, n_designs)} of designs X."""
         return (evaluator or self.evaluator).evaluate_cases(self.parameter_rows(X))

@@ -77,6 +77,12 @@ export function fmtDuration(seconds) {
 
 export const fmtTime = (iso) => (iso ? new Date(iso).toLocaleString("en-GB", { dateStyle: "short", timeStyle: "medium" }) : "–");
 
+/** A study's first scenario: `scenarios[0]` since scenario sets (issue 10), `scenario` in specs stored before. */
+export const specScenario = (spec) => spec.scenarios?.[0] ?? spec.scenario;
+
+/** The metric names of a study's objectives: {metric, aggregate} since issue 10, plain names before. */
+export const objectiveNames = (objectives) => (objectives ?? []).map((o) => o.metric ?? o);
+
 /** A one-line description of a study's scenario. */
 export function describeScenario(scenario) {
   const parts = [scenario.kind];

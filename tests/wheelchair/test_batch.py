@@ -89,7 +89,7 @@ def test_a_diverging_design_is_flagged_not_returned_as_numbers():
 def test_results_do_not_depend_on_the_batch_they_are_in():
     scenario = Scenario()
     evaluator = BatchEvaluator(scenario.excitation(), scenario.run_time)
-    P = StudyProblem(StudySpec()).parameter_rows(random_designs(6))[0]
+    P = StudyProblem(StudySpec()).parameter_vectors(random_designs(6))
     alone = np.concatenate([evaluator.evaluate(P[i:i + 1]).matrix(OBJECTIVES) for i in range(6)])
     together = evaluator.evaluate(P).matrix(OBJECTIVES)
     assert np.array_equal(alone, together)

@@ -113,6 +113,7 @@ def test_user_mass_rides_on_the_design_mass():
     rows = two.parameter_rows(X)
     assert rows[:, :, INDEX["m_s"]].tolist() == [[50.0, 60.0], [145.5, 155.5]]
     assert np.array_equal(rows[0, :, INDEX["K_s"]], X[:, 1]) and np.array_equal(rows[1, :, INDEX["N_s"]], X[:, 2])
+    assert np.array_equal(two.parameter_vectors(X), rows[0])  # a one-scenario study's rows
     F_plain, F_laden = StudyProblem(StudySpec(**SMALL))(X), StudyProblem(StudySpec(**SMALL, user_mass=True))(X)
     assert F_laden[0, 1] > 2 * F_plain[0, 1]  # tyre loads carry the user
 

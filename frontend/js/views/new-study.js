@@ -7,7 +7,7 @@ import {
   FormErrors, checkboxField, errorId, errorSlot, inputId, numberField, parseNumber, rulesOf, scenarioFieldset, schemas,
   selectField, showInline, textField,
 } from "../forms.js";
-import { escapeHtml, fmt, symbol } from "../labels.js";
+import { escapeHtml, fmt, objectiveNames, specScenario, symbol } from "../labels.js";
 
 export const NAME = "new";
 
@@ -20,9 +20,9 @@ export async function mount(root, _params, ctx) {
   const summary = h("div", { class: "form-summary wide", role: "alert", tabindex: "-1", hidden: true });
   const name = textField({ path: "name", label: "Name (optional)", maxlength: 200, placeholder: "e.g. class C road, 8 km/h" });
   name.el.classList.add("span-2");
-  const scenario = scenarioFieldset(defaults, allSchemas, study.scenario);
+  const scenario = scenarioFieldset(defaults, allSchemas, specScenario(study));
   const variables = variablesFieldset(catalogue, study.variables);
-  const objectives = objectivesFieldset(catalogue, study.objectives, rule("objectives"));
+  const objectives = objectivesFieldset(catalogue, objectiveNames(study.objectives), rule("objectives"));
 
   const ga = {
     pop_size: numberField({ path: "pop_size", label: "Population", value: study.pop_size, rules: rule("pop_size"), required: true }),

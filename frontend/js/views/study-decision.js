@@ -4,7 +4,7 @@
 import { ApiError } from "../api.js";
 import { h, replace } from "../dom.js";
 import { normLabel } from "../figures.js";
-import { describeScenario, escapeHtml, fmt, symbol } from "../labels.js";
+import { describeScenario, specScenario, escapeHtml, fmt, symbol } from "../labels.js";
 import { COLORS, purge } from "../plots.js";
 import { renderRuns, runSimulation } from "../simulations.js";
 
@@ -36,7 +36,7 @@ export class DecisionPanel {
           h("div", { class: "toolbar", style: "margin-top: .6rem" }, this.simulateButton, this.clearButton)),
         h("div", {}, h("h3", {}, "Compromise and best design per objective (cf. the paper's Tab. 8)"), this.table)),
       h("h3", { style: "margin-top: 1rem" }, "Chosen design against the nominal design"),
-      h("p", { class: "muted small" }, `Simulated accurately (scipy) on the study's scenario: ${describeScenario(spec.scenario)}${spec.user_mass ? ", with the user's mass" : ""}.`),
+      h("p", { class: "muted small" }, `Simulated accurately (scipy) on the study's scenario: ${describeScenario(specScenario(spec))}${spec.user_mass ? ", with the user's mass" : ""}.`),
       this.simStatus,
       this.simResults);
     document.addEventListener("keydown", (this.onKey = (e) => { if (e.key === "Escape" && selection.index !== null) selection.select(null, "escape"); }));
@@ -107,7 +107,7 @@ export class DecisionPanel {
     const { model, selection } = this;
     const index = selection.index ?? model.compromise(selection.norm);
     if (index === null) return;
-    const { run_time: _ignored, ...scenario } = this.spec.scenario;
+    const { run_time: _ignored, ...scenario } = specScenario(this.spec);
     const base = { scenario, user_mass: this.spec.user_mass };
     const opts = { isActive: this.isActive };
     this.running = true;
