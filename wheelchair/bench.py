@@ -33,7 +33,7 @@ def random_designs(n: int, seed: int = 0) -> np.ndarray:
 def compare(n_designs: int) -> dict:
     """Accurate vs batched on the same designs: throughput and largest relative difference."""
     problem = StudyProblem(StudySpec())
-    P = problem.parameter_rows(random_designs(n_designs))[0]  # the paper study's one scenario
+    P = problem.parameter_vectors(random_designs(n_designs))
     scenario = problem.spec.scenarios[0]
     start = time.perf_counter()
     accurate = np.array([[simulate(params, scenario.excitation(), scenario.run_time, weighted=False).objectives[k]
@@ -82,7 +82,7 @@ def numpy_rk4(evaluator: BatchEvaluator, P: np.ndarray) -> np.ndarray:
 def kernel_choice(pop_size: int = 250) -> tuple[float, float]:
     """Seconds per population for the numba kernel and for numpy_rk4, one thread each."""
     problem = StudyProblem(StudySpec())
-    P = problem.parameter_rows(random_designs(pop_size))[0]  # the paper study's one scenario
+    P = problem.parameter_vectors(random_designs(pop_size))
     scenario = problem.spec.scenarios[0]
     evaluator = BatchEvaluator(scenario.excitation(), scenario.run_time)
     threads = numba.get_num_threads()

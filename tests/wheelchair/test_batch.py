@@ -15,8 +15,8 @@ OBJECTIVES = ("f1", "f2", "f3")
 
 def test_fifty_random_designs_agree_with_the_accurate_simulator_within_half_a_percent():
     problem = StudyProblem(StudySpec())  # the paper's random road, Tab. 5 bounds
-    P = problem.parameter_rows(random_designs(50, seed=7))[0]  # its one scenario (issue 10: a list)
-    scenario = problem.spec.scenarios[0]
+    P = problem.parameter_vectors(random_designs(50, seed=7))
+    scenario = problem.spec.scenarios[0]  # issue 10: a list of scenarios
     fast = BatchEvaluator(scenario.excitation(), scenario.run_time).evaluate(P).matrix(OBJECTIVES)
     accurate = np.array([
         [simulate(Parameters.from_array(row), scenario.excitation(), scenario.run_time, rtol=1e-9,
