@@ -42,7 +42,7 @@ def random_designs(n: int, seed: int = 0) -> np.ndarray:
 
 def _paper_population(n: int, seed: int = 0):
     problem = StudyProblem(StudySpec())
-    scenario = problem.spec.scenario
+    scenario = problem.spec.scenarios[0]
     return problem.parameter_vectors(random_designs(n, seed)), scenario.excitation(), scenario.run_time
 
 

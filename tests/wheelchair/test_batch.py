@@ -29,7 +29,7 @@ OBJECTIVES = ("f1", "f2", "f3")
 def test_fifty_random_designs_agree_with_the_accurate_simulator_within_half_a_percent():
     problem = StudyProblem(StudySpec())  # the paper's random road, Tab. 5 bounds
     P = problem.parameter_vectors(random_designs(50, seed=7))
-    scenario = problem.spec.scenario
+    scenario = problem.spec.scenarios[0]  # issue 10: a list of scenarios
     fast = BatchEvaluator(scenario.excitation(), scenario.run_time).evaluate(P).matrix(OBJECTIVES)
     accurate = np.array([
         [simulate(Parameters.from_array(row), scenario.excitation(), scenario.run_time, rtol=1e-9,
@@ -109,8 +109,8 @@ def test_results_do_not_depend_on_the_batch_they_are_in():
 
 
 # --------------------------------------------------------------------------- rows: design x scenario pairs in one call
-MIXED = [Scenario(), Scenario(kind="step"), Scenario(kind="bump"), Scenario(kind="road_bump"), Scenario(duration=2.0),
-         Scenario(road_seed=3, speed_kmh=5.0)]
+MIXED = [Scenario(duration=5.0), Scenario(kind="step"), Scenario(kind="bump"), Scenario(kind="road_bump"),
+         Scenario(duration=2.0), Scenario(road_seed=3, speed_kmh=5.0, duration=5.0)]
 
 
 def _rows(scenarios, P):
