@@ -10,9 +10,10 @@ from datetime import datetime, timezone
 from typing import Any, TypeVar
 
 from sqlalchemy import CursorResult, Executable, func, select
+from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
-from backend.app.models import ACTIVE, JobMixin, JobStatus, new_id, utcnow
+from backend.app.models import ACTIVE, JobMixin, JobQuota, JobStatus, new_id, utcnow
 
 Job = TypeVar("Job", bound=JobMixin)
 
@@ -93,6 +94,21 @@ def count_active(session: Session, table: type[JobMixin], owner: str) -> int:
     """Queued and running jobs of one owner."""
     query = select(func.count()).select_from(table).where(table.owner == owner, table.status.in_(ACTIVE))
     return session.scalar(query) or 0
+
+
+def lock_quota(session: Session, owner: str, kind: str) -> None:
+    """Hold (owner, kind)'s quota row until this transaction ends: count and insert under it are one step.
+
+    One upsert for both databases: on PostgreSQL it creates or row-locks the row (a concurrent
+    submission of the same key and kind waits at its own upsert until this one commits, then
+    counts what this one inserted); on SQLite, as the transaction's first statement, it takes the
+    database's write lock (waiting up to the busy timeout), so nothing else writes in between.
+    """
+    dialect = session.get_bind().dialect.name
+    insert = {"postgresql": postgresql.insert, "sqlite": sqlite.insert}[dialect]
+    upsert = insert(JobQuota).values(owner=owner, kind=kind, submissions=1).on_conflict_do_update(
+        index_elements=[JobQuota.owner, JobQuota.kind], set_={"submissions": JobQuota.submissions + 1})
+    session.execute(upsert)
 
 
 def delete_job(session: Session, job: JobMixin) -> None:

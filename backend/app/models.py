@@ -69,3 +69,18 @@ class JobMixin:
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
     started_at: Mapped[datetime | None]
     finished_at: Mapped[datetime | None]
+
+
+class JobQuota(Base):
+    """One row per (owner, kind): the lock that makes a key's limit check and insert one step.
+
+    A submission first updates its row (on PostgreSQL that locks the row until commit; on SQLite
+    it takes the database's write lock), then counts the key's unfinished jobs and inserts, so two
+    submissions of one key and kind cannot both pass the last free place (see crud.lock_quota).
+    """
+
+    __tablename__ = "job_quotas"
+
+    owner: Mapped[str] = mapped_column(String(64), primary_key=True)
+    kind: Mapped[str] = mapped_column(String(32), primary_key=True)
+    submissions: Mapped[int] = mapped_column(Integer, default=0, server_default="0")

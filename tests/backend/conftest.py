@@ -40,3 +40,61 @@ def client(make_settings, tmp_path):
     app = create_app(make_settings(f"sqlite:///{tmp_path / 'wheelchair.db'}"))
     with TestClient(app) as test_client:
         yield test_client
+
+
+@pytest.fixture
+def live_api(tmp_path):
+    """Starts the real server (uvicorn as `make run` starts it) on `db_url` with extra settings; its base URL.
+
+    Every server started is stopped at the end of the test; a server that does not come up fails with its log.
+    """
+    import os
+    import socket
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    import httpx
+
+    from backend.app.core.config import Settings
+
+    repo = Path(__file__).resolve().parents[2]
+    sys.path.insert(0, str(repo))
+    from scripts.run import api_command
+
+    procs = []
+
+    def start(db_url: str, **settings) -> str:
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        n = len(procs)
+        env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "API_KEYS"}}
+        env |= dict(PYTHONPATH=str(repo), DATABASE_URL=db_url, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp_path / f'broker{n}.db'}",
+                    FRONTEND_DIR=str(tmp_path / "no-frontend"), **{k: str(v) for k, v in settings.items()})
+        command = api_command(Settings(_env_file=None, **settings, API_HOST="127.0.0.1", API_PORT=port))
+        log_path = tmp_path / f"api{n}.log"
+        with open(log_path, "wb") as log:
+            proc = subprocess.Popen(command, cwd=repo, env=env, stdout=log, stderr=subprocess.STDOUT)
+        procs.append(proc)
+        url = f"http://127.0.0.1:{port}"
+        for _ in range(240):
+            if proc.poll() is not None:
+                break
+            try:
+                if httpx.get(f"{url}/api/v1/health/", timeout=2).status_code == 200:
+                    return url
+            except httpx.HTTPError:
+                pass
+            time.sleep(0.25)
+        raise RuntimeError(f"the API did not start:\n{log_path.read_text()}")
+
+    yield start
+    for proc in procs:
+        proc.terminate()
+    for proc in procs:
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()

@@ -43,9 +43,14 @@ def job_router(kind: JobKind) -> APIRouter:
     def create_job(body: Body, session: SessionDep, settings: SettingsDep, celery: CeleryDep,  # type: ignore[valid-type]
                    owner: OwnerDep, response: Response) -> Any:
         columns = kind.columns(body, settings)
-        active = crud.count_active(session, kind.table, owner)
-        check_active_limit(active, kind.limit_setting, getattr(settings, kind.limit_setting), kind.path)
-        job = crud.create_job(session, kind.table, owner=owner, **columns)
+        crud.lock_quota(session, owner, kind.name)  # until the commit: no other submission of this key and kind
+        try:
+            active = crud.count_active(session, kind.table, owner)
+            check_active_limit(active, kind.limit_setting, getattr(settings, kind.limit_setting), kind.path)
+        except HTTPException:
+            session.rollback()  # let the next one in now, not when the response is sent
+            raise
+        job = crud.create_job(session, kind.table, owner=owner, **columns)  # commits, releasing the quota row
         send(session, celery, settings, kind, job.id)  # if the broker is down, the recovery sweep sends it
         response.headers["Location"] = f"{settings.API_V1_STR}/{kind.path}/{job.id}"
         return kind.to_public(job)
