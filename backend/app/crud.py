@@ -13,7 +13,7 @@ from sqlalchemy import CursorResult, Executable, func, select
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
-from backend.app.models import ACTIVE, JobMixin, JobQuota, JobStatus, new_id, utcnow
+from backend.app.models import ACTIVE, JobMixin, JobQuota, JobStatus, is_job_id, new_id, utcnow
 
 Job = TypeVar("Job", bound=JobMixin)
 
@@ -68,7 +68,12 @@ def create_job(session: Session, table: type[Job], *, owner: str = "", **columns
 
 
 def get_job(session: Session, table: type[Job], job_id: str, owner: str | None = None) -> Job | None:
-    """One job by id (None if it belongs to another owner; owner None = any)."""
+    """One job by id (None if it belongs to another owner; owner None = any).
+
+    A string that is not an id's form names no job and is not looked up (PostgreSQL refuses a NUL in text).
+    """
+    if not is_job_id(job_id):
+        return None
     job = session.get(table, job_id)
     return job if job is not None and (owner is None or job.owner == owner) else None
 

@@ -1,6 +1,7 @@
 """The declarative base and the columns every job kind shares (each kind's table is in backend/app/jobs/)."""
 
 import enum
+import re
 import uuid
 from datetime import datetime, timezone
 from typing import Any
@@ -25,6 +26,14 @@ def utcnow() -> datetime:
 def new_id() -> str:
     """A random job id."""
     return uuid.uuid4().hex
+
+
+JOB_ID = re.compile(r"[0-9a-f]{32}")  # what new_id makes
+
+
+def is_job_id(value: str) -> bool:
+    """Whether `value` has the form of a job id (anything else names no job)."""
+    return JOB_ID.fullmatch(value) is not None
 
 
 class Base(DeclarativeBase):

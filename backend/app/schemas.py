@@ -6,11 +6,13 @@ fields, NaN and inf and check every bound, and the OpenAPI schema is generated f
 The service adds only its label `name` here and its own ceilings (MAX_* settings, api/convert.py).
 """
 
+import unicodedata
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StringConstraints
 
+from wheelchair.request import error
 from wheelchair.simulate import SimulationRequest
 from wheelchair.study import StudySpec
 
@@ -19,10 +21,21 @@ Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 SimulationCreate = SimulationRequest
 
 
+def _printable(text: str) -> str:
+    """A label without control characters (NUL cannot be stored in PostgreSQL text; the rest breaks lists)."""
+    for position, char in enumerate(text):
+        if unicodedata.category(char) == "Cc":
+            raise error(f"must not contain control characters: U+{ord(char):04X} at position {position}")
+    return text
+
+
+Label = Annotated[str, StringConstraints(max_length=200), AfterValidator(_printable)]
+
+
 class OptimisationCreate(StudySpec):
     """An NSGA-II study (wheelchair.study.StudySpec) with a label for lists."""
 
-    name: str | None = Field(default=None, max_length=200, description="a label for lists")
+    name: Label | None = Field(default=None, description="a label for lists (no control characters)")
 
     def spec(self) -> StudySpec:
         """The study without its label."""

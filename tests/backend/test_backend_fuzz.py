@@ -1,19 +1,28 @@
 """Schemathesis against the app's own OpenAPI schema: no 5xx, and every 4xx says what is wrong.
 
-The real app (in-process ASGI, its lifespan included) on a SQLite file with the embedded broker,
-with API keys on. Half of the examples of a route with a job id get the id of a real job (a
-cancelled study with progress and a front, a finished simulation), so the code behind the 404
-is exercised too. test_zz_request_count checks that at least MIN_REQUESTS requests were made.
+The real app (in-process ASGI, its lifespan included) with the embedded broker and API keys on,
+once on a SQLite file and once on a throwaway PostgreSQL database. Half of the examples of a
+route with a job id get the id of a real job (a cancelled study with progress and a front, a
+finished simulation), so the code behind the 404 is exercised too. Strings UTF-8 or PostgreSQL
+cannot carry are mixed in: schemathesis puts NUL bytes in strings and paths by itself but never
+a lone surrogate, so half of the bodies get one of their strings or keys (or a new key) replaced
+by control characters and lone UTF-16 surrogates, and half of the ids a NUL.
+test_zz_request_count checks that at least MIN_REQUESTS requests were made on each database.
 """
 
+import os
 import shutil
 import tempfile
+import uuid
 import zlib
 from pathlib import Path
+from typing import Any
 
+import psycopg
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, settings
+from hypothesis import strategies as st
 from sqlalchemy.orm import sessionmaker
 
 from backend.app import crud
@@ -28,14 +37,16 @@ from backend.app.main import create_app
 API = "/api/v1"
 AUTH = {"Authorization": "Bearer fuzz-key"}
 MIN_REQUESTS = 1000
-COUNT = {"requests": 0, "by_status": {}}
+PG_ADMIN_URL = os.environ.get("TEST_PG_ADMIN_URL", "postgresql://postgres@127.0.0.1:5432/postgres")
+COUNT: dict[str, dict[str, Any]] = {}
 
 
-def _fuzz_app(tmp: Path):
+def _fuzz_app(tmp: Path, database_url: str):
+    tmp.mkdir(parents=True, exist_ok=True)
     return create_app(
         Settings(
             _env_file=None,
-            DATABASE_URL=f"sqlite:///{tmp / 'fuzz.db'}",
+            DATABASE_URL=database_url,
             REDIS_URL=None,
             CELERY_BROKER_URL=None,
             EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'broker.db'}",
@@ -47,17 +58,87 @@ def _fuzz_app(tmp: Path):
     )
 
 
-# Loaded at import: schemathesis' lazy `from_fixture` does not work with pytest 9. Its lifespan
-# (migrations, broker tables, the recovery sweep) starts with the first request.
+def _postgresql_database() -> tuple[str | None, str]:
+    """A new PostgreSQL database for the run (its URL and name), or (None, why not)."""
+    name = f"wc_test_fuzz_{uuid.uuid4().hex[:10]}"
+    try:
+        with psycopg.connect(PG_ADMIN_URL, autocommit=True, connect_timeout=3) as conn:
+            conn.execute(f'CREATE DATABASE "{name}"')
+    except psycopg.Error as exc:
+        return None, f"PostgreSQL not reachable at {PG_ADMIN_URL}: {exc}"
+    return f"{PG_ADMIN_URL.rsplit('/', 1)[0].replace('postgresql://', 'postgresql+psycopg://', 1)}/{name}", name
+
+
+# Loaded at import: schemathesis' lazy `from_fixture` does not work with pytest 9. Each app's
+# lifespan (migrations, broker tables, the recovery sweep) starts with its first request.
 TMP = Path(tempfile.mkdtemp(prefix="wheelchair-fuzz-"))
-APP = _fuzz_app(TMP)
-schema = schemathesis.openapi.from_asgi(f"{API}/openapi.json", APP)
+PG_URL, PG_NAME = _postgresql_database()
+APPS = {"sqlite": _fuzz_app(TMP / "sqlite", f"sqlite:///{TMP / 'fuzz.db'}")}
+if PG_URL is not None:
+    APPS["postgresql"] = _fuzz_app(TMP / "postgresql", PG_URL)
+SCHEMAS = {name: schemathesis.openapi.from_asgi(f"{API}/openapi.json", app) for name, app in APPS.items()}
 
 
 @pytest.fixture(scope="module", autouse=True)
 def _remove_tmp():
     yield
     shutil.rmtree(TMP, ignore_errors=True)
+    if PG_URL is not None:
+        with psycopg.connect(PG_ADMIN_URL, autocommit=True) as conn:
+            conn.execute(f'DROP DATABASE IF EXISTS "{PG_NAME}" WITH (FORCE)')
+
+
+# Strings UTF-8 cannot carry (lone surrogates) and control characters (NUL: PostgreSQL text cannot hold it)
+HOSTILE = st.sampled_from(["\x00", "a\x00b", "\udfff", "\ud800x", "\x1b[0m", "\x7f"]) | st.text(
+    st.characters(categories=["Cc", "Cs"]), min_size=1, max_size=3)
+
+
+def _places(value: Any, path: tuple = ()) -> list[tuple[tuple, str]]:
+    """Where a hostile string can go in a JSON value: (path, "value" | "key" | "new key")."""
+    if isinstance(value, str):
+        return [(path, "value")]
+    if isinstance(value, list):
+        return [place for i, item in enumerate(value) for place in _places(item, (*path, i))]
+    if isinstance(value, dict):
+        inner = [place for key, item in value.items() for place in _places(item, (*path, key))]
+        return [(path, "new key"), *[((*path, key), "key") for key in value], *inner]
+    return []
+
+
+def _replaced(value: Any, path: tuple, how: str, text: str) -> Any:
+    """A copy of `value` with the string (or key) at `path` replaced by `text`, or a key `text` added."""
+    if not path:
+        return {**value, text: 1} if how == "new key" else text
+    head, rest = path[0], path[1:]
+    if isinstance(value, list):
+        return [_replaced(item, rest, how, text) if i == head else item for i, item in enumerate(value)]
+    if how == "key" and not rest:
+        return {(text if key == head else key): item for key, item in value.items()}
+    return {key: _replaced(item, rest, how, text) if key == head else item for key, item in value.items()}
+
+
+def flatmap_body(_context, body):
+    """The body as generated, or with one of its strings or keys (or a new key) made hostile."""
+    places = _places(body)
+    if not places:
+        return st.just(body)
+    hostile = st.tuples(st.sampled_from(places), HOSTILE).map(lambda pick: _replaced(body, *pick[0], pick[1]))
+    return st.just(body) | hostile
+
+
+def flatmap_path_parameters(_context, parameters):
+    """The ids as generated, or with a NUL in them (a 500 on PostgreSQL before issue 13)."""
+    ids = {name: value for name, value in (parameters or {}).items() if name in {"job_id", "sim_id"}}
+    if not ids:
+        return st.just(parameters)
+    nul = st.sampled_from(["\x00", "a\x00", "0" * 31 + "\x00"]).map(
+        lambda text: {**parameters, **{name: text for name in ids}})
+    return st.just(parameters) | nul
+
+
+for _schema in SCHEMAS.values():
+    _schema.hook(flatmap_body)
+    _schema.hook(flatmap_path_parameters)
 
 
 def _claim(s, table, job_id):
@@ -91,10 +172,11 @@ def _real_ids(app) -> dict[str, str]:
     return ids
 
 
-def _check(response, label: str) -> None:
-    COUNT["requests"] += 1
-    COUNT["by_status"][response.status_code] = COUNT["by_status"].get(response.status_code, 0) + 1
-    assert response.status_code < 500, f"{label}: {response.status_code} {response.text[:500]}"
+def _check(database: str, response, label: str) -> None:
+    count = COUNT.setdefault(database, {"requests": 0, "by_status": {}})
+    count["requests"] += 1
+    count["by_status"][response.status_code] = count["by_status"].get(response.status_code, 0) + 1
+    assert response.status_code < 500, f"{database}: {label}: {response.status_code} {response.text[:500]}"
     if 400 <= response.status_code < 500:
         detail = response.json().get("detail")
         assert detail, f"{label}: {response.status_code} without a detail: {response.text[:300]}"
@@ -102,22 +184,41 @@ def _check(response, label: str) -> None:
             assert all(e.get("msg") and "loc" in e for e in detail), f"{label}: {detail}"
 
 
-@schema.parametrize()
-@settings(max_examples=50, deadline=None, suppress_health_check=list(HealthCheck), database=None)
-def test_api(case):
+def _call(database: str, case) -> None:
     label = f"{case.method} {case.formatted_path}"
     case.headers = {**(case.headers or {}), **AUTH}  # the schema's bearer scheme makes schemathesis invent keys
-    _check(case.call(timeout=20), label)
+    _check(database, case.call(timeout=20), label)
     params = set(case.path_parameters or {}) & {"job_id", "sim_id"}
     if params and zlib.crc32(repr(case.path_parameters).encode()) % 2 == 0:
-        ids = _real_ids(APP)
+        ids = _real_ids(APPS[database])
         case.path_parameters = {**case.path_parameters, **{p: ids[p] for p in params}}
-        _check(case.call(timeout=20), f"{label} (real id)")
+        _check(database, case.call(timeout=20), f"{label} (real id)")
 
 
-def test_zz_request_count():
-    """Runs after test_api (file order): enough requests were made, none of them a 5xx."""
-    if COUNT["requests"] == 0:
+FUZZ = settings(max_examples=50, deadline=None, suppress_health_check=list(HealthCheck), database=None)
+
+
+@SCHEMAS["sqlite"].parametrize()
+@FUZZ
+def test_api_sqlite(case):
+    _call("sqlite", case)
+
+
+if "postgresql" in SCHEMAS:
+    @SCHEMAS["postgresql"].parametrize()
+    @FUZZ
+    def test_api_postgresql(case):
+        _call("postgresql", case)
+else:
+    def test_api_postgresql():
+        (pytest.fail if os.environ.get("REQUIRE_SERVICES") == "1" else pytest.skip)(PG_NAME)
+
+
+@pytest.mark.parametrize("database", ["sqlite", "postgresql"])
+def test_zz_request_count(database):
+    """Runs after test_api_* (file order): enough requests were made, none of them a 5xx."""
+    if database not in COUNT:
         pytest.skip("run the whole module")
-    print(f"schemathesis: {COUNT['requests']} requests, by status {sorted(COUNT['by_status'].items())}")
-    assert COUNT["requests"] >= MIN_REQUESTS
+    count = COUNT[database]
+    print(f"schemathesis on {database}: {count['requests']} requests, by status {sorted(count['by_status'].items())}")
+    assert count["requests"] >= MIN_REQUESTS
