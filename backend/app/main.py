@@ -24,6 +24,7 @@ from backend.app.core.limits import BodySizeLimit
 from backend.app.core.migrate import check_or_migrate
 from backend.app.core.queue import create_celery, prepare_broker
 from backend.app.core.security import parse_api_keys
+from backend.app.core.streams import StreamSlots
 from backend.app.recovery import run_sweeps
 from backend.app.vendor import router as vendor_router
 
@@ -81,6 +82,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app = FastAPI(title=settings.PROJECT_NAME, openapi_url=None, docs_url=None, lifespan=lifespan)
     app.state.api_keys = api_keys
+    app.state.streams = StreamSlots(settings.MAX_EVENT_STREAMS_PER_KEY, settings.MAX_EVENT_STREAMS)
     app.add_exception_handler(RequestValidationError, validation_error_handler)  # type: ignore[arg-type]  # Starlette types handlers for any Exception
     app.include_router(api_router(), prefix=settings.API_V1_STR)
 

@@ -40,6 +40,9 @@ class Settings(BaseSettings):
     # Server-Sent Events: how often a stream looks for new progress rows, and keep-alive.
     SSE_POLL_INTERVAL: float = 0.5
     SSE_PING_INTERVAL: int = 15
+    # Open event streams per API process: of one key, and in all (429 beyond; each stream polls the database).
+    MAX_EVENT_STREAMS_PER_KEY: int = 10
+    MAX_EVENT_STREAMS: int = 100
 
     # Time histories stored per simulation are capped at this many samples (downsampled on write).
     SIMULATION_STORE_MAX_POINTS: int = 20_000

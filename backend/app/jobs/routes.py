@@ -12,6 +12,7 @@ from sse_starlette.sse import EventSourceResponse
 from backend.app import crud
 from backend.app.api.convert import check_active_limit
 from backend.app.api.deps import CeleryDep, OwnerDep, SessionDep, SettingsDep
+from backend.app.core.streams import SlotStreamResponse, StreamSlots
 from backend.app.jobs import protocol
 from backend.app.jobs.registry import JobKind, kind_of, no_options
 from backend.app.models import TERMINAL_VALUES, JobMixin, JobStatus
@@ -73,7 +74,8 @@ def job_router(kind: JobKind) -> APIRouter:
     progress_doc = "" if kind.progress is None else "`progress` per step (event id = step, `Last-Event-ID` resumes), "
 
     @router.get(f"{one}/events", response_class=EventSourceResponse, name=f"stream_{kind.name}_events",
-                description=f"Server-Sent Events: {progress_doc}`status` on change, then `end`.")
+                description=f"Server-Sent Events: {progress_doc}`status` on change, then `end` "
+                "(429 beyond MAX_EVENT_STREAMS_PER_KEY open streams of a key or MAX_EVENT_STREAMS in all).")
     async def stream_events(job_id: JobId, request: Request, settings: SettingsDep, owner: OwnerDep,
                             last_event_id: Annotated[int | None, Header(ge=-1, le=MAX_STEP)] = None,
                             after: Annotated[int, Query(ge=-1, le=MAX_STEP)] = -1) -> EventSourceResponse:
@@ -82,7 +84,10 @@ def job_router(kind: JobKind) -> APIRouter:
         if state is None:
             raise HTTPException(status_code=404, detail=f"{kind.name} {job_id} not found")
         first = max(after, -1 if last_event_id is None else last_event_id)
-        return EventSourceResponse(_events(request, kind, job_id, owner, first), ping=settings.SSE_PING_INTERVAL)
+        slots: StreamSlots = request.app.state.streams
+        slots.take(owner)  # 429 beyond MAX_EVENT_STREAMS_PER_KEY or MAX_EVENT_STREAMS; given back when it ends
+        return SlotStreamResponse(_events(request, kind, job_id, owner, first), ping=settings.SSE_PING_INTERVAL,
+                                  slots=slots, owner=owner)
 
     if kind.cancels:
         @router.post(f"{one}/cancel", status_code=status.HTTP_202_ACCEPTED, response_model=Public,
