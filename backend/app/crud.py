@@ -10,9 +10,10 @@ from datetime import datetime, timezone
 from typing import Any, TypeVar
 
 from sqlalchemy import CursorResult, Executable, func, select
+from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
-from backend.app.models import ACTIVE, JobMixin, JobStatus, new_id, utcnow
+from backend.app.models import ACTIVE, JobMixin, JobQuota, JobStatus, is_job_id, new_id, utcnow
 
 Job = TypeVar("Job", bound=JobMixin)
 
@@ -67,7 +68,12 @@ def create_job(session: Session, table: type[Job], *, owner: str = "", **columns
 
 
 def get_job(session: Session, table: type[Job], job_id: str, owner: str | None = None) -> Job | None:
-    """One job by id (None if it belongs to another owner; owner None = any)."""
+    """One job by id (None if it belongs to another owner; owner None = any).
+
+    A string that is not an id's form names no job and is not looked up (PostgreSQL refuses a NUL in text).
+    """
+    if not is_job_id(job_id):
+        return None
     job = session.get(table, job_id)
     return job if job is not None and (owner is None or job.owner == owner) else None
 
@@ -93,6 +99,21 @@ def count_active(session: Session, table: type[JobMixin], owner: str) -> int:
     """Queued and running jobs of one owner."""
     query = select(func.count()).select_from(table).where(table.owner == owner, table.status.in_(ACTIVE))
     return session.scalar(query) or 0
+
+
+def lock_quota(session: Session, owner: str, kind: str) -> None:
+    """Hold (owner, kind)'s quota row until this transaction ends: count and insert under it are one step.
+
+    One upsert for both databases: on PostgreSQL it creates or row-locks the row (a concurrent
+    submission of the same key and kind waits at its own upsert until this one commits, then
+    counts what this one inserted); on SQLite, as the transaction's first statement, it takes the
+    database's write lock (waiting up to the busy timeout), so nothing else writes in between.
+    """
+    dialect = session.get_bind().dialect.name
+    insert = {"postgresql": postgresql.insert, "sqlite": sqlite.insert}[dialect]
+    upsert = insert(JobQuota).values(owner=owner, kind=kind, submissions=1).on_conflict_do_update(
+        index_elements=[JobQuota.owner, JobQuota.kind], set_={"submissions": JobQuota.submissions + 1})
+    session.execute(upsert)
 
 
 def delete_job(session: Session, job: JobMixin) -> None:

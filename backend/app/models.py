@@ -1,6 +1,7 @@
 """The declarative base and the columns every job kind shares (each kind's table is in backend/app/jobs/)."""
 
 import enum
+import re
 import uuid
 from datetime import datetime, timezone
 from typing import Any
@@ -25,6 +26,14 @@ def utcnow() -> datetime:
 def new_id() -> str:
     """A random job id."""
     return uuid.uuid4().hex
+
+
+JOB_ID = re.compile(r"[0-9a-f]{32}")  # what new_id makes
+
+
+def is_job_id(value: str) -> bool:
+    """Whether `value` has the form of a job id (anything else names no job)."""
+    return JOB_ID.fullmatch(value) is not None
 
 
 class Base(DeclarativeBase):
@@ -69,3 +78,18 @@ class JobMixin:
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
     started_at: Mapped[datetime | None]
     finished_at: Mapped[datetime | None]
+
+
+class JobQuota(Base):
+    """One row per (owner, kind): the lock that makes a key's limit check and insert one step.
+
+    A submission first updates its row (on PostgreSQL that locks the row until commit; on SQLite
+    it takes the database's write lock), then counts the key's unfinished jobs and inserts, so two
+    submissions of one key and kind cannot both pass the last free place (see crud.lock_quota).
+    """
+
+    __tablename__ = "job_quotas"
+
+    owner: Mapped[str] = mapped_column(String(64), primary_key=True)
+    kind: Mapped[str] = mapped_column(String(32), primary_key=True)
+    submissions: Mapped[int] = mapped_column(Integer, default=0, server_default="0")

@@ -12,6 +12,7 @@ from sse_starlette.sse import EventSourceResponse
 from backend.app import crud
 from backend.app.api.convert import check_active_limit
 from backend.app.api.deps import CeleryDep, OwnerDep, SessionDep, SettingsDep
+from backend.app.core.streams import SlotStreamResponse, StreamSlots
 from backend.app.jobs import protocol
 from backend.app.jobs.registry import JobKind, kind_of, no_options
 from backend.app.models import TERMINAL_VALUES, JobMixin, JobStatus
@@ -43,9 +44,14 @@ def job_router(kind: JobKind) -> APIRouter:
     def create_job(body: Body, session: SessionDep, settings: SettingsDep, celery: CeleryDep,  # type: ignore[valid-type]
                    owner: OwnerDep, response: Response) -> Any:
         columns = kind.columns(body, settings)
-        active = crud.count_active(session, kind.table, owner)
-        check_active_limit(active, kind.limit_setting, getattr(settings, kind.limit_setting), kind.path)
-        job = crud.create_job(session, kind.table, owner=owner, **columns)
+        crud.lock_quota(session, owner, kind.name)  # until the commit: no other submission of this key and kind
+        try:
+            active = crud.count_active(session, kind.table, owner)
+            check_active_limit(active, kind.limit_setting, getattr(settings, kind.limit_setting), kind.path)
+        except HTTPException:
+            session.rollback()  # let the next one in now, not when the response is sent
+            raise
+        job = crud.create_job(session, kind.table, owner=owner, **columns)  # commits, releasing the quota row
         send(session, celery, settings, kind, job.id)  # if the broker is down, the recovery sweep sends it
         response.headers["Location"] = f"{settings.API_V1_STR}/{kind.path}/{job.id}"
         return kind.to_public(job)
@@ -68,7 +74,8 @@ def job_router(kind: JobKind) -> APIRouter:
     progress_doc = "" if kind.progress is None else "`progress` per step (event id = step, `Last-Event-ID` resumes), "
 
     @router.get(f"{one}/events", response_class=EventSourceResponse, name=f"stream_{kind.name}_events",
-                description=f"Server-Sent Events: {progress_doc}`status` on change, then `end`.")
+                description=f"Server-Sent Events: {progress_doc}`status` on change, then `end` "
+                "(429 beyond MAX_EVENT_STREAMS_PER_KEY open streams of a key or MAX_EVENT_STREAMS in all).")
     async def stream_events(job_id: JobId, request: Request, settings: SettingsDep, owner: OwnerDep,
                             last_event_id: Annotated[int | None, Header(ge=-1, le=MAX_STEP)] = None,
                             after: Annotated[int, Query(ge=-1, le=MAX_STEP)] = -1) -> EventSourceResponse:
@@ -77,7 +84,10 @@ def job_router(kind: JobKind) -> APIRouter:
         if state is None:
             raise HTTPException(status_code=404, detail=f"{kind.name} {job_id} not found")
         first = max(after, -1 if last_event_id is None else last_event_id)
-        return EventSourceResponse(_events(request, kind, job_id, owner, first), ping=settings.SSE_PING_INTERVAL)
+        slots: StreamSlots = request.app.state.streams
+        slots.take(owner)  # 429 beyond MAX_EVENT_STREAMS_PER_KEY or MAX_EVENT_STREAMS; given back when it ends
+        return SlotStreamResponse(_events(request, kind, job_id, owner, first), ping=settings.SSE_PING_INTERVAL,
+                                  slots=slots, owner=owner)
 
     if kind.cancels:
         @router.post(f"{one}/cancel", status_code=status.HTTP_202_ACCEPTED, response_model=Public,
