@@ -103,18 +103,28 @@ class OptimisationProgressPublic(BaseModel):
 
 
 class FrontPublic(BaseModel):
-    """The Pareto front: X physical, F, level-diagram norms, compromise, best per objective.
+    """The Pareto front: X physical, F, constraints and metrics per scenario, level-diagram norms, compromise.
 
-    While a study runs (final = false) only the current X and F are present.
+    While a study runs (final = false) only the current X and F are present. Fronts stored before
+    scenario sets have no G, feasible, metrics, scenarios or constraints.
     """
 
     id: str
     status: Status
     final: bool
     variables: list[str]
-    objectives: list[str]
+    objectives: list[str] = Field(description="the metric of each column of F")
+    aggregates: list[str] | None = Field(None, description="how each objective aggregates over the scenarios")
+    scenarios: list[dict[str, Any]] | None = Field(None, description="each scenario's settings and `name`")
+    constraints: list[dict[str, Any]] | None = Field(None, description="{metric, aggregate, op, limit} each")
     X: list[list[float | None]]
     F: list[list[float | None]]
+    G: list[list[float | None]] | None = Field(None, description="each design's constraint values, <= 0 satisfied")
+    feasible: list[bool] | None = None
+    feasible_found: bool | None = Field(None, description="false: no design met the constraints; the front "
+                                        "holds the least infeasible designs")
+    metrics: dict[str, dict[str, list[float | None]]] | None = Field(
+        None, description="{scenario name: {metric: [value per front design]}}")
     norms: dict[str, list[float | None]] | None = None
     compromise: dict[str, Any] | None = None
     best: dict[str, Any] | None = None

@@ -7,6 +7,7 @@ from backend.app.jobs.simulation import Simulation
 from backend.app.jobs.simulation import store as store_simulation
 from backend.app.main import create_app
 from wheelchair.model import PARAMETER_INFO
+from wheelchair.metrics import METRICS
 from wheelchair.study import DESIGN_VARIABLES, OBJECTIVES
 
 API = "/api/v1"
@@ -20,11 +21,16 @@ def test_defaults(client):
     assert {v["name"]: (v["lb"], v["ub"]) for v in body["design_variables"]} == {
         name: (lb, ub) for name, (_unit, lb, ub) in DESIGN_VARIABLES.items()
     }
-    assert {o["name"] for o in body["objectives"]} == set(OBJECTIVES)
+    assert {o["name"] for o in body["objectives"]} == set(METRICS)  # any metric can be an objective
+    assert {o["name"] for o in body["objectives"] if o["paper"]} == set(OBJECTIVES)
+    assert all(o["description"].endswith(", " + o["unit"]) for o in body["objectives"])
+    assert set(body["presets"]) == {"paper", "engineering"}
+    posted = client.post(f"{API}/optimisations/", json=body["presets"]["engineering"] | {"n_gen": 2, "pop_size": 8})
+    assert posted.status_code == 202, posted.text  # a preset is a request body as it is
     assert "B" in body["scenarios"]["road_classes"]
     assert {k["kind"] for k in body["scenarios"]["kinds"]} >= {"random", "step", "bump"}
     assert body["study"]["pop_size"] == 250
-    for part in ("parameters", "design-variables", "objectives", "scenarios"):
+    for part in ("parameters", "design-variables", "objectives", "scenarios", "presets"):
         assert client.get(f"{API}/defaults/{part}").status_code == 200
 
 

@@ -19,15 +19,15 @@ def _error(loc: tuple[str | int, ...], msg: str, value: Any = None) -> RequestVa
     return RequestValidationError([{"type": "value_error", "loc": loc, "msg": msg, "input": value}])
 
 
-def _at_most(loc: tuple[str, ...], what: str, value: float, setting: str, limit: float) -> None:
+def _at_most(loc: tuple[str | int, ...], what: str, value: float, setting: str, limit: float) -> None:
     if value > limit:
         raise _error(("body", *loc), f"{what} {value} is over the limit {setting}={limit}", value)
 
 
-def check_scenario_limits(scenario: Scenario, settings: Settings) -> None:
-    """Run duration (the scenario's default included) and road sines within the settings."""
-    _at_most(("scenario", "duration"), "run duration (s)", scenario.run_time, "MAX_RUN_DURATION", settings.MAX_RUN_DURATION)
-    _at_most(("scenario", "n_sines"), "n_sines", scenario.n_sines, "MAX_SINES", settings.MAX_SINES)
+def check_scenario_limits(scenario: Scenario, settings: Settings, loc: tuple[str | int, ...] = ("scenario",)) -> None:
+    """Run duration (the scenario's default, one road period, included) and road sines within the settings."""
+    _at_most((*loc, "duration"), "run duration (s)", scenario.run_time, "MAX_RUN_DURATION", settings.MAX_RUN_DURATION)
+    _at_most((*loc, "n_sines"), "n_sines", scenario.n_sines, "MAX_SINES", settings.MAX_SINES)
 
 
 def build_spec(body: OptimisationCreate, settings: Settings) -> StudySpec:
@@ -37,8 +37,12 @@ def build_spec(body: OptimisationCreate, settings: Settings) -> StudySpec:
     _at_most(("n_gen",), "n_gen", spec.n_gen, "MAX_GENERATIONS", settings.MAX_GENERATIONS)
     evaluations = spec.pop_size * spec.n_gen
     _at_most(("n_gen",), "pop_size * n_gen evaluations", evaluations, "MAX_EVALUATIONS", settings.MAX_EVALUATIONS)
-    for scenario in spec.scenarios:  # issue 10 (spec helper): the service helper owns the limits per scenario set
-        check_scenario_limits(scenario, settings)
+    _at_most(("scenarios",), "number of scenarios", len(spec.scenarios), "MAX_SCENARIOS", settings.MAX_SCENARIOS)
+    for i, scenario in enumerate(spec.scenarios):
+        check_scenario_limits(scenario, settings, ("scenarios", i))
+    simulated = evaluations * sum(s.run_time for s in spec.scenarios)
+    _at_most(("scenarios",), "simulated seconds (pop_size * n_gen * the scenarios' durations)", round(simulated),
+             "MAX_SIMULATED_SECONDS", settings.MAX_SIMULATED_SECONDS)
     return spec
 
 

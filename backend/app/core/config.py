@@ -65,6 +65,8 @@ class Settings(BaseSettings):
     MAX_EVALUATIONS: int = 500_000  # pop_size * n_gen of one study
     MAX_RUN_DURATION: float = 60.0  # simulated seconds of one run (scenario duration)
     MAX_SINES: int = 2000  # sines of a random road
+    MAX_SCENARIOS: int = 8  # scenarios of one study
+    MAX_SIMULATED_SECONDS: float = 1e7  # pop_size * n_gen * the durations of a study's scenarios
     MAX_BODY_BYTES: int = 65_536
     MAX_ACTIVE_STUDIES_PER_KEY: int = 4  # queued + running optimisations
     MAX_ACTIVE_SIMULATIONS_PER_KEY: int = 100  # queued + running simulations

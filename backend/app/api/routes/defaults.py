@@ -1,10 +1,12 @@
-"""Defaults a client needs to build its forms: parameters, design variables, objectives, scenarios."""
+"""Defaults a client needs to build its forms: parameters, design variables, metrics, scenarios, presets."""
 
 from typing import Any
 
 from fastapi import APIRouter
 
+from wheelchair.metrics import METRICS
 from wheelchair.model import PARAMETER_INFO, Parameters
+from wheelchair.presets import PRESETS
 from wheelchair.scenarios import ROAD_CLASSES, SCENARIOS, Scenario
 from wheelchair.simulate import START_OPTIONS
 from wheelchair.study import DESIGN_VARIABLES, OBJECTIVES, StudySpec
@@ -29,9 +31,19 @@ def read_design_variables() -> list[dict[str, Any]]:
 
 
 @router.get("/objectives")
-def read_objectives() -> list[dict[str, str]]:
-    """Objectives that can be minimised."""
-    return [{"name": name, "description": description} for name, description in OBJECTIVES.items()]
+def read_objectives() -> list[dict[str, Any]]:
+    """Every metric, each of which can be an objective (minimised) or a constraint: unit and meaning.
+
+    `paper` marks the paper's objectives (f1, f2, f3 and the weighted f1w).
+    """
+    return [{"name": name, "unit": metric.unit, "description": f"{metric.description}, {metric.unit}",
+             "paper": name in OBJECTIVES} for name, metric in METRICS.items()]
+
+
+@router.get("/presets")
+def read_presets() -> dict[str, Any]:
+    """The ready studies (paper, engineering) as request bodies, to post as they are or to start a form from."""
+    return {name: spec.to_dict() for name, spec in PRESETS.items()}
 
 
 @router.get("/scenarios")
@@ -56,4 +68,5 @@ def read_defaults() -> dict[str, Any]:
         "objectives": read_objectives(),
         "scenarios": read_scenarios(),
         "study": StudySpec().to_dict(),
+        "presets": read_presets(),
     }

@@ -9,7 +9,7 @@ from sqlalchemy.orm import Session
 
 from backend.app import crud
 from backend.app.api.deps import OwnerDep, SessionDep
-from backend.app.jobs.optimisation.store import list_progress, list_solutions
+from backend.app.jobs.optimisation.store import front_columns, list_progress, list_solutions
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.routes import MAX_STEP, get_or_404
 from backend.app.schemas import FrontPublic, OptimisationProgressPublic, OptimisationPublic, ProgressPublic
@@ -61,7 +61,6 @@ def build_front(session: Session, job: Optimisation) -> FrontPublic:
     # a stored objective is a name (older specs) or {metric, aggregate} (scenario-set studies)
     objectives = [o["metric"] if isinstance(o, dict) else o for o in job.spec.get("objectives", [])]
     if job.result is not None:
-        solutions = list_solutions(session, job.id)
         result = {k: v for k, v in job.result.items() if k not in {"variables", "objectives"}}
         return FrontPublic(
             id=job.id,
@@ -69,8 +68,7 @@ def build_front(session: Session, job: Optimisation) -> FrontPublic:
             final=True,
             variables=job.result.get("variables", variables),
             objectives=job.result.get("objectives", objectives),
-            X=[s.x for s in solutions],
-            F=[s.f for s in solutions],
+            **front_columns(list_solutions(session, job.id)),
             **{k: v for k, v in result.items() if k in FrontPublic.model_fields},
         )
     live = job.live_front or {"X": [], "F": []}
@@ -96,25 +94,35 @@ def export_optimisation_front_json(job_id: str, session: SessionDep, owner: Owne
     )
 
 
+def _constraint_label(c: dict[str, Any]) -> str:
+    return f"{c['metric']}:{c['aggregate']}{c['op']}{c['limit']:g}"
+
+
 def front_csv(front: FrontPublic) -> str:
-    """One row per solution: index, variables, objectives, norms, compromise flag, best-for."""
+    """One row per solution: index, variables, objectives, constraints (G, feasible), every metric per
+    scenario ("metric @ scenario"), norms, compromise flag, best-for."""
     norms: dict[str, list[Any]] = front.norms or {}
     compromise = (front.compromise or {}).get("index")
     best_for: dict[int, list[str]] = {}
     for name, entry in (front.best or {}).items():
         if isinstance(entry, dict) and "index" in entry:
             best_for.setdefault(entry["index"], []).append(name)
+    constraints = [f"G {_constraint_label(c)}" for c in front.constraints or []] if front.G is not None else []
+    metrics = [(scenario, name) for scenario, by_metric in (front.metrics or {}).items() for name in by_metric]
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(
-        ["index", *front.variables, *front.objectives, *(f"norm_{k}" for k in norms), "compromise", "best_for"]
-    )
+    writer.writerow(["index", *front.variables, *front.objectives, *constraints, *(["feasible"] if constraints else []),
+                     *(f"{name} @ {scenario}" for scenario, name in metrics), *(f"norm_{k}" for k in norms),
+                     "compromise", "best_for"])
     for i, (x, f) in enumerate(zip(front.X, front.F)):
+        feasibility = [*(repr(v) for v in front.G[i]), int(front.feasible[i])] if constraints else []  # type: ignore[index]
         writer.writerow(
             [
                 i,
                 *(repr(v) for v in x),
                 *(repr(v) for v in f),
+                *feasibility,
+                *(repr(front.metrics[scenario][name][i]) for scenario, name in metrics),  # type: ignore[index]
                 *(repr(norms[k][i]) for k in norms),
                 int(i == compromise),
                 " ".join(best_for.get(i, [])),

@@ -103,15 +103,41 @@ def list_solutions(session: Session, job_id: str) -> Sequence[ParetoSolution]:
 
 
 def store_result(session: Session, job: Optimisation, result: dict[str, Any]) -> bool:
-    """Keep the final result and its Pareto set as rows; True if the run stopped early on request."""
+    """Keep the final result, and its front as one row per design; True if the run stopped early on request."""
     result = to_jsonable(result)
-    X, F = result.pop("X", []) or [], result.pop("F", []) or []
     session.execute(delete(ParetoSolution).where(ParetoSolution.optimisation_id == job.id))
-    session.add_all(
-        ParetoSolution(optimisation_id=job.id, position=i, x=list(x), f=list(f)) for i, (x, f) in enumerate(zip(X, F))
-    )
+    session.add_all(ParetoSolution(optimisation_id=job.id, position=i, **row) for i, row in enumerate(_front_rows(result)))
     job.result = result
     job.n_eval = int(result.get("n_eval") or job.n_eval)
     job.generation = int(result.get("n_gen") or job.generation)
     job.eta = 0.0
     return bool(result.get("stopped"))
+
+
+def _front_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
+    """Takes X, F, G, feasible and metrics ({scenario: {metric: [per design]}}) out of `result`, one dict per design."""
+    X, F = result.pop("X", None) or [], result.pop("F", None) or []
+    G, feasible = result.pop("G", None), result.pop("feasible", None)
+    metrics = result.pop("metrics", None)
+    rows = []
+    for i, (x, f) in enumerate(zip(X, F)):
+        row: dict[str, Any] = {"x": list(x), "f": list(f)}
+        if G is not None:
+            row.update(g=list(G[i]), feasible=bool(feasible[i]))
+        if metrics is not None:
+            row["metrics"] = {scenario: {name: values[i] for name, values in by_metric.items()}
+                              for scenario, by_metric in metrics.items()}
+        rows.append(row)
+    return rows
+
+
+def front_columns(solutions: Sequence[ParetoSolution]) -> dict[str, Any]:
+    """X, F and, for fronts stored since scenario sets, G, feasible and metrics per scenario, from the rows."""
+    columns: dict[str, Any] = {"X": [s.x for s in solutions], "F": [s.f for s in solutions]}
+    if solutions and solutions[0].g is not None:
+        columns.update(G=[s.g for s in solutions], feasible=[s.feasible for s in solutions])
+    per_design = [s.metrics for s in solutions]
+    if per_design and all(m is not None for m in per_design):
+        columns["metrics"] = {scenario: {name: [m[scenario][name] for m in per_design] for name in by_metric}  # type: ignore[index]
+                              for scenario, by_metric in per_design[0].items()}  # type: ignore[union-attr]
+    return columns

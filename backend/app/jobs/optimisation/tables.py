@@ -66,7 +66,8 @@ class OptimisationProgress(Base):
 
 
 class ParetoSolution(Base):
-    """One row of the final Pareto set: design X (physical units) and objectives F."""
+    """One design of the final front: X (physical units), F, its constraint values G (<= 0 satisfied),
+    feasibility, and every metric in every scenario ({scenario name: {metric: value}})."""
 
     __tablename__ = "pareto_solutions"
     __table_args__ = (UniqueConstraint("optimisation_id", "position"),)
@@ -78,5 +79,8 @@ class ParetoSolution(Base):
     position: Mapped[int] = mapped_column(Integer)
     x: Mapped[list[Any]]
     f: Mapped[list[Any]]
+    g: Mapped[list[Any] | None]
+    feasible: Mapped[bool | None]
+    metrics: Mapped[dict[str, Any] | None]
 
     optimisation: Mapped[Optimisation] = relationship(back_populates="solutions")
