@@ -12,6 +12,7 @@ import pytest
 from scipy.integrate import quad, simpson, solve_ivp
 
 from wheelchair import quarter_car as qc
+from wheelchair.metrics import RunStatistics, StaticState, metrics
 from wheelchair.road import RandomRoad
 
 PHI0, SPEED = 4e-6, 20.0
@@ -135,3 +136,23 @@ def test_simulated_mean_squares(simulation, gain):
     assert mean_squares[gain] == pytest.approx(qc.steady_mean_square(H, road, SPEED, DURATION), rel=1e-6)
     # (b) the long-run prediction of the discrete spectrum
     assert mean_squares[gain] == pytest.approx(np.sum(road.amplitude**2 / 2 * np.abs(H) ** 2), rel=0.03)
+
+
+def test_the_dynamic_metrics_of_the_quarter_car_are_its_closed_form(simulation):
+    """The metric catalogue's dynamic tyre load and travel (MODEL.md §11) on the quarter car, whose static
+    state is known (tyre load F0 = (m_s + m_u) g, spring at its static length L0): dlc * F0 and travel_rms
+    are the RMS of the dynamic tyre load and of the travel, which MODEL.md §10 gives in closed form."""
+    road, _, ms = simulation
+    g, L0 = 9.81, 0.3
+    static = StaticState(F_zf=(CAR.m_s + CAR.m_u) * g, F_zr=(CAR.m_s + CAR.m_u) * g, length=L0, sag=-0.02)
+    stats = RunStatistics(ms_acc=ms["acc"], ms_front=0.0, ms_rear=0.0, ms_deformation=0.0,
+                          ms_front_dynamic=ms["load"], ms_rear_dynamic=ms["load"], ms_travel=ms["travel"],
+                          liftoff_f=0.0, liftoff_r=0.0, peak_acc=0.0, travel_peak=0.0, weighted=None, dt=1e-3)
+    values = metrics(stats, static)
+    closed = {k: np.sqrt(v) for k, v in CAR.white_velocity_variances(S0).items()}
+    # the road's band (0.05..32.83 rad/m at 20 m/s) covers both modes: within the discrete spectrum's 3 %
+    # of the flat-spectrum closed form, as the wide-band test above shows
+    assert values["dlc_f"] * static.F_zf == pytest.approx(closed["load"], rel=0.05)
+    assert values["travel_rms"] == pytest.approx(closed["travel"], rel=0.05)
+    assert values["f2d"] == pytest.approx(np.hypot(0.6, 0.4) * closed["load"], rel=0.05)
+    assert values["f1"] == pytest.approx(closed["acc"], rel=0.05)
