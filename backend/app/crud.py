@@ -109,8 +109,7 @@ def lock_quota(session: Session, owner: str, kind: str) -> None:
     counts what this one inserted); on SQLite, as the transaction's first statement, it takes the
     database's write lock (waiting up to the busy timeout), so nothing else writes in between.
     """
-    dialect = session.get_bind().dialect.name
-    insert = {"postgresql": postgresql.insert, "sqlite": sqlite.insert}[dialect]
+    insert = postgresql.insert if session.get_bind().dialect.name == "postgresql" else sqlite.insert
     upsert = insert(JobQuota).values(owner=owner, kind=kind, submissions=1).on_conflict_do_update(
         index_elements=[JobQuota.owner, JobQuota.kind], set_={"submissions": JobQuota.submissions + 1})
     session.execute(upsert)
