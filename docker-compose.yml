@@ -54,6 +54,10 @@ services:
 
   api:
     <<: *app
+    environment:
+      <<: *app-env
+      # large blocks (time-history reads) go straight back to the system: see API_ENV in scripts/run.py
+      MALLOC_MMAP_THRESHOLD_: "131072"
     # Slow clients are cut off (backend/app/core/server.py): a request must arrive within
     # REQUEST_READ_TIMEOUT s (default 10), an idle keep-alive connection lasts 5 s.
     command: ["uvicorn", "backend.app.main:app", "--host", "0.0.0.0", "--port", "8000",

@@ -48,3 +48,33 @@ def start(tmp: Path, port: int, **settings: str) -> tuple[subprocess.Popen, str]
         time.sleep(0.5)
     proc.terminate()
     raise RuntimeError(f"service did not start; see {log_path}")
+
+
+def start_api(tmp: Path, port: int, **settings: str) -> tuple[subprocess.Popen, str]:
+    """(process, API root URL) of the API alone (uvicorn as `make run` starts it, no worker) on 127.0.0.1:port.
+
+    Its database is a SQLite file in `tmp` unless `settings` give DATABASE_URL; the broker is embedded.
+    """
+    sys.path.insert(0, str(REPO))
+    from backend.app.core.config import Settings
+    from scripts.run import API_ENV, api_command
+
+    env = API_ENV | {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL"}}
+    env |= dict(PYTHONPATH=str(REPO), DATABASE_URL=f"sqlite:///{tmp / 'service.db'}", FRONTEND_DIR=str(tmp / "none"),
+                EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'broker.db'}") | settings
+    log_path = tmp / "api.log"
+    with open(log_path, "ab") as log:
+        proc = subprocess.Popen(api_command(Settings(_env_file=None, API_HOST="127.0.0.1", API_PORT=port)), cwd=REPO,
+                                env=env, stdout=log, stderr=subprocess.STDOUT)
+    api = f"http://127.0.0.1:{port}/api/v1"
+    for _ in range(240):
+        if proc.poll() is not None:
+            raise RuntimeError(f"API exited; see {log_path}:\n{log_path.read_text()}")
+        try:
+            if httpx.get(f"{api}/health/", timeout=2).status_code == 200:
+                return proc, api
+        except httpx.HTTPError:
+            pass
+        time.sleep(0.25)
+    proc.terminate()
+    raise RuntimeError(f"API did not start; see {log_path}")

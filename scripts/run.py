@@ -19,6 +19,13 @@ from backend.app.core.migrate import upgrade  # noqa: E402
 from backend.app.core.queue import create_celery, prepare_broker, queue_names  # noqa: E402
 
 
+# glibc keeps the memory of large freed blocks in its heaps by default (its mmap threshold grows
+# up to 32 MB); a fixed threshold returns each large block to the system when freed. With it the
+# API's RSS after 100 concurrent 8 MB time-history reads stays 30 MB above where it started
+# instead of 100 (README, Reliability and security).
+API_ENV = {"MALLOC_MMAP_THRESHOLD_": "131072"}
+
+
 def api_command(settings, python: str = sys.executable) -> list[str]:
     """uvicorn with the service's connection timeouts (backend/app/core/server.py)."""
     return [python, "-m", "uvicorn", "backend.app.main:app", "--host", settings.API_HOST, "--port", str(settings.API_PORT),
@@ -46,7 +53,8 @@ def main() -> int:
     upgrade(settings.DATABASE_URL)
     prepare_broker(create_celery(settings), settings)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])))
-    procs = {name: subprocess.Popen(cmd, env=env) for name, cmd in commands(settings).items()}
+    procs = {name: subprocess.Popen(cmd, env=(API_ENV | env) if name == "api" else env)
+             for name, cmd in commands(settings).items()}
     print(f"API on http://{settings.API_HOST}:{settings.API_PORT}/docs (Ctrl-C stops)", flush=True)
     stopping = False
 

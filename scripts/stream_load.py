@@ -8,10 +8,8 @@ spread over the keys, and prints how they were answered and how long /health too
 """
 
 import argparse
-import os
 import selectors
 import socket
-import subprocess
 import sys
 import tempfile
 import time
@@ -20,27 +18,8 @@ from pathlib import Path
 
 import httpx
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-from backend.app.core.config import Settings  # noqa: E402
-from scripts.run import api_command  # noqa: E402
-
-
-def start_api(tmp: Path, port: int, keys: list[str]) -> subprocess.Popen:
-    """The API on a fresh SQLite database, with one API key per entry of `keys`."""
-    env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL"}}
-    env |= dict(PYTHONPATH=str(REPO), DATABASE_URL=f"sqlite:///{tmp / 'w.db'}", FRONTEND_DIR=str(tmp / "none"),
-                EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'b.db'}",
-                API_KEYS=",".join(f"k{i}:{key}" for i, key in enumerate(keys)))
-    command = api_command(Settings(_env_file=None, API_HOST="127.0.0.1", API_PORT=port))
-    proc = subprocess.Popen(command, cwd=REPO, env=env, stdout=open(tmp / "api.log", "wb"), stderr=subprocess.STDOUT)
-    for _ in range(200):
-        try:
-            if httpx.get(f"http://127.0.0.1:{port}/api/v1/health/", timeout=1).status_code == 200:
-                return proc
-        except httpx.HTTPError:
-            time.sleep(0.25)
-    raise RuntimeError((tmp / "api.log").read_text())
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import local_service  # noqa: E402  (scripts/, beside this file)
 
 
 def main() -> None:
@@ -53,7 +32,7 @@ def main() -> None:
     keys = [f"secret{i}" for i in range(args.keys)]
     url = f"http://127.0.0.1:{args.port}"
     with tempfile.TemporaryDirectory() as tmp:
-        proc = start_api(Path(tmp), args.port, keys)
+        proc, _ = local_service.start_api(Path(tmp), args.port, API_KEYS=",".join(f"k{i}:{key}" for i, key in enumerate(keys)))
         try:
             paths = {}
             for key in keys:

@@ -63,6 +63,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.settings = settings
         app.state.engine = engine
         app.state.sessionmaker = sessionmaker(bind=engine, expire_on_commit=False)
+        app.state.history_reads = anyio.CapacityLimiter(settings.MAX_HISTORY_READS)  # backend/app/jobs/simulation.py
         app.state.celery = create_celery(settings)
         prepare_broker(app.state.celery, settings)
         if api_keys:

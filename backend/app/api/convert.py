@@ -47,6 +47,14 @@ def check_simulation(body: SimulationCreate, settings: Settings) -> dict[str, An
     return body.model_dump(mode="json")
 
 
+def check_max_points(max_points: int | None, settings: Settings) -> None:
+    """Downsampled time histories: at most the samples stored per series (422 otherwise)."""
+    limit = settings.SIMULATION_STORE_MAX_POINTS
+    if max_points is not None and max_points > limit:
+        raise _error(("query", "max_points"), f"max_points {max_points} is over the limit "
+                     f"SIMULATION_STORE_MAX_POINTS={limit} (no more samples are stored)", max_points)
+
+
 def check_active_limit(active: int, setting: str, limit: int, what: str) -> None:
     """429 when a key already has `limit` unfinished jobs of this kind."""
     if active >= limit:

@@ -44,8 +44,13 @@ class Settings(BaseSettings):
     MAX_EVENT_STREAMS_PER_KEY: int = 10
     MAX_EVENT_STREAMS: int = 100
 
-    # Time histories stored per simulation are capped at this many samples (downsampled on write).
+    # Time histories stored per simulation are capped at this many samples (downsampled on write);
+    # a read may ask for at most as many (max_points, 422 beyond).
     SIMULATION_STORE_MAX_POINTS: int = 20_000
+    # Time-history bodies loaded, encoded and sent at once per API process (the others wait, holding
+    # no thread), and the s a client may take to accept each chunk before it is cut off.
+    MAX_HISTORY_READS: int = 2
+    HISTORY_SEND_TIMEOUT: float = 30.0
 
     # Static dashboard directory served at "/" when it exists.
     FRONTEND_DIR: Path = REPO_ROOT / "frontend"

@@ -9,7 +9,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Response
 from pydantic import BaseModel
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -51,7 +51,8 @@ class JobKind:
     page_model: type[BaseModel]  # response body of a list: {data, count}
     # the request checked against the science and the service limits (422s), as the new row's own columns
     columns: Callable[[Any, Settings], dict[str, Any]]
-    to_public: Callable[..., BaseModel]  # (job, **read options) -> public_model
+    # (job, **read options) -> public_model; with read options it may be a Response that streams a large body
+    to_public: Callable[..., BaseModel | Response]
     limit_setting: str  # Settings field: most unfinished jobs of this kind per key (429 beyond)
     task: str  # Celery task name
     queue: str  # queue name, without QUEUE_PREFIX

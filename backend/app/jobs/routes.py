@@ -6,6 +6,7 @@ from typing import Annotated, Any
 
 import anyio
 from fastapi import APIRouter, Depends, Header, HTTPException, Path, Query, Request, Response, status
+from pydantic import BaseModel
 from sqlalchemy.orm import Session, sessionmaker
 from sse_starlette.sse import EventSourceResponse
 
@@ -69,7 +70,9 @@ def job_router(kind: JobKind) -> APIRouter:
     @router.get(one, response_model=Public, name=f"read_{kind.name}",
                 description=f"State of one {kind.name}.{options_doc}")
     def read_job(job_id: JobId, session: SessionDep, owner: OwnerDep, options: ReadOptions) -> Any:
-        return kind.to_public(get_or_404(session, kind.table, job_id, owner), **options)
+        job = get_or_404(session, kind.table, job_id, owner)
+        session.close()  # its connection back to the pool now: a streamed body may wait for its turn to load
+        return kind.to_public(job, **options)
 
     progress_doc = "" if kind.progress is None else "`progress` per step (event id = step, `Last-Event-ID` resumes), "
 
@@ -118,7 +121,9 @@ def _poll(sessions: sessionmaker[Session], kind: JobKind, job_id: str, owner: st
         if job is None:
             return None, []
         rows = kind.progress(session, job_id, after) if kind.progress is not None else []
-        return kind.to_public(job).model_dump(mode="json", exclude=set(kind.event_exclude)), rows
+        public = kind.to_public(job)
+        assert isinstance(public, BaseModel)  # without read options a kind's public model, not a streamed body
+        return public.model_dump(mode="json", exclude=set(kind.event_exclude)), rows
 
 
 async def _events(request: Request, kind: JobKind, job_id: str, owner: str, last: int) -> AsyncIterator[dict[str, str]]:

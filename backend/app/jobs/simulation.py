@@ -1,13 +1,26 @@
-"""The simulation kind: one design simulated on one scenario; its summary and time histories."""
+"""The simulation kind: one design simulated on one scenario; its summary and time histories.
 
+Time histories are large (up to SIMULATION_STORE_MAX_POINTS samples of 20 series: 8 MB of
+JSON), so they are never part of a response model: HistoriesResponse loads, downsamples,
+encodes and sends them series by series, at most MAX_HISTORY_READS at a time per API process.
+"""
+
+import json
+import logging
+from collections.abc import AsyncIterator
 from typing import Annotated, Any
 
+import anyio
 from fastapi import APIRouter, HTTPException, Query
+from pydantic_core import from_json, to_json
+from sqlalchemy import Text, cast, select
 from sqlalchemy.orm import Mapped, Session, mapped_column
+from starlette.responses import StreamingResponse
+from starlette.types import Message, Receive, Scope, Send
 
 from backend.app import crud
-from backend.app.api.convert import check_simulation
-from backend.app.api.deps import OwnerDep, SessionDep
+from backend.app.api.convert import check_max_points, check_simulation
+from backend.app.api.deps import OwnerDep, SessionDep, SettingsDep
 from backend.app.core.config import Settings
 from backend.app.jobs.registry import JobKind, JobRun, register
 from backend.app.jobs.routes import get_or_404
@@ -15,7 +28,10 @@ from backend.app.models import Base, JobMixin
 from backend.app.schemas import SimulationCreate, SimulationPublic, SimulationsPublic
 from wheelchair.simulate import SimulationRequest
 
-MaxPoints = Annotated[int | None, Query(ge=2, le=1_000_000)]
+logger = logging.getLogger(__name__)
+
+MaxPoints = Annotated[int | None, Query(ge=2, le=1_000_000, description="at most this many samples per series "
+                                        "(every k-th; at most SIMULATION_STORE_MAX_POINTS, the samples stored)")]
 
 
 class Simulation(JobMixin, Base):
@@ -44,23 +60,79 @@ def downsample(histories: dict[str, list[Any]], max_points: int | None) -> dict[
     return {k: [v[i] for i in index] if len(v) == n else v for k, v in histories.items()}
 
 
-def to_public(sim: Simulation, histories: bool = False, max_points: int | None = None) -> SimulationPublic:
-    """Response body of one simulation, with its histories (downsampled) on request."""
-    return SimulationPublic.model_validate({
+class HistoriesResponse(StreamingResponse):
+    """A simulation's JSON (`head`, if given) with its time histories, or the histories alone, streamed.
+
+    A read holds one of the app's `history_reads` (MAX_HISTORY_READS per API process) from
+    loading to its last byte sent, so the memory of all reads in progress is bounded whatever
+    the number of clients; a request waiting for its turn holds no thread, so the other routes
+    keep theirs. Loading, downsampling and encoding run in a worker thread; the body then goes
+    out one series at a time, and a client that takes no chunk for HISTORY_SEND_TIMEOUT s is
+    cut off, so a reader that stops reading cannot keep its place.
+    """
+
+    def __init__(self, sim_id: str, max_points: int | None, head: dict[str, Any] | None = None):
+        self.sim_id, self.max_points, self.head = sim_id, max_points, head
+        super().__init__(self._chunks(), media_type="application/json")
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        self.state = scope["app"].state  # the sessions, the limiter and the settings
+        timeout = self.state.settings.HISTORY_SEND_TIMEOUT
+
+        async def timed_send(message: Message) -> None:
+            with anyio.fail_after(timeout):
+                await send(message)
+
+        async with self.state.history_reads:
+            try:
+                await super().__call__(scope, receive, timed_send)
+            except TimeoutError:
+                logger.info("simulation %s: client took no time-history chunk for %s s, cut off", self.sim_id, timeout)
+
+    async def _chunks(self) -> AsyncIterator[bytes]:
+        for chunk in await anyio.to_thread.run_sync(self._encode):
+            yield chunk
+
+    def _encode(self) -> list[bytes]:
+        # the stored JSON as text, parsed and encoded by pydantic-core (4x and 8x faster than json here)
+        with self.state.sessionmaker() as session:
+            text = session.scalar(select(cast(Simulation.histories, Text)).where(Simulation.id == self.sim_id))
+        stored = from_json(text) if text is not None else None
+        histories = downsample(stored, self.max_points) if stored is not None else None
+        series = [to_json(name) + b":" + to_json(values) for name, values in (histories or {}).items()]
+        if self.head is None:
+            return [b"{", *_joined(series), b"}"]
+        start = json.dumps(self.head)[:-1].encode() + b',"histories":'
+        return [start + b"null}"] if histories is None else [start + b"{", *_joined(series), b"}}"]
+
+
+def _joined(chunks: list[bytes]) -> list[bytes]:
+    """The chunks as comma-separated JSON members."""
+    return [chunk if i == 0 else b"," + chunk for i, chunk in enumerate(chunks)]
+
+
+def to_public(sim: Simulation, histories: bool = False,
+              max_points: int | None = None) -> SimulationPublic | HistoriesResponse:
+    """Response body of one simulation; with its histories (downsampled), a response that streams them."""
+    public = SimulationPublic.model_validate({
         "id": sim.id,
         "status": sim.status,
         "error": sim.error,
         "request": sim.request,
         "summary": sim.summary,
-        "histories": downsample(sim.histories, max_points) if histories and sim.histories is not None else None,
+        "histories": None,
         "created_at": crud.as_utc(sim.created_at),
         "started_at": crud.as_utc(sim.started_at),
         "finished_at": crud.as_utc(sim.finished_at),
     })
+    if histories:
+        return HistoriesResponse(sim.id, max_points, head=public.model_dump(mode="json", exclude={"histories"}))
+    return public
 
 
-def read_options(histories: bool = False, max_points: MaxPoints = None) -> dict[str, Any]:
-    """`?histories=true&max_points=500` adds downsampled time histories to the read route."""
+def read_options(settings: SettingsDep, histories: bool = False, max_points: MaxPoints = None) -> dict[str, Any]:
+    """`?histories=true&max_points=500` adds downsampled time histories to the read route (streamed)."""
+    check_max_points(max_points, settings)
     return {"histories": histories or max_points is not None, "max_points": max_points}
 
 
@@ -85,12 +157,15 @@ router = APIRouter()
 
 
 @router.get("/{sim_id}/histories", response_model=dict[str, list[float | None]])
-def read_simulation_histories(sim_id: str, session: SessionDep, owner: OwnerDep, max_points: MaxPoints = None) -> Any:
-    """Time histories only (t, z, gamma, ..., spring_deformation), optionally downsampled."""
+def read_simulation_histories(sim_id: str, session: SessionDep, owner: OwnerDep, settings: SettingsDep,
+                              max_points: MaxPoints = None) -> Any:
+    """Time histories only (t, z, gamma, ..., spring_deformation), optionally downsampled (streamed)."""
     sim = get_or_404(session, Simulation, sim_id, owner)
-    if sim.histories is None:
+    check_max_points(max_points, settings)
+    if session.scalar(select(Simulation.histories.is_(None)).where(Simulation.id == sim_id)):
         raise HTTPException(status_code=409, detail=f"simulation {sim_id} is {sim.status}; no histories yet")
-    return downsample(sim.histories, max_points)
+    session.close()  # its connection back to the pool while the body waits for its turn to load
+    return HistoriesResponse(sim_id, max_points)
 
 
 KIND = register(JobKind(
