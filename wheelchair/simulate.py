@@ -213,6 +213,23 @@ def simulate_design(scenario: Scenario, overrides: dict[str, float] | None = Non
                     scenario=scenario, **integrator)
 
 
+def no_equilibrium(params: Parameters, scenario: Scenario, start: str = "equilibrium") -> str | None:
+    """Why a run of `params` on `scenario` cannot start (no static equilibrium), or None if it can.
+
+    The same equilibria as `simulate` needs: the start's (on the road at t = 0) and the level-ground
+    reference of the dynamic metrics.
+    """
+    try:
+        initial_state(params, scenario.excitation(), start)
+        static_state(params)
+    except ParameterError as err:  # model.equilibrium: the solver found no rest state
+        return " ".join(err.reason.split())  # scipy's message has line breaks
+    except ValueError:  # brentq in model.design_spring_length: no heave carries the nominal chair
+        return ("no static equilibrium: the unladen chair has no rest height at its design arm angle, "
+                "so no spring length l_0 meets the design condition (MODEL.md §3)")
+    return None
+
+
 START_NAMES = tuple(START_OPTIONS)
 StartOption = Literal[START_NAMES]  # type: ignore[valid-type]
 ParameterName = Literal[PARAMETER_NAMES]  # type: ignore[valid-type]
@@ -232,11 +249,19 @@ class SimulationRequest(Request):
 
     @model_validator(mode="after")
     def _a_valid_chair(self) -> "SimulationRequest":
-        """The overrides must give a valid parameter set (ParameterError names the parameter)."""
+        """The overrides must give a valid parameter set (ParameterError names the parameter) that can
+        stand still where the run starts: a static equilibrium, judged as the run would (a few ms)."""
         try:
-            self.parameters()
+            params = self.parameters()
         except ParameterError as err:
             refuse(("overrides", err.name), err.reason, self.overrides.get(err.name))
+        reason = no_equilibrium(params, self.scenario, self.start)
+        if reason is not None:
+            names = sorted(self.overrides)  # the chair without them stands: they are the cause together
+            changed = ", ".join(f"{name} = {self.overrides[name]:g}" for name in names) or "the paper's values"
+            one = len(names) == 1
+            refuse(("overrides", names[0]) if one else ("overrides",), f"{changed}: {reason}",
+                   self.overrides[names[0]] if one else self.overrides)
         return self
 
     def parameters(self) -> Parameters:

@@ -6,7 +6,8 @@ requeued after its heartbeat went stale) writes nothing more and stops at its ne
 """
 
 import logging
-import traceback
+
+from pydantic import ValidationError
 
 from backend.app.core.config import Settings
 from backend.app.core.db import get_sessionmaker
@@ -18,9 +19,15 @@ logger = logging.getLogger(__name__)
 
 
 def _reason(exc: BaseException) -> str:
-    """A failure reason a user can read: the exception and its last frames."""
-    tail = "".join(traceback.format_exception(exc)[-3:])
-    return f"{type(exc).__name__}: {exc}\n\n{tail}"[:4000]
+    """What a client is told of a failure: the field or parameter and the reason, no traceback.
+
+    A stored request the science now refuses names each field (`overrides.K_s: ...`); any other
+    exception is its type and message (a ParameterError's names its parameter). The traceback,
+    with the server's paths, goes to the worker's log only.
+    """
+    if isinstance(exc, ValidationError):
+        return "; ".join(f"{'.'.join(map(str, e['loc'])) or 'request'}: {e['msg']}" for e in exc.errors())[:2000]
+    return f"{type(exc).__name__}: {exc}"[:2000]
 
 
 def run_job(kind: JobKind, job_id: str, settings: Settings) -> str:

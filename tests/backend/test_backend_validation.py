@@ -83,6 +83,22 @@ def test_invalid_parameter_value_rejected_by_the_science(client):
 
 
 @pytest.mark.parametrize(
+    ("overrides", "loc", "reason"),
+    [
+        ({"r0_f": 1.8}, ("body", "overrides", "r0_f"), "r0_f = 1.8: no static equilibrium: the unladen chair has no rest"),
+        ({"m_rt": 5e-324}, ("body", "overrides", "m_rt"), "m_rt = 4.94066e-324: no static equilibrium found"),
+        ({"K_s": 5.96e7, "e": 0.0016}, ("body", "overrides"), "K_s = 5.96e+07, e = 0.0016: no static equilibrium found"),
+    ],
+)
+def test_a_chair_without_static_equilibrium_is_refused_at_submission(client, overrides, loc, reason):
+    """Judged by the science (the run's own equilibria, a few ms) instead of failing in the worker naming m_s."""
+    r = client.post(f"{API}/simulations/", json={"overrides": overrides})  # the default scenario: the paper's road
+    (error,) = _errors(r)
+    assert tuple(error["loc"]) == loc and error["msg"].startswith(reason), error
+    assert client.post(f"{API}/simulations/", json={"overrides": {"K_s": 5.96e7}}).status_code == 202  # alone it stands
+
+
+@pytest.mark.parametrize(
     "field, value",
     [("pop_size", 2), ("pop_size", 10**6), ("n_gen", 0), ("crossover_prob", 1.5), ("ftol", 0), ("seed", -1)],
 )

@@ -43,13 +43,21 @@ def db(tmp_path):
     engine.dispose()
 
 
-def run_task(url: str, task: str, job_id: str, tmp: Path) -> None:
+def run_task(url: str, task: str, job_id: str, tmp: Path, log: list[str] | None = None) -> str:
+    """Run one task in a fresh process; what it returned (its log appended to `log`)."""
     env = dict(os.environ, DATABASE_URL=url, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'b.db'}", PYTHONPATH=str(REPO))
     env.pop("REDIS_URL", None)
     code = f"from worker.tasks import TASKS; print(TASKS[{task!r}].run({job_id!r}))"
     out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
+    if log is not None:
+        log.append(out.stderr)
     return out.stdout.strip()
+
+
+def _told_without_internals(error: str) -> None:
+    """A client's failure reason carries no traceback and no server path."""
+    assert "Traceback" not in error and 'File "' not in error and str(REPO) not in error and ".py" not in error, error
 
 
 def test_a_failure_is_recorded_with_its_reason(db, tmp_path):
@@ -57,10 +65,28 @@ def test_a_failure_is_recorded_with_its_reason(db, tmp_path):
     bad = SPEC.to_dict() | {"variables": {"K_s": [20000.0, 10000.0]}}
     with sessions() as s:
         job = crud.create_job(s, Optimisation, spec=bad, n_gen=6, name=None)
-    assert run_task(url, "optimisation", job.id, tmp_path) == "failed"
+    log: list[str] = []
+    assert run_task(url, "optimisation", job.id, tmp_path, log) == "failed"
     with sessions() as s:
         job = crud.get_job(s, Optimisation, job.id)
-        assert job.status == "failed" and "ValidationError" in job.error and "lower bound" in job.error
+        assert job.status == "failed" and job.error.startswith("variables.K_s: ") and "lower bound" in job.error
+    _told_without_internals(job.error)
+    assert "Traceback" in log[0] and "worker/job.py" in log[0]  # the whole story is in the worker's log
+
+
+def test_a_simulation_without_equilibrium_fails_naming_its_parameter(db, tmp_path):
+    """A request stored before the science judged equilibria at submission (the API now refuses it with a 422)."""
+    url, sessions = db
+    with sessions() as s:
+        sim = crud.create_job(s, Simulation, request={"scenario": {"kind": "step", "duration": 0.5},
+                                                      "overrides": {"r0_f": 1.8}})
+    log: list[str] = []
+    assert run_task(url, "simulation", sim.id, tmp_path, log) == "failed"
+    with sessions() as s:
+        error = crud.get_job(s, Simulation, sim.id).error
+    assert error.startswith("overrides.r0_f: r0_f = 1.8: no static equilibrium"), error
+    _told_without_internals(error)
+    assert "Traceback" in log[0]
 
 
 def test_a_redelivered_job_resumes_from_its_checkpoint(db, tmp_path):
