@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from . import bench
 from .metrics import METRICS
 from .parameters import PARAMETER_NAMES, ParameterError
 from .presets import PRESETS
@@ -466,6 +465,8 @@ def run_bench(parser, args) -> int:
     for name in ("designs", "pop_size", "generations"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')}: must be >= 1")
+    from . import bench  # the bench only where it runs: start-up time (README "Start-up")
+
     bench.run(args.designs, args.pop_size, args.generations)
     return 0
 

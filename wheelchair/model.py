@@ -24,12 +24,10 @@ on z: its generalised force is -T dL/dy.
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-import sympy as sp
-from scipy.optimize import brentq, root
 
-from .jourdain import Body, MultibodyModel, PointForce
 from .parameters import INDEX, L0, PARAMETER_INFO, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
 
 __all__ = [
@@ -47,6 +45,9 @@ R0_R, R0_F = INDEX["r0_r"], INDEX["r0_f"]
 LA, D, A, B, N, H, F, D2, E, G = (INDEX[k] for k in ("l", "d", "a", "b", "n", "h", "f", "d2", "e", "g"))
 
 KAPPA_F, KAPPA_R = 0.6, 0.4  # weights of the front and rear tyre loads in f_2 (MODEL.md §7)
+
+if TYPE_CHECKING:
+    from .jourdain import MultibodyModel
 
 
 # --------------------------------------------------------------------------- closed form
@@ -165,6 +166,8 @@ def design_spring_length(params: Parameters) -> float:
     at that angle, then the spring tension that balances the arm, hence l_0. Only
     the geometry of `params` is used: masses and stiffnesses never change l_0.
     """
+    from scipy.optimize import brentq  # here, not at the top: start-up time (README "Start-up")
+
     geometry = {k: getattr(params, k) for k in ("r0_r", "r0_f", "l", "d", "a", "b", "n", "h", "f", "d2", "e", "g")}
     nominal = Parameters(**geometry)
     gam = nominal_arm_angle(nominal)
@@ -222,6 +225,8 @@ def equilibrium(params: Parameters, inputs=lambda gamma: (0.0, 0.0), relax_slip:
     `relax_slip` phi is chosen so that the slip spring is slack, and every
     coordinate is at rest (q = 0 entirely).
     """
+    from scipy.optimize import root  # here, not at the top: start-up time (README "Start-up")
+
     p = vector(params)
 
     def rear_spin(z, gam, u_r):
@@ -251,6 +256,9 @@ def engine_model() -> MultibodyModel:
 
     Parameters are the symbols PARAMETER_NAMES followed by l_0, inputs (U_f, U_r).
     """
+    import sympy as sp  # sympy only where the engine model is built: start-up time (README "Start-up")
+
+    from .jourdain import Body, MultibodyModel, PointForce
     z, gam, beta, phi = sp.symbols("z gamma beta phi")
     zd, gd, bd, pd = sp.symbols("zd gammad betad phid")
     P = sp.symbols(" ".join(PARAMETER_NAMES) + " l_0")

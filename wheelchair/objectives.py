@@ -15,7 +15,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from scipy import signal
 
 from .model import KAPPA_F, KAPPA_R
 
@@ -68,17 +67,41 @@ def wk_magnitude(frequency_hz) -> np.ndarray:
     return np.abs(np.polyval(num, s) / np.polyval(den, s))
 
 
-@lru_cache(maxsize=16)
-def _wk_sos(dt: float) -> np.ndarray:
-    # First-order hold is exact for a piecewise-linear input; second-order sections keep the
-    # 0.4 Hz poles, which sit very close to z = 1, numerically sound.
+# `wk_sos(2.5e-3)` as scipy designs it, digit for digit (tests/wheelchair/test_objectives.py holds them
+# equal): the batched kernel samples z'' every 2.5 ms, and a study that needs no other interval then
+# imports neither scipy.signal nor scipy.stats with it (0.5 s): start-up time (README "Start-up").
+_KERNEL_INTERVAL = 2.5e-3
+_KERNEL_SOS = np.array([
+    [0.012430101516746728, 0.08232584340102841, 0.045238368398624496, 1.0, -0.29244794390663087, 0.10845266488095319],
+    [1.0, -0.7560759381457024, -0.053945398981152116, 1.0, -1.6992085186744124, 0.7322260966811286],
+    [1.0, -1.9585579676232046, 0.9599157592582883, 1.0, -1.941124261338875, 0.9438141412622515],
+    [1.0, -2.0000000002277507, 1.0000000002244156, 1.0, -1.9911142904089583, 0.9911535937677147],
+])
+
+
+def wk_sos(dt: float) -> np.ndarray:
+    """The W_k weighting as second-order sections (scipy's layout) for samples every dt seconds.
+
+    First-order hold is exact for a piecewise-linear input; second-order sections keep the
+    0.4 Hz poles, which sit very close to z = 1, numerically sound.
+    """
+    from scipy import signal  # here, not at the top: start-up time (README "Start-up")
+
     z, p, k = signal.tf2zpk(*wk_transfer())
     zd, pd, kd, _ = signal.cont2discrete((z, p, k), dt, method="foh")
     return signal.zpk2sos(zd, pd, kd)
 
 
+@lru_cache(maxsize=16)
+def _wk_sos(dt: float) -> np.ndarray:
+    """wk_sos(dt), designed once per interval (the kernel's from the table above)."""
+    return _KERNEL_SOS if dt == _KERNEL_INTERVAL else wk_sos(dt)
+
+
 def wk_filter(acceleration, dt: float, axis: int = -1) -> np.ndarray:
     """The W_k-weighted acceleration a_w of one sampled uniformly every dt seconds, from rest."""
+    from scipy import signal  # here, not at the top: start-up time (README "Start-up")
+
     return signal.sosfilt(_wk_sos(float(dt)), np.asarray(acceleration, dtype=float), axis=axis)
 
 

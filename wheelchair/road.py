@@ -9,21 +9,28 @@ the arm angle (the paper's time delay, exactly).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cache
 from typing import Callable, Protocol
 
-import numba
 import numpy as np
 
 # ISO 8608 class means of Phi_0 at Omega_0 = 1 rad/m, m^2/(rad/m) (MODEL.md §6).
 ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCDEFGH")}
 
 
-@numba.njit(cache=True)
 def _sum_of_sines(s, omega, phase, amplitude):
     total = 0.0
     for i in range(len(omega)):
         total += amplitude[i] * np.sin(omega[i] * s - phase[i])
     return total
+
+
+@cache
+def _compiled_sum_of_sines():
+    """`_sum_of_sines` compiled by numba (cached on disk), on first use: numba only where it runs (start-up time)."""
+    import numba
+
+    return numba.njit(cache=True)(_sum_of_sines)
 
 
 class Excitation(Protocol):
@@ -107,7 +114,7 @@ class RandomRoad:
         """U(s) = sum_i A_i sin(Omega_i s - psi_i), for a scalar or an array of distances."""
         s = np.asarray(s, dtype=float)
         if s.ndim == 0:  # the accurate integrator's call, thousands of times per run
-            return _sum_of_sines(float(s), self.omega, self.phase, self.amplitude)
+            return _compiled_sum_of_sines()(float(s), self.omega, self.phase, self.amplitude)
         return np.sin(np.multiply.outer(s, self.omega) - self.phase) @ self.amplitude
 
 

@@ -20,9 +20,8 @@ from typing import Literal
 
 import numpy as np
 from pydantic import Field, model_validator
-from scipy.integrate import solve_ivp
 
-from . import compiled, model
+from . import model
 from .metrics import RunStatistics, StaticState, comfort_note, metrics, static_state
 from .model import L0, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
 from .objectives import comfort_label, wk_filter
@@ -107,6 +106,8 @@ def _contacts(x, t, excitation, p):
 
 def _rhs(excitation, p, static: StaticState):
     """The motion and the seven integrated squares of RunStatistics (scaled to order one)."""
+    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+
     def rhs(t, x):
         u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
         _, acc, (F_zf, F_zr, _, _), length, _ = compiled.response(*x[:8], u_f, u_r, p)
@@ -156,6 +157,8 @@ def simulate(params: Parameters, excitation, duration: float, *, start: str = "e
              initial=None, rtol: float = 1e-9, atol: float = 1e-10, method: str = "DOP853",
              sample_rate: float = 1000.0, weighted: bool = True, scenario: Scenario | None = None) -> SimulationResult:
     """Simulate one design over `duration` seconds; `initial` (8 values) overrides `start`."""
+    from scipy.integrate import solve_ivp  # here, not at the top: start-up time (README "Start-up")
+
     p = model.vector(params)
     x0, eq = initial_state(params, excitation, start) if initial is None else (np.asarray(initial, float), None)
     static = static_state(params)

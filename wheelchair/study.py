@@ -10,24 +10,28 @@ The workers, the API and the CLI all call `run_study`; presets.py names ready st
 """
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import re
 from dataclasses import dataclass, field
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 from pydantic import AfterValidator, Field, ValidationError, field_validator, model_validator
 
-from . import decision, model
-from .batch import BatchEvaluator
+from . import model
 from .metrics import AGGREGATES, METRICS, aggregate
 from .objectives import OBJECTIVES
-from .optimise import OptimisationResult, optimise
 from .parameters import INDEX, USER_MASS
 from .request import Request, error, refuse, relocate
 from .scenarios import PAPER_DURATION, Scenario
 from .simulate import chair_parameters
+
+# The kernel (numba), the optimiser and the decision support (pymoo) are imported where a study runs,
+# so that the declarations below load without them: start-up time (README "Start-up").
+if TYPE_CHECKING:
+    from .optimise import OptimisationResult
 
 __all__ = ["DESIGN_VARIABLES", "OBJECTIVES", "PHYSICAL_LIMITS", "Constraint", "Objective", "StudySpec", "StudyResult",
            "run_study"]
@@ -315,9 +319,17 @@ class LoopedCases:
     """
 
     def __init__(self, cases, max_wheelbase: float, weighted: bool):
+        from .batch import BatchEvaluator
+
         self.evaluators = [BatchEvaluator(excitation, duration, max_wheelbase=max_wheelbase)
                            for excitation, duration in cases]
         self.weighted = weighted
+
+    def weighted_too(self) -> "LoopedCases":
+        """The same cases, their road tables built once, with f1w too."""
+        twin = copy.copy(self)
+        twin.weighted = True
+        return twin
 
     def evaluate_cases(self, P: np.ndarray) -> dict[str, np.ndarray]:
         """{metric: (n_cases, n_designs)} for rows P (n_cases, n_designs, n_vector)."""
@@ -331,6 +343,8 @@ class LoopedCases:
 
 def case_evaluator(cases, max_wheelbase: float, weighted: bool = True):
     """The batched evaluator of every case at once (the kernel's), else the temporary loop (LoopedCases)."""
+    from .batch import BatchEvaluator
+
     if hasattr(BatchEvaluator, "for_cases"):
         return BatchEvaluator.for_cases(cases, max_wheelbase=max_wheelbase)
     return LoopedCases(cases, max_wheelbase, weighted)
@@ -389,8 +403,9 @@ class StudyProblem:
         return self.evaluate(X)[0]
 
     def every_metric(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        """Every metric the evaluator computes for designs X (the weighted ones included)."""
-        return self.metrics(X, case_evaluator(self.cases, self.max_wheelbase, weighted=True))
+        """Every metric the evaluator computes for designs X (the weighted ones included), on the same tables."""
+        looped = isinstance(self.evaluator, LoopedCases)
+        return self.metrics(X, self.evaluator.weighted_too() if looped else self.evaluator)
 
 
 def _finite(values) -> list:
@@ -439,6 +454,7 @@ class StudyResult:
                "n_gen": self.run.n_gen, "n_eval": self.run.n_eval, "stopped": self.run.stopped}
         if len(F) == 0:
             return out | {"norms": {}, "compromise": None, "best": {}, "knees": [], "table": None}
+        from . import decision
 
         def design(i):
             return {"index": int(i), "x": dict(zip(names, map(float, X[i]))), "f": dict(zip(objectives, map(float, F[i])))}
@@ -478,6 +494,8 @@ def front_result(spec: StudySpec, problem: StudyProblem, run: OptimisationResult
 def run_study(spec: StudySpec, progress=None, checkpoint=None, resume: bytes | None = None,
               should_stop=None, checkpoint_interval: float = 0.0) -> StudyResult:
     """Run (or resume) a study; the callbacks are those of optimise.optimise."""
+    from .optimise import optimise
+
     problem = StudyProblem(spec)
     xl, xu = spec.bounds
     run = optimise(problem.evaluate, xl, xu, len(spec.objectives), n_constr=len(spec.constraints),

@@ -3,7 +3,17 @@
 import numpy as np
 import pytest
 
-from wheelchair.objectives import COMFORT_LABELS, comfort_label, road_holding, weighted_rms, wk_magnitude, wk_transfer
+from wheelchair.batch import DEFAULT_DT
+from wheelchair.objectives import (
+    COMFORT_LABELS,
+    _wk_sos,
+    comfort_label,
+    road_holding,
+    weighted_rms,
+    wk_magnitude,
+    wk_sos,
+    wk_transfer,
+)
 
 
 @pytest.mark.parametrize("frequency, expected", [(0.5, 0.418), (2.0, 0.531), (5.0, 1.039), (16.0, 0.769)])
@@ -17,6 +27,12 @@ def test_wk_is_band_limited():
     num, den = wk_transfer()
     assert np.all(np.real(np.roots(den)) < 0)  # a stable filter
     assert wk_magnitude(np.array([1.0, 2.0])).shape == (2,)
+
+
+def test_the_kernels_stored_filter_is_scipys_design_digit_for_digit():
+    """The kernel samples every DEFAULT_DT / 2; its sections are stored (start-up time) and must be the design."""
+    np.testing.assert_array_equal(_wk_sos(DEFAULT_DT / 2), wk_sos(DEFAULT_DT / 2))
+    np.testing.assert_array_equal(_wk_sos(1e-3), wk_sos(1e-3))  # any other interval is designed
 
 
 @pytest.mark.parametrize("frequency", [0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 31.5])

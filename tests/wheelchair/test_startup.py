@@ -1,0 +1,56 @@
+"""A fast CLI start (issue 12 item 3): what `python -m wheelchair` imports, in a fresh interpreter.
+
+A structural check, not a timed one (README "Start-up" has the times): `optimise --help` builds its
+parsers from the request declarations with numpy and pydantic only, and a small study loads the
+kernel (numba) and the optimiser (pymoo) but none of sympy, scipy.signal, scipy.stats, scipy.integrate,
+matplotlib or the bench.
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+# Runs `python -m wheelchair ARGS` as `-m` does, then writes the names of the loaded modules to a file.
+PROBE = """
+import json, runpy, sys
+modules, args = sys.argv[1], json.loads(sys.argv[2])
+sys.argv = ["wheelchair", *args]
+try:
+    runpy.run_module("wheelchair", run_name="__main__", alter_sys=True)
+except SystemExit as stop:
+    assert not stop.code, f"exit {stop.code}"
+open(modules, "w").write(json.dumps(sorted(sys.modules)))
+"""
+STUDY = ["optimise", "--pop-size", "4", "--generations", "1", "--variables", "K_s", "--duration", "1"]
+HEAVY_FOR_A_STUDY = ("sympy", "scipy.signal", "scipy.stats", "scipy.integrate", "matplotlib", "wheelchair.bench",
+                     "wheelchair.bench_baseline", "wheelchair.jourdain", "wheelchair.plotting")
+
+
+def loaded_modules(tmp_path, *args) -> set[str]:
+    modules = tmp_path / "modules.json"
+    done = subprocess.run([sys.executable, "-c", PROBE, str(modules), json.dumps(args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    return set(json.loads(modules.read_text()))
+
+
+def packages(modules: set[str], names) -> set[str]:
+    """Those of `names` loaded, a package counting as loaded if any of its modules is."""
+    return {name for name in names if any(m == name or m.startswith(name + ".") for m in modules)}
+
+
+@pytest.mark.parametrize("command", ["optimise", "simulate"])
+def test_help_loads_the_declarations_only(tmp_path, command):
+    modules = loaded_modules(tmp_path, command, "--help")
+    assert {"wheelchair.study", "wheelchair.simulate", "wheelchair.presets", "pydantic"} <= modules
+    assert packages(modules, ("sympy", "numba", "scipy", "matplotlib", "pymoo", "wheelchair.batch",
+                              "wheelchair.bench")) == set()
+
+
+def test_a_study_loads_the_kernel_and_the_optimiser_only(tmp_path):
+    modules = loaded_modules(tmp_path, *STUDY)
+    assert packages(modules, ("numba", "pymoo", "wheelchair.batch")) == {"numba", "pymoo", "wheelchair.batch"}
+    assert packages(modules, HEAVY_FOR_A_STUDY) == set()
