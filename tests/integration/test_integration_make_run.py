@@ -1,4 +1,5 @@
-"""`make run` itself (scripts/run.py) on the embedded default: a simulation never waits behind a study."""
+"""`make run` itself (scripts/run.py) on the embedded default: a simulation never waits behind a study,
+and each worker process warms its kernels before it takes a task."""
 
 import signal
 import sys
@@ -36,6 +37,10 @@ def test_simulation_passes_a_running_study_with_one_process_per_queue(tmp_path):
             assert done["status"] == "succeeded", done["error"]
             assert client.get(f"/optimisations/{study['id']}").json()["status"] == "running"  # still going
             client.post(f"/optimisations/{study['id']}/cancel")
+        log = (tmp_path / "service.log").read_text().splitlines()
+        warm = [i for i, line in enumerate(log) if "kernels warm in" in line]
+        start = next(i for i, line in enumerate(log) if f"optimisation {study['id']} attempt 1: starting" in line)
+        assert len(warm) >= 2 and warm[0] < start, "each worker process warms its kernels before it takes a task"
     finally:
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=30)
