@@ -116,7 +116,7 @@ class Service:
             if self.procs["api"].poll() is not None:
                 raise RuntimeError(f"API exited:\n{self.log('api')}")
             with contextlib.suppress(httpx.HTTPError):
-                health = self.http.get("/health/details")
+                health = self.http.get("/health/details", headers=self._any_key())
                 if health.status_code == 200:
                     # make sure it is ours, not another service that got the port first
                     assert health.json()["database"]["url"] == self.env["DATABASE_URL"], "another service has this port"
@@ -124,6 +124,12 @@ class Service:
                     return
             time.sleep(0.3)
         raise RuntimeError(f"API not healthy:\n{self.log('api')}")
+
+    def _any_key(self) -> dict[str, str]:
+        """An Authorization header with the first of API_KEYS (/health/details needs a key when keys are set)."""
+        keys = self.env.get("API_KEYS", "")
+        key = keys.split(",")[0].split(":", 1)[-1].strip() if keys else ""
+        return {"Authorization": f"Bearer {key}"} if key else {}
 
     def log(self, name: str) -> str:
         path = self.logs / f"{name}.log"
