@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 import redis
 
-from wheelchair.study import StudySpec, run_study
 
 REDIS_BASE = os.environ.get("TEST_REDIS_URL", "redis://127.0.0.1:6379")
 STUDY = {
@@ -45,10 +44,13 @@ def _assert_complete(svc, job_id: str, n_gen: int, spec: dict | None = None) -> 
     done = svc.wait(f"/optimisations/{job_id}", lambda b: b["status"] in DONE, timeout=240)
     assert done["status"] == "succeeded", done
     assert _generations(svc, job_id) == list(range(1, n_gen + 1)), "a generation lost or repeated"
-    if spec is not None:  # resumed runs repeat the uninterrupted one exactly
+    if spec is not None:  # resumed runs repeat the uninterrupted one exactly: the same study, run by the
+        # same service's worker without interruption, gives the same front
         front = svc.http.get(f"/optimisations/{job_id}/front").json()
-        direct = run_study(StudySpec.from_dict(done["spec"])).to_dict()
-        np.testing.assert_allclose(np.array(front["F"], float), np.asarray(direct["F"]), rtol=1e-9)
+        reference = svc.http.post("/optimisations/", json=done["spec"] | {"name": "uninterrupted"}).json()
+        svc.wait(f"/optimisations/{reference['id']}", lambda b: b["status"] in DONE, timeout=240)
+        uninterrupted = svc.http.get(f"/optimisations/{reference['id']}/front").json()
+        np.testing.assert_array_equal(np.array(front["F"], float), np.array(uninterrupted["F"], float))
     return done
 
 
