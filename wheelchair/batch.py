@@ -44,6 +44,8 @@ machine, depending on its load, and 0.2-0.3 s from the cache (the bench measures
 """
 from __future__ import annotations
 
+import copy
+import functools
 import math
 import time
 import types
@@ -60,8 +62,9 @@ from numba.core.errors import RequireLiteralValue
 from numba.extending import intrinsic
 
 from . import compiled, model
+from .metrics import METRICS, WEIGHTED, RunStatistics, StaticState, WeightedStatistics, metrics
 from .model import L0, Parameters
-from .objectives import _wk_sos, road_holding  # the W_k filter of weighted_rms, for a sample interval
+from .objectives import _wk_sos  # the W_k filter of weighted_rms, for a sample interval
 from .parameters import PARAMETER_NAMES
 from .road import ActuatorInputs, RoadExcitation
 from .simulate import START_OPTIONS
@@ -71,10 +74,22 @@ TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input v
 LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (README)
 N_PARAMS = len(PARAMETER_NAMES) + 1  # model.vector: the parameters, then l_0
 STATE = ("z", "gamma", "phi", "zd", "gammad", "phid")
-# Running integrals of each row; `_integrands` gives their integrands in this order.
-# A new metric that is a time average is one more name here and one more value there.
-INTEGRALS = ("zdd^2", "F_zf^2", "F_zr^2", "deformation^2")
-N_STATE, N_INTEGRALS = len(STATE), len(INTEGRALS)
+# Running integrals of each row; `_integrands` gives their integrands in this order. "dF" is a tyre
+# load less its static load on level ground, "travel" the spring length less its static length
+# (MODEL.md §11). A new metric that is a time average is one more name here and one more value there.
+INTEGRALS = ("zdd^2", "F_zf^2", "F_zr^2", "deformation^2", "dF_zf^2", "dF_zr^2", "travel^2")
+# What each row gathers from its samples every dt / 2 (`_take_sample`), in this order: the fractions
+# of the run with each tyre off the road, two peaks, and the mean square, mean fourth power and
+# peak of the W_k-weighted acceleration.
+SAMPLE_STATISTICS = ("liftoff_f", "liftoff_r", "peak_acc", "travel_peak", "aw_ms", "aw_m4", "aw_peak")
+STATISTICS = INTEGRALS + SAMPLE_STATISTICS  # the columns of RowResult.stats
+_OFF_FRONT, _OFF_REAR, _PEAK_ACC, _TRAVEL_PEAK, _AW_SUM2, _AW_SUM4, _AW_PEAK = range(len(SAMPLE_STATISTICS))
+# The static state of each row on level ground, the reference of the dynamic metrics (`static_references`).
+REFERENCES = ("F0_zf", "F0_zr", "L0")
+_F0_F, _F0_R, _L_STATIC = range(len(REFERENCES))
+_N_SAMPLED = 4  # channels of a sample: z'', the front and rear tyre gaps r0 - r_s, the travel
+N_STATE, N_INTEGRALS, N_REFERENCES = len(STATE), len(INTEGRALS), len(REFERENCES)
+N_SAMPLE_STATISTICS = len(SAMPLE_STATISTICS)
 MAX_SECTIONS = 6  # second-order sections of the sample filter (W_k has 4)
 _FILTER_STATES = 2 * MAX_SECTIONS  # a literal for _block_array
 # FMA contraction only: it rounds less, not more. No 'nnan'/'ninf' (divergence is detected by NaN and inf),
@@ -179,6 +194,7 @@ def _lane_model() -> dict:
 
 _lane = _lane_model()
 _response, _wheelbase, _relaxed_rear_spin = _lane["response"], _lane["wheelbase"], _lane["relaxed_rear_spin"]
+_loaded_radii, _sin = _lane["loaded_radii"], _lane["np"].sin
 _params_of = _lane_params()
 
 
@@ -215,15 +231,17 @@ def _lookup(values, offset, last, x0, inv_dx, x):
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _integrands(zdd, F_zf, F_zr, deformation):
+def _integrands(zdd, F_zf, F_zr, deformation, F_zf_dynamic, F_zr_dynamic, travel):
     """The integrands of INTEGRALS, in that order."""
-    return zdd * zdd, F_zf * F_zf, F_zr * F_zr, deformation * deformation
+    return (zdd * zdd, F_zf * F_zf, F_zr * F_zr, deformation * deformation,
+            F_zf_dynamic * F_zf_dynamic, F_zr_dynamic * F_zr_dynamic, travel * travel)
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _stage(stage, t, dt, S, Y, KS, KG, P, T, values, A):
+def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
     """One RK4 stage of every lane, the SIMD loop: the rates k and integrands g at (t, Y),
-    KS += w k and KG += w g with the stage's RK4 weight w, then Y = S + h k for the next stage."""
+    KS += w k and KG += w g with the stage's RK4 weight w, then Y = S + h k for the next stage.
+    A gets the stage's value of each SAMPLED channel."""
     w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
     for j in range(LANES):
         p = _params_of(P, j)
@@ -233,14 +251,16 @@ def _stage(stage, t, dt, S, Y, KS, KG, P, T, values, A):
         u_f = _lookup(values, np.int64(T[_OFF_F, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_f)
         u_r = _lookup(values, np.int64(T[_OFF_R, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_r)
         _, (zdd, gdd, _, pdd), (F_zf, F_zr, _, _), length, _ = _response(z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r, p)
+        r_sf, r_sr = _loaded_radii(z, _sin(gam), u_f, u_r, p)
+        travel = length - R[_L_STATIC, j]
         k = (zd, gd, pd, zdd, gdd, pdd)
-        g = _integrands(zdd, F_zf, F_zr, length - p[L0])
+        g = _integrands(zdd, F_zf, F_zr, length - p[L0], F_zf - R[_F0_F, j], F_zr - R[_F0_R, j], travel)
         for i in range(N_STATE):
             KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
             Y[i, j] = S[i, j] + h * k[i]
         for i in range(N_INTEGRALS):
             KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
-        A[0, j] = zdd
+        A[0, j], A[1, j], A[2, j], A[3, j] = zdd, p[model.R0_F] - r_sf, p[model.R0_R] - r_sr, travel
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -258,25 +278,52 @@ def _filter(sos, Z, X):
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _take_sample(index, first, x, live, sos, Z, F, samples):
-    """One z'' sample per lane: stored if asked, filtered, and its square added to F where the lane is live."""
+def _time_below_zero(g1, g2):
+    """The fraction of an interval in which a quantity linear from g1 to g2 is below zero, branch-free."""
+    below = (-g1 if g1 < 0.0 else 0.0) + (-g2 if g2 < 0.0 else 0.0)
+    span = abs(g1) + abs(g2)
+    return below / span if span > 0.0 else 0.0
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _take_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
+    """One sample of the SAMPLED channels X per lane (every dt / 2), into the sample statistics W of
+    the lanes that are live: the peaks, the time off the road since the lane's previous sample
+    (the tyre gaps linearly interpolated, so each lift-off and landing is timed to O(h^2)), and with
+    a filter the W_k-weighted acceleration's sums. `gaps` holds the previous sample's tyre gaps."""
     if samples.shape[0] > 0:
         for j in range(LANES):
-            samples[index, first + j] = x[0, j]
+            samples[index, first + j] = X[0, j]
+    interval = h if index > 0 else 0.0
+    for j in range(LANES):
+        on = live[0, j] > 0.0
+        acc, travel = abs(X[0, j]), abs(X[3, j])
+        W[_PEAK_ACC, j] = acc if on and acc > W[_PEAK_ACC, j] else W[_PEAK_ACC, j]
+        W[_TRAVEL_PEAK, j] = travel if on and travel > W[_TRAVEL_PEAK, j] else W[_TRAVEL_PEAK, j]
+        for i in range(2):
+            off = interval * _time_below_zero(gaps[i, j], X[1 + i, j])
+            W[_OFF_FRONT + i, j] += off if on else 0.0
+            gaps[i, j] = X[1 + i, j] if on else gaps[i, j]
+        aw[0, j] = X[0, j]
     if sos.shape[0] > 0:
-        _filter(sos, Z, x)
+        _filter(sos, Z, aw)
         for j in range(LANES):
-            F[0, j] += x[0, j] * x[0, j] if live[0, j] > 0.0 else 0.0
+            on, x = live[0, j] > 0.0, aw[0, j]
+            W[_AW_SUM2, j] += x * x if on else 0.0
+            W[_AW_SUM4, j] += x * x * x * x if on else 0.0
+            W[_AW_PEAK, j] = abs(x) if on and abs(x) > W[_AW_PEAK, j] else W[_AW_PEAK, j]
 
 
 @numba.njit(error_model="numpy", fastmath=FASTMATH, cache=True)
-def _block(first, P, X0, row_table, n_steps, values, info, dt, sos, means, filtered, ok, samples):
+def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
     """RK4 for the rows first .. first + LANES - 1 (the last block repeats its last row in the spare lanes)."""
     n = P.shape[0]
-    Pb, T, S, Y = _block_array(N_PARAMS), _block_array(7), _block_array(N_STATE), _block_array(N_STATE)
-    KS, KG, Q = _block_array(N_STATE), _block_array(N_INTEGRALS), _block_array(N_INTEGRALS)
-    Z, F = _block_array(_FILTER_STATES), _block_array(1)
-    steps, good, live, acc, mid = _block_array(1), _block_array(1), _block_array(1), _block_array(1), _block_array(1)
+    Pb, T, Rb = _block_array(N_PARAMS), _block_array(7), _block_array(N_REFERENCES)
+    S, Y, KS = _block_array(N_STATE), _block_array(N_STATE), _block_array(N_STATE)
+    KG, Q = _block_array(N_INTEGRALS), _block_array(N_INTEGRALS)
+    Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_SAMPLE_STATISTICS), _block_array(1)
+    acc, mid, gaps = _block_array(_N_SAMPLED), _block_array(_N_SAMPLED), _block_array(2)
+    steps, good, live = _block_array(1), _block_array(1), _block_array(1)
     longest = 0
     for j in range(LANES):
         r = min(first + j, n - 1)
@@ -284,6 +331,8 @@ def _block(first, P, X0, row_table, n_steps, values, info, dt, sos, means, filte
             Pb[i, j] = P[r, i]
         for i in range(7):
             T[i, j] = info[row_table[r], i]
+        for i in range(N_REFERENCES):
+            Rb[i, j] = R[r, i]
         finite = True
         for i in range(N_STATE):
             finite = finite and np.isfinite(X0[r, i])
@@ -293,25 +342,30 @@ def _block(first, P, X0, row_table, n_steps, values, info, dt, sos, means, filte
             Q[i, j] = 0.0
         for i in range(_FILTER_STATES):
             Z[i, j] = 0.0
-        F[0, j] = 0.0
+        for i in range(N_SAMPLE_STATISTICS):
+            W[i, j] = 0.0
+        gaps[0, j], gaps[1, j] = 0.0, 0.0
         good[0, j] = 1.0 if finite else 0.0
         steps[0, j] = n_steps[r]
         longest = max(longest, n_steps[r])
+    h = 0.5 * dt
     for k in range(longest):
         t = k * dt
         for j in range(LANES):
             live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
-            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, T, values, acc)
-            if stage == 0:  # z'' at t_k
-                _take_sample(2 * k, first, acc, live, sos, Z, F, samples)
+            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            if stage == 0:  # the channels at t_k
+                _take_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
             elif stage == 1:
-                for j in range(LANES):
-                    mid[0, j] = acc[0, j]
-            elif stage == 2:  # z'' at t_k + dt / 2: the mean of the two midpoint stages, O(dt^3)
-                for j in range(LANES):
-                    mid[0, j] = 0.5 * (mid[0, j] + acc[0, j])
-                _take_sample(2 * k + 1, first, mid, live, sos, Z, F, samples)
+                for i in range(_N_SAMPLED):
+                    for j in range(LANES):
+                        mid[i, j] = acc[i, j]
+            elif stage == 2:  # at t_k + dt / 2: the mean of the two midpoint stages, O(dt^3)
+                for i in range(_N_SAMPLED):
+                    for j in range(LANES):
+                        mid[i, j] = 0.5 * (mid[i, j] + acc[i, j])
+                _take_sample(2 * k + 1, first, mid, gaps, live, h, sos, Z, W, aw, samples)
         for j in range(LANES):
             for i in range(N_INTEGRALS):
                 Q[i, j] += dt / 6.0 * KG[i, j] if live[0, j] > 0.0 else 0.0
@@ -326,40 +380,64 @@ def _block(first, P, X0, row_table, n_steps, values, info, dt, sos, means, filte
         r = first + j
         if r < n:
             ok[r] = good[0, j] > 0.0
+            run_time, n_samples = steps[0, j] * dt, 2.0 * steps[0, j]
             for i in range(N_INTEGRALS):
-                means[r, i] = Q[i, j] / (steps[0, j] * dt)
-            filtered[r, 0] = F[0, j] / (2.0 * steps[0, j])
+                stats[r, i] = Q[i, j] / run_time
+            for i in range(2):  # the last half step, after the last sample: as that sample
+                W[_OFF_FRONT + i, j] += h if gaps[i, j] < 0.0 else 0.0
+            for i in range(N_SAMPLE_STATISTICS):
+                scale = 1.0 / run_time if i <= _OFF_REAR else 1.0 / n_samples if i in (_AW_SUM2, _AW_SUM4) else 1.0
+                stats[r, N_INTEGRALS + i] = W[i, j] * scale
 
 
 @numba.njit(parallel=True, error_model="numpy", fastmath=FASTMATH, cache=True)
-def _integrate_rows(P, X0, row_table, n_steps, values, info, dt, sos, means, filtered, ok, samples):
+def _integrate_rows(P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
     for b in numba.prange((P.shape[0] + LANES - 1) // LANES):
-        _block(b * LANES, P, X0, row_table, n_steps, values, info, dt, sos, means, filtered, ok, samples)
+        _block(b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
 
 
 @dataclass
 class RowResult:
     """What the kernel returns per row (NaN where the row diverged, `ok` False).
 
-    `means` (n, N_INTEGRALS): the time averages of INTEGRALS over the row's run.
-    `filtered` (n, 1): the mean square of z'' sampled every dt / 2 and passed through
-    the filter given (the W_k weighting for f1w), NaN without one. At t_k the sample is
-    RK4's first stage; at t_k + dt / 2, the mean of its two midpoint stages, which is the
-    midpoint value to O(dt^3). Sampled every 5 ms instead, f1w came out 0.5 % low.
-    `samples` (2 max steps, n), if asked: those samples, the first 2 n_steps[r] of row r.
+    `stats` (n, len(STATISTICS)): per row, the time averages of INTEGRALS over the row's
+    run, the fractions of the run each tyre spent off the road, the peaks of |z''| and of
+    the travel |L - L0|, and the mean square, mean fourth power and peak of the filtered
+    z'' (the W_k weighting for f1w, vdv and crest; NaN without a filter). The channels are
+    sampled every dt / 2: at t_k RK4's first stage, at t_k + dt / 2 the mean of its two
+    midpoint stages, which is the midpoint value to O(dt^3). Sampled every 5 ms instead,
+    f1w came out 0.5 % low.
+    `samples` (2 max steps, n), if asked: the z'' samples, the first 2 n_steps[r] of row r.
     """
 
-    means: np.ndarray
-    filtered: np.ndarray
+    stats: np.ndarray
     ok: np.ndarray
     samples: np.ndarray | None = None
 
+    @property
+    def means(self) -> np.ndarray:
+        """(n, N_INTEGRALS): the time averages of INTEGRALS."""
+        return self.stats[:, :N_INTEGRALS]
+
+    @property
+    def filtered(self) -> np.ndarray:
+        """(n, 1): the mean square of the filtered z''."""
+        return self.stats[:, [STATISTICS.index("aw_ms")]]
+
+    def statistics(self, duration) -> RunStatistics:
+        """The rows' statistics as metrics.metrics takes them (arrays); `duration` (s) of each row."""
+        column = dict(zip(STATISTICS, self.stats.T))
+        weighted = WeightedStatistics(column["aw_ms"], column["aw_m4"], column["aw_peak"], np.asarray(duration, float))
+        return RunStatistics(*self.means.T, *(column[name] for name in SAMPLE_STATISTICS[:4]), weighted=weighted)
+
 
 def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_steps, dt: float = DEFAULT_DT,
-                  sos: np.ndarray | None = None, samples: bool = False) -> RowResult:
+                  sos: np.ndarray | None = None, samples: bool = False, references: np.ndarray | None = None
+                  ) -> RowResult:
     """Run the kernel on rows: parameter vectors P (n, N_PARAMS), start states X0 (n, 6, STATE order),
     the index of each row's table in `tables` and its number of RK4 steps of dt (scalars apply to all).
-    `sos`: second-order sections (scipy's layout) for `filtered`, designed for a sample interval dt / 2.
+    `sos`: second-order sections (scipy's layout) for the filtered z'', designed for a sample interval dt / 2.
+    `references` (n, N_REFERENCES): each row's static state on level ground (`static_references`, the default).
 
     Rows are sorted by length before they are cut into blocks, so that a block's
     lanes finish together; results come back in the caller's order.
@@ -374,16 +452,19 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
     sos = np.zeros((0, 6)) if sos is None else np.ascontiguousarray(sos, dtype=float)
     if sos.ndim != 2 or sos.shape[1] != 6 or len(sos) > MAX_SECTIONS or not np.all(sos[:, 3] == 1.0):
         raise ValueError(f"sos must be at most {MAX_SECTIONS} second-order sections with a0 = 1")
+    R = static_references(P) if references is None else np.ascontiguousarray(references, dtype=float)
     order = np.argsort(-n_steps, kind="stable")
     trace = np.zeros((2 * int(n_steps.max(initial=0)) if samples else 0, -(-n // LANES) * LANES))
-    means, filtered, ok = np.empty((n, N_INTEGRALS)), np.empty((n, 1)), np.zeros(n, dtype=np.bool_)
+    stats, ok = np.empty((n, len(STATISTICS))), np.zeros(n, dtype=np.bool_)
     if n:
-        _integrate_rows(P[order], np.ascontiguousarray(X0, dtype=float)[order], table[order], n_steps[order],
-                        tables.values, tables.info, float(dt), sos, means, filtered, ok, trace)
+        _integrate_rows(P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
+                        n_steps[order], tables.values, tables.info, float(dt), sos, stats, ok, trace)
     back = np.argsort(order)
-    means, filtered, ok = means[back], filtered[back], ok[back]
-    means[~ok], filtered[~ok | (len(sos) == 0)] = np.nan, np.nan
-    return RowResult(means, filtered, ok, trace[:, :n][:, back] if samples else None)
+    stats, ok = stats[back], ok[back]
+    stats[~ok] = np.nan
+    if len(sos) == 0:
+        stats[:, STATISTICS.index("aw_ms"):] = np.nan
+    return RowResult(stats, ok, trace[:, :n][:, back] if samples else None)
 
 
 def warm_up() -> float:
@@ -465,9 +546,93 @@ def start_states(P: np.ndarray, tables: InputTable | TableSet, start: str = "equ
     return X0
 
 
+@functools.cache
+def _level_ground() -> TableSet:
+    return TableSet.pack([InputTable.build(ActuatorInputs(), 0.01)])
+
+
+def static_references(P: np.ndarray) -> np.ndarray:
+    """(n, N_REFERENCES) of rows P: each row's static state on level ground (MODEL.md §11), as
+    metrics.static_state gives it for one design: the tyres' static loads and the spring's static
+    length. NaN rows have no equilibrium."""
+    P = np.asarray(P, dtype=float)
+    z, gam, _ = equilibria(P, _level_ground()).T
+    p, cg, sg = P.T, np.cos(gam), np.sin(gam)
+    F_zf, F_zr, _, _ = model.tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
+    length, _ = model.spring_geometry(cg, sg, p)
+    return np.stack([F_zf, F_zr, length], axis=1)
+
+
+@dataclass(frozen=True)
+class _CaseGroup:
+    """The cases of a CaseEvaluator that share an RK4 step: one kernel call."""
+
+    cases: np.ndarray  # their indices in the evaluator's list
+    dt: float
+    tables: TableSet
+    n_steps: np.ndarray
+
+    def run(self, P: np.ndarray, start: str, weighted: bool) -> tuple[dict[str, Any], np.ndarray]:
+        """Every metric of rows P (len(cases), n_designs, N_PARAMS), flat, and which rows ran to the end."""
+        rows, case = P.reshape(-1, N_PARAMS), np.repeat(np.arange(len(self.cases)), P.shape[1])
+        R = static_references(rows)
+        run = simulate_rows(self.tables, rows, start_states(rows, self.tables, start, case), case,
+                            self.n_steps[case], self.dt, sos=_wk_sos(self.dt / 2) if weighted else None,
+                            references=R)
+        static = StaticState(R[:, _F0_F], R[:, _F0_R], R[:, _L_STATIC], R[:, _L_STATIC] - rows[:, L0])
+        values = metrics(run.statistics(self.n_steps[case] * self.dt), static)
+        return {name: v for name, v in values.items() if weighted or name not in WEIGHTED}, run.ok
+
+
+class CaseEvaluator:
+    """Every metric (metrics.METRICS) of many designs in several cases, each an excitation and a
+    duration: their input tables are built once, and every design in every case of the same RK4
+    step is one row of a single kernel call. With `weighted` False, f1w, vdv and crest are left
+    out (NaN), ~10 % faster."""
+
+    def __init__(self, cases, dt=DEFAULT_DT, start: str = "equilibrium", max_wheelbase: float = 1.0,
+                 weighted: bool = True):
+        """`dt`: the RK4 step, s, one for every case or one per case (Scenario.time_step).
+        `max_wheelbase` (m) bounds d2 + d of every design: the roads are tabulated that far behind the start."""
+        if start not in START_OPTIONS:
+            raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
+        self.start, self.weighted, self.n_cases = start, bool(weighted), len(cases)
+        steps = np.broadcast_to(np.asarray(dt, dtype=float), (len(cases),))
+        self.groups = []
+        for step in dict.fromkeys(steps.tolist()):  # in the order of the cases
+            mine = np.flatnonzero(steps == step)
+            durations = np.array([float(cases[c][1]) for c in mine])
+            tables = TableSet.pack([InputTable.build(*cases[c][:2], max_wheelbase) for c in mine])
+            self.groups.append(_CaseGroup(mine, step, tables, np.round(durations / step).astype(np.int64)))
+
+    def weighted_too(self) -> "CaseEvaluator":
+        """The same cases, their tables shared, with f1w, vdv and crest too."""
+        twin = copy.copy(self)
+        twin.weighted = True
+        return twin
+
+    def evaluate_cases(self, P: np.ndarray) -> dict[str, np.ndarray]:
+        """{metric: (n_cases, n_designs)} for rows P (n_cases, n_designs, N_PARAMS); NaN where a row diverged."""
+        return self.run(P)[0]
+
+    def run(self, P: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """evaluate_cases, and which rows ran to the end (n_cases, n_designs)."""
+        P = np.asarray(P, dtype=float)
+        if P.ndim != 3 or P.shape[0] != self.n_cases or P.shape[2] != N_PARAMS:
+            raise ValueError(f"P must be ({self.n_cases}, n, {N_PARAMS}), got {P.shape}")
+        out = {name: np.full(P.shape[:2], np.nan) for name in METRICS}
+        ok = np.zeros(P.shape[:2], dtype=bool)
+        for group in self.groups:
+            values, good = group.run(P[group.cases], self.start, self.weighted)
+            for name, v in values.items():
+                out[name][group.cases] = np.reshape(v, (len(group.cases), -1))
+            ok[group.cases] = good.reshape(len(group.cases), -1)
+        return out, ok
+
+
 @dataclass
 class BatchResult:
-    """Objectives of each design (rows); NaN rows diverged or had no equilibrium."""
+    """Every metric of each design (rows); NaN rows diverged or had no equilibrium."""
 
     F: dict[str, np.ndarray]
     diverged: np.ndarray
@@ -477,27 +642,18 @@ class BatchResult:
 
 
 class BatchEvaluator:
-    """Simulates whole populations on one precomputed excitation (see module docstring)."""
+    """Simulates whole populations on one precomputed excitation: CaseEvaluator with one case."""
 
     def __init__(self, excitation, duration: float, dt: float = DEFAULT_DT, start: str = "equilibrium",
                  max_wheelbase: float = 1.0):
-        """`max_wheelbase` (m) bounds d2 + d of every design: the road is tabulated that far behind the start."""
-        if start not in START_OPTIONS:
-            raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
+        self.cases = CaseEvaluator([(excitation, duration)], dt, start, max_wheelbase, weighted=False)
         self.duration, self.dt, self.start = float(duration), float(dt), start
-        self.n_steps = int(round(duration / dt))
-        self.table = InputTable.build(excitation, duration, max_wheelbase)
-        self.tables = TableSet.pack([self.table])
+        self.n_steps = int(self.cases.groups[0].n_steps[0])
 
     def evaluate(self, designs: list[Parameters] | np.ndarray, weighted: bool = False) -> BatchResult:
-        """f1, f2, f3 (and f1w if `weighted`) for each design: Parameters or rows of model.vector."""
+        """Every metric for each design (Parameters or rows of model.vector); f1w, vdv and crest if `weighted`."""
         if not isinstance(designs, np.ndarray):
             designs = np.array([model.vector(d) for d in designs])
-        P = np.ascontiguousarray(designs, dtype=float)
-        run = simulate_rows(self.tables, P, start_states(P, self.tables, self.start), 0, self.n_steps, self.dt,
-                            sos=_wk_sos(self.dt / 2) if weighted else None)
-        ms = run.means
-        F = {"f1": np.sqrt(ms[:, 0]), "f2": road_holding(ms[:, 1], ms[:, 2]), "f3": np.sqrt(ms[:, 3])}
-        if weighted:
-            F["f1w"] = np.sqrt(run.filtered[:, 0])
-        return BatchResult(F, ~run.ok)
+        cases = self.cases.weighted_too() if weighted else self.cases
+        values, ok = cases.run(np.asarray(designs, dtype=float)[None])
+        return BatchResult({name: v[0] for name, v in values.items()}, ~ok[0])

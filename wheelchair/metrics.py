@@ -11,6 +11,7 @@ acceleration), so the accurate and the batched paths measure the same thing.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -44,6 +45,7 @@ METRICS: dict[str, Metric] = {
     "sag": Metric("m", "static spring deformation L0 - l_0 on level ground"),
     "peak_acc": Metric("m/s^2", "largest |z''| of the sprung mass"),
 }
+WEIGHTED = ("f1w", "vdv", "crest")  # need the W_k-weighted acceleration of the run
 CREST_LIMIT = 9.0  # ISO 2631-1 §6.2.1: above it the basic (RMS) method may underestimate the effect
 
 
@@ -51,10 +53,10 @@ CREST_LIMIT = 9.0  # ISO 2631-1 §6.2.1: above it the basic (RMS) method may und
 class StaticState:
     """The design at rest on level ground: the references of the dynamic metrics."""
 
-    F_zf: float
-    F_zr: float
-    length: float  # L0, the spring's static length |r_DE|
-    sag: float  # L0 - l_0
+    F_zf: Any  # floats for one design, arrays for many (the batched kernel)
+    F_zr: Any
+    length: Any  # L0, the spring's static length |r_DE|
+    sag: Any  # L0 - l_0
 
 
 def static_state(params: Parameters) -> StaticState:
@@ -66,31 +68,48 @@ def static_state(params: Parameters) -> StaticState:
 
 
 @dataclass(frozen=True)
+class WeightedStatistics:
+    """The W_k-weighted acceleration a_w of a run, as f1w, VDV and crest need it:
+    its mean square and mean fourth power over the run, its largest |a_w|, and the run's duration."""
+
+    ms: Any
+    m4: Any
+    peak: Any
+    duration: Any
+
+    @classmethod
+    def of_samples(cls, a_w: np.ndarray, dt: float) -> "WeightedStatistics":
+        """From a_w sampled every dt s over the run."""
+        a_w = np.asarray(a_w, dtype=float)
+        return cls(np.mean(a_w**2), np.mean(a_w**4), np.max(np.abs(a_w)), len(a_w) * dt)
+
+
+@dataclass(frozen=True)
 class RunStatistics:
-    """What a run accumulates, from which every metric follows (see `metrics`).
+    """What a run accumulates, from which every metric follows (see `metrics`): floats for one
+    run (the accurate simulator), arrays for many (the batched kernel).
 
     Mean squares are continuous-time averages over the run; `liftoff_*` are the
     fractions of the run time off the road; peaks are of |z''| and |L - L0|;
-    `weighted` is the W_k-weighted acceleration sampled every `dt` s.
+    `weighted` describes the W_k-weighted acceleration (None: f1w, vdv and crest are not computed).
     """
 
-    ms_acc: float
-    ms_front: float
-    ms_rear: float
-    ms_deformation: float
-    ms_front_dynamic: float
-    ms_rear_dynamic: float
-    ms_travel: float
-    liftoff_f: float
-    liftoff_r: float
-    peak_acc: float
-    travel_peak: float
-    weighted: np.ndarray | None
-    dt: float
+    ms_acc: Any
+    ms_front: Any
+    ms_rear: Any
+    ms_deformation: Any
+    ms_front_dynamic: Any
+    ms_rear_dynamic: Any
+    ms_travel: Any
+    liftoff_f: Any
+    liftoff_r: Any
+    peak_acc: Any
+    travel_peak: Any
+    weighted: WeightedStatistics | None
 
 
-def metrics(stats: RunStatistics, static: StaticState) -> dict[str, float]:
-    """Every metric of METRICS from one run's statistics (f1w, vdv and crest need `weighted`)."""
+def metrics(stats: RunStatistics, static: StaticState) -> dict[str, Any]:
+    """Every metric of METRICS from one run's (or many runs') statistics; f1w, vdv and crest need `weighted`."""
     out = {
         "f1": np.sqrt(stats.ms_acc),
         "f2": road_holding(stats.ms_front, stats.ms_rear),
@@ -106,17 +125,22 @@ def metrics(stats: RunStatistics, static: StaticState) -> dict[str, float]:
         "peak_acc": stats.peak_acc,
     }
     if stats.weighted is not None:
-        out |= weighted_metrics(stats.weighted, stats.dt)
-    return {name: float(out[name]) for name in METRICS if name in out}
+        out |= weighted_metrics(stats.weighted)
+    return {name: _plain(out[name]) for name in METRICS if name in out}
 
 
-def weighted_metrics(a_w: np.ndarray, dt: float) -> dict[str, float]:
-    """f1w, VDV and crest factor of a W_k-weighted acceleration sampled every dt s."""
-    a_w = np.asarray(a_w, dtype=float)
-    duration = len(a_w) * dt
-    rms = np.sqrt(np.sum(a_w**2) * dt / duration)
-    return {"f1w": rms, "vdv": (np.sum(a_w**4) * dt) ** 0.25,
-            "crest": np.max(np.abs(a_w)) / rms if rms > 0 else np.nan}
+def _plain(value):
+    """A float for one run, an array of floats for many."""
+    value = np.asarray(value, dtype=float)
+    return float(value) if value.ndim == 0 else value
+
+
+def weighted_metrics(w: WeightedStatistics) -> dict[str, Any]:
+    """f1w, VDV and crest factor of a W_k-weighted acceleration."""
+    rms = np.sqrt(w.ms)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        crest = np.where(rms > 0, w.peak / np.where(rms > 0, rms, 1.0), np.nan)
+    return {"f1w": rms, "vdv": (w.m4 * w.duration) ** 0.25, "crest": crest}
 
 
 def comfort_note(values: dict[str, float]) -> str | None:

@@ -22,6 +22,10 @@ SCENARIOS: dict[str, str] = {
 }
 # Run length (s) when `duration` is unset; a random road runs one period of its sum of sines instead.
 DEFAULT_DURATION = {"step": 3.0, "bump": 2.0, "road_bump": 3.0, "curb": 3.0}
+# The batched kernel's RK4 step, s (batch.py; README "Performance"): 5 ms on a random road, where every
+# metric is within 0.2 % of the accurate simulator; half of it on a sharp edge (step, bump, curb), where
+# 5 ms gives peaks and VDV only within 0.7 % and 2.5 ms within 0.2 %.
+ROAD_TIME_STEP, SHOCK_TIME_STEP = 5e-3, 2.5e-3
 PAPER_DURATION = 5.0  # s: the paper's study (and, before issue 10, every random road without a duration)
 PAPER_MASS = {"random": 50.0, "step": 50.0, "bump": 130.0, "road_bump": 50.0, "curb": 50.0}
 PAPER_PHI0 = 5e-6  # m^2/(rad/m), the paper's Tab. 6 (between ISO classes B and C)
@@ -115,6 +119,11 @@ class Scenario(Request):
         if self.kind == "random":
             return self.road_period() * 3.6 / self.speed_kmh  # not / speed, which underflows to 0 for tiny speeds
         return DEFAULT_DURATION[self.kind]
+
+    @property
+    def time_step(self) -> float:
+        """The batched kernel's RK4 step for this scenario, s (ROAD_TIME_STEP or SHOCK_TIME_STEP)."""
+        return ROAD_TIME_STEP if self.kind == "random" else SHOCK_TIME_STEP
 
     def road_period(self) -> float:
         """One period of a random road's sum of sines, 2 pi / dOmega, m (MODEL.md §11): the beats between its

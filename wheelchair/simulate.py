@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from . import model
-from .metrics import RunStatistics, StaticState, comfort_note, metrics, static_state
+from .metrics import RunStatistics, StaticState, WeightedStatistics, comfort_note, metrics, static_state
 from .model import L0, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
 from .objectives import comfort_label, wk_filter
 from .request import Request, refuse
@@ -193,7 +193,7 @@ def _run_statistics(mean_squares, hist, lift_off, static: StaticState, duration,
         liftoff_f=off["front"], liftoff_r=off["rear"],
         peak_acc=float(np.max(np.abs(hist["zdd"]))),
         travel_peak=float(np.max(np.abs(hist["spring_length"] - static.length))),
-        weighted=wk_filter(hist["zdd"], dt) if weighted else None, dt=dt)
+        weighted=WeightedStatistics.of_samples(wk_filter(hist["zdd"], dt), dt) if weighted else None)
 
 
 def _event_slopes(sol, i, event, h=1e-7):

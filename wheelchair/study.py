@@ -10,7 +10,6 @@ The workers, the API and the CLI all call `run_study`; presets.py names ready st
 """
 from __future__ import annotations
 
-import copy
 import csv
 import io
 import re
@@ -21,7 +20,7 @@ import numpy as np
 from pydantic import AfterValidator, Field, ValidationError, field_validator, model_validator
 
 from . import model
-from .metrics import AGGREGATES, METRICS, aggregate
+from .metrics import AGGREGATES, METRICS, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
 from .parameters import INDEX, USER_MASS
 from .request import Request, error, refuse, relocate
@@ -62,7 +61,6 @@ MetricName = Literal[METRIC_NAMES]  # type: ignore[valid-type]
 Aggregate = Literal[AGGREGATES]  # type: ignore[valid-type]
 Operator = Literal[OPERATORS]  # type: ignore[valid-type]
 Termination = Literal[TERMINATIONS]  # type: ignore[valid-type]
-WEIGHTED_METRICS = ("f1w", "vdv", "crest")  # need the W_k-weighted acceleration of the run
 MAX_SCENARIOS, MAX_CONSTRAINTS = 20, 10
 
 
@@ -310,44 +308,11 @@ class StudySpec(Request):
         return cls.model_validate(d)
 
 
-class LoopedCases:
-    """TEMPORARY stand-in for the kernel's one-call `BatchEvaluator.for_cases` (ISSUE10.md), until it lands.
+def case_evaluator(cases, time_steps, max_wheelbase: float, weighted: bool = True):
+    """The kernel's evaluator of every case at once (imported here: start-up time, README "Start-up")."""
+    from .batch import CaseEvaluator
 
-    It loops over the cases with today's BatchEvaluator and gives the metrics today's kernel
-    computes: f1, f2, f3, and with `weighted` f1w.
-    Every other metric is NaN, so a study on it has no finite design.
-    """
-
-    def __init__(self, cases, max_wheelbase: float, weighted: bool):
-        from .batch import BatchEvaluator
-
-        self.evaluators = [BatchEvaluator(excitation, duration, max_wheelbase=max_wheelbase)
-                           for excitation, duration in cases]
-        self.weighted = weighted
-
-    def weighted_too(self) -> "LoopedCases":
-        """The same cases, their road tables built once, with f1w too."""
-        twin = copy.copy(self)
-        twin.weighted = True
-        return twin
-
-    def evaluate_cases(self, P: np.ndarray) -> dict[str, np.ndarray]:
-        """{metric: (n_cases, n_designs)} for rows P (n_cases, n_designs, n_vector)."""
-        out = {name: np.full(P.shape[:2], np.nan) for name in METRICS}
-        for c, evaluator in enumerate(self.evaluators):
-            result = evaluator.evaluate(P[c], weighted=self.weighted)
-            for name, values in result.F.items():
-                out[name][c] = values
-        return out
-
-
-def case_evaluator(cases, max_wheelbase: float, weighted: bool = True):
-    """The batched evaluator of every case at once (the kernel's), else the temporary loop (LoopedCases)."""
-    from .batch import BatchEvaluator
-
-    if hasattr(BatchEvaluator, "for_cases"):
-        return BatchEvaluator.for_cases(cases, max_wheelbase=max_wheelbase)
-    return LoopedCases(cases, max_wheelbase, weighted)
+    return CaseEvaluator(cases, time_steps, max_wheelbase=max_wheelbase, weighted=weighted)
 
 
 def objective_values(spec: StudySpec, metrics: dict[str, np.ndarray]) -> np.ndarray:
@@ -374,7 +339,7 @@ class StudyProblem:
         self.cases = [(s.excitation(), s.run_time) for s in spec.scenarios]
         self.max_wheelbase = max(chair.d2 + chair.d for chair in chairs)
         needed = {o.metric for o in spec.objectives} | {c.metric for c in spec.constraints}
-        self.evaluator = case_evaluator(self.cases, self.max_wheelbase, weighted=bool(needed & set(WEIGHTED_METRICS)))
+        self.evaluator = case_evaluator(self.cases, [s.time_step for s in spec.scenarios], self.max_wheelbase, weighted=bool(needed & set(WEIGHTED)))
 
     def parameter_rows(self, X: np.ndarray) -> np.ndarray:
         """(n_cases, n_designs, n_vector): each design in each scenario, its user's mass on top of the design's m_s."""
@@ -404,8 +369,7 @@ class StudyProblem:
 
     def every_metric(self, X: np.ndarray) -> dict[str, np.ndarray]:
         """Every metric the evaluator computes for designs X (the weighted ones included), on the same tables."""
-        looped = isinstance(self.evaluator, LoopedCases)
-        return self.metrics(X, self.evaluator.weighted_too() if looped else self.evaluator)
+        return self.metrics(X, self.evaluator.weighted_too())
 
 
 def _finite(values) -> list:

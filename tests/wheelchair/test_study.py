@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from wheelchair.batch import BatchEvaluator
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import INDEX, USER_MASS
 from wheelchair.presets import ENGINEERING, PAPER, PRESETS, RATTLE_SPACE
@@ -143,7 +142,7 @@ def test_a_study_measures_each_design_in_each_scenario_as_the_accurate_simulator
     X = np.array([[10_000.0, 2_150.0], [16_000.0, 1_200.0]])
     values = StudyProblem(spec).every_metric(X)
     given = {name for name, v in values.items() if np.isfinite(v).all()}
-    assert given == set(METRICS) if hasattr(BatchEvaluator, "for_cases") else {"f1", "f2", "f3", "f1w"} <= given
+    assert given == set(METRICS)
     for c, scenario in enumerate(spec.scenarios):
         for i, (K_s, N_s) in enumerate(X):
             accurate = simulate_design(scenario, overrides={"K_s": K_s, "N_s": N_s}).metrics
