@@ -649,6 +649,7 @@ class BatchEvaluator:
         self.cases = CaseEvaluator([(excitation, duration)], dt, start, max_wheelbase, weighted=False)
         self.duration, self.dt, self.start = float(duration), float(dt), start
         self.n_steps = int(self.cases.groups[0].n_steps[0])
+        self.table, self.tables = InputTable.build(excitation, duration, max_wheelbase), self.cases.groups[0].tables
 
     def evaluate(self, designs: list[Parameters] | np.ndarray, weighted: bool = False) -> BatchResult:
         """Every metric for each design (Parameters or rows of model.vector); f1w, vdv and crest if `weighted`."""

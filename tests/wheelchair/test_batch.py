@@ -62,7 +62,7 @@ def test_vectorised_equilibria_match_the_root_finder(relax_slip):
     scenario = Scenario()
     evaluator = BatchEvaluator(scenario.excitation(), scenario.run_time)
     designs = [Parameters(m_s=m, K_s=k) for m, k in [(46, 10_000), (80, 20_000), (130, 12_000)]]
-    found = equilibria(np.array([model.vector(d) for d in designs]), evaluator.table, relax_slip)
+    found = equilibria(np.array([model.vector(d) for d in designs]), evaluator.tables, relax_slip)
     p0 = model.vector(designs[0])
     for design, (z, gam, phi) in zip(designs, found):
         eq = model.equilibrium(design, lambda g: scenario.excitation().inputs(0.0, model.wheelbase(g, p0)), relax_slip)
