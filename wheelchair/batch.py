@@ -298,8 +298,8 @@ def _take_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
     for j in range(LANES):
         on = live[0, j] > 0.0
         acc, travel = abs(X[0, j]), abs(X[3, j])
-        W[_PEAK_ACC, j] = acc if on and acc > W[_PEAK_ACC, j] else W[_PEAK_ACC, j]
-        W[_TRAVEL_PEAK, j] = travel if on and travel > W[_TRAVEL_PEAK, j] else W[_TRAVEL_PEAK, j]
+        W[_PEAK_ACC, j] = acc if on & (acc > W[_PEAK_ACC, j]) else W[_PEAK_ACC, j]
+        W[_TRAVEL_PEAK, j] = travel if on & (travel > W[_TRAVEL_PEAK, j]) else W[_TRAVEL_PEAK, j]
         for i in range(2):
             off = interval * _time_below_zero(gaps[i, j], X[1 + i, j])
             W[_OFF_FRONT + i, j] += off if on else 0.0
@@ -311,7 +311,7 @@ def _take_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
             on, x = live[0, j] > 0.0, aw[0, j]
             W[_AW_SUM2, j] += x * x if on else 0.0
             W[_AW_SUM4, j] += x * x * x * x if on else 0.0
-            W[_AW_PEAK, j] = abs(x) if on and abs(x) > W[_AW_PEAK, j] else W[_AW_PEAK, j]
+            W[_AW_PEAK, j] = abs(x) if on & (abs(x) > W[_AW_PEAK, j]) else W[_AW_PEAK, j]
 
 
 @numba.njit(error_model="numpy", fastmath=FASTMATH, cache=True)
