@@ -133,22 +133,33 @@ def test_objectives_aggregate_the_scenarios_by_mean_and_max():
     assert f2.argmax(axis=0).tolist() == [1, 1, 1]  # the laden case carries the tyre loads
 
 
-def test_a_study_measures_each_design_in_each_scenario_as_the_accurate_simulator_does():
-    """Rows (scenario, design) with each scenario's load and road: every metric the batched path gives, against
-    the accurate simulator run on that scenario alone (RK4 at 5 ms; the weighted ones sampled at 5 ms, not 1 ms)."""
-    spec = StudySpec(variables={"K_s": (10_000, 20_000), "N_s": (1_000, 2_500)},
-                     scenarios=[{"duration": 2.0}, {"duration": 2.0, "user_mass_kg": 80, "road_seed": 3},
-                                {"kind": "curb", "curb_height": 0.05, "duration": 2.0}])
-    X = np.array([[10_000.0, 2_150.0], [16_000.0, 1_200.0]])
+# The paper's compromise of issue 10, whose front tyre is off the road a fifth of the time on the paper road.
+LIFTING = {"m_s": 46.0, "m_c": 0.90, "m_ft": 2.50, "m_rt": 5.00, "K_s": 19_993.0, "N_s": 1_000.0,
+           "c_zf": 90_068.0, "c_zr": 90_005.0}
+
+
+@pytest.mark.parametrize("scenarios, names, X", [
+    ([{"duration": 5.0}, {"duration": 3.0, "user_mass_kg": 80, "road_seed": 3, "road_class": "D"},
+      {"kind": "curb", "curb_height": 0.10}, {"kind": "step"}, {"kind": "bump"}],
+     ["K_s", "N_s", "m_s"], [[10_000.0, 2_150.0, 60.0], [16_000.0, 1_200.0, 46.0]]),
+    ([{"duration": 5.0}], list(LIFTING), [list(LIFTING.values())]),
+])
+def test_a_study_measures_each_design_in_each_scenario_as_the_accurate_simulator_does(scenarios, names, X):
+    """Rows (scenario, design) with each scenario's load and road: every metric of the batched path (RK4 at
+    Scenario.time_step) within 0.5 % of the accurate simulator run on that scenario alone (issue 10), f1..f3
+    within 0.2 %. A lift-off fraction is also allowed 1e-4 of the run (0.5 ms on a 5 s road), since a small
+    one can be far under 0.5 % of the run: the road's lightest design is off 0.6 % of a run, timed 0.7 % short."""
+    spec = StudySpec(variables={name: DESIGN_VARIABLES[name][1:] for name in names}, scenarios=scenarios)
+    X = np.array(X)
     values = StudyProblem(spec).every_metric(X)
     given = {name for name, v in values.items() if np.isfinite(v).all()}
     assert given == set(METRICS)
     for c, scenario in enumerate(spec.scenarios):
-        for i, (K_s, N_s) in enumerate(X):
-            accurate = simulate_design(scenario, overrides={"K_s": K_s, "N_s": N_s}).metrics
+        for i, x in enumerate(X):
+            accurate = simulate_design(scenario, overrides=dict(zip(spec.names, x))).metrics
             for name in given:
-                rel = 2e-3 if name in ("f1", "f2", "f3") else 1e-2
-                assert values[name][c, i] == pytest.approx(accurate[name], rel=rel, abs=1e-3 * (
+                rel = 2e-3 if name in ("f1", "f2", "f3") else 5e-3
+                assert values[name][c, i] == pytest.approx(accurate[name], rel=rel, abs=1e-4 * (
                     name.startswith("liftoff"))), (scenario.label(), i, name)
 
 
