@@ -428,7 +428,12 @@ class RowResult:
         """The rows' statistics as metrics.metrics takes them (arrays); `duration` (s) of each row."""
         column = dict(zip(STATISTICS, self.stats.T))
         weighted = WeightedStatistics(column["aw_ms"], column["aw_m4"], column["aw_peak"], np.asarray(duration, float))
-        return RunStatistics(*self.means.T, *(column[name] for name in SAMPLE_STATISTICS[:4]), weighted=weighted)
+        return RunStatistics(
+            ms_acc=column["zdd^2"], ms_front=column["F_zf^2"], ms_rear=column["F_zr^2"],
+            ms_deformation=column["deformation^2"], ms_front_dynamic=column["dF_zf^2"],
+            ms_rear_dynamic=column["dF_zr^2"], ms_travel=column["travel^2"], liftoff_f=column["liftoff_f"],
+            liftoff_r=column["liftoff_r"], peak_acc=column["peak_acc"], travel_peak=column["travel_peak"],
+            weighted=weighted)
 
 
 def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_steps, dt: float = DEFAULT_DT,
@@ -602,7 +607,7 @@ class CaseEvaluator:
         for step in dict.fromkeys(steps.tolist()):  # in the order of the cases
             mine = np.flatnonzero(steps == step)
             durations = np.array([float(cases[c][1]) for c in mine])
-            tables = TableSet.pack([InputTable.build(*cases[c][:2], max_wheelbase) for c in mine])
+            tables = TableSet.pack([InputTable.build(cases[c][0], cases[c][1], max_wheelbase) for c in mine])
             self.groups.append(_CaseGroup(mine, step, tables, np.round(durations / step).astype(np.int64)))
 
     def weighted_too(self) -> "CaseEvaluator":
