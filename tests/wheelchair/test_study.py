@@ -189,6 +189,18 @@ def test_the_engineering_preset():
     assert (spec.pop_size, spec.n_gen, spec.seed) == (250, 400, 1)
 
 
+def test_a_small_engineering_study_measures_every_metric_and_keeps_its_constraints():
+    """The engineering preset on shorter roads: a front of finite designs, each tyre on the road as asked."""
+    scenarios = [s.model_copy(update={"duration": 3.0}) for s in ENGINEERING.scenarios]
+    front = run_study(ENGINEERING.model_copy(update={"pop_size": 12, "n_gen": 3, "scenarios": scenarios})).to_dict()
+    assert front["feasible_found"] and len(front["F"]) > 0 and np.isfinite(front["F"]).all()
+    for scenario in front["metrics"].values():
+        assert set(scenario) == set(METRICS) and all(np.isfinite(v).all() for v in scenario.values())
+    worst = {m: np.max([front["metrics"][s][m] for s in front["metrics"]], axis=0) for m in ("liftoff_f", "travel_peak")}
+    feasible = np.array(front["feasible"])
+    assert np.all(worst["liftoff_f"][feasible] <= 0.02) and np.all(worst["travel_peak"][feasible] <= RATTLE_SPACE)
+
+
 def test_constraints_are_honoured_by_the_feasible_designs():
     base = SMALL | {"pop_size": 20, "n_gen": 8, "objectives": ["f1", "f2"]}
     free = run_study(StudySpec(**base))
