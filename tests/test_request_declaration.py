@@ -34,7 +34,7 @@ from backend.app import crud
 from backend.app.core.config import Settings
 from backend.app.jobs.optimisation import Optimisation
 from backend.app.main import create_app
-from wheelchair import cli
+from wheelchair import cli, commands
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import PARAMETER_RULES, Parameters
 from wheelchair.presets import ENGINEERING, PAPER
@@ -396,7 +396,7 @@ def _cli(command, argv):
     with contextlib.redirect_stderr(stderr):
         try:
             args = parser.parse_args([command, *argv])
-            build = cli.simulation_from_args if command == "simulate" else cli.study_from_args
+            build = commands.simulation_from_args if command == "simulate" else commands.study_from_args
             return build(args.parser, args), None
         except SystemExit as exit_:
             assert exit_.code == 2

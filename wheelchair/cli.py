@@ -4,24 +4,19 @@ Bad input exits with status 2 and a message that names the flag (argparse's
 convention); a failed integration exits with status 1. The flags build the same
 requests as the API (Scenario, SimulationRequest, StudySpec), so a refused value
 gets the same message here as in the API's 422: `FLAG: MESSAGE`.
+
+This module is the parser; `commands` builds the requests and runs them. The parser's help
+comes from the fields' declarations in `fields` (plain data), so `--help` and a parse error
+load neither numpy nor pydantic (README "Start-up").
 """
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
 
-import numpy as np
-from pydantic import ValidationError
-
-from .metrics import METRICS
-from .parameters import PARAMETER_NAMES, ParameterError
-from .presets import PRESETS
-from .road import ROAD_CLASSES
-from .scenarios import SCENARIOS, Scenario
-from .simulate import START_OPTIONS, SimulationError, SimulationRequest
-from .study import DESIGN_VARIABLES, TERMINATIONS, StudySpec, run_study
+from .fields import (DESIGN_VARIABLES, METRICS, PRESET_NAMES, ROAD_CLASSES, SCENARIO, SCENARIOS, SIMULATION,
+                     START_OPTIONS, STUDY, TERMINATIONS)
+from .parameters import PARAMETER_NAMES
 
 # Where each field of a request comes from on the command line. A refused field is reported
 # as `FLAG: MESSAGE`, the message being the request's own (the API's 422 says the same).
@@ -42,12 +37,12 @@ def _dest(flag: str) -> str:
     return flag.lstrip("-").replace("-", "_")
 
 
-def _help(model, name: str, default: bool = True) -> str:
-    """A flag's help: the field's description in the declaration, and its default."""
-    field = model.model_fields[name]
-    text = field.description or ""
-    value = field.default
-    if default and value is not None and not field.default_factory:
+def _help(table: dict[str, dict], name: str, default: bool = True) -> str:
+    """A flag's help: the field's description in its declaration (a table of `fields`), and its default."""
+    field = table[name]
+    text = field["description"]
+    value = field.get("default")
+    if default and value is not None:
         shown = ",".join(value) if isinstance(value, tuple) else f"{value:g}" if isinstance(value, float) else value
         text += f" (default {shown})"
     return text.replace("%", "%%")
@@ -81,88 +76,35 @@ def _assignment(text: str) -> tuple[str, int | float | str]:
     return name, _value(value)  # the request checks the name and the number
 
 
-def _given(args, flags: dict[str, str]) -> dict:
-    """The fields whose flags were given (the others keep the declaration's defaults)."""
-    values = {name: getattr(args, _dest(flag)) for name, flag in flags.items()}
-    return {name: _value(v) if isinstance(v, str) else v for name, v in values.items() if v is not None}
-
-
-def _dotted(loc: tuple) -> str:
-    return ".".join(map(str, loc))
-
-
-def _flag_of(loc: tuple, flags: dict[str, str]) -> str:
-    """The flag of a field, a scenario field included (`scenario.x`, or `scenarios.i.x` of a study)."""
-    if loc[0] == "scenario" and len(loc) > 1:
-        return SCENARIO_FLAGS.get(loc[1], _dotted(loc))
-    if loc[0] == "scenarios" and len(loc) > 2:
-        return SCENARIO_FLAGS.get(loc[2], _dotted(loc))
-    return flags.get(loc[0], _dotted(loc))
-
-
-def build(parser: argparse.ArgumentParser, model, data: dict, flag_of):
-    """`model` validated from `data`, or exit 2 with `FLAG: MESSAGE` of its first error."""
-    try:
-        return model.model_validate(data)
-    except ValidationError as err:
-        first = err.errors()[0]
-        parser.error(f"{flag_of(tuple(first['loc']))}: {first['msg']}")
-
-
 def add_road_flags(parser: argparse.ArgumentParser) -> None:
     """The flags of a scenario's road, and --user-mass: shared by `simulate` and `optimise`."""
-    parser.add_argument("--road-class", metavar=_choices(ROAD_CLASSES), help=_help(Scenario, "road_class"))
-    parser.add_argument("--phi0", help=_help(Scenario, "phi0"))
-    parser.add_argument("--speed-kmh", help=_help(Scenario, "speed_kmh"))
-    parser.add_argument("--duration", help=_help(Scenario, "duration"))
-    parser.add_argument("--road-seed", help=_help(Scenario, "road_seed"))
-    parser.add_argument("--n-sines", help=_help(Scenario, "n_sines"))
-    parser.add_argument("--curb-start", help=_help(Scenario, "curb_start"))
-    parser.add_argument("--curb-height", help=_help(Scenario, "curb_height"))
-    parser.add_argument("--user-mass-kg", metavar="KG", help=_help(Scenario, "user_mass_kg"))
+    parser.add_argument("--road-class", metavar=_choices(ROAD_CLASSES), help=_help(SCENARIO, "road_class"))
+    parser.add_argument("--phi0", help=_help(SCENARIO, "phi0"))
+    parser.add_argument("--speed-kmh", help=_help(SCENARIO, "speed_kmh"))
+    parser.add_argument("--duration", help=_help(SCENARIO, "duration"))
+    parser.add_argument("--road-seed", help=_help(SCENARIO, "road_seed"))
+    parser.add_argument("--n-sines", help=_help(SCENARIO, "n_sines"))
+    parser.add_argument("--curb-start", help=_help(SCENARIO, "curb_start"))
+    parser.add_argument("--curb-height", help=_help(SCENARIO, "curb_height"))
+    parser.add_argument("--user-mass-kg", metavar="KG", help=_help(SCENARIO, "user_mass_kg"))
     parser.add_argument("--user-mass", action="store_true", default=None,
-                        help=_help(SimulationRequest, "user_mass", False))
-
-
-def scenario_fields(args) -> dict:
-    return _given(args, SCENARIO_FLAGS)
-
-
-def check_road_flags(parser: argparse.ArgumentParser, args, scenario: Scenario) -> None:
-    """A usage rule of the command line: a road flag with a scenario that has no random road does nothing."""
-    if scenario.kind not in ROAD_KINDS and (args.road_class is not None or args.phi0 is not None):
-        flag = "--road-class" if args.road_class is not None else "--phi0"
-        parser.error(f"{flag}: applies to road scenarios only, not {scenario.kind!r}")
-
-
-def simulation_from_args(parser: argparse.ArgumentParser, args) -> SimulationRequest:
-    """The SimulationRequest of the `simulate` flags (exit 2 naming the flag if it is refused)."""
-    data = _given(args, SIMULATE_FLAGS) | {"scenario": scenario_fields(args), "overrides": dict(args.overrides)}
-
-    def flag_of(loc):
-        if loc[0] == "overrides":
-            return f"--set {loc[1]}" if len(loc) > 1 else "--set"
-        return _flag_of(loc, SIMULATE_FLAGS)
-
-    request = build(parser, SimulationRequest, data, flag_of)
-    check_road_flags(parser, args, request.scenario)
-    return request
+                        help=_help(SIMULATION, "user_mass", False))
 
 
 def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="simulate one design on a scenario")
-    p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(Scenario, "kind"))
+    p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(SCENARIO, "kind"))
     p.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[], metavar="NAME=VALUE",
                    help=f"override a parameter (SI units); names: {' '.join(PARAMETER_NAMES)}")
     add_road_flags(p)
-    p.add_argument("--start", metavar=_choices(START_OPTIONS), help=_help(SimulationRequest, "start"))
+    p.add_argument("--start", metavar=_choices(START_OPTIONS), help=_help(SIMULATION, "start"))
     p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance of the integrator (default 1e-9)")
     p.add_argument("--road-seeds", metavar="0-9", type=_seed_list,
                    help="simulate once per road seed (e.g. 0-9 or 0,3,7) and report each metric's mean, standard "
                    f"deviation (n - 1), minimum and maximum over the seeds; random roads only, at most {MAX_ROAD_SEEDS}")
     p.add_argument("--json", action="store_true", help="print one JSON object (every metric included)")
     p.add_argument("--plot", metavar="FILE.png", help="also draw the time histories to a PNG")
-    p.set_defaults(run=run_simulate, parser=p)
+    p.set_defaults(parser=p)
 
 
 def _seed_list(text: str) -> list[int]:
@@ -180,112 +122,6 @@ def _seed_list(text: str) -> list[int]:
     return seeds
 
 
-def _simulate_once(parser, request: SimulationRequest, rtol: float):
-    """The run of a request, or None (reported) if the integration failed; exit 2 if the chair has no equilibrium."""
-    try:
-        return request.run(rtol=rtol)
-    except ParameterError as err:  # no static equilibrium for this design
-        parser.error(f"--set {err.name}: {err.reason}")
-    except SimulationError as err:
-        print(f"simulation failed: {err}", file=sys.stderr)
-    return None
-
-
-def run_simulate(parser, args) -> int:
-    request = simulation_from_args(parser, args)
-    scenario = request.scenario
-    if not 0 < args.rtol < 1:
-        parser.error("--rtol: must be between 0 and 1")
-    if args.road_seeds is not None:
-        return run_road_seeds(parser, args, request)
-    result = _simulate_once(parser, request, args.rtol)
-    if result is None:
-        return 1
-    summary = result.summary()
-    if args.plot:
-        from .plotting import plot_histories
-        plot_histories({"design": result}, args.plot, f"{scenario.kind}: {SCENARIOS[scenario.kind]}")
-    print(json.dumps(summary, indent=2) if args.json else _readable(summary))
-    return 0
-
-
-def seed_requests(parser, args, request: SimulationRequest) -> list[SimulationRequest]:
-    """The request once per seed of --road-seeds (exit 2 naming the flag if one is refused)."""
-    if args.road_seed is not None:
-        parser.error("--road-seeds: give --road-seed or --road-seeds, not both")
-    if request.scenario.kind != "random":
-        parser.error(f"--road-seeds: applies to random roads only, not {request.scenario.kind!r}")
-    if len(args.road_seeds) > MAX_ROAD_SEEDS:
-        parser.error(f"--road-seeds: at most {MAX_ROAD_SEEDS} seeds, got {len(args.road_seeds)}")
-    body = request.model_dump(mode="json")
-
-    def flag_of(loc):
-        return "--road-seeds" if loc[-1] == "road_seed" else _flag_of(loc, SIMULATE_FLAGS)
-
-    return [build(parser, SimulationRequest, body | {"scenario": body["scenario"] | {"road_seed": seed}}, flag_of)
-            for seed in args.road_seeds]
-
-
-def spread(values) -> dict[str, float]:
-    """Mean, sample standard deviation (n - 1; 0 for one value), minimum and maximum."""
-    values = np.asarray(values, dtype=float)
-    std = float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
-    return {"mean": float(np.mean(values)), "std": std, "min": float(np.min(values)), "max": float(np.max(values))}
-
-
-def run_road_seeds(parser, args, request: SimulationRequest) -> int:
-    """`simulate --road-seeds`: every metric once per road seed, and its spread over the seeds."""
-    if args.plot:
-        parser.error("--plot: draws one run, not --road-seeds")
-    runs = []
-    for seeded in seed_requests(parser, args, request):
-        result = _simulate_once(parser, seeded, args.rtol)
-        if result is None:
-            return 1
-        runs.append({"road_seed": seeded.scenario.road_seed, "metrics": result.metrics})
-    names = [name for name in METRICS if all(name in r["metrics"] for r in runs)]
-    report = {"scenario": request.scenario.as_dict(), "parameters": request.parameters().as_dict(),
-              "road_seeds": [r["road_seed"] for r in runs],
-              "spread": {name: spread([r["metrics"][name] for r in runs]) for name in names}, "runs": runs}
-    print(json.dumps(report, indent=2) if args.json else _readable_spread(report))
-    return 0
-
-
-def _readable_spread(report: dict) -> str:
-    seeds = report["road_seeds"]
-    lines = [f"{len(seeds)} road seeds ({', '.join(map(str, seeds))}), {report['scenario']['run_time']:g} s each, "
-             f"m_s = {report['parameters']['m_s']:g} kg",
-             f"{'metric':<12}{'mean':>12}{'std':>12}{'min':>12}{'max':>12}  unit"]
-    for name, s in report["spread"].items():
-        lines.append(f"{name:<12}" + "".join(f"{s[k]:>12.5g}" for k in ("mean", "std", "min", "max"))
-                     + f"  {METRICS[name].unit}")
-    return "\n".join(lines)
-
-
-def _readable(s: dict) -> str:
-    o, eq = s["objectives"], s["equilibrium"]
-    lines = [
-        f"scenario     {s['scenario']['kind']} ({s['scenario']['run_time']:g} s), m_s = {s['parameters']['m_s']:g} kg",
-        f"f1 comfort   {o['f1']:.4f} m/s^2 RMS   (ISO 2631 W_k weighted {o.get('f1w', float('nan')):.4f} m/s^2: "
-        f"{s['comfort']})",
-        f"f2 holding   {o['f2']:.3f} N",
-        f"f3 travel    {o['f3']:.5f} m RMS spring deformation",
-        f"peak |z''|   {s['peak_acceleration']:.3f} m/s^2",
-    ]
-    if eq:
-        lines.append(f"equilibrium  z = {eq['z']:.6f} m, gamma = {eq['gamma']:.6f} rad, "
-                     f"F_zf = {eq['F_zf']:.2f} N, F_zr = {eq['F_zr']:.2f} N")
-    for tyre, spans in s["lift_off"].items():
-        text = ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in spans) or "none"
-        lines.append(f"lift-off     {tyre}: {text}")
-    lines.append("metrics (MODEL.md §7 and §11)")
-    for name, value in s["metrics"].items():
-        lines.append(f"  {name:<12}{value:>12.5g} {METRICS[name].unit:<9} {METRICS[name].description}")
-    if s.get("comfort_note"):
-        lines.append(f"note         {s['comfort_note']}")
-    return "\n".join(lines)
-
-
 def _bound(text: str) -> tuple[str, tuple[int | float | str, int | float | str]]:
     name, sep, rest = text.partition("=")
     low, sep2, high = rest.partition(":")
@@ -296,161 +132,31 @@ def _bound(text: str) -> tuple[str, tuple[int | float | str, int | float | str]]
 
 def _add_optimise(sub) -> None:
     p = sub.add_parser("optimise", help="NSGA-II over the suspension design variables")
-    p.add_argument("--preset", choices=list(PRESETS), help="start from a ready study (README 'Studies and presets'); "
+    p.add_argument("--preset", choices=PRESET_NAMES, help="start from a ready study (README 'Studies and presets'); "
                    "the other flags change it, a scenario flag in each of its scenarios")
     p.add_argument("--spec", metavar="STUDY.json", help="start from a study file, the API's request body; the other "
                    "flags change it, a scenario flag in each of its scenarios")
-    p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(Scenario, "kind"))
+    p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(SCENARIO, "kind"))
     p.add_argument("--variables", type=_comma_list,
                    help=f"comma-separated design variables (default all: {','.join(DESIGN_VARIABLES)})")
     p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
                    help="bounds of a design variable (default: the paper's Tab. 5)")
     p.add_argument("--objectives", type=_comma_list, metavar="f1w:mean,f2d:max,...",
-                   help=_help(StudySpec, "objectives", False) + "; metrics: " + ", ".join(METRICS) + " (default f1,f2,f3)")
+                   help=_help(STUDY, "objectives", False) + "; metrics: " + ", ".join(METRICS) + " (default f1,f2,f3)")
     p.add_argument("--constraint", action="append", metavar="liftoff_f:max<=0.02",
                    help="a constraint, repeatable; the flags replace the preset's or the file's constraints. "
-                   + _help(StudySpec, "constraints", False))
+                   + _help(STUDY, "constraints", False))
     for name, flag in STUDY_FLAGS.items():
         if name not in ("user_mass", "objectives", "constraints", "termination"):
-            p.add_argument(flag, help=_help(StudySpec, name))
-    p.add_argument("--termination", metavar=_choices(TERMINATIONS), help=_help(StudySpec, "termination"))
+            p.add_argument(flag, help=_help(STUDY, name))
+    p.add_argument("--termination", metavar=_choices(TERMINATIONS), help=_help(STUDY, "termination"))
     add_road_flags(p)
     p.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint here after every generation")
     p.add_argument("--resume", metavar="FILE", help="continue the run saved in this checkpoint")
     p.add_argument("--out", metavar="FRONT.json", help="write the front (X, F, norms, compromise) as JSON")
     p.add_argument("--csv", metavar="FRONT.csv", help="write the front as CSV")
     p.add_argument("--json", action="store_true", help="print the front as one JSON object")
-    p.set_defaults(run=run_optimise, parser=p)
-
-
-def study_base(parser: argparse.ArgumentParser, args) -> tuple[dict, str | None]:
-    """The study the flags change: a preset's, a file's (its label `name` dropped) or the default; and its source."""
-    if args.preset is not None and args.spec is not None:
-        parser.error("--spec: give --preset or --spec, not both")
-    if args.preset is not None:
-        return PRESETS[args.preset].to_dict(), f"--preset {args.preset}"
-    if args.spec is None:
-        return {}, None
-    try:
-        data = json.loads(Path(args.spec).read_text())
-    except OSError as err:
-        parser.error(f"--spec: cannot read {args.spec}: {err.strerror}")
-    except ValueError as err:
-        parser.error(f"--spec: {args.spec} is not JSON: {err}")
-    if not isinstance(data, dict):
-        parser.error(f"--spec: {args.spec} must hold one JSON object, the study")
-    return {k: v for k, v in data.items() if k != "name"}, "--spec"
-
-
-def _with_scenario_flags(data: dict, flags: dict) -> dict:
-    """The scenario flags in each scenario; a study without `scenarios` gets the default one, as older requests do."""
-    if "scenarios" in data:
-        if flags and isinstance(data["scenarios"], list):
-            return data | {"scenarios": [s | flags if isinstance(s, dict) else s for s in data["scenarios"]]}
-        return data
-    scenario = data.get("scenario", {})
-    return data | {"scenario": scenario | flags if isinstance(scenario, dict) else scenario}
-
-
-def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
-    """The StudySpec of the `optimise` flags (exit 2 naming the flag if it is refused)."""
-    base, source = study_base(parser, args)
-    given, scenario_given = _given(args, STUDY_FLAGS), scenario_fields(args)
-    bounds = dict(args.bounds)
-    base_variables = base.get("variables") if isinstance(base.get("variables"), dict) else None
-    names = args.variables if args.variables is not None else list(base_variables or DESIGN_VARIABLES)
-    for name in bounds:
-        if name not in names:
-            parser.error(f"--bounds {name}: not among --variables")
-    data = _with_scenario_flags(base | given, scenario_given)
-    if args.variables is not None or bounds:
-        default = {name: (lb, ub) for name, (_, lb, ub) in DESIGN_VARIABLES.items()} | (base_variables or {})
-        data["variables"] = {name: bounds.get(name, default.get(name)) for name in names}
-
-    def flag_of(loc):
-        if loc[0] == "variables" and (args.variables is not None or bounds):
-            if len(loc) > 1:
-                return f"--bounds {loc[1]}" if loc[1] in bounds else f"--variables {loc[1]}"
-            return "--variables"
-        scenario_field = loc[1] if loc[0] == "scenario" else loc[2] if loc[0] == "scenarios" and len(loc) > 2 else None
-        if loc[0] in given or scenario_field in scenario_given or source is None:
-            return _flag_of(loc, STUDY_FLAGS)
-        return f"{source} {_dotted(loc)}"
-
-    spec = build(parser, StudySpec, data, flag_of)
-    for scenario in spec.scenarios:
-        check_road_flags(parser, args, scenario)
-    return spec
-
-
-def _progress_bar(p) -> None:
-    width = 30
-    done = int(width * p.generation / p.n_gen)
-    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] gen {p.generation}/{p.n_gen}  evals {p.n_eval}  "
-                     f"HV {p.hypervolume:.4g}  {p.elapsed:.1f} s, ~{p.eta:.0f} s left ")
-    sys.stderr.flush()
-
-
-def run_optimise(parser, args) -> int:
-    spec = study_from_args(parser, args)
-    resume = None
-    if args.resume:
-        try:
-            resume = Path(args.resume).read_bytes()
-        except OSError as err:
-            parser.error(f"--resume: cannot read {args.resume}: {err.strerror}")
-    checkpoint = (lambda state: Path(args.checkpoint).write_bytes(state)) if args.checkpoint else None
-    try:
-        result = run_study(spec, progress=_progress_bar if sys.stderr.isatty() else None,
-                           checkpoint=checkpoint, resume=resume)
-    except ValueError as err:  # a checkpoint that does not belong to this study
-        parser.error(f"--resume: {err}")
-    if sys.stderr.isatty():
-        sys.stderr.write("\n")
-    front = result.to_dict() | {"spec": spec.to_dict()}
-    if args.out:
-        Path(args.out).write_text(json.dumps(front, indent=1))
-    if args.csv:
-        Path(args.csv).write_text(result.to_csv())
-    print(json.dumps(front) if args.json else _front_summary(front))
-    return 0
-
-
-def _front_summary(front: dict) -> str:
-    """The paper's Tab. 8 (compromise and best design per criterion, variables included), then the
-    compromise's metrics in each scenario and its constraints."""
-    table = front["table"]
-    if table is None:
-        return "no feasible design found"
-    rows = table["rows"]
-    names = table["variables"] + table["objectives"]
-    lines = [f"{len(front['F'])} non-dominated designs after {front['n_gen']} generations, "
-             f"{front['n_eval']} evaluations, hypervolume {front['hypervolume'][-1]:.5g}",
-             "objectives " + ", ".join(f"{o}:{a}" for o, a in zip(front["objectives"], front["aggregates"]))
-             + " over " + "; ".join(f"{s['name']} ({s['run_time']:.4g} s)" for s in front["scenarios"])]
-    if not front["feasible_found"]:
-        lines.append("no feasible design found: these are the least infeasible")
-    lines.append(f"{'':>12}" + "".join(f"{r['label']:>14}" for r in rows))
-    for name in names:
-        values = [r["x"].get(name, r["f"].get(name)) for r in rows]
-        lines.append(f"{name:>12}" + "".join(f"{v:>14.6g}" for v in values))
-    return "\n".join(lines + _compromise_metrics(front))
-
-
-def _compromise_metrics(front: dict) -> list[str]:
-    """Every metric of the compromise in each scenario, and each constraint's value G (<= 0 satisfied)."""
-    i = front["compromise"]["index"]
-    scenarios = list(front["metrics"])
-    lines = ["compromise in each scenario", f"{'':>12}" + "".join(f"{name[:18]:>20}" for name in scenarios)]
-    for metric in METRICS:
-        values = [front["metrics"][name].get(metric, [None] * (i + 1))[i] for name in scenarios]
-        if any(v is not None for v in values):
-            lines.append(f"{metric:>12}" + "".join(f"{'-' if v is None else f'{v:.5g}':>20}" for v in values)
-                         + f"  {METRICS[metric].unit}")
-    for c, g in zip(front["constraints"], front["G"][i]):
-        lines.append(f"constraint {c['metric']}:{c['aggregate']}{c['op']}{c['limit']:g}: G = {g:.4g} "
-                     f"({'satisfied' if g <= 0 else 'violated'})")
-    return lines
+    p.set_defaults(parser=p)
 
 
 def _add_bench(sub) -> None:
@@ -458,17 +164,7 @@ def _add_bench(sub) -> None:
     p.add_argument("--designs", type=int, default=50, help="random designs compared with the accurate simulator")
     p.add_argument("--pop-size", type=int, default=250, help="population of the timed study (default 250)")
     p.add_argument("--generations", type=int, default=400, help="generations of the timed study (default 400)")
-    p.set_defaults(run=run_bench, parser=p)
-
-
-def run_bench(parser, args) -> int:
-    for name in ("designs", "pop_size", "generations"):
-        if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')}: must be >= 1")
-    from . import bench  # the bench only where it runs: start-up time (README "Start-up")
-
-    bench.run(args.designs, args.pop_size, args.generations)
-    return 0
+    p.set_defaults(parser=p)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -483,7 +179,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    return args.run(args.parser, args)  # the sub-command's parser, so errors show its usage
+    # The requests (pydantic, numpy) and what runs them only now, after --help and a parse error: start-up time.
+    from .commands import RUNS
+
+    return RUNS[args.command](args.parser, args)  # the sub-command's parser, so errors show its usage
 
 
 if __name__ == "__main__":

@@ -10,8 +10,11 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
+
 
 USER_MASS = 80.0  # kg, the user of the paper's Tab. 9, added to m_s on request
 
@@ -147,6 +150,8 @@ class Parameters:
 
     def array(self) -> np.ndarray:
         """The values in PARAMETER_NAMES order (no l_0)."""
+        import numpy as np  # here, not at the top: fields.py (the CLI's --help) reads this module without numpy
+
         return np.array([getattr(self, k) for k in PARAMETER_NAMES])
 
     @classmethod

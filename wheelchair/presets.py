@@ -9,6 +9,7 @@
 """
 from __future__ import annotations
 
+from .fields import PRESET_NAMES
 from .parameters import USER_MASS
 from .scenarios import PAPER_DURATION, Scenario
 from .study import Constraint, Objective, StudySpec
@@ -36,4 +37,4 @@ ENGINEERING = StudySpec(
     scenarios=[Scenario(kind="random"), Scenario(kind="random", user_mass_kg=USER_MASS)],
     pop_size=250, n_gen=400, seed=1)
 
-PRESETS: dict[str, StudySpec] = {"paper": PAPER, "engineering": ENGINEERING}
+PRESETS: dict[str, StudySpec] = dict(zip(PRESET_NAMES, (PAPER, ENGINEERING), strict=True))  # the CLI reads the names

@@ -14,8 +14,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-# ISO 8608 class means of Phi_0 at Omega_0 = 1 rad/m, m^2/(rad/m) (MODEL.md §6).
-ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCDEFGH")}
+from .fields import ROAD_CLASSES as ROAD_CLASSES  # ISO 8608 class means, declared with the requests' fields
 
 
 def _sum_of_sines(s, omega, phase, amplitude):

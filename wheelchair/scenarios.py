@@ -10,22 +10,11 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
+from .fields import DEFAULT_DURATION, MAX_DURATION, PAPER_DURATION, PAPER_PHI0, ROAD_CLASSES, SCENARIO, SCENARIOS
 from .request import Request, error, refuse
-from .road import ROAD_CLASSES, RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs, step_inputs
+from .road import RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs, step_inputs
 
-SCENARIOS: dict[str, str] = {
-    "random": "random road of an ISO 8608 spectrum driven at constant speed (paper Tab. 6: Phi_0 = 5e-6, 8 km/h)",
-    "step": "rear actuator steps up 5 cm in 10 ms at t = 1.5 s (paper's quarter-car case, m_s = 50 kg)",
-    "bump": "2 cm actuator pulse under the front at 0.25 s and the rear at 0.75 s (paper's bump case, m_s = 130 kg)",
-    "road_bump": "a cosine bump on a flat road driven at constant speed",
-    "curb": "rolling off a kerb of curb_height at constant speed; the rear tyre follows by the wheelbase (MODEL.md §11)",
-}
-# Run length (s) when `duration` is unset; a random road runs one period of its sum of sines instead.
-DEFAULT_DURATION = {"step": 3.0, "bump": 2.0, "road_bump": 3.0, "curb": 3.0}
-PAPER_DURATION = 5.0  # s: the paper's study (and, before issue 10, every random road without a duration)
 PAPER_MASS = {"random": 50.0, "step": 50.0, "bump": 130.0, "road_bump": 50.0, "curb": 50.0}
-PAPER_PHI0 = 5e-6  # m^2/(rad/m), the paper's Tab. 6 (between ISO classes B and C)
-MAX_DURATION = 600.0  # s, a given duration or a road's period
 CURB_RAMP = 0.005  # m over which the kerb's edge falls (RoadCurb): a tyre at walking speed leaves the road
 
 
@@ -59,33 +48,21 @@ def _without_derived_run_time(data: Any) -> Any:
 class Scenario(Request):
     """A load case. Roads: `road_class` (ISO 8608 mean) or `phi0`, else the paper's Phi_0."""
 
-    name: str | None = Field(
-        default=None, min_length=1, max_length=60, description="the scenario's name in a study's results (unset: "
-        "made from its kind and load, e.g. 'road, 80 kg'; names are unique within a study)")
-    kind: ScenarioKind = Field(
-        default="random", description="the load case: " + "; ".join(f"{k}: {v}" for k, v in SCENARIOS.items()))
-    road_class: RoadClass | None = Field(
-        default=None, description="random road: ISO 8608 class A..H, by its mean Phi_0 (give this or phi0, not both)")
-    phi0: float | None = Field(
-        default=None, gt=0, le=1, description="random road: roughness Phi_0 at 1 rad/m, m^2/(rad/m) "
-        f"(unset, and no road_class: the paper's {PAPER_PHI0:g})")
-    speed_kmh: float = Field(
-        default=8.0, gt=0, le=60, description="driving speed on a road (random, road_bump, curb), km/h")
-    duration: float | None = Field(
-        default=None, gt=0, le=MAX_DURATION, description="run length, s (unset: a random road runs one period of its "
-        "sum of sines, 2 pi / (dOmega v), 17.165 s for the paper's road at 8 km/h; otherwise "
-        + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_DURATION.items()) + ")")
-    road_seed: int = Field(default=0, ge=0, le=2**32 - 1, description="random road: seed of the random phases")
-    n_sines: int = Field(default=200, ge=2, le=5000, description="random road: number of sines")
-    bump_start: float = Field(default=1.0, ge=0, le=1000, description="road_bump: start of the bump along the road, m")
-    bump_length: float = Field(default=0.5, gt=0, le=100, description="road_bump: length of the bump, m")
-    bump_height: float = Field(default=0.02, ge=-0.5, le=0.5, description="road_bump: bump height, m (< 0: a dip)")
-    curb_start: float = Field(default=1.0, ge=0, le=1000, description="curb: distance to the kerb's edge, m")
-    curb_height: float = Field(
-        default=0.05, gt=0, le=0.3, description="curb: height of the kerb the chair rolls off, m (e.g. 0.05, 0.10, 0.15)")
-    user_mass_kg: float = Field(
-        default=0.0, ge=0, le=250, description="the user's mass on board, kg, on top of the chair's sprung mass "
-        "(0: an empty chair)")
+    # Defaults, bounds and descriptions: fields.SCENARIO (the command line's help reads them too).
+    name: str | None = Field(**SCENARIO["name"])
+    kind: ScenarioKind = Field(**SCENARIO["kind"])
+    road_class: RoadClass | None = Field(**SCENARIO["road_class"])
+    phi0: float | None = Field(**SCENARIO["phi0"])
+    speed_kmh: float = Field(**SCENARIO["speed_kmh"])
+    duration: float | None = Field(**SCENARIO["duration"])
+    road_seed: int = Field(**SCENARIO["road_seed"])
+    n_sines: int = Field(**SCENARIO["n_sines"])
+    bump_start: float = Field(**SCENARIO["bump_start"])
+    bump_length: float = Field(**SCENARIO["bump_length"])
+    bump_height: float = Field(**SCENARIO["bump_height"])
+    curb_start: float = Field(**SCENARIO["curb_start"])
+    curb_height: float = Field(**SCENARIO["curb_height"])
+    user_mass_kg: float = Field(**SCENARIO["user_mass_kg"])
 
     @model_validator(mode="before")
     @classmethod

@@ -22,6 +22,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from . import model
+from .fields import SIMULATION, START_OPTIONS
 from .metrics import RunStatistics, StaticState, comfort_note, metrics, static_state
 from .model import L0, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
 from .objectives import comfort_label, wk_filter
@@ -77,13 +78,6 @@ class SimulationResult:
         n = len(self.histories_["t"])
         step = 1 if not max_points or max_points >= n else int(np.ceil(n / max_points))
         return {k: v[::step].tolist() for k, v in self.histories_.items()}
-
-
-START_OPTIONS = {
-    "equilibrium": "static equilibrium in z and gamma with phi = 0 (MODEL.md §5; the rear slip spring is pre-loaded)",
-    "rest": "static equilibrium in every coordinate (phi chosen so that the rear slip spring is slack)",
-    "zero": "the paper's y = 0 (the rear tyre hangs above the road and the chair drops)",
-}
 
 
 def initial_state(params: Parameters, excitation, start: str = "equilibrium"):
@@ -251,16 +245,12 @@ ParameterName = Literal[PARAMETER_NAMES]  # type: ignore[valid-type]
 class SimulationRequest(Request):
     """One design, the paper's chair for the scenario with some parameters overridden, on one scenario."""
 
-    scenario: Scenario = Field(default_factory=Scenario, description="the load case")
-    overrides: dict[ParameterName, float] = Field(
-        default_factory=dict, description="parameter name -> value (SI units) replacing the paper's; "
-        "the scenario's m_s unless m_s is given")
-    user_mass: bool = Field(
-        default=False, description=f"add the paper's user, {USER_MASS:g} kg, to the sprung mass (the scenario's "
-        "user_mass_kg sets any other mass)")
-    start: StartOption = Field(
-        default="equilibrium", description="initial state: " + "; ".join(f"{k}: {v}" for k, v in START_OPTIONS.items()))
-    weighted: bool = Field(default=True, description="also compute f1w, the ISO 2631-1 W_k-weighted f1")
+    # Defaults, bounds and descriptions: fields.SIMULATION (the command line's help reads them too).
+    scenario: Scenario = Field(default_factory=Scenario, **SIMULATION["scenario"])
+    overrides: dict[ParameterName, float] = Field(default_factory=dict, **SIMULATION["overrides"])
+    user_mass: bool = Field(**SIMULATION["user_mass"])
+    start: StartOption = Field(**SIMULATION["start"])
+    weighted: bool = Field(**SIMULATION["weighted"])
 
     @model_validator(mode="after")
     def _one_user(self) -> "SimulationRequest":

@@ -21,7 +21,8 @@ import numpy as np
 from pydantic import AfterValidator, Field, ValidationError, field_validator, model_validator
 
 from . import model
-from .metrics import AGGREGATES, METRICS, aggregate
+from .fields import DESIGN_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, METRICS, PHYSICAL_LIMITS, STUDY, TERMINATIONS
+from .metrics import AGGREGATES, aggregate
 from .objectives import OBJECTIVES
 from .parameters import INDEX, USER_MASS
 from .request import Request, error, refuse, relocate
@@ -33,28 +34,9 @@ from .simulate import chair_parameters
 if TYPE_CHECKING:
     from .optimise import OptimisationResult
 
-__all__ = ["DESIGN_VARIABLES", "OBJECTIVES", "PHYSICAL_LIMITS", "Constraint", "Objective", "StudySpec", "StudyResult",
-           "run_study"]
+__all__ = ["DESIGN_VARIABLES", "MAX_CONSTRAINTS", "MAX_SCENARIOS", "OBJECTIVES", "PHYSICAL_LIMITS", "Constraint",
+           "Objective", "StudySpec", "StudyResult", "run_study"]
 
-# name: (unit, lower bound, upper bound) of the paper's Tab. 5.
-DESIGN_VARIABLES: dict[str, tuple[str, float, float]] = {
-    "m_s": ("kg", 46.0, 80.0),
-    "m_c": ("kg", 0.9, 3.5),
-    "m_ft": ("kg", 2.5, 4.5),
-    "m_rt": ("kg", 5.0, 14.0),
-    "K_s": ("N/m", 10_000.0, 20_000.0),
-    "N_s": ("N s/m", 1_000.0, 2_500.0),
-    "c_zf": ("N/m", 90_000.0, 100_000.0),
-    "c_zr": ("N/m", 90_000.0, 100_000.0),
-}
-# The widest bounds a user may ask for: a physical chair, and a model that stays valid
-# (a softer spring or tyre than this sags the chair beyond the geometry of MODEL.md §2).
-PHYSICAL_LIMITS: dict[str, tuple[float, float]] = {
-    "m_s": (5.0, 300.0), "m_c": (0.1, 20.0), "m_ft": (0.1, 20.0), "m_rt": (0.1, 40.0),
-    "K_s": (1_000.0, 200_000.0), "N_s": (0.0, 20_000.0),
-    "c_zf": (10_000.0, 1_000_000.0), "c_zr": (10_000.0, 1_000_000.0),
-}
-TERMINATIONS = ("n_gen", "tolerance")
 
 VARIABLE_NAMES, METRIC_NAMES, OPERATORS = tuple(DESIGN_VARIABLES), tuple(METRICS), ("<=", ">=")
 VariableName = Literal[VARIABLE_NAMES]  # type: ignore[valid-type]
@@ -63,7 +45,6 @@ Aggregate = Literal[AGGREGATES]  # type: ignore[valid-type]
 Operator = Literal[OPERATORS]  # type: ignore[valid-type]
 Termination = Literal[TERMINATIONS]  # type: ignore[valid-type]
 WEIGHTED_METRICS = ("f1w", "vdv", "crest")  # need the W_k-weighted acceleration of the run
-MAX_SCENARIOS, MAX_CONSTRAINTS = 20, 10
 
 
 def _lower_below_upper(bounds: tuple[float, float]) -> tuple[float, float]:
@@ -178,44 +159,21 @@ class StudySpec(Request):
     and objectives as plain names.
     """
 
-    variables: dict[VariableName, Bounds] = Field(
-        default_factory=_default_variables, min_length=1,
-        description="design variable -> [lower, upper] in physical units, within its physical limits ("
-        + ", ".join(f"{k} [{lo:g}, {hi:g}]" for k, (lo, hi) in PHYSICAL_LIMITS.items())
-        + "); default: all eight at the paper's Tab. 5 bounds")
-    objectives: list[Objective] = Field(
-        default_factory=lambda: list(PAPER_OBJECTIVES), min_length=2, max_length=3,
-        description="two or three metrics to minimise, each {metric, aggregate} or the text 'metric[:aggregate]', "
-        "aggregated over the scenarios by mean (the default) or max; no metric twice, and f1w (the ISO-weighted f1) "
-        "replaces f1")
-    constraints: list[Constraint] = Field(
-        default_factory=list, max_length=MAX_CONSTRAINTS,
-        description="constraints {metric, aggregate, op, limit} or the text 'metric[:aggregate]<=limit' (or >=), "
-        "aggregated over the scenarios by max (the default) or mean; the search puts feasible designs first")
-    scenarios: list[Scenario] = Field(
-        default_factory=lambda: [Scenario(duration=PAPER_DURATION)], min_length=1, max_length=MAX_SCENARIOS,
-        description="the load cases every design is evaluated on, each with its own user_mass_kg; names unique "
-        "(unset names are made from kind and load). A single `scenario` object, as older requests give, reads as "
-        f"one scenario, and a random road in it without a duration runs the paper's {PAPER_DURATION:g} s")
-    user_mass: bool = Field(
-        default=False, description=f"the paper's shorthand: the user's {USER_MASS:g} kg on board in every scenario")
-    pop_size: int = Field(default=250, ge=4, le=5000, description="population size (the default is the paper's)")
-    n_gen: int = Field(default=400, ge=1, le=10_000,
-                       description="generations, the cap with termination=tolerance (the default is the paper's)")
-    seed: int = Field(default=1, ge=0, le=2**32 - 1, description="seed of the genetic algorithm")
-    crossover_prob: float | None = Field(
-        default=None, ge=0, le=1, description="SBX crossover probability (unset: pymoo's 0.9; the paper's is 0.8)")
-    crossover_eta: float | None = Field(
-        default=None, gt=0, le=1000, description="SBX distribution index (unset: pymoo's 15)")
-    mutation_prob: float | None = Field(
-        default=None, ge=0, le=1, description="polynomial mutation probability (unset: pymoo's 0.9)")
-    mutation_eta: float | None = Field(
-        default=None, gt=0, le=1000, description="polynomial mutation distribution index (unset: pymoo's 20)")
-    termination: Termination = Field(
-        default="n_gen", description="n_gen: run n_gen generations; tolerance: stop earlier once the front moves "
-        "less than ftol")
-    ftol: float = Field(
-        default=1e-4, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's)")
+    # Defaults, bounds and descriptions: fields.STUDY (the command line's help reads them too).
+    variables: dict[VariableName, Bounds] = Field(default_factory=_default_variables, **STUDY["variables"])
+    objectives: list[Objective] = Field(default_factory=lambda: list(PAPER_OBJECTIVES), **STUDY["objectives"])
+    constraints: list[Constraint] = Field(default_factory=list, **STUDY["constraints"])
+    scenarios: list[Scenario] = Field(default_factory=lambda: [Scenario(duration=PAPER_DURATION)], **STUDY["scenarios"])
+    user_mass: bool = Field(**STUDY["user_mass"])
+    pop_size: int = Field(**STUDY["pop_size"])
+    n_gen: int = Field(**STUDY["n_gen"])
+    seed: int = Field(**STUDY["seed"])
+    crossover_prob: float | None = Field(**STUDY["crossover_prob"])
+    crossover_eta: float | None = Field(**STUDY["crossover_eta"])
+    mutation_prob: float | None = Field(**STUDY["mutation_prob"])
+    mutation_eta: float | None = Field(**STUDY["mutation_eta"])
+    termination: Termination = Field(**STUDY["termination"])
+    ftol: float = Field(**STUDY["ftol"])
 
     @model_validator(mode="before")
     @classmethod

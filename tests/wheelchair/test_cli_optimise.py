@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from wheelchair import cli
+from wheelchair import cli, commands
 from wheelchair.presets import ENGINEERING, PAPER
 from wheelchair.study import Constraint, Objective, StudySpec
 
@@ -65,7 +65,7 @@ def study(*argv):
     with contextlib.redirect_stderr(stderr):
         try:
             args = parser.parse_args(["optimise", *argv])
-            return cli.study_from_args(args.parser, args)
+            return commands.study_from_args(args.parser, args)
         except SystemExit as exit_:
             assert exit_.code == 2
     return stderr.getvalue().strip().splitlines()[-1]

@@ -1,9 +1,9 @@
 """A fast CLI start (issue 12 item 3): what `python -m wheelchair` imports, in a fresh interpreter.
 
-A structural check, not a timed one (README "Start-up" has the times): `optimise --help` builds its
-parsers from the request declarations with numpy and pydantic only, and a small study loads the
-kernel (numba) and the optimiser (pymoo) but none of sympy, scipy.signal, scipy.stats, scipy.integrate,
-matplotlib or the bench.
+A structural check, not a timed one (README "Start-up" and `make bench` have the times): `--help` builds
+its parsers from the fields' declarations (`fields`, plain data) with the standard library only, and a
+small study loads the kernel (numba) and the optimiser (pymoo) but none of sympy, scipy.signal,
+scipy.stats, scipy.integrate, matplotlib or the bench.
 """
 import json
 import subprocess
@@ -42,11 +42,14 @@ def packages(modules: set[str], names) -> set[str]:
     return {name for name in names if any(m == name or m.startswith(name + ".") for m in modules)}
 
 
-@pytest.mark.parametrize("command", ["optimise", "simulate"])
-def test_help_loads_the_declarations_only(tmp_path, command):
-    modules = loaded_modules(tmp_path, command, "--help")
-    assert {"wheelchair.study", "wheelchair.simulate", "wheelchair.presets", "pydantic"} <= modules
-    assert packages(modules, ("sympy", "numba", "scipy", "matplotlib", "pymoo", "wheelchair.batch",
+@pytest.mark.parametrize("argv", [["optimise", "--help"], ["simulate", "--help"], ["--help"]])
+def test_help_loads_the_field_declarations_only(tmp_path, argv):
+    """The help comes from `fields` (plain data): no request model, no pydantic, no numpy."""
+    modules = loaded_modules(tmp_path, *argv)
+    assert {"wheelchair.cli", "wheelchair.fields"} <= modules
+    assert packages(modules, ("numpy", "pydantic", "pydantic_core", "sympy", "numba", "scipy", "matplotlib", "pymoo",
+                              "wheelchair.commands", "wheelchair.request", "wheelchair.scenarios", "wheelchair.study",
+                              "wheelchair.simulate", "wheelchair.presets", "wheelchair.batch",
                               "wheelchair.bench")) == set()
 
 

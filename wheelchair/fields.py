@@ -1,0 +1,151 @@
+"""The requests' fields as plain data: each field's default, bounds and description, and the names they cite.
+
+The request models (`scenarios.Scenario`, `simulate.SimulationRequest`, `study.StudySpec`) declare a
+field as its type and `Field(**TABLE[name])` of the tables below, adding only what needs their own
+code (a default factory, a validator); the command line builds its flags' help from the same entries.
+This module imports neither numpy nor pydantic (0.3 s to import together on the 2-core machine), so
+`python -m wheelchair optimise --help` needs only the standard library (README "Start-up").
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from .parameters import USER_MASS
+
+SCENARIOS: dict[str, str] = {
+    "random": "random road of an ISO 8608 spectrum driven at constant speed (paper Tab. 6: Phi_0 = 5e-6, 8 km/h)",
+    "step": "rear actuator steps up 5 cm in 10 ms at t = 1.5 s (paper's quarter-car case, m_s = 50 kg)",
+    "bump": "2 cm actuator pulse under the front at 0.25 s and the rear at 0.75 s (paper's bump case, m_s = 130 kg)",
+    "road_bump": "a cosine bump on a flat road driven at constant speed",
+    "curb": "rolling off a kerb of curb_height at constant speed; the rear tyre follows by the wheelbase (MODEL.md §11)",
+}
+# Run length (s) when `duration` is unset; a random road runs one period of its sum of sines instead.
+DEFAULT_DURATION = {"step": 3.0, "bump": 2.0, "road_bump": 3.0, "curb": 3.0}
+PAPER_DURATION = 5.0  # s: the paper's study (and, before issue 10, every random road without a duration)
+PAPER_PHI0 = 5e-6  # m^2/(rad/m), the paper's Tab. 6 (between ISO classes B and C)
+MAX_DURATION = 600.0  # s, a given duration or a road's period
+# ISO 8608 class means of Phi_0 at Omega_0 = 1 rad/m, m^2/(rad/m) (MODEL.md §6).
+ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCDEFGH")}
+
+START_OPTIONS = {
+    "equilibrium": "static equilibrium in z and gamma with phi = 0 (MODEL.md §5; the rear slip spring is pre-loaded)",
+    "rest": "static equilibrium in every coordinate (phi chosen so that the rear slip spring is slack)",
+    "zero": "the paper's y = 0 (the rear tyre hangs above the road and the chair drops)",
+}
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A name's unit and meaning, for labels, exports and the API's catalogue."""
+
+    unit: str
+    description: str
+
+
+METRICS: dict[str, Metric] = {
+    "f1": Metric("m/s^2", "ride comfort: RMS sprung-mass vertical acceleration"),
+    "f2": Metric("N", "road holding (paper): sqrt(0.36 RMS(F_zf)^2 + 0.16 RMS(F_zr)^2), static loads included"),
+    "f3": Metric("m", "suspension travel (paper): RMS spring deformation |r_DE| - l_0, static sag included"),
+    "f1w": Metric("m/s^2", "ride comfort, ISO 2631-1 W_k weighted RMS sprung-mass acceleration"),
+    "vdv": Metric("m/s^1.75", "vibration dose value (integral of a_w^4 dt)^(1/4), ISO 2631-1 §6.3"),
+    "crest": Metric("-", "crest factor max|a_w| / RMS(a_w); above 9 the basic RMS method is not enough"),
+    "dlc_f": Metric("-", "front dynamic load coefficient RMS(F_zf - F0_zf) / F0_zf"),
+    "dlc_r": Metric("-", "rear dynamic load coefficient RMS(F_zr - F0_zr) / F0_zr"),
+    "f2d": Metric("N", "dynamic road holding sqrt(0.36 RMS(F_zf - F0_zf)^2 + 0.16 RMS(F_zr - F0_zr)^2)"),
+    "liftoff_f": Metric("-", "fraction of the run with the front tyre off the road (F_zf = 0)"),
+    "liftoff_r": Metric("-", "fraction of the run with the rear tyre off the road (F_zr = 0)"),
+    "travel_rms": Metric("m", "RMS spring deflection about its static length L0 on level ground"),
+    "travel_peak": Metric("m", "largest spring deflection |(|r_DE| - L0)| about the static length"),
+    "sag": Metric("m", "static spring deformation L0 - l_0 on level ground"),
+    "peak_acc": Metric("m/s^2", "largest |z''| of the sprung mass"),
+}
+
+# name: (unit, lower bound, upper bound) of the paper's Tab. 5.
+DESIGN_VARIABLES: dict[str, tuple[str, float, float]] = {
+    "m_s": ("kg", 46.0, 80.0),
+    "m_c": ("kg", 0.9, 3.5),
+    "m_ft": ("kg", 2.5, 4.5),
+    "m_rt": ("kg", 5.0, 14.0),
+    "K_s": ("N/m", 10_000.0, 20_000.0),
+    "N_s": ("N s/m", 1_000.0, 2_500.0),
+    "c_zf": ("N/m", 90_000.0, 100_000.0),
+    "c_zr": ("N/m", 90_000.0, 100_000.0),
+}
+# The widest bounds a user may ask for: a physical chair, and a model that stays valid
+# (a softer spring or tyre than this sags the chair beyond the geometry of MODEL.md §2).
+PHYSICAL_LIMITS: dict[str, tuple[float, float]] = {
+    "m_s": (5.0, 300.0), "m_c": (0.1, 20.0), "m_ft": (0.1, 20.0), "m_rt": (0.1, 40.0),
+    "K_s": (1_000.0, 200_000.0), "N_s": (0.0, 20_000.0),
+    "c_zf": (10_000.0, 1_000_000.0), "c_zr": (10_000.0, 1_000_000.0),
+}
+TERMINATIONS = ("n_gen", "tolerance")
+MAX_SCENARIOS, MAX_CONSTRAINTS = 20, 10
+PRESET_NAMES = ("paper", "engineering")  # presets.PRESETS, in this order
+
+# Field name -> the keyword arguments of its pydantic `Field` (default, bounds, description).
+SCENARIO: dict[str, dict[str, Any]] = {
+    "name": dict(default=None, min_length=1, max_length=60, description="the scenario's name in a study's results "
+                 "(unset: made from its kind and load, e.g. 'road, 80 kg'; names are unique within a study)"),
+    "kind": dict(default="random", description="the load case: " + "; ".join(f"{k}: {v}" for k, v in SCENARIOS.items())),
+    "road_class": dict(default=None, description="random road: ISO 8608 class A..H, by its mean Phi_0 (give this or "
+                       "phi0, not both)"),
+    "phi0": dict(default=None, gt=0, le=1, description="random road: roughness Phi_0 at 1 rad/m, m^2/(rad/m) "
+                 f"(unset, and no road_class: the paper's {PAPER_PHI0:g})"),
+    "speed_kmh": dict(default=8.0, gt=0, le=60, description="driving speed on a road (random, road_bump, curb), km/h"),
+    "duration": dict(default=None, gt=0, le=MAX_DURATION, description="run length, s (unset: a random road runs one "
+                     "period of its sum of sines, 2 pi / (dOmega v), 17.165 s for the paper's road at 8 km/h; "
+                     "otherwise " + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_DURATION.items()) + ")"),
+    "road_seed": dict(default=0, ge=0, le=2**32 - 1, description="random road: seed of the random phases"),
+    "n_sines": dict(default=200, ge=2, le=5000, description="random road: number of sines"),
+    "bump_start": dict(default=1.0, ge=0, le=1000, description="road_bump: start of the bump along the road, m"),
+    "bump_length": dict(default=0.5, gt=0, le=100, description="road_bump: length of the bump, m"),
+    "bump_height": dict(default=0.02, ge=-0.5, le=0.5, description="road_bump: bump height, m (< 0: a dip)"),
+    "curb_start": dict(default=1.0, ge=0, le=1000, description="curb: distance to the kerb's edge, m"),
+    "curb_height": dict(default=0.05, gt=0, le=0.3, description="curb: height of the kerb the chair rolls off, m "
+                        "(e.g. 0.05, 0.10, 0.15)"),
+    "user_mass_kg": dict(default=0.0, ge=0, le=250, description="the user's mass on board, kg, on top of the chair's "
+                         "sprung mass (0: an empty chair)"),
+}
+
+SIMULATION: dict[str, dict[str, Any]] = {
+    "scenario": dict(description="the load case"),
+    "overrides": dict(description="parameter name -> value (SI units) replacing the paper's; the scenario's m_s "
+                      "unless m_s is given"),
+    "user_mass": dict(default=False, description=f"add the paper's user, {USER_MASS:g} kg, to the sprung mass (the "
+                      "scenario's user_mass_kg sets any other mass)"),
+    "start": dict(default="equilibrium", description="initial state: "
+                  + "; ".join(f"{k}: {v}" for k, v in START_OPTIONS.items())),
+    "weighted": dict(default=True, description="also compute f1w, the ISO 2631-1 W_k-weighted f1"),
+}
+
+STUDY: dict[str, dict[str, Any]] = {
+    "variables": dict(min_length=1, description="design variable -> [lower, upper] in physical units, within its "
+                      "physical limits (" + ", ".join(f"{k} [{lo:g}, {hi:g}]" for k, (lo, hi) in PHYSICAL_LIMITS.items())
+                      + "); default: all eight at the paper's Tab. 5 bounds"),
+    "objectives": dict(min_length=2, max_length=3, description="two or three metrics to minimise, each {metric, "
+                       "aggregate} or the text 'metric[:aggregate]', aggregated over the scenarios by mean (the "
+                       "default) or max; no metric twice, and f1w (the ISO-weighted f1) replaces f1"),
+    "constraints": dict(max_length=MAX_CONSTRAINTS, description="constraints {metric, aggregate, op, limit} or the "
+                        "text 'metric[:aggregate]<=limit' (or >=), aggregated over the scenarios by max (the default) "
+                        "or mean; the search puts feasible designs first"),
+    "scenarios": dict(min_length=1, max_length=MAX_SCENARIOS, description="the load cases every design is evaluated "
+                      "on, each with its own user_mass_kg; names unique (unset names are made from kind and load). A "
+                      "single `scenario` object, as older requests give, reads as one scenario, and a random road in "
+                      f"it without a duration runs the paper's {PAPER_DURATION:g} s"),
+    "user_mass": dict(default=False, description=f"the paper's shorthand: the user's {USER_MASS:g} kg on board in "
+                      "every scenario"),
+    "pop_size": dict(default=250, ge=4, le=5000, description="population size (the default is the paper's)"),
+    "n_gen": dict(default=400, ge=1, le=10_000, description="generations, the cap with termination=tolerance (the "
+                  "default is the paper's)"),
+    "seed": dict(default=1, ge=0, le=2**32 - 1, description="seed of the genetic algorithm"),
+    "crossover_prob": dict(default=None, ge=0, le=1, description="SBX crossover probability (unset: pymoo's 0.9; the "
+                           "paper's is 0.8)"),
+    "crossover_eta": dict(default=None, gt=0, le=1000, description="SBX distribution index (unset: pymoo's 15)"),
+    "mutation_prob": dict(default=None, ge=0, le=1, description="polynomial mutation probability (unset: pymoo's 0.9)"),
+    "mutation_eta": dict(default=None, gt=0, le=1000, description="polynomial mutation distribution index (unset: "
+                         "pymoo's 20)"),
+    "termination": dict(default="n_gen", description="n_gen: run n_gen generations; tolerance: stop earlier once the "
+                        "front moves less than ftol"),
+    "ftol": dict(default=1e-4, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's)"),
+}
