@@ -6,14 +6,21 @@ design-seconds per second beside the pre-issue-12 kernel's (bench_baseline.py),
 their ratio and the nanoseconds per RK4 stage per design on one core, each as
 the median and spread of three paired runs; the largest relative difference of
 both from the accurate simulator over random designs inside the paper's bounds;
-the kernel's first-call compile time and its load time from numba's cache; and
-the wall time and final hypervolume of a study of the paper's scale (population
-250, 400 generations). Figures, not assertions: the machines are shared and noisy.
+the kernel's first-call compile time and its load time from numba's cache; the
+command line's start (`optimise --help` and a 4 x 1 study, each a fresh process);
+and studies of the paper's scale (population 250, 400 generations) run by the
+command line as a user runs them: the paper preset with the SIMD kernel and with
+the pre-issue-12 one, alternately, and the engineering preset. Figures, not
+assertions: the machines are shared and noisy, so each part prints the load
+average, and ratios come from runs made side by side.
 """
 from __future__ import annotations
 
+import json
 import os
 import platform
+import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -25,13 +32,23 @@ import numpy as np
 from . import batch, bench_baseline, model
 from .batch import BatchEvaluator
 from .bench_baseline import BaselineEvaluator
+from .cli import BENCH_PARTS
 from .parameters import Parameters
-from .scenarios import Scenario
 from .simulate import simulate
-from .study import DESIGN_VARIABLES, StudyProblem, StudySpec, run_study
+from .study import DESIGN_VARIABLES, StudyProblem, StudySpec
 
 OBJECTIVES = ("f1", "f2", "f3")
 REPEATS = 3  # paired runs of old and new kernel; the median and the spread are printed
+STARTUP_RUNS = 7  # fresh processes per start-up figure
+# `python -m wheelchair ARGV` in a fresh process; with "old" first, its studies run the pre-issue-12
+# kernel (the study's evaluator swapped for bench_baseline's), so both kernels run the same command.
+CLI_WITH_KERNEL = """
+import sys
+from wheelchair import batch, bench_baseline, cli
+if sys.argv[1] == "old":
+    batch.BatchEvaluator = bench_baseline.BaselineEvaluator
+sys.exit(cli.main(sys.argv[2:]))
+"""
 
 
 def random_designs(n: int, seed: int = 0) -> np.ndarray:
@@ -223,9 +240,8 @@ def print_throughput(label: str, t: dict, per_stage: bool = False) -> None:
               f"new {_spread(t['cpu']['new'] / t['stages'], 1e9, 1)}")
 
 
-def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400) -> None:
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, numba {numba.__version__}")
+def kernel(n_designs: int = 50, pop_size: int = 250) -> None:
+    """The kernel's figures: compile and cache load, throughput of both kernels, accuracy, bookkeeping."""
     cold, cached = compile_times()
     print(f"kernel first call (batch.warm_up): {cold:.1f} s compiling, {cached:.2f} s from numba's cache")
     print_throughput(f"one thread, population {pop_size} on the paper road (5 s)", throughput(pop_size, threads=1),
@@ -242,16 +258,94 @@ def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400) -> None:
     print(f"one population of {pop_size}, one thread: numba RK4 {compiled * 1e3:.0f} ms, "
           f"numpy-vectorised RK4 {vectorised * 1e3:.0f} ms ({vectorised / compiled:.1f}x slower)")
     print(nsga2_bookkeeping(pop_size))
-    spec = StudySpec(pop_size=pop_size, n_gen=n_gen, seed=1)
-    start = time.perf_counter()
-    result = run_study(spec)
-    wall = time.perf_counter() - start
-    front = result.to_dict()
-    print(f"study {pop_size} x {n_gen} on {Scenario().kind} road: {wall:.1f} s wall, "
-          f"{result.run.n_eval} evaluations, {len(result.run.F)} designs on the front, "
-          f"final hypervolume {front['hypervolume'][-1]:.6g} (ref point {front['ref_point']})")
-    print(f"paper: 64 679 s of CPU time; ratio {64679 / wall:.0f}x")
-    for row in front["table"]["rows"]:
-        x = ", ".join(f"{k} {v:.5g}" for k, v in row["x"].items())
-        f = ", ".join(f"{k} {v:.5g}" for k, v in row["f"].items())
-        print(f"  {row['label']:>12}: {f} | {x}")
+
+
+def load() -> str:
+    one, five, _ = os.getloadavg()
+    return f"load average {one:.2f} (1 min), {five:.2f} (5 min) on {os.cpu_count()} cores"
+
+
+def command_times(argv: list[str], runs: int) -> tuple[list[float], list[float], str]:
+    """Wall and CPU seconds (user + system) of `argv` in `runs` fresh processes, and the last one's stdout."""
+    walls, cpus, out = [], [], ""
+    for _ in range(runs):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        start = time.perf_counter()
+        done = subprocess.run(argv, capture_output=True, text=True, check=True)
+        walls.append(time.perf_counter() - start)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+        out = done.stdout
+    return walls, cpus, out
+
+
+def startup(runs: int = STARTUP_RUNS) -> None:
+    """The command line's start (issue 12 item 3; targets 0.3 s and 1.2 s on the quiet machine)."""
+    wheelchair = [sys.executable, "-m", "wheelchair"]
+    commands = {"python -c pass": [sys.executable, "-c", "pass"],
+                "optimise --help": [*wheelchair, "optimise", "--help"],
+                "optimise --pop-size 4 --generations 1": [*wheelchair, "optimise", "--pop-size", "4", "--generations", "1"]}
+    command_times(commands["optimise --pop-size 4 --generations 1"], 1)  # numba's cache filled, files in the page cache
+    print(f"command line start, median [min-max] of {runs} fresh processes, {load()}")
+    for label, argv in commands.items():
+        wall, cpu, _ = command_times(argv, runs)
+        print(f"  {label:<40} {_spread(wall, digits=2)} s wall, {statistics.median(cpu):.2f} s CPU")
+
+
+def _study_summary(out: str) -> dict:
+    front = json.loads(out)
+    finite = all(v is not None and np.isfinite(v) for row in front["F"] for v in row)
+    return {"hypervolume": front["hypervolume"][-1] if front["hypervolume"] else float("nan"),
+            "n_front": len(front["F"]), "finite": finite, "table": front.get("table")}
+
+
+def cli_study(preset: str, kernel_name: str, pop_size: int, n_gen: int) -> tuple[float, float, dict]:
+    """(wall, CPU, summary) of `optimise --preset PRESET --json` at this scale in a fresh process, on a kernel."""
+    argv = [sys.executable, "-c", CLI_WITH_KERNEL, kernel_name, "optimise", "--preset", preset,
+            "--pop-size", str(pop_size), "--generations", str(n_gen), "--json"]
+    wall, cpu, out = command_times(argv, 1)
+    return wall[0], cpu[0], _study_summary(out)
+
+
+def studies(pop_size: int = 250, n_gen: int = 400, repeats: int = REPEATS) -> None:
+    """Studies of the paper's scale from the command line (issue 12 item 5): the paper preset on the SIMD and
+    the pre-issue-12 kernel, alternately, `repeats` pairs; then the engineering preset on the SIMD kernel."""
+    print(f"studies {pop_size} x {n_gen} from the command line (optimise --preset P --json, a fresh process each), "
+          f"{load()}")
+    cli_study("paper", "new", 4, 1)  # numba's cache filled for both kernels
+    cli_study("paper", "old", 4, 1)
+    wall: dict[str, list[float]] = {"new": [], "old": []}
+    cpu: dict[str, list[float]] = {"new": [], "old": []}
+    for _ in range(repeats):
+        for name in ("new", "old"):
+            w, c, summary = cli_study("paper", name, pop_size, n_gen)
+            wall[name].append(w)
+            cpu[name].append(c)
+            print(f"  paper preset, {'SIMD' if name == 'new' else 'pre-issue-12'} kernel: {w:.1f} s wall, {c:.1f} s "
+                  f"CPU, final hypervolume {summary['hypervolume']:.6g}, {summary['n_front']} designs on the front; "
+                  f"{load()}", flush=True)
+    ratio = np.array(wall["old"]) / np.array(wall["new"])
+    print(f"  paper preset: SIMD {_spread(wall['new'], digits=1)} s, pre-issue-12 {_spread(wall['old'], digits=1)} s "
+          f"wall; ratio old / new {_spread(ratio, digits=2)} (pairs run side by side)")
+    print(f"  paper: 64 679 s of CPU time; ratio {64679 / np.median(wall['new']):.0f}x")
+    if summary["table"]:
+        for row in summary["table"]["rows"]:
+            x = ", ".join(f"{k} {v:.5g}" for k, v in row["x"].items())
+            f = ", ".join(f"{k} {v:.5g}" for k, v in row["f"].items())
+            print(f"  {row['label']:>12}: {f} | {x}")
+    w, c, summary = cli_study("engineering", "new", pop_size, n_gen)
+    state = ("" if summary["finite"] else "; its objectives are not all finite yet (the kernel does not compute "
+             "every metric of the preset), so this time is not the preset's figure")
+    print(f"  engineering preset, SIMD kernel: {w:.1f} s wall, {c:.1f} s CPU, final hypervolume "
+          f"{summary['hypervolume']:.6g}{state}; {load()}")
+
+
+def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400, parts=BENCH_PARTS) -> None:
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, numba {numba.__version__}; {load()}")
+    if "kernel" in parts:
+        kernel(n_designs, pop_size)
+    if "startup" in parts:
+        startup()
+    if "study" in parts:
+        studies(pop_size, n_gen)

@@ -31,6 +31,7 @@ STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "constr
                "ftol": "--ftol"}
 ROAD_KINDS = ("random", "road_bump")  # the kinds the road flags may be given with
 MAX_ROAD_SEEDS = 100  # simulate --road-seeds: one accurate run per seed
+BENCH_PARTS = ("kernel", "startup", "study")  # bench --only
 
 
 def _dest(flag: str) -> str:
@@ -164,6 +165,9 @@ def _add_bench(sub) -> None:
     p.add_argument("--designs", type=int, default=50, help="random designs compared with the accurate simulator")
     p.add_argument("--pop-size", type=int, default=250, help="population of the timed study (default 250)")
     p.add_argument("--generations", type=int, default=400, help="generations of the timed study (default 400)")
+    p.add_argument("--only", action="append", choices=BENCH_PARTS, help="run only this part, repeatable (default "
+                   "all): kernel (throughput, accuracy, compile, bookkeeping), startup (the command line's start), "
+                   "study (paper-scale studies from the command line, both kernels, and the engineering preset)")
     p.set_defaults(parser=p)
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from .cli import MAX_ROAD_SEEDS, ROAD_KINDS, SCENARIO_FLAGS, SIMULATE_FLAGS, STUDY_FLAGS, _dest, _value
+from .cli import BENCH_PARTS, MAX_ROAD_SEEDS, ROAD_KINDS, SCENARIO_FLAGS, SIMULATE_FLAGS, STUDY_FLAGS, _dest, _value
 from .metrics import METRICS
 from .parameters import ParameterError
 from .presets import PRESETS
@@ -317,7 +317,7 @@ def run_bench(parser, args) -> int:
             parser.error(f"--{name.replace('_', '-')}: must be >= 1")
     from . import bench  # the bench only where it runs: start-up time (README "Start-up")
 
-    bench.run(args.designs, args.pop_size, args.generations)
+    bench.run(args.designs, args.pop_size, args.generations, args.only or BENCH_PARTS)
     return 0
 
 

@@ -157,19 +157,32 @@ def nominal_arm_angle(params: Parameters) -> float:
     return float(np.arcsin((params.r0_r - (params.b - params.a)) / params.d))
 
 
+GEOMETRY = ("r0_r", "r0_f", "l", "d", "a", "b", "n", "h", "f", "d2", "e", "g")  # the parameters l_0 depends on
+PAPER_CHAIR = Parameters()
+# l_0 of the paper's geometry as `solve_spring_length` finds it, digit for digit (test_model holds them
+# equal): a study of the paper's chair, the common case, then needs no scipy.optimize, which takes
+# 0.15-0.2 s to import on the 2-core machine (README "Start-up").
+PAPER_L0 = 0.5322860112953365
+
+
 @lru_cache(maxsize=256)
 def design_spring_length(params: Parameters) -> float:
     """l_0 from the design condition of MODEL.md §3 (0.532286 m for the paper's chair).
 
-    The unladen nominal chair (Tab. 1 masses and stiffnesses, m_s = 50 kg) on flat
-    ground rests with the arm at gamma_c: find the heave z that carries its weight
-    at that angle, then the spring tension that balances the arm, hence l_0. Only
-    the geometry of `params` is used: masses and stiffnesses never change l_0.
+    Only the geometry of `params` is used: masses and stiffnesses never change l_0.
     """
+    if all(getattr(params, k) == getattr(PAPER_CHAIR, k) for k in GEOMETRY):
+        return PAPER_L0
+    return solve_spring_length(params)
+
+
+def solve_spring_length(params: Parameters) -> float:
+    """l_0 solved: the unladen nominal chair (Tab. 1 masses and stiffnesses, m_s = 50 kg) on flat
+    ground rests with the arm at gamma_c: find the heave z that carries its weight at that angle,
+    then the spring tension that balances the arm, hence l_0."""
     from scipy.optimize import brentq  # here, not at the top: start-up time (README "Start-up")
 
-    geometry = {k: getattr(params, k) for k in ("r0_r", "r0_f", "l", "d", "a", "b", "n", "h", "f", "d2", "e", "g")}
-    nominal = Parameters(**geometry)
+    nominal = Parameters(**{k: getattr(params, k) for k in GEOMETRY})
     gam = nominal_arm_angle(nominal)
     p = vector(nominal, l0=0.0)
     weight = nominal.total_mass * nominal.g

@@ -25,7 +25,8 @@ except SystemExit as stop:
 open(modules, "w").write(json.dumps(sorted(sys.modules)))
 """
 STUDY = ["optimise", "--pop-size", "4", "--generations", "1", "--variables", "K_s", "--duration", "1"]
-HEAVY_FOR_A_STUDY = ("sympy", "scipy.signal", "scipy.stats", "scipy.integrate", "matplotlib", "wheelchair.bench",
+HEAVY_FOR_A_STUDY = ("sympy", "scipy.signal", "scipy.stats", "scipy.integrate", "scipy.optimize", "matplotlib",
+                     "wheelchair.bench",
                      "wheelchair.bench_baseline", "wheelchair.jourdain", "wheelchair.plotting")
 
 
