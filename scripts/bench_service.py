@@ -3,24 +3,31 @@
     python scripts/bench_service.py --spawn                      # own API + worker (embedded default)
     python scripts/bench_service.py --url http://127.0.0.1:8000  # a running service
     python scripts/bench_service.py --spawn --pop 24 --gen 10    # a quick study instead of 250 x 400
+    python scripts/bench_service.py --spawn --preset engineering --skip-submissions
 
 1. Submission latency: `--clients` threads (default 20) each POST `--submissions` small
    optimisations; each job is cancelled while still queued (the worker then skips it) and deleted.
    Prints p50 / p99 / max in ms and the throughput.
-2. Study wall time: one study (default paper scale, 250 x 400, all eight variables) submitted
-   through the API and followed to the end, then the same StudySpec run in this process with
-   wheelchair.study.run_study. Prints both wall times and the overhead. A tiny study
-   through both paths first keeps numba compilation and road tabulation out of the timings.
+2. Study wall time: one study (default the paper's, 250 x 400, all eight variables; `--preset`
+   for another) submitted through the API and followed to the end, then the same StudySpec run in
+   this process with wheelchair.study.run_study, `--repeats` times alternately, so that both
+   paths see the same machine. Prints each pair, the median overhead and where the API's time
+   went by the service's own clock: queued (created -> started), the optimiser's time, the
+   rest of started -> finished (reading the spec, building the road tables, the front's
+   metrics, storing the result), and the client's wait after finished_at (the polling interval). A tiny study through both paths first keeps numba compilation and road
+   tabulation out of the timings.
 """
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
 import tempfile
 import threading
 import time
+from datetime import datetime
 from pathlib import Path
 
 import httpx
@@ -28,6 +35,7 @@ import httpx
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from wheelchair.presets import PRESETS  # noqa: E402
 from wheelchair.study import StudySpec, run_study  # noqa: E402
 
 import local_service  # noqa: E402  (scripts/, beside this file)
@@ -97,44 +105,62 @@ def warm_up(api: str, spec_body: dict) -> None:
         http.delete(f"/optimisations/{job['id']}")
 
 
-def bench_study(api: str, spec_body: dict, timeout: float) -> dict:
-    """Wall time of one study through the API (submit -> succeeded) and run directly."""
+POLL = 0.1  # s between the client's status reads: the API's figure includes up to this much waiting
+
+
+def _seconds(later: str, earlier: str) -> float:
+    return (datetime.fromisoformat(later) - datetime.fromisoformat(earlier)).total_seconds()
+
+
+def api_study(api: str, spec_body: dict, timeout: float) -> dict:
+    """Wall time of one study through the API (submit -> succeeded seen), and its parts by the service's clock."""
     with httpx.Client(base_url=api, timeout=60) as http:
         t0 = time.perf_counter()
         job = http.post("/optimisations/", json=spec_body)
         job.raise_for_status()
         job = job.json()
-        last = -1
         while True:
             state = http.get(f"/optimisations/{job['id']}").json()
-            if state["generation"] != last and state["generation"] % 10 == 0:
-                last = state["generation"]
-                print(f"  via API: generation {state['generation']}/{state['n_gen']}, eta {state['eta']}", flush=True)
             if state["status"] in {"succeeded", "failed", "cancelled"}:
                 break
             if time.perf_counter() - t0 > timeout:
                 http.post(f"/optimisations/{job['id']}/cancel")
                 raise TimeoutError(f"study not done after {timeout} s")
-            time.sleep(0.5)
-        api_wall = time.perf_counter() - t0
-        if state["status"] != "succeeded":
-            raise RuntimeError(f"study {state['status']}: {state['error']}")
-    spec = StudySpec.from_dict(state["spec"])
+            time.sleep(POLL)
+        wall = time.perf_counter() - t0
+        http.delete(f"/optimisations/{job['id']}")
+    if state["status"] != "succeeded":
+        raise RuntimeError(f"study {state['status']}: {state['error']}")
+    in_worker = _seconds(state["finished_at"], state["started_at"])
+    return {"wall_s": wall, "queued_s": _seconds(state["started_at"], state["created_at"]),
+            "optimiser_s": state["elapsed"], "setup_and_result_s": in_worker - state["elapsed"],
+            "client_s": wall - _seconds(state["finished_at"], state["created_at"]), "n_eval": state["n_eval"],
+            "spec": state["spec"]}
+
+
+def direct_study(spec: StudySpec) -> dict:
+    """Wall time of the same study run in this process."""
     t0 = time.perf_counter()
-    direct = run_study(spec)
-    direct_wall = time.perf_counter() - t0
-    return {
-        "pop_size": spec.pop_size,
-        "n_gen": spec.n_gen,
-        "n_var": len(spec.variables),
-        "api_wall_s": api_wall,
-        "api_optimiser_elapsed_s": state["elapsed"],
-        "direct_wall_s": direct_wall,
-        "overhead_s": api_wall - direct_wall,
-        "overhead_pct": 100 * (api_wall - direct_wall) / direct_wall if direct_wall else None,
-        "n_eval": state["n_eval"],
-        "direct_n_eval": direct.to_dict()["n_eval"],
-    }
+    result = run_study(spec)
+    return {"wall_s": time.perf_counter() - t0, "n_eval": result.run.n_eval}
+
+
+def bench_study(api: str, spec_body: dict, timeout: float, repeats: int) -> dict:
+    """`repeats` pairs of the study through the API and directly, alternately; each pair's overhead and the median."""
+    pairs = []
+    for i in range(repeats):
+        via_api = api_study(api, spec_body, timeout)
+        direct = direct_study(StudySpec.from_dict(via_api.pop("spec")))
+        overhead = 100 * (via_api["wall_s"] - direct["wall_s"]) / direct["wall_s"]
+        pairs.append({"api": via_api, "direct": direct, "overhead_pct": overhead, "load_1min": os.getloadavg()[0]})
+        print(f"  pair {i + 1}: API {via_api['wall_s']:.2f} s (queued {via_api['queued_s']:.2f}, optimiser "
+              f"{via_api['optimiser_s']:.2f}, set-up and result {via_api['setup_and_result_s']:.2f}, client wait "
+              f"{via_api['client_s']:.2f}), "
+              f"direct {direct['wall_s']:.2f} s: {overhead:+.1f} %, load {pairs[-1]['load_1min']:.2f}", flush=True)
+    return {"pop_size": spec_body["pop_size"], "n_gen": spec_body["n_gen"], "pairs": pairs,
+            "median_overhead_pct": statistics.median(p["overhead_pct"] for p in pairs),
+            "median_api_wall_s": statistics.median(p["api"]["wall_s"] for p in pairs),
+            "median_direct_wall_s": statistics.median(p["direct"]["wall_s"] for p in pairs)}
 
 
 def main() -> None:
@@ -147,7 +173,11 @@ def main() -> None:
     parser.add_argument("--pop", type=int, default=250)
     parser.add_argument("--gen", type=int, default=400)
     parser.add_argument("--duration", type=float, default=None, help="scenario duration, s (default: scenario's)")
+    parser.add_argument("--preset", choices=list(PRESETS), help="study of this preset (default: the paper's study, "
+                        "its random road 5 s unless --duration) at --pop x --gen")
+    parser.add_argument("--repeats", type=int, default=3, help="pairs of API and direct runs (default 3)")
     parser.add_argument("--skip-study", action="store_true")
+    parser.add_argument("--skip-submissions", action="store_true")
     parser.add_argument("--timeout", type=float, default=7 * 24 * 3600)
     parser.add_argument("--json", type=Path, help="also write the figures here")
     args = parser.parse_args()
@@ -162,20 +192,24 @@ def main() -> None:
         procs = [proc]
     figures: dict = {"api": api}
     try:
-        print(f"submission latency: {args.clients} clients x {args.submissions} submissions", flush=True)
-        sub = figures["submission"] = bench_submissions(api, args.clients, args.submissions)
-        print(f"  p50 {sub['p50_ms']:.1f} ms, p99 {sub['p99_ms']:.1f} ms, max {sub['max_ms']:.1f} ms, "
-              f"{sub['throughput_per_s']:.1f} submissions/s, {sub['errors']} errors", flush=True)
+        print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (1 min)", flush=True)
+        if not args.skip_submissions:
+            print(f"submission latency: {args.clients} clients x {args.submissions} submissions", flush=True)
+            sub = figures["submission"] = bench_submissions(api, args.clients, args.submissions)
+            print(f"  p50 {sub['p50_ms']:.1f} ms, p99 {sub['p99_ms']:.1f} ms, max {sub['max_ms']:.1f} ms, "
+                  f"{sub['throughput_per_s']:.1f} submissions/s, {sub['errors']} errors", flush=True)
         if not args.skip_study:
-            body = {"name": "bench-study", "pop_size": args.pop, "n_gen": args.gen, "seed": 1}
+            base = PRESETS[args.preset].to_dict() if args.preset else {}
+            body = base | {"name": "bench-study", "pop_size": args.pop, "n_gen": args.gen, "seed": 1}
             if args.duration is not None:
-                body["scenario"] = {"kind": "random", "duration": args.duration}
-            print(f"study {args.pop} x {args.gen} through the API, then directly (after a warm-up)", flush=True)
+                scenarios = base.get("scenarios") or [{"kind": "random"}]
+                body["scenarios"] = [s | {"duration": args.duration} for s in scenarios]
+            print(f"study {args.preset or 'paper'} {args.pop} x {args.gen}: {args.repeats} pairs through the API, then "
+                  "directly (after a warm-up)", flush=True)
             warm_up(api, body)
-            st = figures["study"] = bench_study(api, body, args.timeout)
-            print(f"  API {st['api_wall_s']:.1f} s (optimiser {st['api_optimiser_elapsed_s']:.1f} s), "
-                  f"direct {st['direct_wall_s']:.1f} s, overhead {st['overhead_s']:+.1f} s "
-                  f"({st['overhead_pct']:+.1f} %)", flush=True)
+            st = figures["study"] = bench_study(api, body, args.timeout, args.repeats)
+            print(f"  median: API {st['median_api_wall_s']:.2f} s, direct {st['median_direct_wall_s']:.2f} s, "
+                  f"overhead {st['median_overhead_pct']:+.1f} % (median of the pairs')", flush=True)
     finally:
         for proc in procs:
             proc.terminate()
