@@ -105,7 +105,9 @@ def warm_up(api: str, spec_body: dict) -> None:
         http.delete(f"/optimisations/{job['id']}")
 
 
-POLL = 0.1  # s between the client's status reads: the API's figure includes up to this much waiting
+# s between the client's status reads, as the dashboard's event stream reads (SSE_POLL_INTERVAL): the client's
+# wall time includes up to this much waiting after the end; the service's own time (created -> finished) does not.
+POLL = 0.5
 
 
 def _seconds(later: str, earlier: str) -> float:
@@ -132,7 +134,8 @@ def api_study(api: str, spec_body: dict, timeout: float) -> dict:
     if state["status"] != "succeeded":
         raise RuntimeError(f"study {state['status']}: {state['error']}")
     in_worker = _seconds(state["finished_at"], state["started_at"])
-    return {"wall_s": wall, "queued_s": _seconds(state["started_at"], state["created_at"]),
+    return {"wall_s": wall, "service_s": _seconds(state["finished_at"], state["created_at"]),
+            "queued_s": _seconds(state["started_at"], state["created_at"]),
             "optimiser_s": state["elapsed"], "setup_and_result_s": in_worker - state["elapsed"],
             "client_s": wall - _seconds(state["finished_at"], state["created_at"]), "n_eval": state["n_eval"],
             "spec": state["spec"]}
@@ -152,13 +155,17 @@ def bench_study(api: str, spec_body: dict, timeout: float, repeats: int) -> dict
         via_api = api_study(api, spec_body, timeout)
         direct = direct_study(StudySpec.from_dict(via_api.pop("spec")))
         overhead = 100 * (via_api["wall_s"] - direct["wall_s"]) / direct["wall_s"]
-        pairs.append({"api": via_api, "direct": direct, "overhead_pct": overhead, "load_1min": os.getloadavg()[0]})
-        print(f"  pair {i + 1}: API {via_api['wall_s']:.2f} s (queued {via_api['queued_s']:.2f}, optimiser "
+        service = 100 * (via_api["service_s"] - direct["wall_s"]) / direct["wall_s"]
+        pairs.append({"api": via_api, "direct": direct, "overhead_pct": overhead, "service_overhead_pct": service,
+                      "load_1min": os.getloadavg()[0]})
+        print(f"  pair {i + 1}: API {via_api['wall_s']:.2f} s, the service's own {via_api['service_s']:.2f} s (queued {via_api['queued_s']:.2f}, optimiser "
               f"{via_api['optimiser_s']:.2f}, set-up and result {via_api['setup_and_result_s']:.2f}, client wait "
               f"{via_api['client_s']:.2f}), "
-              f"direct {direct['wall_s']:.2f} s: {overhead:+.1f} %, load {pairs[-1]['load_1min']:.2f}", flush=True)
+              f"direct {direct['wall_s']:.2f} s: {overhead:+.1f} % ({service:+.1f} % by the service's clock), "
+              f"load {pairs[-1]['load_1min']:.2f}", flush=True)
     return {"pop_size": spec_body["pop_size"], "n_gen": spec_body["n_gen"], "pairs": pairs,
             "median_overhead_pct": statistics.median(p["overhead_pct"] for p in pairs),
+            "median_service_overhead_pct": statistics.median(p["service_overhead_pct"] for p in pairs),
             "median_api_wall_s": statistics.median(p["api"]["wall_s"] for p in pairs),
             "median_direct_wall_s": statistics.median(p["direct"]["wall_s"] for p in pairs)}
 
@@ -209,7 +216,8 @@ def main() -> None:
             warm_up(api, body)
             st = figures["study"] = bench_study(api, body, args.timeout, args.repeats)
             print(f"  median: API {st['median_api_wall_s']:.2f} s, direct {st['median_direct_wall_s']:.2f} s, "
-                  f"overhead {st['median_overhead_pct']:+.1f} % (median of the pairs')", flush=True)
+                  f"overhead {st['median_overhead_pct']:+.1f} %, by the service's clock {st['median_service_overhead_pct']:+.1f} % "
+                  "(medians of the pairs')", flush=True)
     finally:
         for proc in procs:
             proc.terminate()

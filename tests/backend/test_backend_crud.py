@@ -101,3 +101,12 @@ def test_pages_are_per_owner_and_status(db_url):
         assert crud.count_active(s, Simulation, "me") == 2
         assert crud.get_job(s, Simulation, mine[1].id, owner="you") is None
         assert crud.get_job(s, Simulation, mine[1].id, owner="me").request == {"n": 1}
+
+
+def test_to_jsonable_converts_arrays_whole_with_non_finite_values_as_null():
+    """The live front's arrays go in one call (issue 12 item 5), with the values the element-wise path gave."""
+    F = np.array([[1.5, np.nan], [-np.inf, 2.0]])
+    out = crud.to_jsonable({"F": F, "n": np.arange(2), "ok": np.array([True, False]), "empty": np.zeros((0, 3))})
+    assert out == {"F": [[1.5, None], [None, 2.0]], "n": [0, 1], "ok": [True, False], "empty": []}
+    assert all(type(v) is float for v in out["F"][0][:1] + out["F"][1][1:])
+    assert crud.to_jsonable(np.float64(np.inf)) is None
