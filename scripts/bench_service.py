@@ -167,7 +167,11 @@ def bench_study(api: str, spec_body: dict, timeout: float, repeats: int) -> dict
             "median_overhead_pct": statistics.median(p["overhead_pct"] for p in pairs),
             "median_service_overhead_pct": statistics.median(p["service_overhead_pct"] for p in pairs),
             "median_api_wall_s": statistics.median(p["api"]["wall_s"] for p in pairs),
-            "median_direct_wall_s": statistics.median(p["direct"]["wall_s"] for p in pairs)}
+            "median_direct_wall_s": statistics.median(p["direct"]["wall_s"] for p in pairs),
+            # the least disturbed run of each path: on a shared machine a pair can straddle another job's burst
+            "best_api_wall_s": min(p["api"]["wall_s"] for p in pairs),
+            "best_service_s": min(p["api"]["service_s"] for p in pairs),
+            "best_direct_wall_s": min(p["direct"]["wall_s"] for p in pairs)}
 
 
 def main() -> None:
@@ -218,6 +222,11 @@ def main() -> None:
             print(f"  median: API {st['median_api_wall_s']:.2f} s, direct {st['median_direct_wall_s']:.2f} s, "
                   f"overhead {st['median_overhead_pct']:+.1f} %, by the service's clock {st['median_service_overhead_pct']:+.1f} % "
                   "(medians of the pairs')", flush=True)
+            print(f"  best of each: API {st['best_api_wall_s']:.2f} s (the service's own {st['best_service_s']:.2f} s), "
+                  f"direct {st['best_direct_wall_s']:.2f} s: "
+                  f"{100 * (st['best_api_wall_s'] / st['best_direct_wall_s'] - 1):+.1f} % "
+                  f"({100 * (st['best_service_s'] / st['best_direct_wall_s'] - 1):+.1f} % by the service's clock)",
+                  flush=True)
     finally:
         for proc in procs:
             proc.terminate()

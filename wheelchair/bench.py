@@ -324,9 +324,10 @@ def studies(pop_size: int = 250, n_gen: int = 400, repeats: int = REPEATS) -> No
             print(f"  paper preset, {'SIMD' if name == 'new' else 'pre-issue-12'} kernel: {w:.1f} s wall, {c:.1f} s "
                   f"CPU, final hypervolume {summary['hypervolume']:.6g}, {summary['n_front']} designs on the front; "
                   f"{load()}", flush=True)
-    ratio = np.array(wall["old"]) / np.array(wall["new"])
+    ratio, cpu_ratio = (np.array(t["old"]) / np.array(t["new"]) for t in (wall, cpu))
     print(f"  paper preset: SIMD {_spread(wall['new'], digits=1)} s, pre-issue-12 {_spread(wall['old'], digits=1)} s "
-          f"wall; ratio old / new {_spread(ratio, digits=2)} (pairs run side by side)")
+          f"wall; ratio old / new {_spread(ratio, digits=2)} wall, {_spread(cpu_ratio, digits=2)} CPU "
+          "(pairs run side by side)")
     print(f"  paper: 64 679 s of CPU time; ratio {64679 / np.median(wall['new']):.0f}x")
     if summary["table"]:
         for row in summary["table"]["rows"]:
