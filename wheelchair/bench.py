@@ -335,10 +335,11 @@ def studies(pop_size: int = 250, n_gen: int = 400, repeats: int = REPEATS) -> No
             f = ", ".join(f"{k} {v:.5g}" for k, v in row["f"].items())
             print(f"  {row['label']:>12}: {f} | {x}")
     w, c, summary = cli_study("engineering", "new", pop_size, n_gen)
-    state = ("" if summary["finite"] else "; its objectives are not all finite yet (the kernel does not compute "
-             "every metric of the preset), so this time is not the preset's figure")
+    state = "" if summary["finite"] else "; NOT every objective of its front is finite"
     print(f"  engineering preset, SIMD kernel: {w:.1f} s wall, {c:.1f} s CPU, final hypervolume "
-          f"{summary['hypervolume']:.6g}{state}; {load()}")
+          f"{summary['hypervolume']:.6g}, {summary['n_front']} designs on the front{state}; {load()}")
+    print(f"  engineering / paper preset (issue 10 target <= 3x, for ~6.9x the simulated road time): "
+          f"{w / np.median(wall['new']):.2f}x wall, {c / np.median(cpu['new']):.2f}x CPU")
 
 
 def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400, parts=BENCH_PARTS) -> None:
