@@ -44,9 +44,9 @@ STARTUP_RUNS = 7  # fresh processes per start-up figure
 # kernel (the study's evaluator swapped for bench_baseline's), so both kernels run the same command.
 CLI_WITH_KERNEL = """
 import sys
-from wheelchair import batch, bench_baseline, cli
+from wheelchair import bench_baseline, cli, study
 if sys.argv[1] == "old":
-    batch.BatchEvaluator = bench_baseline.BaselineEvaluator
+    study.case_evaluator = bench_baseline.BaselineCases
 sys.exit(cli.main(sys.argv[2:]))
 """
 

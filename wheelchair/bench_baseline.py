@@ -7,11 +7,14 @@ the bench uses it: do not improve it, or the ratio stops meaning "against today'
 """
 from __future__ import annotations
 
+import copy
+
 import numba
 import numpy as np
 
 from . import compiled, model
 from .batch import BatchEvaluator, BatchResult
+from .metrics import METRICS
 from .model import L0
 from .objectives import road_holding, weighted_rms
 
@@ -144,3 +147,26 @@ class BaselineEvaluator(BatchEvaluator):
         if weighted:
             F["f1w"] = np.where(diverged, np.nan, weighted_rms(np.nan_to_num(acc), self.dt, axis=1))
         return BatchResult(F, diverged)
+
+
+class BaselineCases:
+    """The old kernel behind batch.CaseEvaluator's interface, for a study on it (bench's CLI_WITH_KERNEL):
+    one BaselineEvaluator per case, called in turn. It gives f1, f2, f3 (and f1w if weighted) and NaN for
+    every other metric, so only a study of those (the paper preset) can run on it."""
+
+    def __init__(self, cases, time_steps, max_wheelbase: float, weighted: bool = True):
+        self.evaluators = [BaselineEvaluator(excitation, duration, dt, max_wheelbase=max_wheelbase)
+                           for (excitation, duration), dt in zip(cases, time_steps)]
+        self.weighted = weighted
+
+    def weighted_too(self) -> "BaselineCases":
+        twin = copy.copy(self)
+        twin.weighted = True
+        return twin
+
+    def evaluate_cases(self, P: np.ndarray) -> dict[str, np.ndarray]:
+        out = {name: np.full(P.shape[:2], np.nan) for name in METRICS}
+        for c, evaluator in enumerate(self.evaluators):
+            for name, values in evaluator.evaluate(P[c], weighted=self.weighted).F.items():
+                out[name][c] = values
+        return out
