@@ -63,6 +63,8 @@ algorithms are not identical, so the mapping is approximate:
   window. Same intent, different measure; `n_gen` remains the cap. pymoo's
   measure is noisier, so a tolerance as small as 1e-4 seldom stops a run
   before the cap (on ZDT1 with 20 individuals, not even 1e-2 does).
+  A study's default (StudySpec.ftol) is therefore 0.05, which stops the
+  paper-scale study after about 140 generations; this function keeps 1e-4.
 
 Hypervolume. Measured every generation on the feasible non-dominated set (0
 while there is none), in the units of F (progress shows it; it costs ~0.15 ms
@@ -171,6 +173,9 @@ class OptimisationResult:
     hypervolume: list[float] = field(default_factory=list)
     ref_point: np.ndarray | None = None
     stopped: bool = False
+    # why the run ended: "n_gen" (all generations run), "ftol" (the tolerance termination stopped it
+    # before the cap) or "cancelled" (should_stop asked it to stop)
+    termination_reason: str = "n_gen"
 
     @property
     def feasible_found(self) -> bool:
@@ -337,9 +342,11 @@ class _Run:
             if should_stop is not None and algorithm.has_next() and should_stop():
                 stopped = True
                 break
-        return OptimisationResult(**vars(self.front()), n_gen=algorithm.n_iter - 1,
+        n_done = algorithm.n_iter - 1
+        reason = "cancelled" if stopped else "n_gen" if n_done >= self.n_gen else "ftol"
+        return OptimisationResult(**vars(self.front()), n_gen=n_done,
                                   n_eval=algorithm.evaluator.n_eval, hypervolume=list(self.hypervolume),
-                                  ref_point=self.ref_point, stopped=stopped)
+                                  ref_point=self.ref_point, stopped=stopped, termination_reason=reason)
 
     def front(self) -> "_Front":
         """The feasible non-dominated set of the population, else its least infeasible designs.

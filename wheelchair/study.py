@@ -214,8 +214,12 @@ class StudySpec(Request):
     termination: Termination = Field(
         default="n_gen", description="n_gen: run n_gen generations; tolerance: stop earlier once the front moves "
         "less than ftol")
+    # 0.05, not the paper's 1e-4: with pymoo's measure 1e-4 (and 0.01) never stopped a paper-scale run
+    # (250 x 400) before its 400 generations; 0.05 stopped them at 140-141 with the hypervolume within 0.1 %
+    # of the full run's (README, "Function tolerance")
     ftol: float = Field(
-        default=1e-4, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's)")
+        default=0.05, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's "
+        "DefaultMultiObjectiveTermination; 0.05 stops a paper-scale study after about 140 generations)")
 
     @model_validator(mode="before")
     @classmethod
@@ -451,7 +455,8 @@ class StudyResult:
                "feasible_found": bool(feasible.any()), "metrics": self.scenario_metrics(),
                "hypervolume": list(self.run.hypervolume),
                "ref_point": None if self.run.ref_point is None else list(map(float, self.run.ref_point)),
-               "n_gen": self.run.n_gen, "n_eval": self.run.n_eval, "stopped": self.run.stopped}
+               "n_gen": self.run.n_gen, "n_eval": self.run.n_eval, "stopped": self.run.stopped,
+               "termination_reason": self.run.termination_reason}
         if len(F) == 0:
             return out | {"norms": {}, "compromise": None, "best": {}, "knees": [], "table": None}
         from . import decision

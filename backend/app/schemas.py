@@ -31,6 +31,18 @@ def _printable(text: str) -> str:
 
 Label = Annotated[str, StringConstraints(max_length=200), AfterValidator(_printable)]
 
+NOTES_MAX_LENGTH = 10_000
+LINE_BREAKS = frozenset("\n\r\t")  # notes are text of several lines; every other control character is refused
+
+
+def _printable_text(text: str) -> str:
+    """Notes: like a label, but line breaks and tabs are allowed."""
+    _printable("".join(" " if char in LINE_BREAKS else char for char in text))  # same positions
+    return text
+
+
+Notes = Annotated[str, StringConstraints(max_length=NOTES_MAX_LENGTH), AfterValidator(_printable_text)]
+
 
 class OptimisationCreate(StudySpec):
     """An NSGA-II study (wheelchair.study.StudySpec) with a label for lists."""
@@ -40,6 +52,17 @@ class OptimisationCreate(StudySpec):
     def spec(self) -> StudySpec:
         """The study without its label."""
         return StudySpec.model_validate(self.model_dump(exclude={"name"}))
+
+
+class OptimisationUpdate(BaseModel):
+    """What a user may change on a study after it was created: its label and notes (a field left out is kept;
+    null clears it)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: Label | None = Field(default=None, description="a label for lists (no control characters)")
+    notes: Notes | None = Field(default=None, description=f"free text, at most {NOTES_MAX_LENGTH} characters "
+                                "(line breaks and tabs allowed, no other control characters)")
 
 
 class PublicModel(BaseModel):
@@ -65,9 +88,13 @@ class OptimisationPublic(PublicModel):
 
     id: str
     name: str | None
+    notes: str | None = Field(None, description="the user's notes on the study (PATCH)")
     status: Status
     error: str | None
     cancel_requested: bool
+    stop_reason: Literal["n_gen", "ftol", "cancelled"] | None = Field(
+        None, description="why the run ended: n_gen (every generation run), ftol (the function tolerance "
+        "stopped it before n_gen), cancelled; null while it runs or when it failed")
     spec: dict[str, Any]
     generation: int = Field(description="generations done")
     n_gen: int = Field(description="generations asked for")
@@ -134,6 +161,8 @@ class FrontPublic(BaseModel):
     n_gen: int | None = None
     n_eval: int | None = None
     stopped: bool | None = None
+    termination_reason: str | None = Field(None, description="n_gen, ftol or cancelled")
+    norm: str | None = Field(None, description="the norm the compromise minimises")
     table: Any = None
 
 

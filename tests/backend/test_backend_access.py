@@ -38,6 +38,7 @@ ACCESS = {
     ("GET", f"{API}/optimisations/"): KEY,
     ("GET", f"{API}/optimisations/{{job_id}}"): OWNER,
     ("DELETE", f"{API}/optimisations/{{job_id}}"): OWNER,
+    ("PATCH", f"{API}/optimisations/{{job_id}}"): OWNER,
     ("GET", f"{API}/optimisations/{{job_id}}/progress"): OWNER,
     ("GET", f"{API}/optimisations/{{job_id}}/events"): OWNER,
     ("GET", f"{API}/optimisations/{{job_id}}/front"): OWNER,
@@ -48,6 +49,7 @@ ACCESS = {
 BODIES = {
     f"{API}/optimisations/": {"pop_size": 8, "n_gen": 2, "variables": {"K_s": [10000, 20000]}},
     f"{API}/simulations/": {"scenario": {"kind": "step", "duration": 0.5}},
+    f"{API}/optimisations/{{job_id}}": {"name": "renamed", "notes": "a note"},  # PATCH
 }
 WHO = {"none": None, "wrong": "alice-secret-key-", "other": KEYS["bob"], "owner": KEYS["alice"]}
 
@@ -109,7 +111,7 @@ def test_every_route_has_an_access_rule(tmp_path):
 @pytest.mark.parametrize(("method", "path"), list(ACCESS), ids=[f"{m} {p}" for m, p in ACCESS])
 def test_access(client, alice, method, path, who):
     url, rule = path.format(**alice), ACCESS[(method, path)]
-    r = client.request(method, url, headers=_auth(WHO[who]), json=BODIES.get(path) if method == "POST" else None)
+    r = client.request(method, url, headers=_auth(WHO[who]), json=BODIES.get(path) if method in {"POST", "PATCH"} else None)
     if rule == PUBLIC:
         assert r.status_code == 200, r.text
     elif who in {"none", "wrong"}:

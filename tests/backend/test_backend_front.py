@@ -57,7 +57,8 @@ def test_the_front_keeps_every_scenario_metric_and_constraint(db_url, result):
 
     rows = list(csv.reader(io.StringIO(front_csv(front))))
     header = rows[0]
-    assert {"G f1:max<=4", "G f3:mean>=0.001", "feasible", "f1 @ empty", "f1 @ laden", "travel_rms @ laden"} <= set(header)
+    assert {"G f1:max<=4 [m/s^2]", "G f3:mean>=0.001 [m]", "feasible", "f1 @ empty [m/s^2]", "f1 @ laden [m/s^2]",
+            "travel_rms @ laden [m]"} <= set(header)
     assert len(rows) == n + 1
     first = dict(zip(header, rows[1]))
-    assert float(first["f1 @ laden"]) == pytest.approx(front.metrics["laden"]["f1"][0])
+    assert float(first["f1 @ laden [m/s^2]"]) == pytest.approx(front.metrics["laden"]["f1"][0])

@@ -111,6 +111,7 @@ def store_result(session: Session, job: Optimisation, result: dict[str, Any]) ->
     job.n_eval = int(result.get("n_eval") or job.n_eval)
     job.generation = int(result.get("n_gen") or job.generation)
     job.eta = 0.0
+    job.stop_reason = result.get("termination_reason") or ("cancelled" if result.get("stopped") else None)
     return bool(result.get("stopped"))
 
 

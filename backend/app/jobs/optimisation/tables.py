@@ -3,7 +3,7 @@
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import Float, ForeignKey, Integer, LargeBinary, String, UniqueConstraint
+from sqlalchemy import Float, ForeignKey, Integer, LargeBinary, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
 from backend.app.models import Base, JobMixin, utcnow
@@ -15,6 +15,9 @@ class Optimisation(JobMixin, Base):
     __tablename__ = "optimisations"
 
     name: Mapped[str | None] = mapped_column(String(200))
+    notes: Mapped[str | None] = mapped_column(Text)  # the user's own notes (PATCH), migration 0006
+    # why the run ended: n_gen, ftol or cancelled (wheelchair.optimise.OptimisationResult.termination_reason)
+    stop_reason: Mapped[str | None] = mapped_column(String(20))
     spec: Mapped[dict[str, Any]]
     n_gen: Mapped[int] = mapped_column(Integer)
     generation: Mapped[int] = mapped_column(Integer, default=0)
