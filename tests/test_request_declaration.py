@@ -68,7 +68,8 @@ CLI_FLAGS = {
 # defaults), a scenario's name (a study file names its scenarios), the list of scenarios itself
 # (a preset or a study file gives it), and `weighted` (the CLI always reports the weighted f1).
 # They are walked through the science and the API only.
-NO_FLAG_FIELDS = ("bump_start", "bump_length", "bump_height", "name")
+NO_FLAG_FIELDS = ("bump_start", "bump_length", "bump_height", "name", "step_time", "step_height", "pulse_time",
+                  "pulse_height")
 NO_CLI_FLAG = {"simulate": [("scenario", name) for name in NO_FLAG_FIELDS] + [("weighted",)],
                "optimise": [("scenario", name) for name in NO_FLAG_FIELDS]
                + [("scenarios", 0, name) for name in NO_FLAG_FIELDS] + [("scenarios",)]}

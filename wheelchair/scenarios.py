@@ -26,6 +26,7 @@ PAPER_DURATION = 5.0  # s: the paper's study (and, before issue 10, every random
 PAPER_MASS = {"random": 50.0, "step": 50.0, "bump": 130.0, "road_bump": 50.0, "curb": 50.0}
 PAPER_PHI0 = 5e-6  # m^2/(rad/m), the paper's Tab. 6 (between ISO classes B and C)
 MAX_DURATION = 600.0  # s, a given duration or a road's period
+BUMP_REAR_DELAY = 0.5  # s between the bump case's pulse under the front and under the rear (the paper's)
 CURB_RAMP = 0.005  # m over which the kerb's edge falls (RoadCurb): a tyre at walking speed leaves the road
 
 
@@ -80,6 +81,13 @@ class Scenario(Request):
     bump_start: float = Field(default=1.0, ge=0, le=1000, description="road_bump: start of the bump along the road, m")
     bump_length: float = Field(default=0.5, gt=0, le=100, description="road_bump: length of the bump, m")
     bump_height: float = Field(default=0.02, ge=-0.5, le=0.5, description="road_bump: bump height, m (< 0: a dip)")
+    step_time: float = Field(default=1.5, ge=0, le=MAX_DURATION, description="step: when the rear actuator steps, s")
+    step_height: float = Field(
+        default=0.05, ge=-0.2, le=0.2, description="step: height of the rear actuator's step, m (< 0: a step down)")
+    pulse_time: float = Field(
+        default=0.25, ge=0, le=MAX_DURATION, description="bump: when the pulse passes under the front, s (the rear "
+        f"follows {BUMP_REAR_DELAY:g} s later)")
+    pulse_height: float = Field(default=0.02, ge=-0.2, le=0.2, description="bump: height of the actuator pulse, m")
     curb_start: float = Field(default=1.0, ge=0, le=1000, description="curb: distance to the kerb's edge, m")
     curb_height: float = Field(
         default=0.05, gt=0, le=0.3, description="curb: height of the kerb the chair rolls off, m (e.g. 0.05, 0.10, 0.15)")
@@ -148,9 +156,9 @@ class Scenario(Request):
     def excitation(self):
         """The input functions U_f, U_r of this case (see road.py)."""
         if self.kind == "step":
-            return step_inputs()
+            return step_inputs(t_step=self.step_time, height=self.step_height)
         if self.kind == "bump":
-            return bump_inputs()
+            return bump_inputs(t_front=self.pulse_time, t_rear=self.pulse_time + BUMP_REAR_DELAY, height=self.pulse_height)
         return RoadExcitation(self.road(), self.speed)
 
     def label(self, user_mass_kg: float | None = None) -> str:
