@@ -541,12 +541,12 @@ def test_the_openapi_request_bodies_are_the_declarations(api):
     doc = api.get(f"{API}/openapi.json").json()
     body = {route: doc["paths"][f"{API}/{route}/"]["post"]["requestBody"]["content"]["application/json"]["schema"]
             for route in ("simulations", "optimisations")}
-    assert body == {"simulations": {"$ref": "#/components/schemas/SimulationRequest"},
+    assert body == {"simulations": {"$ref": "#/components/schemas/SimulationCreate"},
                     "optimisations": {"$ref": "#/components/schemas/OptimisationCreate"}}
     schemas = doc["components"]["schemas"]
     keys = {"ge": "minimum", "gt": "exclusiveMinimum", "le": "maximum", "lt": "exclusiveMaximum",
             "min_length": "minItems", "max_length": "maxItems"}
-    for name, model in [("Scenario", Scenario), ("SimulationRequest", SimulationRequest),
+    for name, model in [("Scenario", Scenario), ("SimulationCreate", SimulationRequest),
                         ("OptimisationCreate", StudySpec), ("Objective", Objective), ("Constraint", Constraint)]:
         for field_name, field in model.model_fields.items():
             prop = schemas[name]["properties"][field_name]

@@ -18,7 +18,6 @@ from wheelchair.study import StudySpec
 
 Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
-SimulationCreate = SimulationRequest
 
 
 def _printable(text: str) -> str:
@@ -42,6 +41,13 @@ def _printable_text(text: str) -> str:
 
 
 Notes = Annotated[str, StringConstraints(max_length=NOTES_MAX_LENGTH), AfterValidator(_printable_text)]
+
+
+class SimulationCreate(SimulationRequest):
+    """A simulation (wheelchair.simulate.SimulationRequest) with a label saying where it came from."""
+
+    label: Label | None = Field(default=None, description="where the run came from, for lists, e.g. 'study "
+                                "class C road, design #3' (no control characters)")
 
 
 class OptimisationCreate(StudySpec):
@@ -172,6 +178,7 @@ class SimulationPublic(PublicModel):
     id: str
     status: Status
     error: str | None
+    label: str | None = Field(None, description="where the run came from (given at creation)")
     request: dict[str, Any]
     summary: dict[str, Any] | None
     histories: dict[str, list[float | None]] | None = None

@@ -68,6 +68,7 @@ export const getOpenApi = () => request("GET", "/openapi.json");
 export const listOptimisations = (params = {}) => request("GET", "/optimisations/" + query({ limit: 200, ...params }));
 export const getOptimisation = (id) => request("GET", `/optimisations/${id}`);
 export const createOptimisation = (body) => request("POST", "/optimisations/", body);
+export const updateOptimisation = (id, body) => request("PATCH", `/optimisations/${id}`, body);
 export const cancelOptimisation = (id) => request("POST", `/optimisations/${id}/cancel`);
 export const deleteOptimisation = (id) => request("DELETE", `/optimisations/${id}`);
 export const getProgress = (id, after = -1) => request("GET", `/optimisations/${id}/progress` + query({ after }));
@@ -77,6 +78,7 @@ export const eventsUrl = (id) => `${API}/optimisations/${id}/events`;
 
 export const createSimulation = (body) => request("POST", "/simulations/", body);
 export const listSimulations = (params = {}) => request("GET", "/simulations/" + query({ limit: 20, ...params }));
+export const historiesCsvUrl = (id) => `${API}/simulations/${id}/histories.csv`;
 export const getSimulation = (id, maxPoints) =>
   request("GET", `/simulations/${id}` + query(maxPoints ? { histories: true, max_points: maxPoints } : {}));
 

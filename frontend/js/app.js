@@ -29,7 +29,9 @@ function leave() {
 }
 
 async function route() {
-  const hash = location.hash || "#/jobs";
+  // A view's state rides after "?" in the hash (url-state.js, written with history.replaceState, which fires
+  // no hashchange), e.g. #/study/ID?design=3&norm=inf; a pasted link with another state re-renders the view.
+  const [hash, search = ""] = (location.hash || "#/jobs").split("?");
   const match = ROUTES.map((r) => ({ r, m: r.pattern.exec(hash) })).find((x) => x.m);
   leave();
   clearBanner();
@@ -50,6 +52,7 @@ async function route() {
     const ctx = {
       defaults,
       catalogue: new Catalogue(defaults),
+      query: new URLSearchParams(search),
       onCleanup: (fn) => (navigation.active ? navigation.cleanups.push(fn) : fn()),
       get active() { return navigation.active; },
     };

@@ -3,7 +3,7 @@
 // Trace order in each scatter figure: designs, best per objective, compromise (star), selected design.
 
 import { escapeHtml, fmt, symbol } from "./labels.js";
-import { COLORS, axisTitle, baseLayout } from "./plots.js";
+import { COLORS, SI_TICKS, axisTitle, baseLayout } from "./plots.js";
 
 /** Level-diagram norms: select label (plain text) and axis title (Plotly markup). */
 export function normLabel(key, objectives) {
@@ -80,8 +80,10 @@ export function front3d(model, selection, catalogue, { compromise }) {
     data: pointTraces(model, selection, catalogue, coords, { is3d: true, compromise }),
     layout: baseLayout({
       title: { text: "Pareto front", font: { size: 13 } },
-      margin: { l: 0, r: 0, t: 32, b: 0 },
-      scene: { xaxis: axis(a), yaxis: axis(b), zaxis: axis(c), camera: { eye: { x: 1.45, y: 1.45, z: 0.95 } }, aspectmode: "cube" },
+      margin: { l: 0, r: 0, t: 32, b: 8 },
+      // the camera stands further back than Plotly's default so that the cube's lower corner and its axis
+      // titles stay inside the figure (they were clipped at the bottom)
+      scene: { xaxis: axis(a), yaxis: axis(b), zaxis: axis(c), camera: { eye: { x: 1.7, y: 1.7, z: 1.05 }, center: { x: 0, y: 0, z: -0.08 } }, aspectmode: "cube" },
     }),
   };
 }
@@ -105,21 +107,26 @@ export function parcoords(model, selection, catalogue, { compromise }) {
   const names = [...model.variables, ...model.objectives];
   // 0 = design, 0.5 = compromise, 1 = selected, on a stepped colour scale.
   const code = [...Array(model.n).keys()].map((i) => (i === selection.index ? 1 : i === compromise ? 0.5 : 0));
+  // Plotly draws parallel-coordinate lines in the order of their colour value, so the selected design (1) is
+  // drawn last, on top; a parcoords trace has one line width for all, so the others are made translucent
+  // instead of the selected one thicker. Many axes: titles tilted so that neighbours do not overlap.
+  const tilt = names.length > 6 ? -25 : 0;
   return {
     data: [{
       type: "parcoords",
       line: {
         color: code, cmin: 0, cmax: 1, showscale: false,
-        colorscale: [[0, COLORS.point], [0.33, COLORS.point], [0.33, COLORS.compromise], [0.67, COLORS.compromise], [0.67, COLORS.selected], [1, COLORS.selected]],
+        colorscale: [[0, "rgba(59, 111, 182, 0.45)"], [0.33, "rgba(59, 111, 182, 0.45)"], [0.33, COLORS.compromise], [0.67, COLORS.compromise], [0.67, COLORS.selected], [1, COLORS.selected]],
       },
-      labelfont: { size: 12 }, tickfont: { size: 10 }, rangefont: { size: 9 },
+      labelfont: { size: 12 }, tickfont: { size: 10 }, rangefont: { size: 9 }, labelangle: tilt, labelside: "top",
       dimensions: names.map((name) => ({
         label: catalogue.plain(name),
         values: model.column(name),
+        tickformat: SI_TICKS,
         constraintrange: selection.ranges[name] ?? undefined,
       })),
     }],
-    layout: baseLayout({ margin: { l: 70, r: 70, t: 64, b: 24 } }),
+    layout: baseLayout({ margin: { l: 70, r: 70, t: tilt ? 92 : 64, b: 24 } }),
   };
 }
 
@@ -139,7 +146,8 @@ export function levels(model, selection, catalogue, { norm, compromise, columns 
   const data = [];
   names.forEach((name, k) => {
     const n = k === 0 ? "" : String(k + 1);
-    layout[`xaxis${n}`] = { title: axisTitle(catalogue.axis(name)), exponentformat: "power", zeroline: false, automargin: true };
+    // at most 4 ticks in SI notation: "9.6×10⁴" next to "0.9×10⁵" ran into the neighbouring panel
+    layout[`xaxis${n}`] = { title: axisTitle(catalogue.axis(name)), tickformat: SI_TICKS, nticks: 4, zeroline: false, automargin: true };
     layout[`yaxis${n}`] = {
       title: axisTitle(k % columns === 0 ? label.axis : ""), zeroline: false, rangemode: "tozero",
       ...(k ? { matches: "y" } : {}),

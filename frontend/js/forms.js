@@ -4,6 +4,7 @@
 import { getOpenApi } from "./api.js";
 import { h } from "./dom.js";
 import { fmt } from "./labels.js";
+import { GEOMETRY_USES, geometryFields } from "./scenario-geometry.js";
 
 const slug = (path) => path.replace(/[^\w-]/g, "-");
 export const inputId = (path) => `f-${slug(path)}`;
@@ -117,6 +118,7 @@ export function rulesOf(allSchemas, model, property) {
 
 /** The message for a number that breaks `rules`, or null. */
 export function checkNumber(value, rules = {}) {
+  if (Number.isNaN(value)) return "enter a number";
   if (!Number.isFinite(value)) return "enter a finite number";
   if (rules.integer && !Number.isInteger(value)) return "enter a whole number";
   if (rules.min !== undefined && value < rules.min) return `must be ≥ ${fmt(rules.min)}`;
@@ -131,10 +133,11 @@ export function checkNumber(value, rules = {}) {
 /** A labelled number input: {el, input, read(errors)} where read returns the number, or undefined when empty. */
 export function numberField({ path, label, unit, value, placeholder, rules = {}, required = false, help }) {
   const id = inputId(path);
+  // type=text with a decimal keypad, not type=number: Chromium drops the letters a number field is given and
+  // reports it empty ("required"), where the user should read "enter a number"
   const input = h("input", {
-    id, name: path, type: "number", step: "any", inputmode: "decimal",
-    value: value ?? "", placeholder: placeholder ?? null,
-    min: rules.min ?? null, max: rules.max ?? null, required, "aria-describedby": errorId(path),
+    id, name: path, type: "text", inputmode: "decimal", autocomplete: "off", spellcheck: "false",
+    value: value ?? "", placeholder: placeholder ?? null, required, "aria-describedby": errorId(path),
   });
   const el = h("div", { class: "field", dataset: { path } },
     h("label", { for: id }, label, unit ? h("span", { class: "unit" }, ` (${unit})`) : null),
@@ -157,7 +160,8 @@ export function parseNumber(input, rules, required) {
     const message = input.validity.badInput ? "enter a number" : required ? "required" : null;
     return { value: undefined, message };
   }
-  const value = Number(raw);
+  const value = /^[+-]?(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$/i.test(raw) ? Number(raw) : NaN; // no "0x10", no "Infinity"
+  if (Number.isNaN(value)) return { value: undefined, message: /^\d+,\d+$/.test(raw) ? "enter a number (with a point: 1.5)" : "enter a number" };
   return { value, message: checkNumber(value, rules) };
 }
 
@@ -235,10 +239,11 @@ export function scenarioFieldset(defaults, allSchemas, initial = {}) {
     bump_start: numberField({ path: "scenario.bump_start", label: "Bump starts at", unit: "m", value: start.bump_start, rules: rules("bump_start"), required: true }),
     bump_length: numberField({ path: "scenario.bump_length", label: "Bump length", unit: "m", value: start.bump_length, rules: rules("bump_length"), required: true }),
     bump_height: numberField({ path: "scenario.bump_height", label: "Bump height", unit: "m", value: start.bump_height, rules: rules("bump_height"), required: true }),
+    ...geometryFields(start, rules, numberField),
   };
   // Which fields each kind reads.
   const ROAD = ["road_class", "phi0", "speed_kmh", "road_seed", "n_sines"];
-  const uses = { random: ROAD, road_bump: ["speed_kmh", "bump_start", "bump_length", "bump_height"] };
+  const uses = { random: ROAD, road_bump: ["speed_kmh", "bump_start", "bump_length", "bump_height"], ...GEOMETRY_USES };
   const visible = { road_class: road.el, ...Object.fromEntries(Object.entries(numbers).map(([k, f]) => [k, f.el])) };
 
   function update() {

@@ -38,8 +38,14 @@ export function baseLayout(extra = {}) {
 
 /** Plotly.react (keeps zoom and camera across updates through layout.uirevision). */
 export function draw(el, data, layout, filename) {
-  return Plotly.react(el, data, { uirevision: "keep", ...layout }, plotConfig(filename));
+  return Plotly.react(el, data, { uirevision: "keep", ...layout, title: leftTitle(layout.title) }, plotConfig(filename));
 }
+
+/** Titles at the top left, clear of the toolbar Plotly puts at the top right (they sat under it, centred). */
+const leftTitle = (title) => (title ? { x: 0, xref: "paper", xanchor: "left", y: 1, yref: "container", yanchor: "top", pad: { t: 8 }, ...title } : title);
+
+/** One number format for every axis of a figure: 3 significant digits with SI prefixes (19.9k, 1.02k, 22.7m). */
+export const SI_TICKS = ".3~s";
 
 export function purge(...elements) {
   for (const el of elements) if (el && el.data) Plotly.purge(el);

@@ -1,4 +1,5 @@
-"""optimisations: notes (free text a user writes on a study) and stop_reason (why its run ended)
+"""optimisations: notes (free text a user writes on a study) and stop_reason (why its run ended);
+simulations: label (where a run came from, e.g. a study's design)
 
 Revision ID: 0006
 Revises: 0005
@@ -21,9 +22,13 @@ def upgrade() -> None:
     with op.batch_alter_table("optimisations") as batch:
         batch.add_column(sa.Column("notes", sa.Text(), nullable=True))
         batch.add_column(sa.Column("stop_reason", sa.String(length=20), nullable=True))
+    with op.batch_alter_table("simulations") as batch:
+        batch.add_column(sa.Column("label", sa.String(length=200), nullable=True))
 
 
 def downgrade() -> None:
+    with op.batch_alter_table("simulations") as batch:
+        batch.drop_column("label")
     with op.batch_alter_table("optimisations") as batch:
         batch.drop_column("stop_reason")
         batch.drop_column("notes")

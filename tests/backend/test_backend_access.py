@@ -32,6 +32,7 @@ ACCESS = {
     ("GET", f"{API}/simulations/{{sim_id}}"): OWNER,
     ("DELETE", f"{API}/simulations/{{sim_id}}"): OWNER,
     ("GET", f"{API}/simulations/{{sim_id}}/histories"): OWNER,
+    ("GET", f"{API}/simulations/{{sim_id}}/histories.csv"): OWNER,
     ("GET", f"{API}/simulations/{{sim_id}}/events"): OWNER,
     ("POST", f"{API}/simulations/{{sim_id}}/cancel"): OWNER,
     ("POST", f"{API}/optimisations/"): KEY,
@@ -121,7 +122,7 @@ def test_access(client, alice, method, path, who):
         assert r.status_code == 404, r.text
         assert url.split("/")[4] in r.json()["detail"]  # names the id it did not find
     else:
-        assert 200 <= r.status_code < 300 or (r.status_code == 409 and path.endswith("/histories")), r.text
+        assert 200 <= r.status_code < 300 or (r.status_code == 409 and path.endswith(("/histories", "/histories.csv"))), r.text
     if method == "GET" and path in {f"{API}/optimisations/", f"{API}/simulations/"} and r.status_code == 200:
         listed = {item["id"] for item in r.json()["data"]}
         assert (alice["job_id"] in listed or alice["sim_id"] in listed) == (who == "owner")

@@ -291,8 +291,12 @@ def test_jobs_list_and_study_page_follow_a_running_study_cancel_and_delete(page,
     assert not page.locator("[data-figure=levels]").is_visible()  # norms come with the final front
 
     # Cancel there: it stops at the next generation and keeps its front, which gets the decision support.
+    dialogs = []
+    page.once("dialog", lambda dialog: (dialogs.append(dialog.message), dialog.accept()))  # Cancel asks first
     page.get_by_role("button", name="Cancel").click()
     expect(page.locator("h1 [data-status]")).to_have_text("cancelled", timeout=LONG)
+    assert dialogs and "Cancel this study?" in dialogs[0]
+    expect(page.locator("[data-field=stop-reason]")).to_contain_text("cancelled after")
     wait_figure(page, "levels")
     expect(page.locator(".notice")).to_be_hidden()
     front = dashboard.http.get(f"/optimisations/{job_id}/front").json()

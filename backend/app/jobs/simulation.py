@@ -13,7 +13,7 @@ from typing import Annotated, Any
 import anyio
 from fastapi import APIRouter, HTTPException, Query
 from pydantic_core import from_json, to_json
-from sqlalchemy import Text, cast, select
+from sqlalchemy import String, Text, cast, select
 from sqlalchemy.orm import Mapped, Session, mapped_column
 from starlette.responses import StreamingResponse
 from starlette.types import Message, Receive, Scope, Send
@@ -40,6 +40,7 @@ class Simulation(JobMixin, Base):
     __tablename__ = "simulations"
 
     request: Mapped[dict[str, Any]]
+    label: Mapped[str | None] = mapped_column(String(200))  # where it came from (migration 0006)
     summary: Mapped[dict[str, Any] | None]
     # loaded only when read (not for lists, status polls and event streams)
     histories: Mapped[dict[str, Any] | None] = mapped_column(deferred=True)
@@ -47,7 +48,7 @@ class Simulation(JobMixin, Base):
 
 def columns(body: SimulationCreate, settings: Settings) -> dict[str, Any]:
     """The new row's request, checked against the science and the limits (422 otherwise)."""
-    return {"request": check_simulation(body, settings)}
+    return {"request": check_simulation(body, settings), "label": body.label}
 
 
 def downsample(histories: dict[str, list[Any]], max_points: int | None) -> dict[str, list[Any]]:
@@ -118,6 +119,7 @@ def to_public(sim: Simulation, histories: bool = False,
         "id": sim.id,
         "status": sim.status,
         "error": sim.error,
+        "label": sim.label,
         "request": sim.request,
         "summary": sim.summary,
         "histories": None,
@@ -166,6 +168,51 @@ def read_simulation_histories(sim_id: str, session: SessionDep, owner: OwnerDep,
         raise HTTPException(status_code=409, detail=f"simulation {sim_id} is {sim.status}; no histories yet")
     session.close()  # its connection back to the pool while the body waits for its turn to load
     return HistoriesResponse(sim_id, max_points)
+
+
+# the unit of each time history (wheelchair.simulate.derived_histories), for the CSV's header
+HISTORY_UNITS = {
+    "t": "s", "z": "m", "gamma": "rad", "beta": "rad", "phi": "rad", "zd": "m/s", "gammad": "rad/s", "betad": "rad/s",
+    "phid": "rad/s", "zdd": "m/s^2", "gammadd": "rad/s^2", "F_zf": "N", "F_zr": "N", "F_xf": "N", "F_xr": "N",
+    "spring_length": "m", "spring_deformation": "m", "spring_force": "N", "U_f": "m", "U_r": "m",
+}
+
+
+class HistoriesCsvResponse(HistoriesResponse):
+    """The time histories as CSV, one row per sample, "name [unit]" headers; streamed and limited as the JSON."""
+
+    def __init__(self, sim_id: str, max_points: int | None, comments: list[str]):
+        super().__init__(sim_id, max_points)
+        self.comments = comments
+        self.media_type = "text/csv"
+        self.init_headers({"content-type": "text/csv; charset=utf-8", "content-disposition":
+                           f'attachment; filename="simulation-{sim_id}.csv"'})
+
+    def _encode(self) -> list[bytes]:
+        with self.state.sessionmaker() as session:
+            text = session.scalar(select(cast(Simulation.histories, Text)).where(Simulation.id == self.sim_id))
+        histories = downsample(from_json(text), self.max_points) if text is not None else {}
+        names = list(histories)
+        head = "".join(f"# {line}\n" for line in self.comments)
+        head += ",".join(f"{name} [{HISTORY_UNITS.get(name, '-')}]" for name in names) + "\n"
+        columns = [histories[name] for name in names]
+        rows = ("\n".join(",".join("" if v is None else repr(v) for v in row) for row in zip(*columns)) + "\n").encode()
+        step = 1 << 16  # sent in slices, each under the send timeout
+        return [head.encode(), *(rows[i:i + step] for i in range(0, len(rows), step))]
+
+
+@router.get("/{sim_id}/histories.csv", response_class=StreamingResponse)
+def export_simulation_histories_csv(sim_id: str, session: SessionDep, owner: OwnerDep, settings: SettingsDep,
+                                    max_points: MaxPoints = None) -> Any:
+    """Time histories as CSV: '#' lines with the request, then one row per sample, headers with units (streamed)."""
+    sim = get_or_404(session, Simulation, sim_id, owner)
+    check_max_points(max_points, settings)
+    if session.scalar(select(Simulation.histories.is_(None)).where(Simulation.id == sim_id)):
+        raise HTTPException(status_code=409, detail=f"simulation {sim_id} is {sim.status}; no histories yet")
+    comments = [f"simulation: {sim.id}", f"label: {sim.label or ''}",
+                f"request: {json.dumps(sim.request, separators=(',', ':'))}"]
+    session.close()
+    return HistoriesCsvResponse(sim_id, max_points, comments)
 
 
 KIND = register(JobKind(

@@ -5,6 +5,7 @@ import { TERMINAL, cancelOptimisation, deleteOptimisation, listOptimisations } f
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
 import { describeScenario, objectiveNames, specScenario, fmt, fmtDuration, fmtTime } from "../labels.js";
 import { doneFraction, followJob } from "../live.js";
+import { HYPERVOLUME_NOTE } from "../study-tools.js";
 
 export const NAME = "jobs";
 
@@ -27,9 +28,10 @@ export async function mount(root, _params, ctx) {
     h("div", { class: "panel table-scroll" },
       h("table", { class: "data jobs-table" },
         h("thead", {}, h("tr", {},
-          ["study", "scenario", "variables × objectives", "status", "progress", "hypervolume", "time left", "actions"].map((t) => h("th", { scope: "col" }, t)))),
+          ["study", "scenario", "variables × objectives", "status", "progress", "hypervolume*", "time left", "actions"].map((t) => h("th", { scope: "col" }, t)))),
         tbody),
-      empty));
+      empty,
+      h("p", { class: "muted small", dataset: { region: "hypervolume-note" } }, `* ${HYPERVOLUME_NOTE}`)));
 
   async function refresh() {
     let page;
@@ -77,6 +79,7 @@ export async function mount(root, _params, ctx) {
   }
 
   async function cancel(job, row) {
+    if (!confirm(`Cancel study ${job.name ?? job.id}? It stops at the end of its current generation and keeps the front it has.`)) return;
     try {
       row.update(await cancelOptimisation(job.id));
     } catch (error) {

@@ -1,7 +1,7 @@
 // #/new: the study form, built from /defaults (variables, bounds, units, objectives, scenarios) and the
 // OpenAPI limits. Inline checks before sending; the API's 422 errors land next to the field they name.
 
-import { ApiError, createOptimisation } from "../api.js";
+import { ApiError, createOptimisation, getOptimisation } from "../api.js";
 import { h, showBanner } from "../dom.js";
 import {
   FormErrors, checkboxField, errorId, errorSlot, inputId, numberField, parseNumber, rulesOf, scenarioFieldset, schemas,
@@ -15,10 +15,14 @@ export async function mount(root, _params, ctx) {
   const { defaults, catalogue } = ctx;
   const allSchemas = await schemas();
   const rule = (name) => rulesOf(allSchemas, "OptimisationCreate", name);
-  const study = defaults.study;
+  // #/new?from=ID: "New study from this one" fills the form with that study's settings
+  const from = ctx.query?.get("from");
+  const source = from ? await getOptimisation(from).catch(() => null) : null;
+  const study = source ? { ...defaults.study, ...source.spec } : defaults.study;
 
   const summary = h("div", { class: "form-summary wide", role: "alert", tabindex: "-1", hidden: true });
-  const name = textField({ path: "name", label: "Name (optional)", maxlength: 200, placeholder: "e.g. class C road, 8 km/h" });
+  const name = textField({ path: "name", label: "Name (optional)", maxlength: 200, placeholder: "e.g. class C road, 8 km/h",
+    value: source ? `${source.name ?? `study ${source.id.slice(0, 8)}`} (2)`.slice(0, 200) : "" });
   name.el.classList.add("span-2");
   const scenario = scenarioFieldset(defaults, allSchemas, specScenario(study));
   const variables = variablesFieldset(catalogue, study.variables);
@@ -101,7 +105,10 @@ export async function mount(root, _params, ctx) {
     h("div", { class: "page-head" },
       h("div", {},
         h("h1", {}, "New study"),
-        h("p", { class: "muted" }, "NSGA-II over the chosen design variables on one scenario. The defaults are the paper's (Tab. 5-7); a small population and a few generations give a first front in seconds."))),
+        h("p", { class: "muted" }, "NSGA-II over the chosen design variables on one scenario. The defaults are the paper's (Tab. 5-7); a small population and a few generations give a first front in seconds."),
+        from ? h("p", { class: "notice", dataset: { region: "prefilled" } }, source
+          ? ["Pre-filled from ", h("a", { href: `#/study/${source.id}` }, source.name ?? `study ${source.id.slice(0, 8)}`), "; change what you want and start."]
+          : `There is no study ${from} to start from: the form shows the defaults.`) : null)),
     form);
 }
 
@@ -113,7 +120,7 @@ function variablesFieldset(catalogue, defaults) {
     const [lb, ub] = defaults[v.name] ?? [v.lb, v.ub];
     const use = h("input", { type: "checkbox", id: inputId(`${path}.use`), checked: chosen });
     const bound = (which, value) => h("input", {
-      type: "number", step: "any", id: inputId(`${path}.${which}`), value, required: true,
+      type: "text", inputmode: "decimal", autocomplete: "off", id: inputId(`${path}.${which}`), value, required: true,
       "aria-label": `${v.name} ${which === "lb" ? "lower" : "upper"} bound (${catalogue.unit(v.name)})`,
       "aria-describedby": errorId(path),
     });
@@ -123,8 +130,9 @@ function variablesFieldset(catalogue, defaults) {
       h("td", {}, h("span", { class: "check" }, use, h("label", { for: use.id, html: `${symbol(v.name)} <span class="unit">(${escapeHtml(catalogue.unit(v.name))})</span>` }))),
       h("td", { class: "num" }, lower),
       h("td", { class: "num" }, upper),
-      h("td", { class: "muted small" }, `${fmt(v.lb)} – ${fmt(v.ub)}`),
-      h("td", {}, errorSlot(path)));
+      h("td", { class: "muted small" }, `${fmt(v.lb)} – ${fmt(v.ub)}`));
+    // the message gets a row of its own, as wide as the table (in a cell of its own it wrapped word by word)
+    const errorRow = h("tr", { class: "error-row" }, h("td", { colspan: 4 }, errorSlot(path)));
     const toggle = () => {
       lower.disabled = upper.disabled = !use.checked;
       row.classList.toggle("off", !use.checked);
@@ -146,14 +154,14 @@ function variablesFieldset(catalogue, defaults) {
       if (message) upper.setAttribute("aria-invalid", "true");
       else upper.removeAttribute("aria-invalid");
     });
-    return { name: v.name, row, use, check };
+    return { name: v.name, row, errorRow, use, check };
   });
 
   const el = h("fieldset", { dataset: { path: "variables" } },
     h("legend", {}, "Design variables and bounds"),
     h("table", { class: "vars" },
-      h("thead", {}, h("tr", {}, h("th", {}, "variable (unit)"), h("th", {}, "lower bound"), h("th", {}, "upper bound"), h("th", {}, "paper's range"), h("th", {}, h("span", { class: "sr-only" }, "errors")))),
-      h("tbody", {}, rows.map((r) => r.row))),
+      h("thead", {}, h("tr", {}, h("th", {}, "variable (unit)"), h("th", {}, "lower bound"), h("th", {}, "upper bound"), h("th", {}, "paper's range"))),
+      h("tbody", {}, rows.map((r) => [r.row, r.errorRow]))),
     errorSlot("variables"));
 
   function read(errors) {

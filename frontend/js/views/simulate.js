@@ -1,10 +1,11 @@
 // #/simulate and #/simulate/ID: one design (parameter overrides) on one scenario, and its time histories.
 
 import { ApiError, createSimulation, getSimulation, listSimulations } from "../api.js";
-import { h, showBanner } from "../dom.js";
+import { h, replace, showBanner } from "../dom.js";
 import { FormErrors, checkboxField, numberField, scenarioFieldset, schemas, selectField } from "../forms.js";
 import { describeScenario, fmt, fmtTime, prettyUnit } from "../labels.js";
 import { COLORS, purge } from "../plots.js";
+import { drawRoadProfile, describeRun, historiesCsvLink, overlayControls, overlayRuns } from "../sim-tools.js";
 import { COORDINATE_FIGURES, RESPONSE_FIGURES, renderRuns, waitForSimulation } from "../simulations.js";
 
 export const NAME = "simulate";
@@ -42,7 +43,10 @@ export async function mount(root, [id], ctx) {
   const errors = new FormErrors(form, summary);
   const status = h("p", { class: "status-line", "aria-live": "polite" });
   const results = h("div", { dataset: { region: "simulation" } });
-  let plots = [];
+  const tools = h("div", { class: "toolbar sim-tools" });
+  const roadEl = h("div", { class: "plot plot-history", dataset: { figure: "road-profile" } });
+  roadEl.hidden = true;
+  let plots = [roadEl];
   ctx.onCleanup(() => purge(...plots));
 
   form.addEventListener("submit", async (event) => {
@@ -77,7 +81,7 @@ export async function mount(root, [id], ctx) {
     form,
     h("section", { class: "panel", style: "margin-top: 1rem", "aria-labelledby": "sim-result-title" },
       h("h2", { id: "sim-result-title" }, existing ? `Simulation ${existing.id.slice(0, 8)}` : "Result"),
-      status, results),
+      status, tools, results, roadEl),
     recentList(recent.data));
 
   if (id && !existing) status.textContent = `There is no simulation ${id}.`;
@@ -88,9 +92,31 @@ export async function mount(root, [id], ctx) {
     if (!ctx.active) return;
     const changed = Object.entries(sim.request.overrides).map(([k, v]) => `${k} = ${fmt(v)}`).join(", ") || "the paper's parameters";
     status.textContent = `${describeScenario(sim.request.scenario)} · ${changed}${sim.request.user_mass ? " · with the user's mass" : ""} · finished ${fmtTime(sim.finished_at)}`;
-    plots = renderRuns(results, [{ label: "this design", sim, color: COLORS.selected }], catalogue, {
-      figures: [...RESPONSE_FIGURES, ...COORDINATE_FIGURES], filenamePrefix: `simulation-${sim.id.slice(0, 8)}`,
+    const main = { label: "this design", sim, color: COLORS.selected };
+    const show = (others) => {
+      purge(...plots);
+      const runs = [...others, main]; // this design drawn last, on top
+      plots = [roadEl, ...renderRuns(results, runs, catalogue, {
+        figures: [...RESPONSE_FIGURES, ...COORDINATE_FIGURES], filenamePrefix: `simulation-${sim.id.slice(0, 8)}`,
+      })];
+      roadEl.hidden = false;
+      drawRoadProfile(roadEl, runs);
+    };
+    let overlayRequest = 0;
+    const overlay = overlayControls(sim, recent.data, async (choice) => {
+      const request = ++overlayRequest;
+      status.textContent = "Loading the runs to overlay…";
+      try {
+        const others = await overlayRuns(sim, choice, recent.data, { isActive: () => ctx.active });
+        if (!ctx.active || request !== overlayRequest) return;
+        show(others);
+        status.textContent = others.length ? `This design (red) over ${others.map((r) => r.label).join(", ")}.` : "";
+      } catch (error) {
+        if (ctx.active) status.textContent = `Overlay failed: ${error.message}`;
+      }
     });
+    replace(tools, historiesCsvLink(sim), overlay);
+    show([]);
   } catch (error) {
     if (ctx.active) status.textContent = `Simulation failed: ${error.message}`;
   }
@@ -100,8 +126,15 @@ function recentList(sims) {
   if (!sims.length) return null;
   return h("section", { class: "panel", "aria-labelledby": "recent-title" },
     h("h2", { id: "recent-title" }, "Recent simulations"),
-    h("ul", {}, sims.map((s) => h("li", {},
-      h("a", { href: `#/simulate/${s.id}` }, `${s.id.slice(0, 8)}`), ` ${s.status} · ${describeScenario(s.request.scenario)} · `,
-      Object.keys(s.request.overrides).length ? Object.entries(s.request.overrides).map(([k, v]) => `${k} = ${fmt(v)}`).join(", ") : "nominal",
-      ` · ${fmtTime(s.created_at)}`))));
+    h("ul", { class: "recent-list" }, sims.map((s) => h("li", { dataset: { sim: s.id } },
+      h("a", { href: `#/simulate/${s.id}` }, s.id), ` ${s.status} · ${describeScenario(s.request.scenario)} · ${describeRun(s)}`,
+      ` · ${fmtTime(s.created_at)}`, origin(s.label)))));
+}
+
+/** Where a run came from: its label, with a link to the study it names ("study <id>, design #3"). */
+function origin(label) {
+  if (!label) return null;
+  const study = /^study ([0-9a-f]{32})(.*)$/.exec(label);
+  return h("div", { class: "small muted" }, "from ",
+    study ? [h("a", { href: `#/study/${study[1]}` }, `study ${study[1]}`), study[2]] : label);
 }

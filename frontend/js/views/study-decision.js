@@ -114,8 +114,9 @@ export class DecisionPanel {
     this.render();
     this.simStatus.textContent = `Simulating design #${index} and the nominal design…`;
     try {
-      this.nominal ??= runSimulation({ ...base, overrides: {} }, opts);
-      const [nominal, chosen] = await Promise.all([this.nominal, runSimulation({ ...base, overrides: model.overrides(index) }, opts)]);
+      const origin = `study ${this.studyId}`; // the label says where a run came from (Simulate page's list)
+      this.nominal ??= runSimulation({ ...base, overrides: {}, label: `${origin}, nominal design` }, opts);
+      const [nominal, chosen] = await Promise.all([this.nominal, runSimulation({ ...base, overrides: model.overrides(index), label: `${origin}, design #${index}` }, opts)]);
       if (!this.isActive()) return;
       purge(...this.plots);
       this.plots = renderRuns(this.simResults, [

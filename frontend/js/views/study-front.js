@@ -34,7 +34,7 @@ export class FrontPanel {
           h("h2", { id: "parcoords-title" }, "Parallel coordinates"),
           this.clearBrush),
         h("p", { class: "muted small" }, "Drag along an axis to brush a range (several axes combine). Brushed designs stay coloured in every figure, the others turn grey."),
-        this.parcoordsEl),
+        h("div", { class: "parcoords-scroll" }, this.parcoordsEl)),
       h("section", { class: "panel", "aria-labelledby": "levels-title" },
         h("div", { class: "page-head" },
           h("h2", { id: "levels-title" }, "Level diagrams"),
@@ -73,6 +73,8 @@ export class FrontPanel {
     }
     replace(this.scatterGrid, scatterEls);
     this.scatterGrid.classList.toggle("single", scatterEls.length === 1);
+    // at least 90 px per axis: on a phone the figure scrolls sideways instead of squeezing 11 axes into 200 px
+    this.parcoordsEl.style.minWidth = `${90 * (model.variables.length + model.objectives.length)}px`;
     figures.push({ el: this.parcoordsEl, key: "parcoords", build: (m, s, c) => parcoords(m, s, catalogue, { compromise: c }) });
     if (model.norms) {
       const columns = window.innerWidth >= 1600 ? 6 : 4;

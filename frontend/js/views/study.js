@@ -1,14 +1,14 @@
 // #/study/ID: a study, live while it runs (progress, hypervolume, current front), then the decision
 // support on its final front: linked figures, level diagrams, Tab. 8, chosen design against the nominal.
 
-import {
-  ApiError, TERMINAL, apiKey, cancelOptimisation, deleteOptimisation, download, frontExportUrl, getFront, getOptimisation, getProgress,
-} from "../api.js";
+import { ApiError, TERMINAL, cancelOptimisation, deleteOptimisation, getFront, getOptimisation, getProgress } from "../api.js";
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
-import { FrontModel, Selection } from "../front.js";
+import { FrontModel, Selection, inRanges } from "../front.js";
 import { describeScenario, fmt, fmtDuration, fmtTime, objectiveNames, prettyUnit, specScenario } from "../labels.js";
 import { doneFraction, followJob, throttled } from "../live.js";
 import { drawHypervolume, purge } from "../plots.js";
+import { HYPERVOLUME_NOTE, exportLinks, newStudyFromLink, notesPanel, stopReasonText, waitingText } from "../study-tools.js";
+import { linkSelectionToUrl } from "../url-state.js";
 import { DecisionPanel } from "./study-decision.js";
 import { FrontPanel } from "./study-front.js";
 
@@ -35,6 +35,7 @@ export async function mount(root, [id], ctx) {
   const spec = job.spec;
   const short = id.slice(0, 8);
   const selection = new Selection();
+  const urlState = linkSelectionToUrl(selection, ctx.query); // design, norm and brush survive a reload
   const front = new FrontPanel(catalogue, selection, `study-${short}`);
   const decision = new DecisionPanel(catalogue, selection, { spec, studyId: id, isActive: () => ctx.active });
 
@@ -45,30 +46,29 @@ export async function mount(root, [id], ctx) {
   const errorEl = h("p", { class: "error-text", hidden: true });
   const hvEl = h("div", { class: "plot plot-hv", dataset: { figure: "hypervolume" } });
   const cancelButton = h("button", { type: "button", class: "danger", onclick: cancel }, "Cancel");
-  const exportLink = (format) => h("a", {
-    class: "button", href: frontExportUrl(id, format), download: `front-${id}.${format}`,
-    onclick: (event) => {
-      if (!apiKey.get()) return; // the plain link works in open mode
-      event.preventDefault();
-      download(frontExportUrl(id, format), `front-${id}.${format}`).catch((error) => showBanner(`Export failed: ${error.message}`));
-    },
-  }, `Export front (${format.toUpperCase()})`);
-  const exportLinks = h("span", { class: "toolbar" }, exportLink("csv"), exportLink("json"));
+  const exports = exportLinks(() => job, () => selection.norm);
+  exports.hidden = true; // until there is a front to export
+  const waiting = h("p", { class: "waiting-note", dataset: { region: "waiting" }, "aria-live": "polite" });
+  const title = h("span", {}, job.name ?? `Study ${short}`);
   const frontArea = h("div", {}, h("p", { class: "muted" }, "The front appears after the first generation."));
   const hvUnit = objectiveNames(spec.objectives).map((o) => prettyUnit(catalogue.objectives[o]?.unit ?? "")).join("·");
 
   root.append(
     h("div", { class: "page-head" },
       h("div", {},
-        h("h1", {}, job.name ?? `Study ${short}`, " ", statusEl),
+        h("h1", {}, title, " ", statusEl),
         h("p", { class: "muted" }, `${describeScenario(specScenario(spec))} · ${objectiveNames(spec.objectives).join(", ")} over ${Object.keys(spec.variables).join(", ")} · population ${spec.pop_size}, ${spec.n_gen} generations, seed ${spec.seed}${spec.user_mass ? " · with the user's mass" : ""}`)),
-      h("div", { class: "toolbar" }, cancelButton, exportLinks,
+      h("div", { class: "toolbar" }, cancelButton, exports, newStudyFromLink(id),
         h("button", { type: "button", class: "danger", onclick: remove }, "Delete"))),
     h("section", { class: "panel", "aria-labelledby": "progress-title" },
       h("div", { class: "row" },
         h("div", { style: "flex: 0 0 340px" },
-          h("h2", { id: "progress-title" }, "Progress"), bar.el, h("div", { style: "height: .6rem" }), facts, errorEl),
-        h("div", { class: "grow" }, hvEl))),
+          h("h2", { id: "progress-title" }, "Progress"), bar.el, waiting, h("div", { style: "height: .6rem" }), facts, errorEl),
+        h("div", { class: "grow" }, hvEl, h("p", { class: "muted small", dataset: { region: "hypervolume-note" } }, HYPERVOLUME_NOTE)))),
+    notesPanel(job, (updated) => {
+      job = { ...job, ...updated };
+      title.textContent = job.name ?? `Study ${short}`;
+    }),
     frontArea);
 
   function showJob() {
@@ -81,7 +81,10 @@ export async function mount(root, [id], ctx) {
       h("dt", {}, "time left"), h("dd", {}, TERMINAL.has(job.status) ? "–" : fmtDuration(job.eta)),
       h("dt", {}, "hypervolume"), h("dd", {}, `${fmt(job.hypervolume)} ${hvUnit}`),
       h("dt", {}, "created"), h("dd", {}, fmtTime(job.created_at)),
-      h("dt", {}, "finished"), h("dd", {}, fmtTime(job.finished_at)));
+      h("dt", {}, "finished"), h("dd", {}, fmtTime(job.finished_at)),
+      h("dt", {}, "stopped"), h("dd", { dataset: { field: "stop-reason" } }, stopReasonText(job) || "–"));
+    waiting.textContent = waitingText(job);
+    waiting.hidden = !waiting.textContent;
     errorEl.hidden = !job.error;
     errorEl.textContent = job.error ?? "";
     cancelButton.hidden = TERMINAL.has(job.status);
@@ -95,6 +98,7 @@ export async function mount(root, [id], ctx) {
     const request = ++frontRequests;
     const data = await getFront(id);
     if (!ctx.active || request !== frontRequests) return; // a newer read (e.g. the final front) wins
+    exports.hidden = !data.X.length;
     if (!data.X.length) {
       replace(frontArea, h("p", { class: "muted" }, data.final ? "This study has no feasible design." : "The front appears after the first generation."));
       return;
@@ -102,6 +106,7 @@ export async function mount(root, [id], ctx) {
     if (!frontArea.contains(front.el)) replace(frontArea, front.el, decision.el);
     const model = new FrontModel(data);
     selection.carryOver(front.model, model);
+    urlState.restore(model, inRanges);
     front.setModel(model);
     decision.setModel(model);
     selection.emit("front"); // both panels draw from the new model
@@ -112,6 +117,7 @@ export async function mount(root, [id], ctx) {
   const liveProgress = throttled(() => { showJob(); drawHv(); }, LIVE_PROGRESS_INTERVAL);
 
   async function cancel() {
+    if (!confirm("Cancel this study? It stops at the end of its current generation and keeps the front it has.")) return;
     try {
       job = { ...job, ...(await cancelOptimisation(id)) };
       showJob();
