@@ -52,7 +52,7 @@ def test_url_state_survives_a_reload_and_a_shared_link(page, browser, dashboard)
     page.select_option("#design-picker", str(design))
     page.select_option("#norm-select", "inf")
     page.evaluate("""([lo, hi]) => Plotly.restyle(document.querySelector('[data-figure=parcoords]'),
-                      {'dimensions[0].constraintrange': [lo, hi]})""", [lo, hi])
+                      {'dimensions[0].constraintrange': [[lo, hi]]})""", [lo, hi])  # one value per trace
     page.wait_for_function("() => location.hash.includes('brush=')")
     query = hash_query(page)
     assert query["design"] == [str(design)] and query["norm"] == ["inf"] and query["compare"] == [other]
@@ -110,7 +110,7 @@ def test_new_study_from_this_one_prefills_the_form(page, dashboard):
 def test_rename_and_notes(page, dashboard):
     job = finished(dashboard, SMALL | {"name": "e2e before"})
     page.goto(f"{dashboard.url}/#/study/{job['id']}")
-    page.get_by_text("Name and notes").click()
+    page.get_by_text("Name and notes", exact=True).click()
     page.fill("#study-name", "bad\tname")
     page.get_by_role("button", name="Save name and notes").click()
     expect(page.locator("#err-study-name")).to_contain_text("control characters")  # the API's 422, at its field
@@ -178,8 +178,8 @@ def test_form_messages(page, dashboard):
     expect(page.locator("#err-pop_size")).to_have_text("enter a number")
     error = page.locator("#err-variables-K_s")
     expect(error).to_contain_text("must be below upper bound")
-    line = page.evaluate("() => parseFloat(getComputedStyle(document.getElementById('err-variables-K_s')).lineHeight)")
-    assert error.bounding_box()["height"] < 2.5 * line  # one or two lines, not a word per line
+    font = page.evaluate("() => parseFloat(getComputedStyle(document.getElementById('err-variables-K_s')).fontSize)")
+    assert error.bounding_box()["height"] < 3 * font  # one or two lines (about 1.2 font sizes each), not a word per line
 
 
 def contrast(page, selector):
@@ -251,7 +251,7 @@ def test_layout_at_1024_and_on_a_phone(browser, dashboard):
     page = phone.new_page()
     for route in ("#/new", "#/simulate"):
         page.goto(f"{dashboard.url}/{route}")
-        expect(page.locator("form")).to_be_visible()
+        expect(page.locator("form.study-form")).to_be_visible()
         assert no_horizontal_scroll(page), route
         page.screenshot(path=f"test-artifacts/phone-{route[2:]}.png", full_page=True)
     page.goto(f"{dashboard.url}/#/study/{job['id']}")
