@@ -225,7 +225,8 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
         return dashboard.url + page.get_by_role("link", name=name).get_attribute("href")
 
     csv = page.request.get(href("Export front (CSV)"))
-    assert csv.ok and csv.headers["content-type"].startswith("text/csv") and len(csv.text().strip().splitlines()) == n + 1
+    rows = [line for line in csv.text().strip().splitlines() if not line.startswith("#")]  # '#': the study's settings
+    assert csv.ok and csv.headers["content-type"].startswith("text/csv") and len(rows) == n + 1
     exported = page.request.get(href("Export front (JSON)")).json()
     assert exported["X"] == front["X"]
 
