@@ -3,7 +3,7 @@
 // Trace order in each scatter figure: designs, best per objective, compromise (star), selected design.
 
 import { escapeHtml, fmt, symbol } from "./labels.js";
-import { COLORS, SI_TICKS, axisTitle, baseLayout } from "./plots.js";
+import { COLORS, axisTitle, baseLayout, tickFormat } from "./plots.js";
 
 /** Level-diagram norms: select label (plain text) and axis title (Plotly markup). */
 export function normLabel(key, objectives) {
@@ -122,7 +122,7 @@ export function parcoords(model, selection, catalogue, { compromise }) {
       dimensions: names.map((name) => ({
         label: catalogue.plain(name),
         values: model.column(name),
-        tickformat: SI_TICKS,
+        tickformat: tickFormat(model.column(name)),
         constraintrange: selection.ranges[name] ?? undefined,
       })),
     }],
@@ -146,8 +146,8 @@ export function levels(model, selection, catalogue, { norm, compromise, columns 
   const data = [];
   names.forEach((name, k) => {
     const n = k === 0 ? "" : String(k + 1);
-    // at most 4 ticks in SI notation: "9.6×10⁴" next to "0.9×10⁵" ran into the neighbouring panel
-    layout[`xaxis${n}`] = { title: axisTitle(catalogue.axis(name)), tickformat: SI_TICKS, nticks: 4, zeroline: false, automargin: true };
+    // at most 4 short ticks: "9.6×10⁴" next to "0.9×10⁵" ran into the neighbouring panel
+    layout[`xaxis${n}`] = { title: axisTitle(catalogue.axis(name)), tickformat: tickFormat(model.column(name)), nticks: 4, zeroline: false, automargin: true };
     layout[`yaxis${n}`] = {
       title: axisTitle(k % columns === 0 ? label.axis : ""), zeroline: false, rangemode: "tozero",
       ...(k ? { matches: "y" } : {}),

@@ -44,8 +44,15 @@ export function draw(el, data, layout, filename) {
 /** Titles at the top left, clear of the toolbar Plotly puts at the top right (they sat under it, centred). */
 const leftTitle = (title) => (title ? { x: 0, xref: "paper", xanchor: "left", y: 1, yref: "container", yanchor: "top", pad: { t: 8 }, ...title } : title);
 
-/** One number format for every axis of a figure: 3 significant digits with SI prefixes (19.9k, 1.02k, 22.7m). */
-export const SI_TICKS = ".3~s";
+/**
+ * One number format for the axes of a figure: 3 significant digits, with the prefix k for thousands
+ * (19.9k, 1.02k) and plain decimals below (0.0227, 1.5, 46): an SI "m" (milli) next to a unit in metres
+ * would read as one.
+ */
+export function tickFormat(values) {
+  const largest = Math.max(0, ...values.filter(Number.isFinite).map(Math.abs));
+  return largest >= 1000 ? ".3~s" : ".3~g";
+}
 
 export function purge(...elements) {
   for (const el of elements) if (el && el.data) Plotly.purge(el);

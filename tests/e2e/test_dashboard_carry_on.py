@@ -245,6 +245,16 @@ def test_layout_at_1024_and_on_a_phone(browser, dashboard):
         el.scroll_into_view_if_needed()
         title, bar = el.locator(".gtitle").first.bounding_box(), el.locator(".modebar").bounding_box()
         assert not overlapping(title, bar), (figure, title, bar)
+    # readability: one number format per axis, the level diagrams' tick labels clear of each other
+    dims = page.evaluate("() => document.querySelector('[data-figure=parcoords]').data[0].dimensions.map(d => d.tickformat)")
+    assert set(dims) <= {".3~s", ".3~g"} and len(dims) == 11
+    page.locator("[data-figure=levels]").scroll_into_view_if_needed()
+    ticks = page.evaluate("""() => [...document.querySelectorAll('[data-figure=levels] .xaxislayer-above text, [data-figure=levels] .yaxislayer-above text')]
+        .map(t => t.getBoundingClientRect()).filter(r => r.width > 0).map(r => ({x: r.x, y: r.y, width: r.width, height: r.height}))""")
+    assert len(ticks) > 20
+    clashes = [(a, b) for i, a in enumerate(ticks) for b in ticks[i + 1:] if overlapping(a, b)]
+    assert not clashes, clashes[:3]
+    page.screenshot(path="test-artifacts/study-1024.png", full_page=True)
     context.close()
 
     phone = browser.new_context(viewport={"width": 390, "height": 844}, is_mobile=True, has_touch=True)
