@@ -5,7 +5,7 @@ import { h, replace, showBanner } from "../dom.js";
 import { FormErrors, checkboxField, numberField, scenarioFieldset, schemas, selectField } from "../forms.js";
 import { describeScenario, fmt, fmtTime, prettyUnit } from "../labels.js";
 import { COLORS, purge } from "../plots.js";
-import { drawRoadProfile, describeRun, historiesCsvLink, overlayControls, overlayRuns } from "../sim-tools.js";
+import { describeRun, drawRoadProfile, historiesCsvLink, overlayControls, overlayRuns, userMassText } from "../sim-tools.js";
 import { COORDINATE_FIGURES, RESPONSE_FIGURES, renderRuns, waitForSimulation } from "../simulations.js";
 
 export const NAME = "simulate";
@@ -91,7 +91,7 @@ export async function mount(root, [id], ctx) {
     const sim = await waitForSimulation(existing, { isActive: () => ctx.active });
     if (!ctx.active) return;
     const changed = Object.entries(sim.request.overrides).map(([k, v]) => `${k} = ${fmt(v)}`).join(", ") || "the paper's parameters";
-    status.textContent = `${describeScenario(sim.request.scenario)} · ${changed}${sim.request.user_mass ? " · with the user's mass" : ""} · finished ${fmtTime(sim.finished_at)}`;
+    status.textContent = `${describeScenario(sim.request.scenario)} · ${changed} · ${userMassText(sim.request)} · finished ${fmtTime(sim.finished_at)}`;
     const main = { label: "this design", sim, color: COLORS.selected };
     const show = (others) => {
       purge(...plots);
