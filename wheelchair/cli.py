@@ -428,6 +428,8 @@ def _front_summary(front: dict) -> str:
              f"{front['n_eval']} evaluations, hypervolume {front['hypervolume'][-1]:.5g}",
              "objectives " + ", ".join(f"{o}:{a}" for o, a in zip(front["objectives"], front["aggregates"]))
              + " over " + "; ".join(f"{s['name']} ({s['run_time']:.4g} s)" for s in front["scenarios"])]
+    if front.get("termination_reason") == "ftol":
+        lines.append(f"stopped by the function tolerance after {front['n_gen']} generations")
     if not front["feasible_found"]:
         lines.append("no feasible design found: these are the least infeasible")
     lines.append(f"{'':>12}" + "".join(f"{r['label']:>14}" for r in rows))

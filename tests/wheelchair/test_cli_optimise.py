@@ -137,3 +137,14 @@ def test_optimise_writes_a_scenario_set_with_constraints(tmp_path):
     assert len(front["G"]) == len(front["feasible"]) == len(front["F"]) and front["feasible_found"]
     assert set(front["metrics"]) == {"road"} and "compromise in each scenario" in done.stdout
     assert "constraint f3:max<=0.05: G = " in done.stdout
+
+
+def test_optimise_says_when_the_function_tolerance_stopped_it():
+    """Issue 11: a run stopped by ftol says so (the stop reason the API stores as stop_reason)."""
+    args = ["optimise", "--pop-size", "12", "--generations", "300", "--variables", "K_s,N_s", "--termination",
+            "tolerance", "--ftol", "0.5", "--duration", "0.5", "--scenario", "step"]
+    out = subprocess.run([sys.executable, "-m", "wheelchair", *args], capture_output=True, text=True, check=True).stdout
+    assert "stopped by the function tolerance after" in out
+    capped = subprocess.run([sys.executable, "-m", "wheelchair", *args[:4], "3", *args[5:]], capture_output=True,
+                            text=True, check=True).stdout
+    assert "stopped by the function tolerance" not in capped
