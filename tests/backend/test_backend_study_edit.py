@@ -167,3 +167,16 @@ def test_the_science_says_why_a_run_stopped():
     calls = iter(range(100))
     stopped = run_study(SPEC.model_copy(update={"n_gen": 50}), should_stop=lambda: next(calls) >= 2).run
     assert stopped.termination_reason == "cancelled" and stopped.stopped
+
+
+def test_a_running_study_exports_its_live_front(client, result):
+    """No norms yet (they come with the final front): both exports answer, with no compromise."""
+    sessions = sessionmaker(bind=create_db_engine(client.db_url), expire_on_commit=False)
+    with sessions() as s:
+        job = crud.create_job(s, Optimisation, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name="live")
+        job.status, job.live_front = "running", {"X": result["X"][:2], "F": result["F"][:2]}
+        s.commit()
+    body = client.get(f"{API}/optimisations/{job.id}/front.json").json()
+    assert body["final"] is False and body["X"] == result["X"][:2] and body["compromise"] is None
+    _, rows = _csv(client.get(f"{API}/optimisations/{job.id}/front.csv").text)
+    assert len(rows) == 2 and {row["compromise"] for row in rows} == {"0"}

@@ -128,7 +128,7 @@ def export_optimisation_front_json(job_id: str, session: SessionDep, owner: Owne
     """Download the front as JSON, with the study's name, notes and settings (`spec`); `compromise` for `norm`."""
     job = get_or_404(session, Optimisation, job_id, owner)
     front = build_front(session, job)
-    index = compromise_index(front, norm)
+    index = compromise_index(front, norm) if front.norms else None  # a running study's front has no norms yet
     body = json.loads(front.model_dump_json())  # inf and NaN as null, as the front route sends them
     if index is not None:
         body["norm"] = norm
