@@ -234,6 +234,7 @@ def test_layout_at_1024_and_on_a_phone(browser, dashboard):
         assert box["x"] + box["width"] <= 1024, (name, box)
     assert page.evaluate("() => [...document.querySelectorAll('.table-scroll')].every(el => el.scrollWidth <= el.clientWidth)")
     assert no_horizontal_scroll(page)
+    expect(page.locator(f"tr[data-job='{job['id']}'] td").nth(5)).to_contain_text("m/s²·N·m")  # the hypervolume's unit
     page.screenshot(path="test-artifacts/jobs-1024.png", full_page=True)
     dashboard.http.post(f"/optimisations/{running['id']}/cancel")
 

@@ -46,7 +46,7 @@ export async function mount(root, _params, ctx) {
     page.data.forEach((job, i) => {
       let row = rows.get(job.id);
       if (!row) {
-        row = jobRow(job, { onCancel: cancel, onDelete: remove });
+        row = jobRow(job, { onCancel: cancel, onDelete: remove, catalogue: ctx.catalogue });
         rows.set(job.id, row);
       }
       if (tbody.children[i] !== row.tr) tbody.insertBefore(row.tr, tbody.children[i] ?? null);
@@ -107,7 +107,7 @@ export async function mount(root, _params, ctx) {
 }
 
 /** One table row; update(partial) merges a job, a status event or a progress row into it. */
-function jobRow(initial, { onCancel, onDelete }) {
+function jobRow(initial, { onCancel, onDelete, catalogue }) {
   const job = { ...initial };
   const bar = progressBar(`progress of ${initial.name ?? initial.id}`);
   const generation = h("div", { class: "small muted" });
@@ -118,6 +118,8 @@ function jobRow(initial, { onCancel, onDelete }) {
   const del = h("button", { type: "button", class: "danger", onclick: () => onDelete(job, api) }, "Delete");
   const spec = initial.spec ?? {};
   const nVar = Object.keys(spec.variables ?? {}).length;
+  // the hypervolume's unit: the product of the objectives' units (it is not normalised)
+  const hvUnit = objectiveNames(spec.objectives).map((o) => catalogue.unit(o) || "–").join("·");
   const tr = h("tr", { dataset: { job: initial.id } },
     h("td", { class: "wrap" }, h("a", { href: `#/study/${initial.id}` }, initial.name ?? `study ${initial.id.slice(0, 8)}`),
       h("div", { class: "small muted" }, fmtTime(initial.created_at))),
@@ -136,7 +138,7 @@ function jobRow(initial, { onCancel, onDelete }) {
       bar.set(doneFraction(job), job.status);
       generation.textContent = `generation ${job.generation} of ${job.n_gen}, ${job.n_eval} evaluations`;
       replace(statusCell, badge(job.status), job.cancel_requested && !TERMINAL.has(job.status) ? h("div", { class: "small muted" }, "stopping…") : null);
-      hv.textContent = fmt(job.hypervolume);
+      hv.textContent = job.hypervolume === null || job.hypervolume === undefined ? "–" : `${fmt(job.hypervolume)} ${hvUnit}`;
       eta.textContent = TERMINAL.has(job.status) ? "–" : fmtDuration(job.eta);
       cancel.hidden = TERMINAL.has(job.status);
       cancel.disabled = !!job.cancel_requested;
