@@ -38,11 +38,18 @@ export function baseLayout(extra = {}) {
 
 /** Plotly.react (keeps zoom and camera across updates through layout.uirevision). */
 export function draw(el, data, layout, filename) {
-  return Plotly.react(el, data, { uirevision: "keep", ...layout, title: leftTitle(layout.title) }, plotConfig(filename));
+  const narrow = window.matchMedia("(max-width: 700px)").matches;
+  const margin = layout.title && narrow ? { ...layout.margin, t: (layout.margin?.t ?? 36) + 26 } : layout.margin;
+  return Plotly.react(el, data, { uirevision: "keep", ...layout, margin, title: leftTitle(layout.title, narrow) }, plotConfig(filename));
 }
 
-/** Titles at the top left, clear of the toolbar Plotly puts at the top right (they sat under it, centred). */
-const leftTitle = (title) => (title ? { x: 0, xref: "paper", xanchor: "left", y: 1, yref: "container", yanchor: "top", pad: { t: 8 }, ...title } : title);
+/**
+ * Titles at the top left, clear of the toolbar Plotly puts at the top right (they sat under it, centred);
+ * on a phone, where the two do not fit side by side, the title goes on a line of its own below the toolbar.
+ */
+const leftTitle = (title, narrow) => (title
+  ? { x: 0, xref: "container", xanchor: "left", y: 1, yref: "container", yanchor: "top", pad: { t: narrow ? 34 : 8, l: 8 }, ...title }
+  : title);
 
 /**
  * One number format for the axes of a figure: 3 significant digits, with the prefix k for thousands

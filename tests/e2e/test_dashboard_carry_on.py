@@ -272,6 +272,10 @@ def test_layout_at_1024_and_on_a_phone(browser, dashboard):
     width = page.evaluate("() => document.querySelector('[data-figure=parcoords]').getBoundingClientRect().width")
     assert axes == 11 and width >= 90 * axes  # scrolls sideways in its panel instead of squeezing the axes
     assert page.evaluate("() => document.querySelector('.parcoords-scroll').scrollWidth > document.querySelector('.parcoords-scroll').clientWidth")
+    for figure in ("front3d", "proj-f1-f2", "hypervolume"):  # the title on a line of its own, under the toolbar
+        el = page.locator(f"[data-figure='{figure}']")
+        title, bar = el.locator(".gtitle").first.bounding_box(), el.locator(".modebar").bounding_box()
+        assert not overlapping(title, bar), (figure, title, bar)
     page.screenshot(path="test-artifacts/phone-study.png", full_page=True)
     phone.close()
 
