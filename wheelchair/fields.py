@@ -25,6 +25,7 @@ DEFAULT_DURATION = {"step": 3.0, "bump": 2.0, "road_bump": 3.0, "curb": 3.0}
 PAPER_DURATION = 5.0  # s: the paper's study (and, before issue 10, every random road without a duration)
 PAPER_PHI0 = 5e-6  # m^2/(rad/m), the paper's Tab. 6 (between ISO classes B and C)
 MAX_DURATION = 600.0  # s, a given duration or a road's period
+BUMP_REAR_DELAY = 0.5  # s between the bump case's pulse under the front and under the rear (the paper's)
 # ISO 8608 class means of Phi_0 at Omega_0 = 1 rad/m, m^2/(rad/m) (MODEL.md §6).
 ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCDEFGH")}
 
@@ -101,6 +102,12 @@ SCENARIO: dict[str, dict[str, Any]] = {
     "bump_start": dict(default=1.0, ge=0, le=1000, description="road_bump: start of the bump along the road, m"),
     "bump_length": dict(default=0.5, gt=0, le=100, description="road_bump: length of the bump, m"),
     "bump_height": dict(default=0.02, ge=-0.5, le=0.5, description="road_bump: bump height, m (< 0: a dip)"),
+    "step_time": dict(default=1.5, ge=0, le=MAX_DURATION, description="step: when the rear actuator steps, s"),
+    "step_height": dict(default=0.05, ge=-0.2, le=0.2,
+                        description="step: height of the rear actuator's step, m (< 0: a step down)"),
+    "pulse_time": dict(default=0.25, ge=0, le=MAX_DURATION, description="bump: when the pulse passes under the "
+                       f"front, s (the rear follows {BUMP_REAR_DELAY:g} s later)"),
+    "pulse_height": dict(default=0.02, ge=-0.2, le=0.2, description="bump: height of the actuator pulse, m"),
     "curb_start": dict(default=1.0, ge=0, le=1000, description="curb: distance to the kerb's edge, m"),
     "curb_height": dict(default=0.05, gt=0, le=0.3, description="curb: height of the kerb the chair rolls off, m "
                         "(e.g. 0.05, 0.10, 0.15)"),
@@ -147,5 +154,6 @@ STUDY: dict[str, dict[str, Any]] = {
                          "pymoo's 20)"),
     "termination": dict(default="n_gen", description="n_gen: run n_gen generations; tolerance: stop earlier once the "
                         "front moves less than ftol"),
-    "ftol": dict(default=1e-4, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's)"),
+    "ftol": dict(default=0.05, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's "
+                 "DefaultMultiObjectiveTermination; 0.05 stops a paper-scale study after about 140 generations)"),
 }

@@ -10,7 +10,8 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
-from .fields import DEFAULT_DURATION, MAX_DURATION, PAPER_DURATION, PAPER_PHI0, ROAD_CLASSES, SCENARIO, SCENARIOS
+from .fields import (BUMP_REAR_DELAY, DEFAULT_DURATION, MAX_DURATION, PAPER_DURATION, PAPER_PHI0, ROAD_CLASSES, SCENARIO,
+                     SCENARIOS)
 from .request import Request, error, refuse
 from .road import RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs, step_inputs
 
@@ -64,6 +65,10 @@ class Scenario(Request):
     bump_start: float = Field(**SCENARIO["bump_start"])
     bump_length: float = Field(**SCENARIO["bump_length"])
     bump_height: float = Field(**SCENARIO["bump_height"])
+    step_time: float = Field(**SCENARIO["step_time"])
+    step_height: float = Field(**SCENARIO["step_height"])
+    pulse_time: float = Field(**SCENARIO["pulse_time"])
+    pulse_height: float = Field(**SCENARIO["pulse_height"])
     curb_start: float = Field(**SCENARIO["curb_start"])
     curb_height: float = Field(**SCENARIO["curb_height"])
     user_mass_kg: float = Field(**SCENARIO["user_mass_kg"])
@@ -134,9 +139,9 @@ class Scenario(Request):
     def excitation(self):
         """The input functions U_f, U_r of this case (see road.py)."""
         if self.kind == "step":
-            return step_inputs()
+            return step_inputs(t_step=self.step_time, height=self.step_height)
         if self.kind == "bump":
-            return bump_inputs()
+            return bump_inputs(t_front=self.pulse_time, t_rear=self.pulse_time + BUMP_REAR_DELAY, height=self.pulse_height)
         return RoadExcitation(self.road(), self.speed)
 
     def label(self, user_mass_kg: float | None = None) -> str:

@@ -171,6 +171,9 @@ class StudySpec(Request):
     mutation_prob: float | None = Field(**STUDY["mutation_prob"])
     mutation_eta: float | None = Field(**STUDY["mutation_eta"])
     termination: Termination = Field(**STUDY["termination"])
+    # 0.05, not the paper's 1e-4: with pymoo's measure 1e-4 (and 0.01) never stopped a paper-scale run
+    # (250 x 400) before its 400 generations; 0.05 stopped them after 81-198 generations (seeds 1-3, empty
+    # and laden) with a final hypervolume at or above the full run's (README, "Function tolerance")
     ftol: float = Field(**STUDY["ftol"])
 
     @model_validator(mode="before")
@@ -373,7 +376,8 @@ class StudyResult:
                "feasible_found": bool(feasible.any()), "metrics": self.scenario_metrics(),
                "hypervolume": list(self.run.hypervolume),
                "ref_point": None if self.run.ref_point is None else list(map(float, self.run.ref_point)),
-               "n_gen": self.run.n_gen, "n_eval": self.run.n_eval, "stopped": self.run.stopped}
+               "n_gen": self.run.n_gen, "n_eval": self.run.n_eval, "stopped": self.run.stopped,
+               "termination_reason": self.run.termination_reason}
         if len(F) == 0:
             return out | {"norms": {}, "compromise": None, "best": {}, "knees": [], "table": None}
         from . import decision

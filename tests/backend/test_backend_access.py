@@ -32,12 +32,14 @@ ACCESS = {
     ("GET", f"{API}/simulations/{{sim_id}}"): OWNER,
     ("DELETE", f"{API}/simulations/{{sim_id}}"): OWNER,
     ("GET", f"{API}/simulations/{{sim_id}}/histories"): OWNER,
+    ("GET", f"{API}/simulations/{{sim_id}}/histories.csv"): OWNER,
     ("GET", f"{API}/simulations/{{sim_id}}/events"): OWNER,
     ("POST", f"{API}/simulations/{{sim_id}}/cancel"): OWNER,
     ("POST", f"{API}/optimisations/"): KEY,
     ("GET", f"{API}/optimisations/"): KEY,
     ("GET", f"{API}/optimisations/{{job_id}}"): OWNER,
     ("DELETE", f"{API}/optimisations/{{job_id}}"): OWNER,
+    ("PATCH", f"{API}/optimisations/{{job_id}}"): OWNER,
     ("GET", f"{API}/optimisations/{{job_id}}/progress"): OWNER,
     ("GET", f"{API}/optimisations/{{job_id}}/events"): OWNER,
     ("GET", f"{API}/optimisations/{{job_id}}/front"): OWNER,
@@ -48,6 +50,7 @@ ACCESS = {
 BODIES = {
     f"{API}/optimisations/": {"pop_size": 8, "n_gen": 2, "variables": {"K_s": [10000, 20000]}},
     f"{API}/simulations/": {"scenario": {"kind": "step", "duration": 0.5}},
+    f"{API}/optimisations/{{job_id}}": {"name": "renamed", "notes": "a note"},  # PATCH
 }
 WHO = {"none": None, "wrong": "alice-secret-key-", "other": KEYS["bob"], "owner": KEYS["alice"]}
 
@@ -109,7 +112,7 @@ def test_every_route_has_an_access_rule(tmp_path):
 @pytest.mark.parametrize(("method", "path"), list(ACCESS), ids=[f"{m} {p}" for m, p in ACCESS])
 def test_access(client, alice, method, path, who):
     url, rule = path.format(**alice), ACCESS[(method, path)]
-    r = client.request(method, url, headers=_auth(WHO[who]), json=BODIES.get(path) if method == "POST" else None)
+    r = client.request(method, url, headers=_auth(WHO[who]), json=BODIES.get(path) if method in {"POST", "PATCH"} else None)
     if rule == PUBLIC:
         assert r.status_code == 200, r.text
     elif who in {"none", "wrong"}:
@@ -119,7 +122,7 @@ def test_access(client, alice, method, path, who):
         assert r.status_code == 404, r.text
         assert url.split("/")[4] in r.json()["detail"]  # names the id it did not find
     else:
-        assert 200 <= r.status_code < 300 or (r.status_code == 409 and path.endswith("/histories")), r.text
+        assert 200 <= r.status_code < 300 or (r.status_code == 409 and path.endswith(("/histories", "/histories.csv"))), r.text
     if method == "GET" and path in {f"{API}/optimisations/", f"{API}/simulations/"} and r.status_code == 200:
         listed = {item["id"] for item in r.json()["data"]}
         assert (alice["job_id"] in listed or alice["sim_id"] in listed) == (who == "owner")
