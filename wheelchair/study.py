@@ -23,7 +23,7 @@ from pydantic import AfterValidator, Field, ValidationError, field_validator, mo
 from . import model
 from .metrics import AGGREGATES, METRICS, aggregate
 from .objectives import OBJECTIVES
-from .parameters import INDEX, USER_MASS
+from .parameters import INDEX, USER_MASS, Parameters
 from .request import Request, error, refuse, relocate
 from .scenarios import PAPER_DURATION, Scenario
 from .simulate import chair_parameters
@@ -418,12 +418,15 @@ class StudyResult:
     """The front of a study, every metric of its designs per scenario, and the figures that help choose on it.
 
     `metrics` holds {metric: (n_cases, n_front)}; `G` (n_front, n_constraints) the constraints' values.
+    `nominal` is the paper's chair (see `nominal_design`) evaluated the same way, the reference a
+    user compares the front with.
     """
 
     spec: StudySpec
     run: OptimisationResult
     metrics: dict[str, np.ndarray] = field(default_factory=dict)
     G: np.ndarray | None = None
+    nominal: dict | None = None
 
     @property
     def feasible(self) -> np.ndarray:
@@ -448,7 +451,7 @@ class StudyResult:
         out = {"variables": names, "objectives": objectives, "aggregates": [o.aggregate for o in self.spec.objectives],
                "scenarios": self.scenarios(), "constraints": [c.model_dump(mode="json") for c in self.spec.constraints],
                "X": X.tolist(), "F": F.tolist(), "G": G.tolist(), "feasible": feasible.tolist(),
-               "feasible_found": bool(feasible.any()), "metrics": self.scenario_metrics(),
+               "feasible_found": bool(feasible.any()), "metrics": self.scenario_metrics(), "nominal": self.nominal,
                "hypervolume": list(self.run.hypervolume),
                "ref_point": None if self.run.ref_point is None else list(map(float, self.run.ref_point)),
                "n_gen": self.run.n_gen, "n_eval": self.run.n_eval, "stopped": self.run.stopped}
@@ -459,13 +462,21 @@ class StudyResult:
         def design(i):
             return {"index": int(i), "x": dict(zip(names, map(float, X[i]))), "f": dict(zip(objectives, map(float, F[i])))}
 
+        # the compromise and the best designs are chosen among the feasible designs when there are any
+        # (else among the least infeasible the front then holds); level norms stay over the whole front
+        among = np.flatnonzero(feasible) if feasible.any() else np.arange(len(F))
+        compromise = among[decision.compromise(F[among], objectives, norm)]
+        best = among[decision.best_per_objective(F[among])]
+        table = decision.tradeoff_table(X[among], F[among], names, objectives, norm)
+        for row in table["rows"]:
+            row["index"] = int(among[row["index"]])
         return out | {
             "norms": {k: v.tolist() for k, v in decision.level_norms(F, objectives).items()},
             "norm": norm,
-            "compromise": design(decision.compromise(F, objectives, norm)),
-            "best": {name: design(i) for name, i in zip(objectives, decision.best_per_objective(F))},
+            "compromise": design(compromise),
+            "best": {name: design(i) for name, i in zip(objectives, best)},
             "knees": decision.knees(F),
-            "table": decision.tradeoff_table(X, F, names, objectives, norm),
+            "table": table,
         }
 
     def to_csv(self) -> str:
@@ -482,13 +493,35 @@ class StudyResult:
         return buffer.getvalue()
 
 
+def nominal_design(spec: StudySpec) -> np.ndarray:
+    """The paper's chair (parameters.Parameters' defaults, Tab. 1) as a design of the study: its variables' values.
+
+    It may lie outside the study's bounds; it is the reference, not a candidate. A variable left out
+    of the study keeps each scenario's own value, as for every design.
+    """
+    chair = Parameters()
+    return np.array([getattr(chair, name) for name in spec.names], dtype=float)
+
+
+def evaluate_nominal(spec: StudySpec, problem: StudyProblem) -> dict:
+    """The nominal design through the study's own evaluator: {X, F, G, feasible, metrics} (null where not computed)."""
+    X = nominal_design(spec)[None, :]
+    values = problem.every_metric(X)
+    F, G = objective_values(spec, values)[0], constraint_values(spec, values)[0]
+    feasible = bool(np.all(np.isfinite(G)) and np.all(G <= 0.0))
+    return {"X": X[0].tolist(), "F": _finite(F), "G": _finite(G), "feasible": feasible,
+            "metrics": {name: {metric: _finite(v[c])[0] for metric, v in values.items()}
+                        for c, name in enumerate(spec.scenario_names)}}
+
+
 def front_result(spec: StudySpec, problem: StudyProblem, run: OptimisationResult) -> StudyResult:
-    """The StudyResult of a run: every metric of its front on every scenario, and the constraints' values."""
+    """The StudyResult of a run: every metric of its front on every scenario, the constraints' values, the nominal."""
+    nominal = evaluate_nominal(spec, problem)
     if len(run.X) == 0:
         empty = {name: np.empty((len(spec.scenarios), 0)) for name in METRICS}
-        return StudyResult(spec, run, empty, np.empty((0, len(spec.constraints))))
+        return StudyResult(spec, run, empty, np.empty((0, len(spec.constraints))), nominal)
     values = problem.every_metric(run.X)
-    return StudyResult(spec, run, values, constraint_values(spec, values))
+    return StudyResult(spec, run, values, constraint_values(spec, values), nominal)
 
 
 def run_study(spec: StudySpec, progress=None, checkpoint=None, resume: bytes | None = None,
