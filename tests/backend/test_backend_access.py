@@ -37,6 +37,7 @@ ACCESS = {
     ("POST", f"{API}/optimisations/"): KEY,
     ("GET", f"{API}/optimisations/"): KEY,
     ("GET", f"{API}/optimisations/{{job_id}}"): OWNER,
+    ("GET", f"{API}/optimisations/compare"): OWNER,  # of the caller's studies: another key's are 404
     ("DELETE", f"{API}/optimisations/{{job_id}}"): OWNER,
     ("GET", f"{API}/optimisations/{{job_id}}/progress"): OWNER,
     ("GET", f"{API}/optimisations/{{job_id}}/events"): OWNER,
@@ -49,6 +50,7 @@ BODIES = {
     f"{API}/optimisations/": {"pop_size": 8, "n_gen": 2, "variables": {"K_s": [10000, 20000]}},
     f"{API}/simulations/": {"scenario": {"kind": "step", "duration": 0.5}},
 }
+QUERIES = {f"{API}/optimisations/compare": "?ids={job_id},{job_id2}"}  # two of Alice's studies
 WHO = {"none": None, "wrong": "alice-secret-key-", "other": KEYS["bob"], "owner": KEYS["alice"]}
 
 
@@ -90,13 +92,15 @@ def _auth(key: str | None) -> dict[str, str]:
 
 @pytest.fixture
 def alice(client):
-    """A cancelled optimisation and a cancelled simulation (so their event streams end), both Alice's."""
+    """Two cancelled optimisations and a cancelled simulation (so their event streams end), all Alice's."""
     headers = _auth(KEYS["alice"])
-    job = client.post(f"{API}/optimisations/", json=BODIES[f"{API}/optimisations/"], headers=headers).json()
-    client.post(f"{API}/optimisations/{job['id']}/cancel", headers=headers)
+    job, job2 = (client.post(f"{API}/optimisations/", json=BODIES[f"{API}/optimisations/"], headers=headers).json()
+                 for _ in range(2))
+    for cancelled in (job, job2):
+        client.post(f"{API}/optimisations/{cancelled['id']}/cancel", headers=headers)
     sim = client.post(f"{API}/simulations/", json=BODIES[f"{API}/simulations/"], headers=headers).json()
     client.post(f"{API}/simulations/{sim['id']}/cancel", headers=headers)
-    return {"job_id": job["id"], "sim_id": sim["id"]}
+    return {"job_id": job["id"], "job_id2": job2["id"], "sim_id": sim["id"]}
 
 
 def test_every_route_has_an_access_rule(tmp_path):
@@ -108,7 +112,7 @@ def test_every_route_has_an_access_rule(tmp_path):
 @pytest.mark.parametrize("who", list(WHO))
 @pytest.mark.parametrize(("method", "path"), list(ACCESS), ids=[f"{m} {p}" for m, p in ACCESS])
 def test_access(client, alice, method, path, who):
-    url, rule = path.format(**alice), ACCESS[(method, path)]
+    url, rule = (path + QUERIES.get(path, "")).format(**alice), ACCESS[(method, path)]
     r = client.request(method, url, headers=_auth(WHO[who]), json=BODIES.get(path) if method == "POST" else None)
     if rule == PUBLIC:
         assert r.status_code == 200, r.text
@@ -117,9 +121,10 @@ def test_access(client, alice, method, path, who):
         assert "API key" in r.json()["detail"] and r.headers["www-authenticate"] == "Bearer"
     elif who == "other" and rule == OWNER:
         assert r.status_code == 404, r.text
-        assert url.split("/")[4] in r.json()["detail"]  # names the id it did not find
-    else:
-        assert 200 <= r.status_code < 300 or (r.status_code == 409 and path.endswith("/histories")), r.text
+        named = alice["job_id"] if path.endswith("/compare") else url.split("/")[4]
+        assert named in r.json()["detail"]  # names the id it did not find
+    else:  # a cancelled study has no front to compare, nor a cancelled simulation histories: 409, not 401 or 404
+        assert 200 <= r.status_code < 300 or (r.status_code == 409 and path.endswith(("/histories", "/compare"))), r.text
     if method == "GET" and path in {f"{API}/optimisations/", f"{API}/simulations/"} and r.status_code == 200:
         listed = {item["id"] for item in r.json()["data"]}
         assert (alice["job_id"] in listed or alice["sim_id"] in listed) == (who == "owner")
