@@ -1,8 +1,12 @@
 // The linked figures of a front, as pure functions (model, selection, options) -> {data, layout}.
 // Every point trace carries customdata = design index, which is how a click anywhere finds its design.
-// Trace order in each scatter figure: designs, best per objective, compromise (star), selected design.
+// Trace order in each scatter figure: designs, best per objective, compromise (star), selected design,
+// nominal design (the paper's chair, when the study has it). Infeasible designs are hollow and grey within
+// the first trace (per-point symbols), and left out when the "feasible only" toggle is on.
 
+import { INFEASIBLE, shownDesigns } from "./feasibility.js";
 import { escapeHtml, fmt, symbol } from "./labels.js";
+import { NOMINAL, nominalNorm } from "./nominal.js";
 import { COLORS, axisTitle, baseLayout } from "./plots.js";
 
 /** Level-diagram norms: select label (plain text) and axis title (Plotly markup). */
@@ -28,35 +32,50 @@ function pairOf(key, objectives) {
 }
 
 function hoverText(model, catalogue, i) {
-  const lines = [`design #${i}`];
+  const lines = [`design #${i}${model.feasible[i] ? "" : " (infeasible)"}`];
   for (const name of [...model.objectives, ...model.variables]) {
     lines.push(`${name} = ${fmt(model.column(name)[i])} ${catalogue.unit(name)}`);
   }
   return lines.join("<br>");
 }
 
-/** The four point traces of one panel; coords = {x, y, z?} arrays over all designs; axes = {xaxis, yaxis}. */
-function pointTraces(model, selection, catalogue, coords, { is3d = false, axes = {}, compromise = null, labels = true } = {}) {
+function nominalHover(model, catalogue) {
+  const lines = ["nominal design (paper's chair, Tab. 1)"];
+  for (const name of [...model.objectives, ...model.variables]) lines.push(`${name} = ${fmt(model.nominal[name])} ${catalogue.unit(name)}`);
+  return lines.join("<br>");
+}
+
+/**
+ * The point traces of one panel; coords = {x, y, z?} arrays over all designs; axes = {xaxis, yaxis};
+ * nominalAt = the nominal design's {x, y, z?} in this panel (null: not drawn).
+ */
+function pointTraces(model, selection, catalogue, coords, { is3d = false, axes = {}, compromise = null, labels = true, nominalAt = null } = {}) {
   const type = is3d ? "scatter3d" : "scatter";
   const pick = (indices) => {
     const out = { x: indices.map((i) => coords.x[i]), y: indices.map((i) => coords.y[i]), customdata: indices };
     if (is3d) out.z = indices.map((i) => coords.z[i]);
     return out;
   };
-  const all = [...Array(model.n).keys()];
-  const hover = all.map((i) => hoverText(model, catalogue, i));
+  const every = [...Array(model.n).keys()];
+  const all = shownDesigns(model, selection);
+  const hover = every.map((i) => hoverText(model, catalogue, i));
   const textOf = (indices) => indices.map((i) => hover[i]);
   const brushed = selection.brushed;
-  const colors = all.map((i) => (!brushed || brushed.has(i) ? COLORS.point : COLORS.dimmed));
+  const inBrush = (i) => !brushed || brushed.has(i);
+  const colors = all.map((i) => (!inBrush(i) ? COLORS.dimmed : model.feasible[i] ? COLORS.point : INFEASIBLE.color));
+  const symbols = all.map((i) => (model.feasible[i] ? "circle" : INFEASIBLE.symbol));
   const common = { type, hovertemplate: "%{hovertext}<extra></extra>", ...axes };
 
   const bestEntries = Object.entries(model.best);
   const bestIdx = bestEntries.map(([, i]) => i);
   const special = compromise === null ? [] : [compromise];
   const selected = selection.index === null ? [] : [selection.index];
-  return [
-    { ...common, ...pick(all), name: "designs", mode: "markers", hovertext: hover,
-      marker: { size: is3d ? 4 : 7, color: colors, opacity: 0.9, line: { width: is3d ? 0 : 0.5, color: "#fff" } } },
+  const traces = [
+    { ...common, ...pick(all), name: "designs", mode: "markers", hovertext: textOf(all),
+      marker: { size: is3d ? 4 : 7, color: colors, symbol: symbols, opacity: 0.9,
+        // a hollow marker is its outline: grey and thicker; a filled one keeps its thin white rim
+        line: { width: is3d ? 0 : all.map((i) => (model.feasible[i] ? 0.5 : 1.5)),
+          color: is3d ? "#fff" : all.map((i, k) => (model.feasible[i] ? "#fff" : colors[k])) } } },
     { ...common, ...pick(bestIdx), name: "best per objective", hovertext: textOf(bestIdx),
       mode: labels ? "markers+text" : "markers", text: bestEntries.map(([name]) => `best ${name}`), textposition: "top center",
       textfont: { size: 11, color: COLORS.best },
@@ -69,7 +88,19 @@ function pointTraces(model, selection, catalogue, coords, { is3d = false, axes =
     { ...common, ...pick(selected), name: "selected design", hovertext: textOf(selected), mode: "markers",
       marker: { size: is3d ? 10 : 16, symbol: "circle-open", color: COLORS.selected, line: { width: 3, color: COLORS.selected } } },
   ];
+  if (nominalAt && model.nominal) {
+    const at = (v) => (v === null || v === undefined ? [] : [v]);
+    const point = { x: at(nominalAt.x), y: at(nominalAt.y), customdata: [null] };
+    if (is3d) point.z = at(nominalAt.z);
+    traces.push({ ...common, ...point, name: NOMINAL.label, hovertext: [nominalHover(model, catalogue)],
+      mode: labels ? "markers+text" : "markers", text: ["nominal"], textposition: "bottom center", textfont: { size: 11, color: NOMINAL.color },
+      marker: { size: is3d ? 6 : 12, symbol: NOMINAL.symbol, color: NOMINAL.color, line: { width: is3d ? 0 : 1, color: NOMINAL.color } } });
+  }
+  return traces;
 }
+
+/** The nominal design's place in a panel whose axes show the quantities x, y (and z). */
+const nominalIn = (model, x, y, z) => (model.nominal ? { x: model.nominal[x], y: model.nominal[y], z: z && model.nominal[z] } : null);
 
 /** The 3-D front f1, f2, f3 (the first three objectives). */
 export function front3d(model, selection, catalogue, { compromise }) {
@@ -77,7 +108,7 @@ export function front3d(model, selection, catalogue, { compromise }) {
   const coords = { x: model.column(a), y: model.column(b), z: model.column(c) };
   const axis = (name) => ({ title: { text: catalogue.axis(name) }, exponentformat: "power" });
   return {
-    data: pointTraces(model, selection, catalogue, coords, { is3d: true, compromise }),
+    data: pointTraces(model, selection, catalogue, coords, { is3d: true, compromise, nominalAt: nominalIn(model, a, b, c) }),
     layout: baseLayout({
       title: { text: "Pareto front", font: { size: 13 } },
       margin: { l: 0, r: 0, t: 32, b: 0 },
@@ -90,7 +121,7 @@ export function front3d(model, selection, catalogue, { compromise }) {
 export function projection(model, selection, catalogue, { a, b, compromise }) {
   const coords = { x: model.column(a), y: model.column(b) };
   return {
-    data: pointTraces(model, selection, catalogue, coords, { compromise }),
+    data: pointTraces(model, selection, catalogue, coords, { compromise, nominalAt: nominalIn(model, a, b) }),
     layout: baseLayout({
       title: { text: `${symbol(b)} against ${symbol(a)}`, font: { size: 12 } },
       xaxis: { title: axisTitle(catalogue.axis(a)), exponentformat: "power", zeroline: false },
@@ -103,19 +134,25 @@ export function projection(model, selection, catalogue, { a, b, compromise }) {
 /** Parallel coordinates of variables and objectives (paper's Fig. 9); brushing sets Selection.ranges. */
 export function parcoords(model, selection, catalogue, { compromise }) {
   const names = [...model.variables, ...model.objectives];
-  // 0 = design, 0.5 = compromise, 1 = selected, on a stepped colour scale.
-  const code = [...Array(model.n).keys()].map((i) => (i === selection.index ? 1 : i === compromise ? 0.5 : 0));
+  // Lines: the shown designs, then the nominal design (if any). Colour codes on a stepped scale:
+  // 0 = design, 0.25 = infeasible design (grey), 0.5 = compromise, 0.75 = nominal, 1 = selected.
+  const shown = shownDesigns(model, selection);
+  const code = shown.map((i) => (i === selection.index ? 1 : i === compromise ? 0.5 : model.feasible[i] ? 0 : 0.25));
+  const withNominal = !!model.nominal;
+  if (withNominal) code.push(0.75);
+  const band = (a, b, color) => [[a, color], [b, color]];
   return {
     data: [{
       type: "parcoords",
       line: {
         color: code, cmin: 0, cmax: 1, showscale: false,
-        colorscale: [[0, COLORS.point], [0.33, COLORS.point], [0.33, COLORS.compromise], [0.67, COLORS.compromise], [0.67, COLORS.selected], [1, COLORS.selected]],
+        colorscale: [...band(0, 0.2, COLORS.point), ...band(0.2, 0.4, INFEASIBLE.color), ...band(0.4, 0.6, COLORS.compromise),
+          ...band(0.6, 0.8, NOMINAL.color), ...band(0.8, 1, COLORS.selected)],
       },
       labelfont: { size: 12 }, tickfont: { size: 10 }, rangefont: { size: 9 },
       dimensions: names.map((name) => ({
         label: catalogue.plain(name),
-        values: model.column(name),
+        values: [...shown.map((i) => model.column(name)[i]), ...(withNominal ? [model.nominal[name]] : [])],
         constraintrange: selection.ranges[name] ?? undefined,
       })),
     }],
@@ -146,6 +183,7 @@ export function levels(model, selection, catalogue, { norm, compromise, columns 
     };
     data.push(...pointTraces(model, selection, catalogue, { x: model.column(name), y }, {
       axes: { xaxis: `x${n}`, yaxis: `y${n}` }, compromise, labels: false,
+      nominalAt: model.nominal ? { x: model.nominal[name], y: nominalNorm(model, norm) } : null,
     }));
   });
   return { data, layout, height: 60 + rows * 215 }; // the div's CSS height: Plotly fills its div (responsive)

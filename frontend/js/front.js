@@ -1,6 +1,9 @@
 // A Pareto front as the views read it (columns by name, the compromise for a norm, best per objective)
 // and the linked selection they share: one selected design and the set brushed in parallel coordinates.
 
+import { feasibleFlags } from "./feasibility.js";
+import { nominalValues } from "./nominal.js";
+
 export class FrontModel {
   /** front: FrontPublic of the API (X physical, F, and when final norms, compromise, best, table). */
   constructor(front) {
@@ -14,7 +17,10 @@ export class FrontModel {
     front.variables.forEach((name, j) => (columns[name] = front.X.map((x) => x[j])));
     front.objectives.forEach((name, j) => (columns[name] = front.F.map((f) => f[j])));
     this.columns = columns;
-    /** objective -> index of its best design (from the API, final fronts only). */
+    this.feasible = feasibleFlags(front); // per design; the views draw the infeasible ones apart
+    this.constraints = front.constraints ?? [];
+    this.nominal = nominalValues(front); // {name: value} of the paper's chair, or null
+    /** objective -> index of its best design (from the API, chosen among feasible designs; final fronts only). */
     this.best = Object.fromEntries(Object.entries(front.best ?? {}).map(([name, entry]) => [name, entry.index]));
   }
 
@@ -32,10 +38,10 @@ export class FrontModel {
     if (!this.norms) return null;
     const apiNorm = this.front.table?.norm ?? "2";
     if (norm === apiNorm && this.front.compromise) return this.front.compromise.index;
+    // among the feasible designs, as the API chooses; among all when none is feasible (the least infeasible)
     const values = this.norms[norm];
-    let best = 0;
-    values.forEach((v, i) => { if (v !== null && v < values[best]) best = i; });
-    return best;
+    const candidates = [...Array(this.n).keys()].filter((i) => values[i] !== null && (this.feasible[i] || !this.feasible.some(Boolean)));
+    return candidates.reduce((best, i) => (best === null || values[i] < values[best] ? i : best), null);
   }
 
   /** {name: value} of design i: its variables, then its objectives. */
@@ -58,6 +64,7 @@ export class Selection {
     this.index = null; // a design index, or null
     this.brushed = null; // a Set of design indices, or null (no brush)
     this.ranges = {}; // parallel-coordinate constraint ranges by dimension name
+    this.feasibleOnly = false; // the "feasible only" toggle: infeasible designs left out of every figure
     this.listeners = [];
   }
 
@@ -79,6 +86,11 @@ export class Selection {
     this.brushed = brushed;
     this.ranges = ranges;
     this.emit(source);
+  }
+
+  setFeasibleOnly(on) {
+    this.feasibleOnly = on;
+    this.emit("feasible-only");
   }
 
   setNorm(norm) {

@@ -3,10 +3,12 @@
 
 import { ApiError } from "../api.js";
 import { h, replace } from "../dom.js";
+import { constrainedValue, constraintLabel } from "../feasibility.js";
 import { normLabel } from "../figures.js";
-import { describeScenario, specScenario, escapeHtml, fmt, symbol } from "../labels.js";
-import { COLORS, purge } from "../plots.js";
-import { renderRuns, runSimulation } from "../simulations.js";
+import { describeScenario, escapeHtml, fmt, symbol } from "../labels.js";
+import { percentChange } from "../nominal.js";
+import { purge } from "../plots.js";
+import { ScenarioBreakdown, simulateEveryScenario, studyScenarios } from "./study-scenarios.js";
 
 export class DecisionPanel {
   constructor(catalogue, selection, { spec, studyId, isActive }) {
@@ -16,7 +18,7 @@ export class DecisionPanel {
     this.studyId = studyId;
     this.isActive = isActive;
     this.model = null;
-    this.nominal = null; // promise of the nominal design's simulation, made once per page
+    this.nominals = []; // promises of the nominal design's simulation per scenario, made once per page
     this.plots = [];
 
     this.picker = h("select", { id: "design-picker", onchange: () => selection.select(this.picker.value === "" ? null : Number(this.picker.value), "picker") });
@@ -26,6 +28,8 @@ export class DecisionPanel {
     this.table = h("div", { class: "table-scroll" });
     this.simStatus = h("p", { class: "status-line", "aria-live": "polite" });
     this.simResults = h("div", { dataset: { region: "simulation" } });
+    this.breakdown = new ScenarioBreakdown(catalogue);
+    const scenarios = studyScenarios(spec);
     this.el = h("section", { class: "panel", "aria-labelledby": "decision-title" },
       h("h2", { id: "decision-title" }, "Choose a design"),
       h("div", { class: "grid-decision" },
@@ -35,8 +39,10 @@ export class DecisionPanel {
           this.facts,
           h("div", { class: "toolbar", style: "margin-top: .6rem" }, this.simulateButton, this.clearButton)),
         h("div", {}, h("h3", {}, "Compromise and best design per objective (cf. the paper's Tab. 8)"), this.table)),
+      h("h3", { style: "margin-top: 1rem" }, "Every metric in every scenario (the study's evaluator)"),
+      this.breakdown.el,
       h("h3", { style: "margin-top: 1rem" }, "Chosen design against the nominal design"),
-      h("p", { class: "muted small" }, `Simulated accurately (scipy) on the study's scenario: ${describeScenario(specScenario(spec))}${spec.user_mass ? ", with the user's mass" : ""}.`),
+      h("p", { class: "muted small" }, `Simulated accurately (scipy) in each of the study's ${scenarios.length} scenario${scenarios.length > 1 ? "s" : ""}: ${scenarios.map(describeScenario).join("; ")}${spec.user_mass ? ", with the user's mass" : ""}.`),
       this.simStatus,
       this.simResults);
     document.addEventListener("keydown", (this.onKey = (e) => { if (e.key === "Escape" && selection.index !== null) selection.select(null, "escape"); }));
@@ -63,6 +69,7 @@ export class DecisionPanel {
         ...Object.entries(model.design(target)).flatMap(([name, value]) => [
           h("dt", { html: symbol(name) }), h("dd", {}, `${fmt(value, 5)} ${this.catalogue.unit(name)}`)])]);
     this.renderTable(compromise);
+    this.breakdown.render(model, target);
   }
 
   renderPicker() {
@@ -71,9 +78,10 @@ export class DecisionPanel {
     const norm = model.norms?.[selection.norm];
     if (norm) order.sort((a, b) => norm[a] - norm[b]);
     const summary = (i) => model.objectives.map((o) => `${o} ${fmt(model.column(o)[i])}`).join(", ");
+    const shown = selection.feasibleOnly ? order.filter((i) => model.feasible[i] || i === selection.index) : order;
     replace(this.picker,
       h("option", { value: "", selected: selection.index === null }, "— none —"),
-      order.map((i) => h("option", { value: i, selected: i === selection.index }, `#${i}: ${summary(i)}${norm ? ` (norm ${fmt(norm[i], 3)})` : ""}`)));
+      shown.map((i) => h("option", { value: i, selected: i === selection.index }, `#${i}: ${summary(i)}${norm ? ` (norm ${fmt(norm[i], 3)})` : ""}${model.feasible[i] ? "" : " (infeasible)"}`)));
   }
 
   renderTable(compromise) {
@@ -88,43 +96,61 @@ export class DecisionPanel {
     ];
     if (selection.index !== null && !columns.some((c) => c.index === selection.index)) columns.push({ label: "selected", index: selection.index });
     const isSel = (c) => (c.index === selection.index ? "num is-selected" : "num");
+    const nominal = model.nominal;
+    const front = model.front;
+    // a design's value, and under it its change against the nominal design (the paper's chair)
+    const valueCell = (c, value, reference) => h("td", { class: isSel(c) }, fmt(value, 5),
+      nominal && reference !== undefined ? h("div", { class: "small muted", dataset: { change: "" } }, percentChange(value, reference)) : null);
+    const label = (name) => `${symbol(name)} <span class="unit">(${escapeHtml(catalogue.unit(name))})</span>`;
     const quantityRow = (name) => h("tr", {},
-      h("th", { scope: "row", html: `${symbol(name)} <span class="unit">(${escapeHtml(catalogue.unit(name))})</span>` }),
-      columns.map((c) => h("td", { class: isSel(c) }, fmt(model.column(name)[c.index], 5))));
-    replace(this.table, h("table", { class: "data tradeoff-table" },
-      h("thead", {},
-        h("tr", {}, h("th", {}, ""), columns.map((c) => h("th", { class: isSel(c), scope: "col" }, c.label, h("div", { class: "small muted" }, `design #${c.index}`)))),
-        h("tr", {}, h("th", {}, ""), columns.map((c) => h("th", { class: isSel(c) },
-          h("button", { type: "button", class: "link", "aria-label": `select ${c.label} (design ${c.index})`, onclick: () => this.selection.select(c.index, "table") }, "select"))))),
-      h("tbody", {},
-        model.objectives.map(quantityRow),
-        h("tr", {}, h("th", { colspan: columns.length + 1, class: "muted small" }, "design variables")),
-        model.variables.map(quantityRow))));
+      h("th", { scope: "row", html: label(name) }),
+      columns.map((c) => valueCell(c, model.column(name)[c.index], nominal?.[name])),
+      nominal ? h("td", { class: "num nominal-col" }, fmt(nominal[name], 5)) : null);
+    // each constraint: the aggregated metric it limits (and its margin G, <= 0 met), then feasibility
+    const constraintRows = model.constraints.map((con, k) => h("tr", { dataset: { constraint: k } },
+      h("th", { scope: "row" }, constraintLabel(con), h("span", { class: "unit" }, ` (${catalogue.unit(con.metric) || "–"})`)),
+      columns.map((c) => {
+        const g = front.G?.[c.index]?.[k];
+        return h("td", { class: isSel(c) + (g > 0 ? " violated" : "") }, fmt(constrainedValue(con, g), 5), h("div", { class: "small muted" }, `G ${fmt(g, 3)}`));
+      }),
+      nominal ? h("td", { class: "num nominal-col" + (front.nominal.G?.[k] > 0 ? " violated" : "") },
+        fmt(constrainedValue(con, front.nominal.G?.[k]), 5), h("div", { class: "small muted" }, `G ${fmt(front.nominal.G?.[k], 3)}`)) : null));
+    const feasibleRow = model.constraints.length ? h("tr", {}, h("th", { scope: "row" }, "feasible"),
+      columns.map((c) => h("td", { class: isSel(c) }, model.feasible[c.index] ? "yes" : "no")),
+      nominal ? h("td", { class: "num nominal-col" }, front.nominal.feasible ? "yes" : "no") : null) : null;
+    const span = columns.length + 1 + (nominal ? 1 : 0);
+    replace(this.table,
+      model.feasible.some(Boolean) ? null : h("p", { class: "notice" }, "No design on this front meets the constraints: the compromise and the best designs are the least infeasible ones."),
+      h("table", { class: "data tradeoff-table" },
+        h("thead", {},
+          h("tr", {}, h("th", {}, ""), columns.map((c) => h("th", { class: isSel(c), scope: "col" }, c.label, h("div", { class: "small muted" }, `design #${c.index}`))),
+            nominal ? h("th", { class: "num nominal-col", scope: "col" }, "nominal", h("div", { class: "small muted" }, "paper's chair")) : null),
+          h("tr", {}, h("th", {}, ""), columns.map((c) => h("th", { class: isSel(c) },
+            h("button", { type: "button", class: "link", "aria-label": `select ${c.label} (design ${c.index})`, onclick: () => this.selection.select(c.index, "table") }, "select"))),
+          nominal ? h("th", {}) : null)),
+        h("tbody", {},
+          model.objectives.map(quantityRow),
+          constraintRows.length ? [h("tr", {}, h("th", { colspan: span, class: "muted small" }, "constraints (aggregated metric, and G ≤ 0 where met)")), constraintRows, feasibleRow] : null,
+          h("tr", {}, h("th", { colspan: span, class: "muted small" }, `design variables${nominal ? " (small: change against the nominal design)" : ""}`)),
+          model.variables.map(quantityRow))));
   }
 
-  /** Simulate the selected design (or the compromise) and the nominal design; plot both. */
+  /** Simulate the selected design (or the compromise) and the nominal design in each scenario; plot both. */
   async simulate() {
     const { model, selection } = this;
     const index = selection.index ?? model.compromise(selection.norm);
     if (index === null) return;
-    const { run_time: _ignored, ...scenario } = specScenario(this.spec);
-    const base = { scenario, user_mass: this.spec.user_mass };
-    const opts = { isActive: this.isActive };
     this.running = true;
     this.render();
-    this.simStatus.textContent = `Simulating design #${index} and the nominal design…`;
     try {
-      this.nominal ??= runSimulation({ ...base, overrides: {} }, opts);
-      const [nominal, chosen] = await Promise.all([this.nominal, runSimulation({ ...base, overrides: model.overrides(index) }, opts)]);
-      if (!this.isActive()) return;
       purge(...this.plots);
-      this.plots = renderRuns(this.simResults, [
-        { label: "nominal design", sim: nominal, color: COLORS.nominal, dash: "dash" },
-        { label: `design #${index}`, sim: chosen, color: COLORS.selected },
-      ], this.catalogue, { filenamePrefix: `study-${this.studyId.slice(0, 8)}-design-${index}` });
-      this.simStatus.textContent = `Design #${index} (red) against the nominal design (grey, dashed).`;
+      this.plots = await simulateEveryScenario(this.simResults, {
+        spec: this.spec, model, index, catalogue: this.catalogue, studyId: this.studyId, isActive: this.isActive,
+        nominals: this.nominals, onStatus: (text) => (this.simStatus.textContent = text),
+      });
+      if (!this.isActive()) return;
+      this.simStatus.textContent = `Design #${index} (red) against the nominal design (grey, dashed), in each scenario.`;
     } catch (error) {
-      this.nominal = null;
       const detail = error instanceof ApiError && Array.isArray(error.detail) ? error.detail.map((d) => `${d.loc.join(".")}: ${d.msg}`).join("; ") : error.message;
       this.simStatus.textContent = `Simulation failed: ${detail}`;
     } finally {

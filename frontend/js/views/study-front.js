@@ -3,6 +3,8 @@
 // Selection; every figure is then redrawn from (front, selection) with Plotly.react.
 
 import { h, replace } from "../dom.js";
+import { INFEASIBLE, feasibilityBar } from "../feasibility.js";
+import { NOMINAL } from "../nominal.js";
 import { front3d, levels, normLabel, parcoords, projection } from "../figures.js";
 import { inRanges } from "../front.js";
 import { COLORS, draw, purge } from "../plots.js";
@@ -17,6 +19,7 @@ export class FrontPanel {
     this.model = null;
     this.figures = []; // {el, key, build(model, selection, compromise) -> {data, layout, height?}}
     this.notice = h("p", { class: "notice", hidden: true });
+    this.feasibility = feasibilityBar(selection);
     this.scatterGrid = h("div", { class: "grid-proj" });
     this.parcoordsEl = h("div", { class: "plot plot-parcoords", dataset: { figure: "parcoords" } });
     this.levelsEl = h("div", { class: "plot plot-levels", dataset: { figure: "levels" } });
@@ -27,6 +30,7 @@ export class FrontPanel {
       h("section", { class: "panel", "aria-labelledby": "front-title" },
         h("h2", { id: "front-title" }, "Pareto front"),
         this.notice,
+        this.feasibility.el,
         this.scatterGrid,
         legendNote()),
       h("section", { class: "panel", "aria-labelledby": "parcoords-title" },
@@ -48,6 +52,7 @@ export class FrontPanel {
   setModel(model) {
     const shape = `${model.objectives.join()}|${model.variables.join()}|${!!model.norms}`;
     this.model = model;
+    this.feasibility.update(model);
     this.notice.hidden = model.final;
     this.notice.textContent = model.final ? "" : `Live: the current non-dominated set (${model.n} designs); it is redrawn as generations complete.`;
     if (shape !== this.shape) {
@@ -125,6 +130,8 @@ export class FrontPanel {
 function legendNote() {
   return h("p", { class: "legend-note" },
     h("span", { style: `color: ${COLORS.point}` }, "●"), " designs (grey: outside the brush) · ",
+    h("span", { style: `color: ${INFEASIBLE.color}` }, "○"), " infeasible designs (grey lines in parallel coordinates) · ",
+    h("span", { style: `color: ${NOMINAL.color}` }, "✕"), " nominal design (the paper's chair; black line) · ",
     h("span", { style: `color: ${COLORS.compromise}` }, "★"), " suggested compromise (minimum of the chosen norm) · ",
     h("span", { style: `color: ${COLORS.best}` }, "◆"), " best design per objective · ",
     h("span", { style: `color: ${COLORS.selected}` }, "○"), " selected design. Click a point to select it; the camera toolbar icon saves a PNG.");

@@ -1,0 +1,48 @@
+// The nominal design (the paper's chair, Tab. 1) as a reference on a front: the study stores it evaluated
+// with the same evaluator as its designs (FrontPublic.nominal: X, F, G, feasible, metrics per scenario).
+// Here: its coordinates in each figure, its level-diagram norm on the front's scale, and % changes.
+
+export const NOMINAL = { color: "#111111", symbol: "x", label: "nominal design" };
+
+/** {name: value} of the nominal design's variables and objectives, or null (fronts stored before issue 11). */
+export function nominalValues(front) {
+  const nominal = front.nominal;
+  if (!nominal || !nominal.X) return null;
+  const values = {};
+  front.variables.forEach((name, j) => (values[name] = nominal.X[j]));
+  front.objectives.forEach((name, j) => (values[name] = nominal.F?.[j] ?? null));
+  return values;
+}
+
+/**
+ * The nominal design's value of a level-diagram norm, normalised with the front's own min and max (so it
+ * can lie below 0 or above 1 on an axis, which is the point: it shows how far the front is from it).
+ */
+export function nominalNorm(model, key) {
+  const F = model.nominal && model.objectives.map((o) => model.nominal[o]);
+  if (!F || F.some((v) => v === null || v === undefined)) return null;
+  const N = model.objectives.map((o, j) => {
+    const column = model.column(o);
+    const low = Math.min(...column);
+    const span = Math.max(...column) - low;
+    return span > 0 ? (F[j] - low) / span : 0;
+  });
+  if (key === "1") return N.reduce((s, v) => s + Math.abs(v), 0);
+  if (key === "2") return Math.sqrt(N.reduce((s, v) => s + v * v, 0));
+  if (key === "inf") return Math.max(...N.map(Math.abs));
+  const names = model.objectives;
+  for (let i = 0; i < names.length; i++) {
+    for (let j = 0; j < names.length; j++) {
+      if (i !== j && names[i] + names[j] === key) return N[i] ** 2 + N[j] ** 2;
+    }
+  }
+  return null;
+}
+
+/** "+12.3 %" of value against the nominal one ("–" when either is missing or the nominal is 0). */
+export function percentChange(value, nominal) {
+  if (value === null || value === undefined || nominal === null || nominal === undefined || nominal === 0) return "–";
+  const change = (100 * (value - nominal)) / Math.abs(nominal);
+  const rounded = Math.abs(change) >= 10 ? change.toFixed(0) : change.toFixed(1);
+  return `${change > 0 ? "+" : change < 0 ? "" : "±"}${rounded} %`;
+}

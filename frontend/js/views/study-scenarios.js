@@ -1,0 +1,82 @@
+// The per-scenario breakdown of one design on a study's front: every metric the study computed in every
+// scenario (FrontPublic.metrics), beside the nominal design's (FrontPublic.nominal.metrics); and the
+// simulation of the design and the nominal design in each of the study's scenarios (Figs 12-14 per case).
+
+import { h, replace } from "../dom.js";
+import { escapeHtml, fmt, symbol } from "../labels.js";
+import { percentChange } from "../nominal.js";
+import { COLORS } from "../plots.js";
+import { renderRuns, runSimulation } from "../simulations.js";
+
+/** The study's scenarios as simulation requests: the stored scenario without the derived run_time. */
+export function studyScenarios(spec) {
+  const list = spec.scenarios ?? (spec.scenario ? [spec.scenario] : []);
+  return list.map(({ run_time: _derived, ...scenario }) => scenario);
+}
+
+/** The scenario names the front's metrics are keyed by, in the study's order. */
+export function scenarioNames(front) {
+  return (front.scenarios ?? []).map((s) => s.name).filter((name) => front.metrics?.[name]);
+}
+
+export class ScenarioBreakdown {
+  constructor(catalogue) {
+    this.catalogue = catalogue;
+    this.el = h("div", { class: "table-scroll", dataset: { region: "scenario-breakdown" } });
+  }
+
+  /** The table for design `index` of `model` (null: nothing selected yet). */
+  render(model, index) {
+    const front = model?.front;
+    const names = front ? scenarioNames(front) : [];
+    if (index === null || !names.length) {
+      replace(this.el, h("p", { class: "muted" }, names.length ? "Select a design." : "This study's front has no per-scenario metrics (stored before scenario sets)."));
+      return;
+    }
+    const nominal = front.nominal?.metrics ?? null;
+    const metrics = Object.keys(front.metrics[names[0]]).filter((m) => names.some((s) => front.metrics[s][m]?.[index] !== null));
+    const head = h("thead", {},
+      h("tr", {}, h("th", { rowspan: 2 }, "metric"),
+        names.map((s) => h("th", { colspan: nominal ? 3 : 1, class: "num", scope: "colgroup" }, s))),
+      h("tr", {}, names.map(() => [h("th", { class: "num" }, `design #${index}`),
+        nominal ? [h("th", { class: "num" }, "nominal"), h("th", { class: "num" }, "change")] : null])));
+    const rows = metrics.map((m) => h("tr", { dataset: { metric: m } },
+      h("th", { scope: "row", html: `${symbol(m)} <span class="unit">(${escapeHtml(this.catalogue.unit(m) || "–")})</span>` }),
+      names.map((s) => {
+        const value = front.metrics[s][m][index];
+        const reference = nominal?.[s]?.[m];
+        return [h("td", { class: "num", dataset: { scenario: s } }, fmt(value, 5)),
+          nominal ? [h("td", { class: "num muted" }, fmt(reference, 5)), h("td", { class: "num small" }, percentChange(value, reference))] : null];
+      })));
+    const missing = Object.keys(front.metrics[names[0]]).length - metrics.length;
+    replace(this.el,
+      h("table", { class: "data scenario-table" }, head, h("tbody", {}, rows)),
+      missing ? h("p", { class: "muted small" }, `${missing} metrics of the catalogue are not computed by the study's evaluator yet; the accurate simulation below gives all of them.`) : null);
+  }
+}
+
+/**
+ * Simulate design `index` and the nominal design in each of the study's scenarios, one block of results
+ * per scenario in `container`; returns the figure elements. `nominals` caches the nominal runs by scenario.
+ */
+export async function simulateEveryScenario(container, { spec, model, index, catalogue, studyId, isActive, nominals, onStatus }) {
+  const scenarios = studyScenarios(spec);
+  const names = (model.front.scenarios ?? []).map((s) => s.name);
+  const opts = { isActive };
+  const runs = scenarios.map((scenario, k) => {
+    const base = { scenario, user_mass: spec.user_mass };
+    nominals[k] ??= runSimulation({ ...base, overrides: {} }, opts).catch((error) => { nominals[k] = null; throw error; });
+    return Promise.all([nominals[k], runSimulation({ ...base, overrides: model.overrides(index) }, opts)]);
+  });
+  onStatus(`Simulating design #${index} and the nominal design in ${scenarios.length} scenario${scenarios.length > 1 ? "s" : ""}…`);
+  const results = await Promise.all(runs);
+  if (!isActive()) return [];
+  // the blocks go into the page first: Plotly sizes a figure from its element's place in the layout
+  const blocks = results.map((_, k) => h("div", { class: "scenario-run", dataset: { scenario: names[k] ?? String(k) } }));
+  replace(container, blocks.map((block, k) => [h("h4", {}, `Scenario ${k + 1}: ${names[k] ?? scenarios[k].kind}`), block]));
+  return results.flatMap(([nominal, chosen], k) => renderRuns(blocks[k], [
+    { label: "nominal design", sim: nominal, color: COLORS.nominal, dash: "dash" },
+    { label: `design #${index}`, sim: chosen, color: COLORS.selected },
+  ], catalogue, { filenamePrefix: `study-${studyId.slice(0, 8)}-design-${index}-scenario-${k + 1}` }));
+}
+

@@ -1,0 +1,125 @@
+"""Issue 11 in Chromium against a real API and worker: feasibility marking and the "feasible only" toggle,
+the nominal design in every view and in the Tab. 8 table, the per-scenario breakdown and its simulations,
+the scenario-set form with presets, comparing two studies.
+
+Studies use constraints on f1 (the metrics today's evaluator computes), small populations and 2 s roads.
+"""
+
+import pytest
+from playwright.sync_api import expect
+
+LONG = 120_000  # ms: a study or a simulation, with the worker's first warm-up
+VARIABLES = {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500]}
+TWO_ROADS = [{"kind": "random", "duration": 2.0}, {"kind": "random", "duration": 2.0, "user_mass_kg": 80, "name": "laden"}]
+
+
+def figure(page, name):
+    return page.evaluate("n => document.querySelector(`[data-figure='${n}']`).data", name)
+
+
+def wait_figure(page, name, timeout=LONG):
+    page.wait_for_function("n => document.querySelector(`[data-figure='${n}']`)?.data?.length > 0", arg=name, timeout=timeout)
+
+
+def finished(dashboard, body):
+    """Submit a study through the API and wait for its end; its id and front."""
+    job = dashboard.http.post("/optimisations/", json=body)
+    assert job.status_code == 202, job.text
+    job_id = job.json()["id"]
+    for _ in range(600):
+        state = dashboard.http.get(f"/optimisations/{job_id}").json()
+        if state["status"] in {"succeeded", "failed", "cancelled"}:
+            break
+        import time
+        time.sleep(0.2)
+    assert state["status"] == "succeeded", state
+    return job_id, dashboard.http.get(f"/optimisations/{job_id}/front").json()
+
+
+@pytest.fixture(scope="module")
+def constrained(dashboard):
+    """Two roads (empty, laden), f1 max <= 2.2: the front is feasible, the nominal chair (f1 max 2.37) is not."""
+    return finished(dashboard, {"name": "constrained", "variables": VARIABLES, "objectives": ["f1", "f2", "f3"],
+                                "constraints": ["f1:max<=2.2"], "scenarios": TWO_ROADS, "pop_size": 12, "n_gen": 4})
+
+
+@pytest.fixture(scope="module")
+def infeasible(dashboard):
+    """f1 max <= 0.5, which no chair reaches: the front holds the least infeasible designs."""
+    return finished(dashboard, {"name": "infeasible", "variables": VARIABLES, "objectives": ["f1", "f2"],
+                                "constraints": ["f1:max<=0.5"], "scenarios": TWO_ROADS[:1], "pop_size": 8, "n_gen": 3})
+
+
+def test_the_nominal_design_in_every_view_and_in_the_table(page, dashboard, constrained):
+    job_id, front = constrained
+    nominal = front["nominal"]
+    assert nominal["feasible"] is False and all(front["feasible"])  # the premise: a feasible front, an infeasible chair
+    page.goto(f"{dashboard.url}/#/study/{job_id}")
+    for name in ("front3d", "proj-f1-f2", "proj-f1-f3", "proj-f2-f3", "levels", "parcoords"):
+        wait_figure(page, name)
+    n = len(front["X"])
+    proj = figure(page, "proj-f1-f2")
+    assert proj[-1]["name"] == "nominal design"
+    assert proj[-1]["x"] == pytest.approx([nominal["F"][0]]) and proj[-1]["y"] == pytest.approx([nominal["F"][1]])
+    assert proj[-1]["marker"]["symbol"] == "x"
+    assert proj[0]["marker"]["symbol"] == ["circle"] * n  # every design on this front is feasible
+    d3 = figure(page, "front3d")
+    assert d3[-1]["name"] == "nominal design" and d3[-1]["z"] == pytest.approx([nominal["F"][2]])
+    levels = figure(page, "levels")
+    assert sum(t["name"] == "nominal design" for t in levels) == 3 + 2  # one per objective and per variable panel
+    parcoords = figure(page, "parcoords")[0]
+    assert len(parcoords["dimensions"][0]["values"]) == n + 1 and parcoords["line"]["color"][-1] == 0.75
+    assert parcoords["dimensions"][0]["values"][-1] == pytest.approx(nominal["X"][0])
+
+    table = page.locator(".tradeoff-table")
+    expect(table.locator("th.nominal-col")).to_contain_text("nominal")
+    compromise = front["compromise"]["index"]
+    f1_row = table.locator("tbody tr").first
+    change = 100 * (front["F"][compromise][0] - nominal["F"][0]) / nominal["F"][0]
+    expect(f1_row.locator("td").first.locator("[data-change]")).to_have_text(f"{change:.0f} %" if abs(change) >= 10 else f"{change:.1f} %")
+    expect(f1_row.locator("td.nominal-col")).to_contain_text(f"{nominal['F'][0]:.4f}"[:5])
+    constraint = table.locator("tr[data-constraint='0']")
+    expect(constraint.locator("th")).to_contain_text("f1:max ≤ 2.2")
+    expect(constraint.locator("td.nominal-col")).to_have_class("num nominal-col violated")
+    expect(page.locator("[data-region='feasibility']")).to_contain_text(f"{n} of {n} designs meet the constraints")
+
+
+def test_infeasible_designs_are_hollow_and_the_feasible_only_toggle_hides_them(page, dashboard, infeasible):
+    job_id, front = infeasible
+    assert front["feasible_found"] is False and not any(front["feasible"])
+    n = len(front["X"])
+    page.goto(f"{dashboard.url}/#/study/{job_id}")
+    wait_figure(page, "proj-f1-f2")
+    designs = figure(page, "proj-f1-f2")[0]
+    assert designs["marker"]["symbol"] == ["circle-open"] * n and len(designs["x"]) == n
+    assert set(designs["marker"]["color"]) == {"#8a939e"}
+    expect(page.locator("[data-region='feasibility']")).to_contain_text("No design meets the constraints")
+    expect(page.locator(".tradeoff-table").locator("xpath=..")).to_contain_text("least infeasible")
+    page.get_by_label("Feasible designs only").check()
+    page.wait_for_function("() => document.querySelector(`[data-figure='proj-f1-f2']`).data[0].x.length === 0")
+    assert len(figure(page, "parcoords")[0]["dimensions"][0]["values"]) == 1  # the nominal design's line only
+    assert figure(page, "proj-f1-f2")[-1]["name"] == "nominal design"  # the reference stays
+    page.get_by_label("Feasible designs only").uncheck()
+    page.wait_for_function(f"() => document.querySelector(`[data-figure='proj-f1-f2']`).data[0].x.length === {n}")
+
+
+def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, constrained):
+    job_id, front = constrained
+    page.goto(f"{dashboard.url}/#/study/{job_id}")
+    wait_figure(page, "proj-f1-f2")
+    i = front["compromise"]["index"]
+    table = page.locator("[data-region='scenario-breakdown'] table")
+    expect(table.locator("thead th[scope='colgroup']")).to_have_text(["road", "laden"])
+    for metric in ("f1", "f2", "f3", "f1w"):
+        row = table.locator(f"tr[data-metric='{metric}']")
+        for scenario in ("road", "laden"):
+            value = front["metrics"][scenario][metric][i]
+            shown = float(row.locator(f"td[data-scenario='{scenario}']").inner_text().replace(",", ""))
+            assert shown == pytest.approx(value, rel=1e-4)
+    expect(table.locator("tr[data-metric='vdv']")).to_have_count(0)  # not computed by today's evaluator
+    page.get_by_role("button", name="Simulate the suggested compromise").click()
+    runs = page.locator("[data-region='simulation'] .scenario-run")
+    expect(runs).to_have_count(2, timeout=LONG)
+    for k in range(2):
+        expect(runs.nth(k).locator(".objectives-table thead th")).to_have_text(["objective", "nominal design", f"design #{i}"])
+    expect(page.locator("[data-region='simulation'] h4")).to_have_text(["Scenario 1: road", "Scenario 2: laden"])
