@@ -73,6 +73,8 @@ export const deleteOptimisation = (id) => request("DELETE", `/optimisations/${id
 export const getProgress = (id, after = -1) => request("GET", `/optimisations/${id}/progress` + query({ after }));
 export const getFront = (id) => request("GET", `/optimisations/${id}/front`);
 export const frontExportUrl = (id, format) => `${API}/optimisations/${id}/front.${format}`;
+/** 2 to 4 finished studies on their common objectives, hypervolumes against one reference point. */
+export const compareOptimisations = (ids) => request("GET", "/optimisations/compare" + query({ ids: ids.join(",") }));
 export const eventsUrl = (id) => `${API}/optimisations/${id}/events`;
 
 export const createSimulation = (body) => request("POST", "/simulations/", body);

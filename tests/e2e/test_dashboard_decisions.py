@@ -123,3 +123,37 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
     for k in range(2):
         expect(runs.nth(k).locator(".objectives-table thead th")).to_have_text(["objective", "nominal design", f"design #{i}"])
     expect(page.locator("[data-region='simulation'] h4")).to_have_text(["Scenario 1: road", "Scenario 2: laden"])
+
+
+def test_comparing_two_studies_overlays_their_fronts_with_common_hypervolumes(page, dashboard, constrained, infeasible):
+    (a, front_a), (b, front_b) = constrained, infeasible
+    page.goto(f"{dashboard.url}/#/compare")
+    page.get_by_role("button", name="Compare").click()
+    expect(page.locator(".compare-picker + .toolbar + .field-error")).to_have_text("choose 2 to 4 studies (0 chosen)")
+    page.get_by_label("constrained").check()
+    page.get_by_label("infeasible").check()
+    page.get_by_role("button", name="Compare").click()
+    page.wait_for_url(f"**/#/compare?ids=*")
+    chosen = page.evaluate("location.hash").split("=", 1)[1].split(",")
+    assert sorted(chosen) == sorted([a, b])
+    wait_figure(page, "compare-f1-f2")
+    expect(page.locator("[data-figure='compare-3d']")).to_have_count(0)  # two objectives in common: no 3-D
+    api = dashboard.http.get("/optimisations/compare", params={"ids": ",".join(chosen)}).json()
+    assert [o["metric"] for o in api["objectives"]] == ["f1", "f2"]
+    traces = figure(page, "compare-f1-f2")
+    by_id = {s["id"]: s for s in api["studies"]}
+    fronts = [t for t in traces if t["name"] in {"constrained", "infeasible"}]
+    assert [len(t["x"]) for t in fronts] == [len(by_id[i]["F"]) for i in chosen]
+    hollow = next(t for t in fronts if t["name"] == "infeasible")
+    assert set(hollow["marker"]["symbol"]) == {"circle-open"}
+    for study in api["studies"]:
+        cell = page.locator(f".compare-hv tr[data-study='{study['id']}'] td").first
+        assert float(cell.get_attribute("data-hypervolume")) == pytest.approx(study["hypervolume"])
+    header = page.locator(".compare-compromises thead th")
+    expect(header).to_have_count(3)
+    compromise = front_a["compromise"]
+    row = page.locator(".compare-compromises tr[data-quantity='K_s'] td").nth(chosen.index(a))
+    assert float(row.inner_text().replace(",", "")) == pytest.approx(compromise["x"]["K_s"], rel=1e-4)
+    page.reload()  # the ids are in the URL: the same comparison comes back
+    wait_figure(page, "compare-f1-f2")
+    expect(page.get_by_label("constrained")).to_be_checked()
