@@ -94,21 +94,23 @@ def test_invalid_form_shows_errors_next_to_the_fields(page, dashboard):
     expect(page.locator("#err-variables-K_s")).to_contain_text("must be below upper bound")
     expect(page.locator("#f-variables-K_s-lb")).to_have_attribute("aria-invalid", "true")
     expect(page.locator(".form-summary")).to_contain_text("K")
-    page.fill("#f-scenario-speed_kmh", "0")
+    page.fill("#f-scenarios-0-speed_kmh", "0")
+    page.locator("#f-scenarios-0-speed_kmh").press("Tab")  # its message appears now, not while the next click moves the form
     page.locator("#f-objectives-f2").uncheck()
     page.locator("#f-objectives-f3").uncheck()
     start.click()
-    expect(page.locator("#err-scenario-speed_kmh")).to_contain_text("must be > 0")
+    expect(page.locator("#err-scenarios-0-speed_kmh")).to_contain_text("must be > 0")
     expect(page.locator("#err-objectives")).to_contain_text("choose 2 to 3 objectives")
     assert posts == [] and page.url.endswith("#/new")
 
     # Rules only the API knows (K_s's physical range, f1 with f1w): its 422s land next to the same fields.
     page.fill("#f-variables-K_s-lb", "500")
-    page.fill("#f-scenario-speed_kmh", "8")
+    page.fill("#f-scenarios-0-speed_kmh", "8")
+    page.locator("#f-scenarios-0-speed_kmh").press("Tab")
     page.locator("#f-objectives-f2").check()
     start.click()
     expect(page.locator("#err-variables-K_s")).to_contain_text("physical limits [1000, 200000]")
-    expect(page.locator("#err-scenario-speed_kmh")).to_be_empty()
+    expect(page.locator("#err-scenarios-0-speed_kmh")).to_be_empty()
     expect(page.locator("#err-objectives")).to_be_empty()
     page.fill("#f-variables-K_s-lb", "10000")
     page.locator("#f-objectives-f1w").check()
@@ -122,7 +124,7 @@ def test_invalid_form_shows_errors_next_to_the_fields(page, dashboard):
 def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard):
     page.goto(f"{dashboard.url}/#/new")
     page.fill("#f-name", "e2e small study")
-    page.fill("#f-scenario-duration", "1")
+    page.fill("#f-scenarios-0-duration", "1")
     page.fill("#f-pop_size", "12")
     page.fill("#f-n_gen", "5")
     for name in ("m_c", "m_ft", "m_rt", "c_zf", "c_zr"):
@@ -152,14 +154,15 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
     for a, b in (("f1", "f2"), ("f1", "f3"), ("f2", "f3")):
         data = figure(page, f"proj-{a}-{b}")
         assert len(data[0]["x"]) == n and data[2]["marker"]["symbol"] == "star"
-    # Parallel coordinates: variables then objectives, units in the labels, n lines.
+    # Parallel coordinates: variables then objectives, units in the labels, n lines and the nominal design's.
     dims = figure(page, "parcoords")[0]["dimensions"]
     assert [d["label"] for d in dims] == ["m_s (kg)", "K_s (N/m)", "N_s (N·s/m)", "f1 (m/s²)", "f2 (N)", "f3 (m)"]
-    assert all(len(d["values"]) == n for d in dims)
-    # Level diagrams: a panel per objective and per variable, y = the 2-norm from the API.
+    assert all(len(d["values"]) == n + 1 for d in dims)
+    # Level diagrams: a panel per objective and per variable (5 traces each: designs, best, compromise,
+    # selected, nominal), y = the 2-norm from the API.
     levels = figure(page, "levels")
-    assert len(levels) == 4 * 6
-    for panel in levels[0::4]:
+    assert len(levels) == 5 * 6
+    for panel in levels[0::5]:
         assert len(panel["x"]) == n and np.allclose(panel["y"], front["norms"]["2"])
     # Tab. 8: compromise and best per objective.
     expect(page.locator(".tradeoff-table thead th")).to_contain_text(["", "compromise", "best f1", "best f2", "best f3"])
@@ -172,7 +175,7 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
     assert front3d[3]["customdata"] == [i] and np.allclose([front3d[3][k][0] for k in "xyz"], F[i])
     for name in ("proj-f1-f3", "proj-f2-f3"):
         assert figure(page, name)[3]["customdata"] == [i]
-    assert all(trace["customdata"] == [i] for trace in figure(page, "levels")[3::4])
+    assert all(trace["customdata"] == [i] for trace in figure(page, "levels")[3::5])
     colors = figure(page, "parcoords")[0]["line"]["color"]
     assert colors[i] == 1 and colors.count(1) == 1
     expect(page.locator("#design-picker")).to_have_value(str(i))
@@ -203,7 +206,7 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
     for name in ("front3d", "proj-f2-f3"):
         colors = figure(page, name)[0]["marker"]["color"]
         assert {k for k, c in enumerate(colors) if c != DIMMED} == inside, name
-    assert {k for k, c in enumerate(figure(page, "levels")[4]["marker"]["color"]) if c != DIMMED} == inside
+    assert {k for k, c in enumerate(figure(page, "levels")[5]["marker"]["color"]) if c != DIMMED} == inside
     page.get_by_role("button", name="Clear brush").click()
     page.wait_for_function("d => document.querySelector(`[data-figure='front3d']`).data[0].marker.color.every(c => c !== d)", arg=DIMMED)
     assert page.evaluate("() => document.querySelector(`[data-figure='parcoords']`)._fullData[0].dimensions[0].constraintrange") is None
@@ -322,7 +325,7 @@ def test_study_page_falls_back_to_polling_without_event_source(page, dashboard):
     # Two objectives: one 2-D front, no 3-D view; level diagrams have 2 + 2 panels.
     assert page.locator("[data-figure=front3d]").count() == 0
     assert len(figure(page, "proj-f1-f2")[0]["x"]) == n
-    assert len(figure(page, "levels")) == 4 * 4
+    assert len(figure(page, "levels")) == 4 * 5  # 4 panels of 5 traces (designs, best, compromise, selected, nominal)
     assert not any("/events" in url for url in requests)
     assert any(f"/optimisations/{job['id']}/progress" in url for url in requests)
 

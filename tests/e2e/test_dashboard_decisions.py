@@ -157,3 +157,65 @@ def test_comparing_two_studies_overlays_their_fronts_with_common_hypervolumes(pa
     page.reload()  # the ids are in the URL: the same comparison comes back
     wait_figure(page, "compare-f1-f2")
     expect(page.get_by_label("constrained")).to_be_checked()
+
+
+def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page, dashboard):
+    page.goto(f"{dashboard.url}/#/new")
+    scenarios = page.locator("fieldset.scenario")
+    expect(scenarios).to_have_count(1)  # the paper's study: one road
+    page.locator("[data-preset='engineering']").click()
+    expect(scenarios).to_have_count(2)
+    expect(page.locator("#f-scenarios-1-user_mass_kg")).to_have_value("80")
+    checked = page.evaluate("[...document.querySelectorAll('.objectives-choice tr')].filter(r => r.querySelector('input:checked'))"
+                            ".map(r => [r.dataset.metric, r.querySelector('select').value])")
+    assert checked == [["f1w", "mean"], ["f2d", "max"], ["travel_rms", "max"]]
+    expect(page.locator("fieldset.constraint")).to_have_count(3)
+    expect(page.locator("#f-constraints-2-limit")).to_have_value("0.025")
+    page.locator("[data-preset='paper']").click()
+    expect(scenarios).to_have_count(1)
+    expect(page.locator("fieldset.constraint")).to_have_count(0)
+    expect(page.locator("#f-scenarios-0-duration")).to_have_value("5")
+
+    # a second scenario: a 10 cm curb with an 80 kg user; the road's fields leave, the curb's come
+    page.get_by_role("button", name="Add a scenario").click()
+    expect(scenarios).to_have_count(2)
+    page.locator("#f-scenarios-1-kind").select_option("curb")
+    expect(page.locator("#f-scenarios-1-curb_height")).to_be_visible()
+    expect(page.locator("#f-scenarios-1-road_seed")).to_be_hidden()
+    page.locator("#f-scenarios-1-curb_height").fill("0.1")
+    page.locator("#f-scenarios-1-user_mass_kg").fill("80")
+    page.locator("#f-scenarios-1-duration").fill("1")
+    page.locator("#f-scenarios-0-duration").fill("1")
+    page.locator("#f-scenarios-1-speed_kmh").fill("61")
+    page.locator("#f-scenarios-1-speed_kmh").dispatch_event("change")
+    expect(page.locator("#err-scenarios-1-speed_kmh")).to_have_text("must be ≤ 60")
+    page.locator("#f-scenarios-1-speed_kmh").fill("6")
+    # remove and add again: the rows keep their values and their paths
+    page.get_by_role("button", name="Add a scenario").click()
+    page.get_by_role("button", name="remove scenario 3").click()
+    expect(page.locator("#f-scenarios-1-curb_height")).to_have_value("0.1")
+
+    page.locator("tr[data-metric='f3'] input[type=checkbox]").uncheck()
+    page.locator("tr[data-metric='f2'] select").select_option("max")
+    page.get_by_role("button", name="Add a constraint").click()
+    page.locator("#f-constraints-0-limit").fill("3")
+    for name in ("m_s", "m_c", "m_ft", "m_rt", "N_s", "c_zf", "c_zr"):
+        page.locator(f"#f-variables-{name}-use").uncheck()
+    page.locator("#f-pop_size").fill("8")
+    page.locator("#f-n_gen").fill("2")
+    # names must be unique: only the API judges it, and its 422 lands at the second scenario's name
+    page.locator("#f-scenarios-0-name").fill("same")
+    page.locator("#f-scenarios-1-name").fill("same")
+    page.get_by_role("button", name="Start study").click()
+    expect(page.locator("#err-scenarios-1-name")).to_contain_text("names must be unique")
+    page.locator("#f-scenarios-1-name").fill("kerb, laden")
+    page.get_by_role("button", name="Start study").click()
+    page.wait_for_url("**/#/study/*")
+    job_id = page.evaluate("location.hash").rsplit("/", 1)[1]
+    spec = dashboard.http.get(f"/optimisations/{job_id}").json()["spec"]
+    assert [(s["kind"], s["user_mass_kg"], s["name"]) for s in spec["scenarios"]] == [
+        ("random", 0.0, "same"), ("curb", 80.0, "kerb, laden")]
+    assert spec["scenarios"][1]["curb_height"] == 0.1 and spec["scenarios"][1]["speed_kmh"] == 6
+    assert spec["objectives"] == [{"metric": "f1", "aggregate": "mean"}, {"metric": "f2", "aggregate": "max"}]
+    assert spec["constraints"] == [{"metric": "f1", "aggregate": "max", "op": "<=", "limit": 3.0}]
+    assert list(spec["variables"]) == ["K_s"]

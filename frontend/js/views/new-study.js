@@ -4,10 +4,11 @@
 import { ApiError, createOptimisation } from "../api.js";
 import { h, showBanner } from "../dom.js";
 import {
-  FormErrors, checkboxField, errorId, errorSlot, inputId, numberField, parseNumber, rulesOf, scenarioFieldset, schemas,
+  FormErrors, checkboxField, errorId, errorSlot, inputId, numberField, parseNumber, rulesOf, schemas,
   selectField, showInline, textField,
 } from "../forms.js";
-import { escapeHtml, fmt, objectiveNames, specScenario, symbol } from "../labels.js";
+import { escapeHtml, fmt, symbol } from "../labels.js";
+import { constraintsFieldset, objectivesSetFieldset, presetBar, scenarioSetFieldset } from "../scenario-form.js";
 
 export const NAME = "new";
 
@@ -20,9 +21,10 @@ export async function mount(root, _params, ctx) {
   const summary = h("div", { class: "form-summary wide", role: "alert", tabindex: "-1", hidden: true });
   const name = textField({ path: "name", label: "Name (optional)", maxlength: 200, placeholder: "e.g. class C road, 8 km/h" });
   name.el.classList.add("span-2");
-  const scenario = scenarioFieldset(defaults, allSchemas, specScenario(study));
+  const scenarios = scenarioSetFieldset(defaults, allSchemas, study.scenarios ?? [study.scenario ?? {}]);
   const variables = variablesFieldset(catalogue, study.variables);
-  const objectives = objectivesFieldset(catalogue, objectiveNames(study.objectives), rule("objectives"));
+  const objectives = objectivesSetFieldset(catalogue, study.objectives, rule("objectives"));
+  const constraints = constraintsFieldset(catalogue, allSchemas, study.constraints ?? []);
 
   const ga = {
     pop_size: numberField({ path: "pop_size", label: "Population", value: study.pop_size, rules: rule("pop_size"), required: true }),
@@ -46,9 +48,11 @@ export async function mount(root, _params, ctx) {
 
   const form = h("form", { class: "study-form", novalidate: true, "aria-label": "New study" },
     summary,
-    scenario.el,
+    h("div", { class: "wide" }, presetBar(defaults.presets, fill)),
+    h("div", { class: "wide" }, scenarios.el),
     h("div", { class: "stack" },
       objectives.el,
+      constraints.el,
       h("fieldset", {},
         h("legend", {}, "Genetic algorithm (NSGA-II)"),
         h("div", { class: "fields" }, name.el, ...Object.values(ga).map((f) => f.el), termination.el),
@@ -62,9 +66,10 @@ export async function mount(root, _params, ctx) {
     event.preventDefault();
     errors.clear();
     const body = {
-      scenario: scenario.read(errors),
+      scenarios: scenarios.read(errors),
       variables: variables.read(errors),
       objectives: objectives.read(errors),
+      constraints: constraints.read(errors),
       user_mass: userMass.input.checked,
       termination: termination.select.value,
     };
@@ -92,6 +97,18 @@ export async function mount(root, _params, ctx) {
     }
   });
 
+  /** Every field from a study body (a preset of /defaults/presets). */
+  function fill(preset) {
+    errors.clear();
+    scenarios.set(preset.scenarios ?? [preset.scenario ?? {}]);
+    objectives.set(preset.objectives ?? []);
+    constraints.set(preset.constraints ?? []);
+    variables.set(preset.variables ?? {});
+    for (const [key, field] of Object.entries({ ...ga, ...advanced })) field.input.value = preset[key] ?? "";
+    userMass.input.checked = !!preset.user_mass;
+    termination.select.value = preset.termination ?? "n_gen";
+  }
+
   function showErrors() {
     errors.showSummary();
     summary.focus();
@@ -101,7 +118,7 @@ export async function mount(root, _params, ctx) {
     h("div", { class: "page-head" },
       h("div", {},
         h("h1", {}, "New study"),
-        h("p", { class: "muted" }, "NSGA-II over the chosen design variables on one scenario. The defaults are the paper's (Tab. 5-7); a small population and a few generations give a first front in seconds."))),
+        h("p", { class: "muted" }, "NSGA-II over the chosen design variables on a set of scenarios, with constraints. The defaults are the paper's (Tab. 5-7); a small population and a few generations give a first front in seconds."))),
     form);
 }
 
@@ -146,7 +163,7 @@ function variablesFieldset(catalogue, defaults) {
       if (message) upper.setAttribute("aria-invalid", "true");
       else upper.removeAttribute("aria-invalid");
     });
-    return { name: v.name, row, use, check };
+    return { name: v.name, row, use, lower, upper, check };
   });
 
   const el = h("fieldset", { dataset: { path: "variables" } },
@@ -155,6 +172,15 @@ function variablesFieldset(catalogue, defaults) {
       h("thead", {}, h("tr", {}, h("th", {}, "variable (unit)"), h("th", {}, "lower bound"), h("th", {}, "upper bound"), h("th", {}, "paper's range"), h("th", {}, h("span", { class: "sr-only" }, "errors")))),
       h("tbody", {}, rows.map((r) => r.row))),
     errorSlot("variables"));
+
+  /** Use exactly the variables of `bounds` ({name: [lb, ub]}), at those bounds; the others off. */
+  function set(bounds) {
+    for (const row of rows) {
+      row.use.checked = row.name in bounds;
+      if (bounds[row.name]) [row.lower.value, row.upper.value] = bounds[row.name];
+      row.use.dispatchEvent(new Event("change"));
+    }
+  }
 
   function read(errors) {
     const out = {};
@@ -167,32 +193,5 @@ function variablesFieldset(catalogue, defaults) {
     if (!rows.some((r) => r.use.checked)) errors.set("variables", "choose at least one design variable");
     return out;
   }
-  return { el, read };
-}
-
-/** Checkboxes for f1, f2, f3, f1w; two or three of them (the schema's minItems/maxItems). */
-function objectivesFieldset(catalogue, chosen, rules) {
-  const boxes = Object.values(catalogue.objectives).map((o) => {
-    const input = h("input", { type: "checkbox", id: inputId(`objectives.${o.name}`), value: o.name, checked: chosen.includes(o.name) });
-    return h("div", { class: "check" }, input,
-      h("label", { for: input.id, html: `${symbol(o.name)} ${escapeHtml(o.what)} <span class="unit">(${escapeHtml(catalogue.unit(o.name))})</span>` }));
-  });
-  const el = h("fieldset", { dataset: { path: "objectives" } },
-    h("legend", {}, "Objectives to minimise"),
-    ...boxes,
-    h("p", { class: "help" }, "f₁,w is the ISO 2631-1 W_k-weighted alternative to f₁."),
-    errorSlot("objectives"));
-  const selected = () => [...el.querySelectorAll("input:checked")].map((i) => i.value);
-  const message = () => {
-    const n = selected().length;
-    const [min, max] = [rules.minItems ?? 1, rules.maxItems ?? Infinity];
-    return n < min || n > max ? `choose ${min === max ? min : `${min} to ${max}`} objectives (${n} chosen)` : null;
-  };
-  el.addEventListener("change", () => { document.getElementById(errorId("objectives")).textContent = message() ?? ""; });
-  function read(errors) {
-    const problem = message();
-    if (problem) errors.set("objectives", problem);
-    return selected();
-  }
-  return { el, read };
+  return { el, read, set };
 }
