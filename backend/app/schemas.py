@@ -105,7 +105,8 @@ class OptimisationProgressPublic(BaseModel):
 class FrontPublic(BaseModel):
     """The Pareto front: X physical, F, constraints and metrics per scenario, level-diagram norms, compromise.
 
-    While a study runs (final = false) only the current X and F are present. Fronts stored before
+    While a study runs (final = false) only the current X, F, feasible (since issue 11) and the study's
+    constraints are present. Fronts stored before
     scenario sets have no G, feasible, metrics, scenarios or constraints.
     """
 

@@ -5,6 +5,8 @@ the scenario-set form with presets, comparing two studies.
 Studies use constraints on f1 (the metrics today's evaluator computes), small populations and 2 s roads.
 """
 
+import time
+
 import pytest
 from playwright.sync_api import expect
 
@@ -30,7 +32,6 @@ def finished(dashboard, body):
         state = dashboard.http.get(f"/optimisations/{job_id}").json()
         if state["status"] in {"succeeded", "failed", "cancelled"}:
             break
-        import time
         time.sleep(0.2)
     assert state["status"] == "succeeded", state
     return job_id, dashboard.http.get(f"/optimisations/{job_id}/front").json()
@@ -126,14 +127,14 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
 
 
 def test_comparing_two_studies_overlays_their_fronts_with_common_hypervolumes(page, dashboard, constrained, infeasible):
-    (a, front_a), (b, front_b) = constrained, infeasible
+    (a, front_a), (b, _) = constrained, infeasible
     page.goto(f"{dashboard.url}/#/compare")
     page.get_by_role("button", name="Compare").click()
     expect(page.locator(".compare-picker + .toolbar + .field-error")).to_have_text("choose 2 to 4 studies (0 chosen)")
     page.get_by_label("constrained").check()
     page.get_by_label("infeasible").check()
     page.get_by_role("button", name="Compare").click()
-    page.wait_for_url(f"**/#/compare?ids=*")
+    page.wait_for_url("**/#/compare?ids=*")
     chosen = page.evaluate("location.hash").split("=", 1)[1].split(",")
     assert sorted(chosen) == sorted([a, b])
     wait_figure(page, "compare-f1-f2")

@@ -73,7 +73,8 @@ def build_front(session: Session, job: Optimisation) -> FrontPublic:
         )
     live = job.live_front or {"X": [], "F": []}
     return FrontPublic(
-        id=job.id, status=job.status, final=False, variables=variables, objectives=objectives, X=live["X"], F=live["F"]
+        id=job.id, status=job.status, final=False, variables=variables, objectives=objectives, X=live["X"], F=live["F"],
+        feasible=live.get("feasible"), constraints=job.spec.get("constraints") or None,
     )
 
 

@@ -39,7 +39,7 @@ class OptimisationRun:
         self.pending.append(dict(generation=p.generation, n_gen=p.n_gen, n_eval=p.n_eval, elapsed=p.elapsed,
                                  eta=p.eta, hypervolume=p.hypervolume, n_front=len(p.F)))
         if self.state is not None:
-            self.flush(X=p.X, F=p.F)
+            self.flush(X=p.X, F=p.F, feasible=p.feasible)
 
     def flush(self, **front) -> None:
         """Store the queued generations (and the checkpoint and front, if any) in one transaction."""

@@ -23,7 +23,7 @@ def record_progress(session: Session, job_id: str, *, attempt: int | None = None
 
 
 def record_generations(session: Session, job_id: str, rows: Sequence[dict[str, Any]], *, attempt: int | None = None,
-                       X: Any = None, F: Any = None, checkpoint: bytes | None = None) -> bool:
+                       X: Any = None, F: Any = None, feasible: Any = None, checkpoint: bytes | None = None) -> bool:
     """Store the progress of consecutive generations, the current front and the checkpoint of the last one.
 
     One transaction, so that a resumed run starts right after the last stored checkpoint. Each
@@ -39,7 +39,9 @@ def record_generations(session: Session, job_id: str, rows: Sequence[dict[str, A
         heartbeat_at=now,
     )
     if X is not None and F is not None:  # otherwise the stored live front stays as it is
-        values["live_front"] = to_jsonable({"X": X, "F": F})
+        # feasible per design, so that a running study's views mark its infeasible designs too (JSON: no migration)
+        live = {"X": X, "F": F} | ({} if feasible is None else {"feasible": [bool(v) for v in feasible]})
+        values["live_front"] = to_jsonable(live)
     if checkpoint is not None:
         values.update(checkpoint=bytes(checkpoint), checkpoint_generation=int(last["generation"]))
     if rows_changed(session, update(Optimisation).where(*condition).values(**values)) != 1:
