@@ -92,9 +92,13 @@ function pointTraces(model, selection, catalogue, coords, { is3d = false, axes =
     const at = (v) => (v === null || v === undefined ? [] : [v]);
     const point = { x: at(nominalAt.x), y: at(nominalAt.y), customdata: [null] };
     if (is3d) point.z = at(nominalAt.z);
-    traces.push({ ...common, ...point, name: NOMINAL.label, hovertext: [nominalHover(model, catalogue)],
-      mode: labels ? "markers+text" : "markers", text: ["nominal"], textposition: "bottom center", textfont: { size: 11, color: NOMINAL.color },
-      marker: { size: is3d ? 6 : 12, symbol: NOMINAL.symbol, color: NOMINAL.color, line: { width: is3d ? 0 : 1, color: NOMINAL.color } } });
+    // in 3-D a text glyph, as the star: WebGL draws marker symbols from a font that may lack the cross
+    traces.push(is3d
+      ? { ...common, ...point, name: NOMINAL.label, hovertext: [nominalHover(model, catalogue)],
+        mode: "text", text: [NOMINAL.glyph], textfont: { size: 18, color: NOMINAL.color } }
+      : { ...common, ...point, name: NOMINAL.label, hovertext: [nominalHover(model, catalogue)],
+        mode: labels ? "markers+text" : "markers", text: ["nominal"], textposition: "bottom center", textfont: { size: 11, color: NOMINAL.color },
+        marker: { size: 12, symbol: NOMINAL.symbol, color: NOMINAL.color, line: { width: 1, color: NOMINAL.color } } });
   }
   return traces;
 }
@@ -173,18 +177,29 @@ export function levels(model, selection, catalogue, { norm, compromise, columns 
     grid: { rows, columns, pattern: "independent", xgap: 0.09, ygap: 0.42 },
     margin: { l: 58, r: 14, t: 18, b: 48 },
   });
+  // The y range is the front's: a nominal design far above it (its norm on the front's scale is often
+  // several times the front's largest) is drawn at the top edge instead of squeezing the front flat.
+  const top = 1.08 * Math.max(1e-12, ...y.filter((v) => v !== null));
+  const nominalY = model.nominal ? nominalNorm(model, norm) : null;
+  const nominalShownY = nominalY === null ? null : Math.min(nominalY, top);
   const data = [];
   names.forEach((name, k) => {
     const n = k === 0 ? "" : String(k + 1);
     layout[`xaxis${n}`] = { title: axisTitle(catalogue.axis(name)), exponentformat: "power", zeroline: false, automargin: true };
     layout[`yaxis${n}`] = {
-      title: axisTitle(k % columns === 0 ? label.axis : ""), zeroline: false, rangemode: "tozero",
-      ...(k ? { matches: "y" } : {}),
+      title: axisTitle(k % columns === 0 ? label.axis : ""), zeroline: false,
+      ...(k ? { matches: "y" } : { range: [0, top * 1.04] }),
     };
-    data.push(...pointTraces(model, selection, catalogue, { x: model.column(name), y }, {
+    const traces = pointTraces(model, selection, catalogue, { x: model.column(name), y }, {
       axes: { xaxis: `x${n}`, yaxis: `y${n}` }, compromise, labels: false,
-      nominalAt: model.nominal ? { x: model.nominal[name], y: nominalNorm(model, norm) } : null,
-    }));
+      nominalAt: model.nominal ? { x: model.nominal[name], y: nominalShownY } : null,
+    });
+    const nominal = traces[4];
+    if (nominal && nominalY > top) {  // above the range: an arrow at the top edge, the value in its hover text
+      nominal.marker = { ...nominal.marker, symbol: "triangle-up" };
+      nominal.hovertext = [`${nominal.hovertext[0]}<br>norm ${fmt(nominalY)}, above this axis`];
+    }
+    data.push(...traces);
   });
   return { data, layout, height: 60 + rows * 215 }; // the div's CSS height: Plotly fills its div (responsive)
 }

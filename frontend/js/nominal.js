@@ -2,7 +2,7 @@
 // with the same evaluator as its designs (FrontPublic.nominal: X, F, G, feasible, metrics per scenario).
 // Here: its coordinates in each figure, its level-diagram norm on the front's scale, and % changes.
 
-export const NOMINAL = { color: "#111111", symbol: "x", label: "nominal design" };
+export const NOMINAL = { color: "#111111", symbol: "x", glyph: "✕", label: "nominal design" };
 
 /** {name: value} of the nominal design's variables and objectives, or null (fronts stored before issue 11). */
 export function nominalValues(front) {

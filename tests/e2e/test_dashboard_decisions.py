@@ -5,11 +5,16 @@ the scenario-set form with presets, comparing two studies.
 Studies use constraints on f1 (the metrics today's evaluator computes), small populations and 2 s roads.
 """
 
+import os
+import shutil
 import time
+from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect
 
+REPO = Path(__file__).resolve().parents[2]
+DOCS = REPO / "docs"
 LONG = 120_000  # ms: a study or a simulation, with the worker's first warm-up
 VARIABLES = {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500]}
 TWO_ROADS = [{"kind": "random", "duration": 2.0}, {"kind": "random", "duration": 2.0, "user_mass_kg": 80, "name": "laden"}]
@@ -65,7 +70,7 @@ def test_the_nominal_design_in_every_view_and_in_the_table(page, dashboard, cons
     assert proj[-1]["marker"]["symbol"] == "x"
     assert proj[0]["marker"]["symbol"] == ["circle"] * n  # every design on this front is feasible
     d3 = figure(page, "front3d")
-    assert d3[-1]["name"] == "nominal design" and d3[-1]["z"] == pytest.approx([nominal["F"][2]])
+    assert d3[-1]["name"] == "nominal design" and d3[-1]["z"] == pytest.approx([nominal["F"][2]]) and d3[-1]["text"] == ["✕"]
     levels = figure(page, "levels")
     assert sum(t["name"] == "nominal design" for t in levels) == 3 + 2  # one per objective and per variable panel
     parcoords = figure(page, "parcoords")[0]
@@ -220,3 +225,41 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     assert spec["objectives"] == [{"metric": "f1", "aggregate": "mean"}, {"metric": "f2", "aggregate": "max"}]
     assert spec["constraints"] == [{"metric": "f1", "aggregate": "max", "op": "<=", "limit": 3.0}]
     assert list(spec["variables"]) == ["K_s"]
+
+
+ENGINEERING_LIKE = {  # the engineering preset's shape on the metrics today's evaluator computes
+    "variables": {"m_s": [46, 80], "K_s": [10_000, 20_000], "N_s": [1_000, 2_500], "c_zf": [90_000, 100_000]},
+    "objectives": ["f1w:mean", "f2:max", "f3:max"], "constraints": ["f1w:max<=3"],
+    "scenarios": [{"kind": "random", "duration": 3.0, "name": "road, empty"},
+                  {"kind": "random", "duration": 3.0, "user_mass_kg": 80, "name": "road, 80 kg"},
+                  {"kind": "curb", "curb_height": 0.05, "duration": 2.0, "user_mass_kg": 80, "name": "curb 5 cm, 80 kg"}],
+    "pop_size": 60, "n_gen": 25,
+}
+
+
+def test_readme_screenshots_of_a_constrained_study_and_a_comparison(page, dashboard):
+    """docs/study-constraints.png and docs/compare.png (written when missing or UPDATE_DOCS_SCREENSHOT=1)."""
+    paper_road, _ = finished(dashboard, ENGINEERING_LIKE | {"name": "three load cases, paper road"})
+    class_c, _ = finished(dashboard, ENGINEERING_LIKE | {"name": "three load cases, ISO class C road", "scenarios": [
+        s | {"road_class": "C"} if s["kind"] == "random" else s for s in ENGINEERING_LIKE["scenarios"]]})
+    page.goto(f"{dashboard.url}/#/study/{paper_road}")
+    for name in ("front3d", "levels", "parcoords"):
+        wait_figure(page, name)
+    expect(page.locator(".tradeoff-table th.nominal-col")).to_be_visible()
+    page.wait_for_timeout(500)
+    study_png = shoot(page, "study-constraints.png")
+    page.goto(f"{dashboard.url}/#/compare?ids={paper_road},{class_c}")
+    wait_figure(page, "compare-3d")
+    wait_figure(page, "compare-f1w-f2")
+    page.wait_for_timeout(500)
+    compare_png = shoot(page, "compare.png")
+    if os.environ.get("UPDATE_DOCS_SCREENSHOT") == "1" or not (DOCS / "compare.png").exists():
+        shutil.copy(study_png, DOCS / "study-constraints.png")
+        shutil.copy(compare_png, DOCS / "compare.png")
+
+
+def shoot(page, name):
+    artifacts = REPO / "test-artifacts"
+    artifacts.mkdir(exist_ok=True)
+    page.screenshot(path=artifacts / name, full_page=True)
+    return artifacts / name

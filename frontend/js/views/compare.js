@@ -131,8 +131,9 @@ function overlay(comparison, names, catalogue, axes) {
         hovertemplate: `${escapeHtml(names[k])}: suggested compromise<extra></extra>` });
     }
     if (study.nominal && study.nominal.F.every((v) => v !== null)) {
-      traces.push({ type, mode: "markers", name: `${names[k]}: nominal`, ...coords([study.nominal.F]), showlegend: false,
-        marker: { size: is3d ? 6 : 12, symbol: NOMINAL.symbol, color, line: { width: 1, color } },
+      traces.push({ type, mode: is3d ? "text" : "markers", name: `${names[k]}: nominal`, ...coords([study.nominal.F]), showlegend: false,
+        text: [NOMINAL.glyph], textfont: { size: 18, color },
+        marker: { size: 12, symbol: NOMINAL.symbol, color, line: { width: 1, color } },
         hovertemplate: `${escapeHtml(names[k])}: nominal design<extra></extra>` });
     }
     return traces;

@@ -131,7 +131,7 @@ function legendNote() {
   return h("p", { class: "legend-note" },
     h("span", { style: `color: ${COLORS.point}` }, "●"), " designs (grey: outside the brush) · ",
     h("span", { style: `color: ${INFEASIBLE.color}` }, "○"), " infeasible designs (grey lines in parallel coordinates) · ",
-    h("span", { style: `color: ${NOMINAL.color}` }, "✕"), " nominal design (the paper's chair; black line) · ",
+    h("span", { style: `color: ${NOMINAL.color}` }, "✕"), " nominal design (the paper's chair; a black line in parallel coordinates, ▲ at the top of a level diagram when its norm lies above the front's) · ",
     h("span", { style: `color: ${COLORS.compromise}` }, "★"), " suggested compromise (minimum of the chosen norm) · ",
     h("span", { style: `color: ${COLORS.best}` }, "◆"), " best design per objective · ",
     h("span", { style: `color: ${COLORS.selected}` }, "○"), " selected design. Click a point to select it; the camera toolbar icon saves a PNG.");
