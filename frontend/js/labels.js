@@ -89,8 +89,17 @@ export function describeScenario(scenario) {
   if (scenario.kind === "random") {
     parts.push(scenario.road_class ? `ISO class ${scenario.road_class}` : `Φ₀ = ${fmt(scenario.phi0 ?? 5e-6)} m²/(rad/m)`);
   }
-  if (scenario.kind === "random" || scenario.kind === "road_bump") parts.push(`${fmt(scenario.speed_kmh)} km/h`);
+  if (scenario.kind === "curb") parts.push(`${fmt(100 * (scenario.curb_height ?? 0.05))} cm kerb`);
+  if (["random", "road_bump", "curb"].includes(scenario.kind)) parts.push(`${fmt(scenario.speed_kmh)} km/h`);
   if (scenario.duration) parts.push(`${fmt(scenario.duration)} s`);
   if (scenario.kind === "random") parts.push(`road seed ${scenario.road_seed}`);
+  if (scenario.user_mass_kg > 0) parts.push(`${fmt(scenario.user_mass_kg)} kg on board`);
   return parts.join(", ");
+}
+
+/** Every scenario of a study, one line: "random, …" for one, "2 scenarios: random, …; curb, …" for a set. */
+export function describeScenarios(spec) {
+  const list = spec.scenarios ?? (spec.scenario ? [spec.scenario] : []);
+  if (list.length <= 1) return list.length ? describeScenario(list[0]) : "–";
+  return `${list.length} scenarios: ${list.map((s) => (s.name ? `${s.name} (${describeScenario(s)})` : describeScenario(s))).join("; ")}`;
 }

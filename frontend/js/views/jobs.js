@@ -3,7 +3,7 @@
 
 import { TERMINAL, cancelOptimisation, deleteOptimisation, listOptimisations } from "../api.js";
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
-import { describeScenario, objectiveNames, specScenario, fmt, fmtDuration, fmtTime } from "../labels.js";
+import { describeScenarios, objectiveNames, fmt, fmtDuration, fmtTime } from "../labels.js";
 import { doneFraction, followJob } from "../live.js";
 
 export const NAME = "jobs";
@@ -118,7 +118,7 @@ function jobRow(initial, { onCancel, onDelete }) {
   const tr = h("tr", { dataset: { job: initial.id } },
     h("td", { class: "wrap" }, h("a", { href: `#/study/${initial.id}` }, initial.name ?? `study ${initial.id.slice(0, 8)}`),
       h("div", { class: "small muted" }, fmtTime(initial.created_at))),
-    h("td", { class: "small wrap" }, specScenario(spec) ? describeScenario(specScenario(spec)) : "–"),
+    h("td", { class: "small wrap" }, describeScenarios(spec)),
     h("td", { class: "small wrap" }, `${nVar} × ${objectiveNames(spec.objectives).join(", ")}, population ${spec.pop_size}`),
     statusCell,
     h("td", {}, bar.el, generation),

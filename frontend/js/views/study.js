@@ -6,7 +6,7 @@ import {
 } from "../api.js";
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
 import { FrontModel, Selection } from "../front.js";
-import { describeScenario, fmt, fmtDuration, fmtTime, objectiveNames, prettyUnit, specScenario } from "../labels.js";
+import { describeScenarios, fmt, fmtDuration, fmtTime, objectiveNames, prettyUnit } from "../labels.js";
 import { doneFraction, followJob, throttled } from "../live.js";
 import { drawHypervolume, purge } from "../plots.js";
 import { DecisionPanel } from "./study-decision.js";
@@ -61,7 +61,7 @@ export async function mount(root, [id], ctx) {
     h("div", { class: "page-head" },
       h("div", {},
         h("h1", {}, job.name ?? `Study ${short}`, " ", statusEl),
-        h("p", { class: "muted" }, `${describeScenario(specScenario(spec))} · ${objectiveNames(spec.objectives).join(", ")} over ${Object.keys(spec.variables).join(", ")} · population ${spec.pop_size}, ${spec.n_gen} generations, seed ${spec.seed}${spec.user_mass ? " · with the user's mass" : ""}`)),
+        h("p", { class: "muted" }, `${describeScenarios(spec)} · ${objectiveNames(spec.objectives).join(", ")} over ${Object.keys(spec.variables).join(", ")} · population ${spec.pop_size}, ${spec.n_gen} generations, seed ${spec.seed}${spec.user_mass ? " · with the user's mass" : ""}`)),
       h("div", { class: "toolbar" }, cancelButton, exportLinks,
         h("button", { type: "button", class: "danger", onclick: remove }, "Delete"))),
     h("section", { class: "panel", "aria-labelledby": "progress-title" },
