@@ -386,6 +386,17 @@ class StudyProblem:
                 P[c, :, INDEX["m_s"]] += mass
         return P
 
+    def nominal_rows(self) -> np.ndarray:
+        """(n_cases, 1, n_vector): the paper's chair of each scenario (its own m_s) with the scenario's user on board.
+
+        The chair the accurate simulator runs for a scenario without overrides, so that the study's
+        nominal design and "simulate the nominal design" are the same chair in every scenario.
+        """
+        P = self.bases[:, None, :].copy()
+        for c, mass in enumerate(self.masses):
+            P[c, :, INDEX["m_s"]] += mass
+        return P
+
     def parameter_vectors(self, X: np.ndarray) -> np.ndarray:
         """(n_designs, n_vector): the rows of the first scenario, those of a one-scenario study."""
         return self.parameter_rows(X)[0]
@@ -402,10 +413,16 @@ class StudyProblem:
     def __call__(self, X: np.ndarray) -> np.ndarray:
         return self.evaluate(X)[0]
 
-    def every_metric(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        """Every metric the evaluator computes for designs X (the weighted ones included), on the same tables."""
+    def every_metric(self, X: np.ndarray | None = None, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Every metric the evaluator computes for designs X, or for parameter rows (n_cases, n, n_vector),
+        the weighted ones included, on the same tables."""
         looped = isinstance(self.evaluator, LoopedCases)
-        return self.metrics(X, self.evaluator.weighted_too() if looped else self.evaluator)
+        evaluator = self.evaluator.weighted_too() if looped else self.evaluator
+        if rows is None:
+            if X is None:
+                raise ValueError("give designs X or parameter rows")
+            rows = self.parameter_rows(X)
+        return evaluator.evaluate_cases(rows)
 
 
 def _finite(values) -> list:
@@ -494,19 +511,20 @@ class StudyResult:
 
 
 def nominal_design(spec: StudySpec) -> np.ndarray:
-    """The paper's chair (parameters.Parameters' defaults, Tab. 1) as a design of the study: its variables' values.
+    """The paper's chair (Tab. 1, parameters.Parameters) as a design of the study: its variables' values.
 
-    It may lie outside the study's bounds; it is the reference, not a candidate. A variable left out
-    of the study keeps each scenario's own value, as for every design.
+    It may lie outside the study's bounds; it is the reference, not a candidate. m_s is the first
+    scenario's chair's (the paper's 50 kg, 130 kg for the actuator bump); in each scenario the nominal
+    design is that scenario's own paper chair (StudyProblem.nominal_rows), as `simulate` runs it.
     """
-    chair = Parameters()
+    chair = chair_parameters(spec.scenarios[0]) if spec.scenarios else Parameters()
     return np.array([getattr(chair, name) for name in spec.names], dtype=float)
 
 
 def evaluate_nominal(spec: StudySpec, problem: StudyProblem) -> dict:
     """The nominal design through the study's own evaluator: {X, F, G, feasible, metrics} (null where not computed)."""
     X = nominal_design(spec)[None, :]
-    values = problem.every_metric(X)
+    values = problem.every_metric(rows=problem.nominal_rows())
     F, G = objective_values(spec, values)[0], constraint_values(spec, values)[0]
     feasible = bool(np.all(np.isfinite(G)) and np.all(G <= 0.0))
     return {"X": X[0].tolist(), "F": _finite(F), "G": _finite(G), "feasible": feasible,

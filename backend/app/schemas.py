@@ -127,8 +127,8 @@ class FrontPublic(BaseModel):
     metrics: dict[str, dict[str, list[float | None]]] | None = Field(
         None, description="{scenario name: {metric: [value per front design]}}")
     nominal: dict[str, Any] | None = Field(
-        None, description="the paper's chair (Tab. 1 values of the study's variables) evaluated as the front's "
-        "designs: {X, F, G, feasible, metrics: {scenario: {metric: value}}}")
+        None, description="the paper's chair (Tab. 1; in each scenario its own, as a simulation without overrides "
+        "runs it) evaluated as the front's designs: {X, F, G, feasible, metrics: {scenario: {metric: value}}}")
     norms: dict[str, list[float | None]] | None = None
     compromise: dict[str, Any] | None = None
     best: dict[str, Any] | None = None

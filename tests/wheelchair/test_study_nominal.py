@@ -48,3 +48,15 @@ def test_compromise_and_best_are_chosen_among_the_feasible_designs():
     # with no feasible design, the least infeasible ones the front holds are used, as before
     none = _result([[1.0, 100.0], [2.0, 300.0]], [False, False]).to_dict()
     assert none["best"]["f1"]["index"] == 0 and none["feasible_found"] is False
+
+
+def test_in_each_scenario_the_nominal_design_is_that_scenarios_own_paper_chair():
+    """The actuator bump's paper chair has m_s 130 kg, the step's 50 kg: each is measured as `simulate` runs it."""
+    spec = StudySpec(variables={"m_s": (46, 200), "K_s": (10_000, 20_000)}, objectives=["f1", "f2"], pop_size=4,
+                     n_gen=1, scenarios=[{"kind": "bump", "duration": 1.0}, {"kind": "step", "duration": 1.0}])
+    nominal = run_study(spec).to_dict()["nominal"]
+    assert nominal["X"] == [130.0, Parameters().K_s]
+    for scenario, name in zip(spec.scenarios, spec.scenario_names):
+        accurate = simulate_design(scenario).metrics
+        for metric in ("f1", "f2", "f3"):
+            assert nominal["metrics"][name][metric] == pytest.approx(accurate[metric], rel=1e-2), (name, metric)
