@@ -133,7 +133,11 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
 
 def test_comparing_two_studies_overlays_their_fronts_with_common_hypervolumes(page, dashboard, constrained, infeasible):
     (a, front_a), (b, _) = constrained, infeasible
-    page.goto(f"{dashboard.url}/#/compare")
+    page.goto(f"{dashboard.url}/#/study/{a}")
+    page.get_by_role("link", name="Compare…").click()  # from a study: it comes checked
+    expect(page.get_by_label("constrained")).to_be_checked()
+    expect(page.locator(".compare-picker + .toolbar + .field-error")).to_have_text("pick 1 or more studies to compare with this one")
+    page.get_by_label("constrained").uncheck()
     page.get_by_role("button", name="Compare").click()
     expect(page.locator(".compare-picker + .toolbar + .field-error")).to_have_text("choose 2 to 4 studies (0 chosen)")
     page.get_by_label("constrained").check()

@@ -54,7 +54,8 @@ export async function mount(root, [idList], ctx) {
     location.hash = compareHash(chosen);
   }
 
-  if (ids.length) await showComparison(result, ids, ctx);
+  if (ids.length >= MIN_STUDIES) await showComparison(result, ids, ctx);
+  else if (ids.length) pickStatus.textContent = `pick ${MIN_STUDIES - ids.length} or more studies to compare with this one`;
 }
 
 async function showComparison(result, ids, ctx) {

@@ -63,6 +63,7 @@ export async function mount(root, [id], ctx) {
         h("h1", {}, job.name ?? `Study ${short}`, " ", statusEl),
         h("p", { class: "muted" }, `${describeScenarios(spec)} · ${objectiveNames(spec.objectives).join(", ")} over ${Object.keys(spec.variables).join(", ")} · population ${spec.pop_size}, ${spec.n_gen} generations, seed ${spec.seed}${spec.user_mass ? " · with the user's mass" : ""}`)),
       h("div", { class: "toolbar" }, cancelButton, exportLinks,
+        h("a", { class: "button", href: `#/compare?ids=${id}` }, "Compare…"),
         h("button", { type: "button", class: "danger", onclick: remove }, "Delete"))),
     h("section", { class: "panel", "aria-labelledby": "progress-title" },
       h("div", { class: "row" },
