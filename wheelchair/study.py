@@ -23,7 +23,7 @@ from . import model
 from .fields import DESIGN_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, METRICS, PHYSICAL_LIMITS, STUDY, TERMINATIONS
 from .metrics import AGGREGATES, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
-from .parameters import INDEX, USER_MASS
+from .parameters import INDEX, USER_MASS, Parameters
 from .request import Request, error, refuse, relocate
 from .scenarios import PAPER_DURATION, Scenario
 from .simulate import chair_parameters
@@ -312,6 +312,17 @@ class StudyProblem:
                 P[c, :, INDEX["m_s"]] += mass
         return P
 
+    def nominal_rows(self) -> np.ndarray:
+        """(n_cases, 1, n_vector): the paper's chair of each scenario (its own m_s) with the scenario's user on board.
+
+        The chair the accurate simulator runs for a scenario without overrides, so that the study's
+        nominal design and "simulate the nominal design" are the same chair in every scenario.
+        """
+        P = self.bases[:, None, :].copy()
+        for c, mass in enumerate(self.masses):
+            P[c, :, INDEX["m_s"]] += mass
+        return P
+
     def parameter_vectors(self, X: np.ndarray) -> np.ndarray:
         """(n_designs, n_vector): the rows of the first scenario, those of a one-scenario study."""
         return self.parameter_rows(X)[0]
@@ -328,9 +339,14 @@ class StudyProblem:
     def __call__(self, X: np.ndarray) -> np.ndarray:
         return self.evaluate(X)[0]
 
-    def every_metric(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        """Every metric the evaluator computes for designs X (the weighted ones included), on the same tables."""
-        return self.metrics(X, self.evaluator.weighted_too())
+    def every_metric(self, X: np.ndarray | None = None, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Every metric the evaluator computes for designs X, or for parameter rows (n_cases, n, n_vector),
+        the weighted ones included, on the same tables."""
+        if rows is None:
+            if X is None:
+                raise ValueError("give designs X or parameter rows")
+            rows = self.parameter_rows(X)
+        return self.evaluator.weighted_too().evaluate_cases(rows)
 
 
 def _finite(values) -> list:
@@ -343,12 +359,15 @@ class StudyResult:
     """The front of a study, every metric of its designs per scenario, and the figures that help choose on it.
 
     `metrics` holds {metric: (n_cases, n_front)}; `G` (n_front, n_constraints) the constraints' values.
+    `nominal` is the paper's chair (see `nominal_design`) evaluated the same way, the reference a
+    user compares the front with.
     """
 
     spec: StudySpec
     run: OptimisationResult
     metrics: dict[str, np.ndarray] = field(default_factory=dict)
     G: np.ndarray | None = None
+    nominal: dict | None = None
 
     @property
     def feasible(self) -> np.ndarray:
@@ -373,7 +392,7 @@ class StudyResult:
         out = {"variables": names, "objectives": objectives, "aggregates": [o.aggregate for o in self.spec.objectives],
                "scenarios": self.scenarios(), "constraints": [c.model_dump(mode="json") for c in self.spec.constraints],
                "X": X.tolist(), "F": F.tolist(), "G": G.tolist(), "feasible": feasible.tolist(),
-               "feasible_found": bool(feasible.any()), "metrics": self.scenario_metrics(),
+               "feasible_found": bool(feasible.any()), "metrics": self.scenario_metrics(), "nominal": self.nominal,
                "hypervolume": list(self.run.hypervolume),
                "ref_point": None if self.run.ref_point is None else list(map(float, self.run.ref_point)),
                "n_gen": self.run.n_gen, "n_eval": self.run.n_eval, "stopped": self.run.stopped,
@@ -385,13 +404,21 @@ class StudyResult:
         def design(i):
             return {"index": int(i), "x": dict(zip(names, map(float, X[i]))), "f": dict(zip(objectives, map(float, F[i])))}
 
+        # the compromise and the best designs are chosen among the feasible designs when there are any
+        # (else among the least infeasible the front then holds); level norms stay over the whole front
+        among = np.flatnonzero(feasible) if feasible.any() else np.arange(len(F))
+        compromise = among[decision.compromise(F[among], objectives, norm)]
+        best = among[decision.best_per_objective(F[among])]
+        table = decision.tradeoff_table(X[among], F[among], names, objectives, norm)
+        for row in table["rows"]:
+            row["index"] = int(among[row["index"]])
         return out | {
             "norms": {k: v.tolist() for k, v in decision.level_norms(F, objectives).items()},
             "norm": norm,
-            "compromise": design(decision.compromise(F, objectives, norm)),
-            "best": {name: design(i) for name, i in zip(objectives, decision.best_per_objective(F))},
+            "compromise": design(compromise),
+            "best": {name: design(i) for name, i in zip(objectives, best)},
             "knees": decision.knees(F),
-            "table": decision.tradeoff_table(X, F, names, objectives, norm),
+            "table": table,
         }
 
     def to_csv(self) -> str:
@@ -408,13 +435,36 @@ class StudyResult:
         return buffer.getvalue()
 
 
+def nominal_design(spec: StudySpec) -> np.ndarray:
+    """The paper's chair (Tab. 1, parameters.Parameters) as a design of the study: its variables' values.
+
+    It may lie outside the study's bounds; it is the reference, not a candidate. m_s is the first
+    scenario's chair's (the paper's 50 kg, 130 kg for the actuator bump); in each scenario the nominal
+    design is that scenario's own paper chair (StudyProblem.nominal_rows), as `simulate` runs it.
+    """
+    chair = chair_parameters(spec.scenarios[0]) if spec.scenarios else Parameters()
+    return np.array([getattr(chair, name) for name in spec.names], dtype=float)
+
+
+def evaluate_nominal(spec: StudySpec, problem: StudyProblem) -> dict:
+    """The nominal design through the study's own evaluator: {X, F, G, feasible, metrics} (null where not computed)."""
+    X = nominal_design(spec)[None, :]
+    values = problem.every_metric(rows=problem.nominal_rows())
+    F, G = objective_values(spec, values)[0], constraint_values(spec, values)[0]
+    feasible = bool(np.all(np.isfinite(G)) and np.all(G <= 0.0))
+    return {"X": X[0].tolist(), "F": _finite(F), "G": _finite(G), "feasible": feasible,
+            "metrics": {name: {metric: _finite(v[c])[0] for metric, v in values.items()}
+                        for c, name in enumerate(spec.scenario_names)}}
+
+
 def front_result(spec: StudySpec, problem: StudyProblem, run: OptimisationResult) -> StudyResult:
-    """The StudyResult of a run: every metric of its front on every scenario, and the constraints' values."""
+    """The StudyResult of a run: every metric of its front on every scenario, the constraints' values, the nominal."""
+    nominal = evaluate_nominal(spec, problem)
     if len(run.X) == 0:
         empty = {name: np.empty((len(spec.scenarios), 0)) for name in METRICS}
-        return StudyResult(spec, run, empty, np.empty((0, len(spec.constraints))))
+        return StudyResult(spec, run, empty, np.empty((0, len(spec.constraints))), nominal)
     values = problem.every_metric(run.X)
-    return StudyResult(spec, run, values, constraint_values(spec, values))
+    return StudyResult(spec, run, values, constraint_values(spec, values), nominal)
 
 
 def run_study(spec: StudySpec, progress=None, checkpoint=None, resume: bytes | None = None,

@@ -138,7 +138,8 @@ class OptimisationProgressPublic(BaseModel):
 class FrontPublic(BaseModel):
     """The Pareto front: X physical, F, constraints and metrics per scenario, level-diagram norms, compromise.
 
-    While a study runs (final = false) only the current X and F are present. Fronts stored before
+    While a study runs (final = false) only the current X, F, feasible (since issue 11) and the study's
+    constraints are present. Fronts stored before
     scenario sets have no G, feasible, metrics, scenarios or constraints.
     """
 
@@ -158,6 +159,9 @@ class FrontPublic(BaseModel):
                                         "holds the least infeasible designs")
     metrics: dict[str, dict[str, list[float | None]]] | None = Field(
         None, description="{scenario name: {metric: [value per front design]}}")
+    nominal: dict[str, Any] | None = Field(
+        None, description="the paper's chair (Tab. 1; in each scenario its own, as a simulation without overrides "
+        "runs it) evaluated as the front's designs: {X, F, G, feasible, metrics: {scenario: {metric: value}}}")
     norms: dict[str, list[float | None]] | None = None
     compromise: dict[str, Any] | None = None
     best: dict[str, Any] | None = None

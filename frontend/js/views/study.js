@@ -4,7 +4,7 @@
 import { ApiError, TERMINAL, cancelOptimisation, deleteOptimisation, getFront, getOptimisation, getProgress } from "../api.js";
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
 import { FrontModel, Selection, inRanges } from "../front.js";
-import { describeScenario, fmt, fmtDuration, fmtTime, objectiveNames, prettyUnit, specScenario } from "../labels.js";
+import { describeScenarios, fmt, fmtDuration, fmtTime, objectiveNames, prettyUnit } from "../labels.js";
 import { doneFraction, followJob, throttled } from "../live.js";
 import { drawHypervolume, purge } from "../plots.js";
 import { HYPERVOLUME_NOTE, exportLinks, newStudyFromLink, notesPanel, stopReasonText, waitingText } from "../study-tools.js";
@@ -57,8 +57,9 @@ export async function mount(root, [id], ctx) {
     h("div", { class: "page-head" },
       h("div", {},
         h("h1", {}, title, " ", statusEl),
-        h("p", { class: "muted" }, `${describeScenario(specScenario(spec))} · ${objectiveNames(spec.objectives).join(", ")} over ${Object.keys(spec.variables).join(", ")} · population ${spec.pop_size}, ${spec.n_gen} generations, seed ${spec.seed}${spec.user_mass ? " · with the user's mass" : ""}`)),
+        h("p", { class: "muted" }, `${describeScenarios(spec)} · ${objectiveNames(spec.objectives).join(", ")} over ${Object.keys(spec.variables).join(", ")} · population ${spec.pop_size}, ${spec.n_gen} generations, seed ${spec.seed}${spec.user_mass ? " · with the user's mass" : ""}`)),
       h("div", { class: "toolbar" }, cancelButton, exports, newStudyFromLink(id),
+        h("a", { class: "button", href: `#/compare?ids=${id}` }, "Compare…"),
         h("button", { type: "button", class: "danger", onclick: remove }, "Delete"))),
     h("section", { class: "panel", "aria-labelledby": "progress-title" },
       h("div", { class: "row" },
