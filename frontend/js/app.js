@@ -16,7 +16,7 @@ const ROUTES = [
   { pattern: /^#\/jobs$/, name: "jobs", view: jobs },
   { pattern: /^#\/study\/([\w-]+)$/, name: "jobs", view: study },
   { pattern: /^#\/simulate(?:\/([\w-]+))?$/, name: "simulate", view: simulate },
-  { pattern: /^#\/compare(?:\?ids=([\w,-]*))?$/, name: "compare", view: compare },
+  { pattern: /^#\/compare$/, name: "compare", view: compare },  // the ids ride in the query: ?ids=A,B
 ];
 
 const root = document.getElementById("view");

@@ -16,6 +16,8 @@ const USES = {
   random: ["road_class", "phi0", "speed_kmh", "road_seed", "n_sines"],
   road_bump: ["speed_kmh", "bump_start", "bump_length", "bump_height"],
   curb: ["speed_kmh", "curb_height", "curb_start"],
+  step: ["step_time", "step_height"],
+  bump: ["pulse_time", "pulse_height"],
 };
 
 /** A list whose rows are rebuilt from their values on add and remove, so that row k always has path prefix.k. */
@@ -73,6 +75,10 @@ function scenarioRow(k, start, { defaults, allSchemas, remove }) {
     bump_start: field("bump_start", "Bump starts at", "m"),
     bump_length: field("bump_length", "Bump length", "m"),
     bump_height: field("bump_height", "Bump height", "m"),
+    step_time: field("step_time", "Step at", "s"),
+    step_height: field("step_height", "Step height", "m", { help: "< 0: a step down" }),
+    pulse_time: field("pulse_time", "Pulse under the front at", "s", { help: "the rear follows 0.5 s later" }),
+    pulse_height: field("pulse_height", "Pulse height", "m"),
   };
   const description = h("p", { class: "help span-2" });
   const visible = { road_class: road.el, ...Object.fromEntries(Object.entries(numbers).map(([key, f]) => [key, f.el])) };

@@ -116,13 +116,12 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
     i = front["compromise"]["index"]
     table = page.locator("[data-region='scenario-breakdown'] table")
     expect(table.locator("thead th[scope='colgroup']")).to_have_text(["road", "laden"])
-    for metric in ("f1", "f2", "f3", "f1w"):
+    for metric in ("f1", "f2", "f3", "f1w", "vdv", "f2d", "liftoff_f", "travel_peak"):  # every metric of the catalogue
         row = table.locator(f"tr[data-metric='{metric}']")
         for scenario in ("road", "laden"):
             value = front["metrics"][scenario][metric][i]
             shown = float(row.locator(f"td[data-scenario='{scenario}']").inner_text().replace(",", ""))
-            assert shown == pytest.approx(value, rel=1e-4)
-    expect(table.locator("tr[data-metric='vdv']")).to_have_count(0)  # not computed by today's evaluator
+            assert shown == pytest.approx(value, rel=1e-4, abs=1e-12)
     page.get_by_role("button", name="Simulate the suggested compromise").click()
     runs = page.locator("[data-region='simulation'] .scenario-run")
     expect(runs).to_have_count(2, timeout=LONG)

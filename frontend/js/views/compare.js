@@ -19,8 +19,8 @@ const MAX_STUDIES = 4;
 const pairs = (names) => names.flatMap((a, i) => names.slice(i + 1).map((b) => [a, b]));
 export const compareHash = (ids) => `#/compare?ids=${ids.join(",")}`;
 
-export async function mount(root, [idList], ctx) {
-  const ids = (idList ?? "").split(",").filter(Boolean);
+export async function mount(root, _params, ctx) {
+  const ids = (ctx.query.get("ids") ?? "").split(",").filter(Boolean);
   const picker = h("div", { class: "compare-picker", role: "group", "aria-label": "Studies to compare" });
   const pickStatus = h("p", { class: "field-error", "aria-live": "polite" });
   const result = h("div", { dataset: { region: "comparison" } });
