@@ -230,22 +230,22 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     assert list(spec["variables"]) == ["K_s"]
 
 
-ENGINEERING_LIKE = {  # the engineering preset's shape on the metrics today's evaluator computes
+ENGINEERING_LIKE = {  # the engineering preset (wheelchair/presets.py) on 3 s roads, at 60 x 25
     "variables": {"m_s": [46, 80], "K_s": [10_000, 20_000], "N_s": [1_000, 2_500], "c_zf": [90_000, 100_000]},
-    "objectives": ["f1w:mean", "f2:max", "f3:max"], "constraints": ["f1w:max<=3"],
+    "objectives": ["f1w:mean", "f2d:max", "travel_rms:max"],
+    "constraints": ["liftoff_f:max<=0.02", "liftoff_r:max<=0.02", "travel_peak:max<=0.025"],
     "scenarios": [{"kind": "random", "duration": 3.0, "name": "road, empty"},
-                  {"kind": "random", "duration": 3.0, "user_mass_kg": 80, "name": "road, 80 kg"},
-                  {"kind": "curb", "curb_height": 0.05, "duration": 2.0, "user_mass_kg": 80, "name": "curb 5 cm, 80 kg"}],
+                  {"kind": "random", "duration": 3.0, "user_mass_kg": 80, "name": "road, 80 kg"}],
     "pop_size": 60, "n_gen": 25,
 }
 
 
 def test_readme_screenshots_of_a_constrained_study_and_a_comparison(page, dashboard):
     """docs/study-constraints.png and docs/compare.png (written when missing or UPDATE_DOCS_SCREENSHOT=1)."""
-    paper_road, _ = finished(dashboard, ENGINEERING_LIKE | {"name": "three load cases, paper road"})
-    class_c, _ = finished(dashboard, ENGINEERING_LIKE | {"name": "three load cases, ISO class C road", "scenarios": [
+    paper_road, _ = finished(dashboard, ENGINEERING_LIKE | {"name": "engineering, paper road"})
+    class_c, _ = finished(dashboard, ENGINEERING_LIKE | {"name": "engineering, ISO class C road", "scenarios": [
         s | {"road_class": "C"} if s["kind"] == "random" else s for s in ENGINEERING_LIKE["scenarios"]]})
-    page.goto(f"{dashboard.url}/#/study/{paper_road}")
+    page.goto(f"{dashboard.url}/#/study/{class_c}")  # the nominal chair's front tyre lifts off on class C: infeasible
     for name in ("front3d", "levels", "parcoords"):
         wait_figure(page, name)
     expect(page.locator(".tradeoff-table th.nominal-col")).to_be_visible()
@@ -253,7 +253,7 @@ def test_readme_screenshots_of_a_constrained_study_and_a_comparison(page, dashbo
     study_png = shoot(page, "study-constraints.png")
     page.goto(f"{dashboard.url}/#/compare?ids={paper_road},{class_c}")
     wait_figure(page, "compare-3d")
-    wait_figure(page, "compare-f1w-f2")
+    wait_figure(page, "compare-f1w-f2d")
     page.wait_for_timeout(500)
     compare_png = shoot(page, "compare.png")
     if os.environ.get("UPDATE_DOCS_SCREENSHOT") == "1" or not (DOCS / "compare.png").exists():
