@@ -162,12 +162,18 @@ router = APIRouter()
 def read_simulation_histories(sim_id: str, session: SessionDep, owner: OwnerDep, settings: SettingsDep,
                               max_points: MaxPoints = None) -> Any:
     """Time histories only (t, z, gamma, ..., spring_deformation), optionally downsampled (streamed)."""
+    _with_histories(session, sim_id, owner, settings, max_points)
+    session.close()  # its connection back to the pool while the body waits for its turn to load
+    return HistoriesResponse(sim_id, max_points)
+
+
+def _with_histories(session, sim_id: str, owner: str, settings, max_points: int | None) -> Simulation:
+    """The caller's simulation, once its histories are stored (404, 409 before) and `max_points` is allowed."""
     sim = get_or_404(session, Simulation, sim_id, owner)
     check_max_points(max_points, settings)
     if session.scalar(select(Simulation.histories.is_(None)).where(Simulation.id == sim_id)):
         raise HTTPException(status_code=409, detail=f"simulation {sim_id} is {sim.status}; no histories yet")
-    session.close()  # its connection back to the pool while the body waits for its turn to load
-    return HistoriesResponse(sim_id, max_points)
+    return sim
 
 
 # the unit of each time history (wheelchair.simulate.derived_histories), for the CSV's header
@@ -205,10 +211,7 @@ class HistoriesCsvResponse(HistoriesResponse):
 def export_simulation_histories_csv(sim_id: str, session: SessionDep, owner: OwnerDep, settings: SettingsDep,
                                     max_points: MaxPoints = None) -> Any:
     """Time histories as CSV: '#' lines with the request, then one row per sample, headers with units (streamed)."""
-    sim = get_or_404(session, Simulation, sim_id, owner)
-    check_max_points(max_points, settings)
-    if session.scalar(select(Simulation.histories.is_(None)).where(Simulation.id == sim_id)):
-        raise HTTPException(status_code=409, detail=f"simulation {sim_id} is {sim.status}; no histories yet")
+    sim = _with_histories(session, sim_id, owner, settings, max_points)
     comments = [f"simulation: {sim.id}", f"label: {sim.label or ''}",
                 f"request: {json.dumps(sim.request, separators=(',', ':'))}"]
     session.close()
