@@ -3,8 +3,9 @@
 The kernel's batch is a set of **rows**, one simulation each: a design in a
 scenario. Every row has its own parameter vector (model.vector), start state,
 input table and number of steps, so a study can put each design on several
-roads, load cases and durations in one call (`simulate_rows`). `BatchEvaluator`
-is the one-scenario front end the study uses.
+roads, load cases and durations in one call (`simulate_rows`). `CaseEvaluator`
+is the front end a study uses (every metric of metrics.METRICS, every scenario of
+every design in one call per RK4 step); `BatchEvaluator` is its one-scenario form.
 
 Choices, by measurement (`python -m wheelchair bench`, README "Performance"):
 - a **fixed-step classical Runge-Kutta (RK4)** integrator. An adaptive one buys
