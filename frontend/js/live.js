@@ -6,6 +6,17 @@ import { ApiError, TERMINAL, apiKey, eventsUrl, getOptimisation, getProgress } f
 const POLL_INTERVAL = 1500; // ms
 const SSE_ERRORS_BEFORE_POLLING = 3;
 
+/** `partial` (a status event, a progress row, an API answer) merged into `job`, except that a finished job
+ * stays finished: the answer to a cancel, read while the study still ran, can arrive after its `end` event
+ * (the worker holding the database), and must not bring "running" back to a page whose stream has closed. */
+export function mergeJob(job, partial) {
+  if (TERMINAL.has(job.status) && partial?.status && !TERMINAL.has(partial.status)) {
+    const { status: _stale, ...rest } = partial;
+    return { ...job, ...rest };
+  }
+  return { ...job, ...partial };
+}
+
 /**
  * Calls onProgress(row) once per new generation (ProgressPublic), onStatus(job) when the job's state
  * changes, and onEnd(job) once when it is finished (job.status "deleted" if it went away).

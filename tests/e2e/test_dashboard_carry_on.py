@@ -324,3 +324,20 @@ def test_simulate_geometry_overlay_csv_road_profile_and_recent_runs(page, dashbo
     page.wait_for_function("() => document.querySelector(`[data-history='zdd']`).data.length === 2", timeout=LONG)
     assert page.evaluate("() => document.querySelector(`[data-history='zdd']`).data[0].name") == f"run {earlier['id'][:8]}"
     assert no_horizontal_scroll(page)
+
+
+def test_a_finished_study_stays_finished_whatever_answer_comes_late(page, dashboard):
+    """The merge every view uses (live.js mergeJob): a cancel's answer read while the study still ran
+    ("running", cancel requested) can arrive after the study's `end` event; the page must stay on the end's
+    status. Once seen in CI: after Cancel the study page said "running" for 90 s with its stream closed."""
+    page.goto(f"{dashboard.url}/#/jobs")
+    merged = page.evaluate("""async () => {
+        const { mergeJob } = await import('/js/live.js');
+        const ended = { id: 'a', status: 'cancelled', generation: 12, cancel_requested: true };
+        const late = { id: 'a', status: 'running', generation: 11, cancel_requested: true };
+        return [mergeJob(ended, late), mergeJob({ id: 'a', status: 'running' }, { status: 'cancelled' }),
+                mergeJob({ id: 'a', status: 'queued' }, { status: 'running', generation: 1 })];
+    }""")
+    assert merged[0]["status"] == "cancelled" and merged[0]["cancel_requested"] is True
+    assert merged[1]["status"] == "cancelled"  # a finish is taken
+    assert merged[2]["status"] == "running" and merged[2]["generation"] == 1  # and so is any news of a live job

@@ -4,7 +4,7 @@
 import { TERMINAL, cancelOptimisation, deleteOptimisation, listOptimisations } from "../api.js";
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
 import { describeScenarios, objectiveNames, fmt, fmtDuration, fmtTime } from "../labels.js";
-import { doneFraction, followJob } from "../live.js";
+import { doneFraction, followJob, mergeJob } from "../live.js";
 import { HYPERVOLUME_NOTE } from "../study-tools.js";
 
 export const NAME = "jobs";
@@ -134,7 +134,7 @@ function jobRow(initial, { onCancel, onDelete, catalogue }) {
   const api = {
     tr,
     update(partial) {
-      Object.assign(job, partial);
+      Object.assign(job, mergeJob(job, partial));
       bar.set(doneFraction(job), job.status);
       generation.textContent = `generation ${job.generation} of ${job.n_gen}, ${job.n_eval} evaluations`;
       replace(statusCell, badge(job.status), job.cancel_requested && !TERMINAL.has(job.status) ? h("div", { class: "small muted" }, "stopping…") : null);

@@ -5,7 +5,7 @@ import { ApiError, TERMINAL, cancelOptimisation, deleteOptimisation, getFront, g
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
 import { FrontModel, Selection, inRanges } from "../front.js";
 import { describeScenarios, fmt, fmtDuration, fmtTime, objectiveNames, prettyUnit } from "../labels.js";
-import { doneFraction, followJob, throttled } from "../live.js";
+import { doneFraction, followJob, mergeJob, throttled } from "../live.js";
 import { drawHypervolume, purge } from "../plots.js";
 import { HYPERVOLUME_NOTE, exportLinks, newStudyFromLink, notesPanel, stopReasonText, waitingText } from "../study-tools.js";
 import { linkSelectionToUrl } from "../url-state.js";
@@ -120,7 +120,7 @@ export async function mount(root, [id], ctx) {
   async function cancel() {
     if (!confirm("Cancel this study? It stops at the end of its current generation and keeps the front it has.")) return;
     try {
-      job = { ...job, ...(await cancelOptimisation(id)) };
+      job = mergeJob(job, await cancelOptimisation(id));
       showJob();
     } catch (error) {
       showBanner(`Could not cancel: ${error.message}`);
@@ -160,7 +160,7 @@ export async function mount(root, [id], ctx) {
       liveFront.schedule();
     },
     onStatus: (state) => {
-      job = { ...job, ...state };
+      job = mergeJob(job, state);
       showJob();
     },
     onEnd: (state) => {
