@@ -36,18 +36,22 @@ def start(tmp: Path, port: int, **settings: str) -> tuple[subprocess.Popen, str]
     with open(log_path, "ab") as log:
         proc = subprocess.Popen([sys.executable, str(REPO / "scripts" / "run.py")], cwd=REPO, env=env,
                                 stdout=log, stderr=subprocess.STDOUT)
-    api = f"http://127.0.0.1:{port}/api/v1"
+    return proc, _healthy(proc, f"http://127.0.0.1:{port}/api/v1", log_path, "service", interval=0.5)
+
+
+def _healthy(proc: subprocess.Popen, api: str, log_path: Path, what: str, interval: float) -> str:
+    """`api` once its /health answers 200 (240 tries `interval` s apart); stops `proc` and raises otherwise."""
     for _ in range(240):
         if proc.poll() is not None:
-            raise RuntimeError(f"service exited; see {log_path}")
+            raise RuntimeError(f"{what} exited; see {log_path}:\n{log_path.read_text()}")
         try:
             if httpx.get(f"{api}/health/", timeout=2).status_code == 200:
-                return proc, api
+                return api
         except httpx.HTTPError:
             pass
-        time.sleep(0.5)
+        time.sleep(interval)
     proc.terminate()
-    raise RuntimeError(f"service did not start; see {log_path}")
+    raise RuntimeError(f"{what} did not start; see {log_path}")
 
 
 def start_api(tmp: Path, port: int, **settings: str) -> tuple[subprocess.Popen, str]:
@@ -66,15 +70,4 @@ def start_api(tmp: Path, port: int, **settings: str) -> tuple[subprocess.Popen, 
     with open(log_path, "ab") as log:
         proc = subprocess.Popen(api_command(Settings(_env_file=None, API_HOST="127.0.0.1", API_PORT=port)), cwd=REPO,
                                 env=env, stdout=log, stderr=subprocess.STDOUT)
-    api = f"http://127.0.0.1:{port}/api/v1"
-    for _ in range(240):
-        if proc.poll() is not None:
-            raise RuntimeError(f"API exited; see {log_path}:\n{log_path.read_text()}")
-        try:
-            if httpx.get(f"{api}/health/", timeout=2).status_code == 200:
-                return proc, api
-        except httpx.HTTPError:
-            pass
-        time.sleep(0.25)
-    proc.terminate()
-    raise RuntimeError(f"API did not start; see {log_path}")
+    return proc, _healthy(proc, f"http://127.0.0.1:{port}/api/v1", log_path, "API", interval=0.25)

@@ -575,6 +575,7 @@ class _CaseGroup:
 
     cases: np.ndarray  # their indices in the evaluator's list
     dt: float
+    inputs: list[InputTable]  # one per case, as `tables` packs them
     tables: TableSet
     n_steps: np.ndarray
 
@@ -608,8 +609,9 @@ class CaseEvaluator:
         for step in dict.fromkeys(steps.tolist()):  # in the order of the cases
             mine = np.flatnonzero(steps == step)
             durations = np.array([float(cases[c][1]) for c in mine])
-            tables = TableSet.pack([InputTable.build(cases[c][0], cases[c][1], max_wheelbase) for c in mine])
-            self.groups.append(_CaseGroup(mine, step, tables, np.round(durations / step).astype(np.int64)))
+            inputs = [InputTable.build(cases[c][0], cases[c][1], max_wheelbase) for c in mine]
+            self.groups.append(_CaseGroup(mine, step, inputs, TableSet.pack(inputs),
+                                          np.round(durations / step).astype(np.int64)))
 
     def weighted_too(self) -> "CaseEvaluator":
         """The same cases, their tables shared, with f1w, vdv and crest too."""
@@ -655,7 +657,7 @@ class BatchEvaluator:
         self.cases = CaseEvaluator([(excitation, duration)], dt, start, max_wheelbase, weighted=False)
         self.duration, self.dt, self.start = float(duration), float(dt), start
         self.n_steps = int(self.cases.groups[0].n_steps[0])
-        self.table, self.tables = InputTable.build(excitation, duration, max_wheelbase), self.cases.groups[0].tables
+        self.table, self.tables = self.cases.groups[0].inputs[0], self.cases.groups[0].tables
 
     def evaluate(self, designs: list[Parameters] | np.ndarray, weighted: bool = False) -> BatchResult:
         """Every metric for each design (Parameters or rows of model.vector); f1w, vdv and crest if `weighted`."""
