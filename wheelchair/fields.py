@@ -154,6 +154,9 @@ STUDY: dict[str, dict[str, Any]] = {
                          "pymoo's 20)"),
     "termination": dict(default="n_gen", description="n_gen: run n_gen generations; tolerance: stop earlier once the "
                         "front moves less than ftol"),
+    # 0.05, not the paper's 1e-4: with pymoo's measure 1e-4 (and 0.01) never stopped a paper-scale run
+    # (250 x 400) before its 400 generations; 0.05 stopped them after 81-198 generations (seeds 1-3, empty
+    # and laden) with a final hypervolume at or above the full run's (README, "Function tolerance")
     "ftol": dict(default=0.05, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's "
                  "DefaultMultiObjectiveTermination; 0.05 stops a paper-scale study after about 140 generations)"),
 }

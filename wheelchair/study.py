@@ -171,9 +171,6 @@ class StudySpec(Request):
     mutation_prob: float | None = Field(**STUDY["mutation_prob"])
     mutation_eta: float | None = Field(**STUDY["mutation_eta"])
     termination: Termination = Field(**STUDY["termination"])
-    # 0.05, not the paper's 1e-4: with pymoo's measure 1e-4 (and 0.01) never stopped a paper-scale run
-    # (250 x 400) before its 400 generations; 0.05 stopped them after 81-198 generations (seeds 1-3, empty
-    # and laden) with a final hypervolume at or above the full run's (README, "Function tolerance")
     ftol: float = Field(**STUDY["ftol"])
 
     @model_validator(mode="before")
