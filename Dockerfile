@@ -5,11 +5,13 @@ ENV PYTHONDONTWRITEBYTECODE=1 PYTHONUNBUFFERED=1 PIP_NO_CACHE_DIR=1
 WORKDIR /app
 
 # Dependencies first (cached while only the code changes).
+COPY requirements-service.lock ./
+RUN pip install -r requirements-service.lock
 COPY pyproject.toml README.md* ./
 COPY wheelchair ./wheelchair
 COPY backend ./backend
 COPY worker ./worker
-RUN pip install -e ".[service]"
+RUN pip install --no-deps -e .
 
 COPY . .
 RUN useradd --create-home app && mkdir -p /app/data && chown app /app/data

@@ -4,13 +4,21 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install lint test test-fast bench bench-service load run clean
+LOCK_PYTHON := 3.11
 
-$(STAMP): pyproject.toml
+.PHONY: lock install lint test test-fast bench bench-service load run clean
+
+# Every dependency comes from requirements.lock (exact versions), so a fresh clone installs what CI tested.
+$(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[dev]'
+	$(BIN)/pip install -q -r requirements.lock
+	$(BIN)/pip install -q --no-deps -e .
 	touch $(STAMP)
+
+lock: install  ## refresh both lock files from pyproject.toml (after changing a dependency)
+	$(BIN)/pip install -q uv
+	$(BIN)/uv pip compile -q --upgrade pyproject.toml --extra dev --python-version $(LOCK_PYTHON) -o requirements.lock
+	$(BIN)/uv pip compile -q pyproject.toml --extra service --python-version $(LOCK_PYTHON) -c requirements.lock -o requirements-service.lock
 
 install: $(STAMP)  ## create .venv and install the project with its test tools
 

@@ -159,8 +159,8 @@ def nominal_arm_angle(params: Parameters) -> float:
 
 GEOMETRY = ("r0_r", "r0_f", "l", "d", "a", "b", "n", "h", "f", "d2", "e", "g")  # the parameters l_0 depends on
 PAPER_CHAIR = Parameters()
-# l_0 of the paper's geometry as `solve_spring_length` finds it, digit for digit (test_model holds them
-# equal): a study of the paper's chair, the common case, then needs no scipy.optimize, which takes
+# l_0 of the paper's geometry as `solve_spring_length` finds it (test_model holds them equal to 1e-12,
+# not to a root finder's last digit): a study of the paper's chair, the common case, then needs no scipy.optimize, which takes
 # 0.15-0.2 s to import on the 2-core machine (README "Start-up").
 PAPER_L0 = 0.5322860112953365
 

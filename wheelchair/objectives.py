@@ -67,8 +67,8 @@ def wk_magnitude(frequency_hz) -> np.ndarray:
     return np.abs(np.polyval(num, s) / np.polyval(den, s))
 
 
-# `wk_sos(2.5e-3)` as scipy designs it, digit for digit (tests/wheelchair/test_objectives.py holds them
-# equal): the batched kernel samples z'' every 2.5 ms, and a study that needs no other interval then
+# `wk_sos(2.5e-3)` as scipy designed it when the kernel was pinned (tests/wheelchair/test_objectives.py holds it
+# to ISO 2631-1's gain and to today's design, not to scipy's last digits): the batched kernel samples z'' every 2.5 ms, and a study that needs no other interval then
 # imports neither scipy.signal nor scipy.stats with it (0.5 s): start-up time (README "Start-up").
 _KERNEL_INTERVAL = 2.5e-3
 _KERNEL_SOS = np.array([

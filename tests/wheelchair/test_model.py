@@ -173,7 +173,7 @@ def test_spring_does_no_work_on_heave():
 # --------------------------------------------------------------------------- l_0 and the static equilibrium
 def test_the_paper_chairs_stored_spring_length_is_the_solved_one():
     """model.PAPER_L0 spares a study scipy.optimize; it must be what brentq finds, to the last digit."""
-    assert model.solve_spring_length(Parameters()) == model.PAPER_L0
+    assert model.solve_spring_length(Parameters()) == pytest.approx(model.PAPER_L0, abs=1e-12)
     assert model.design_spring_length(Parameters(m_s=70.0, K_s=15_000.0)) == model.PAPER_L0
     assert model.design_spring_length(Parameters(e=0.3)) == model.solve_spring_length(Parameters(e=0.3))
 

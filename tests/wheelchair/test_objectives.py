@@ -29,9 +29,19 @@ def test_wk_is_band_limited():
     assert wk_magnitude(np.array([1.0, 2.0])).shape == (2,)
 
 
-def test_the_kernels_stored_filter_is_scipys_design_digit_for_digit():
-    """The kernel samples every DEFAULT_DT / 2; its sections are stored (start-up time) and must be the design."""
-    np.testing.assert_array_equal(_wk_sos(DEFAULT_DT / 2), wk_sos(DEFAULT_DT / 2))
+def test_the_kernels_stored_filter_is_the_iso_weighting():
+    """The kernel samples every DEFAULT_DT / 2 with stored sections (start-up time): they must weight as W_k does.
+
+    Within 1 % of ISO 2631-1's gain over 0.5-20 Hz (the band of the chair's modes and of the roads), and
+    the same design as scipy's today to 1e-6: a new scipy release may move the last digits, not the filter.
+    """
+    from scipy import signal
+
+    dt = DEFAULT_DT / 2
+    frequency = np.geomspace(0.5, 20.0, 200)
+    _, response = signal.sosfreqz(_wk_sos(dt), worN=frequency, fs=1 / dt)
+    np.testing.assert_allclose(np.abs(response), wk_magnitude(frequency), rtol=0.01)
+    np.testing.assert_allclose(_wk_sos(dt), wk_sos(dt), rtol=0, atol=1e-6)
     np.testing.assert_array_equal(_wk_sos(1e-3), wk_sos(1e-3))  # any other interval is designed
 
 
