@@ -44,18 +44,22 @@ def road_holding(ms_front, ms_rear, kappa_f=KAPPA_F, kappa_r=KAPPA_R):
     return np.sqrt(kappa_f**2 * ms_front + kappa_r**2 * ms_rear)
 
 
-def wk_transfer() -> tuple[np.ndarray, np.ndarray]:
-    """Numerator and denominator (in s) of the W_k weighting."""
+def wk_sections() -> list[tuple[list[float], list[float]]]:
+    """The W_k weighting as its four analogue second-order factors (numerator, denominator in s)."""
     w = {k: 2 * np.pi * v for k, v in _WK.items() if k.startswith("f")}
     q1 = 1 / np.sqrt(2)
-    parts: list[tuple[list[float], list[float]]] = [
+    return [
         ([1, 0, 0], [1, w["f1"] / q1, w["f1"] ** 2]),  # high pass
         ([w["f2"] ** 2], [1, w["f2"] / q1, w["f2"] ** 2]),  # low pass
         ([w["f4"] ** 2 / w["f3"], w["f4"] ** 2], [1, w["f4"] / _WK["Q4"], w["f4"] ** 2]),  # a-v transition
         ([1, w["f5"] / _WK["Q5"], w["f5"] ** 2], [1, w["f6"] / _WK["Q6"], w["f6"] ** 2]),  # upward step
     ]
+
+
+def wk_transfer() -> tuple[np.ndarray, np.ndarray]:
+    """Numerator and denominator (in s) of the W_k weighting."""
     num, den = np.array([1.0]), np.array([1.0])
-    for b, a in parts:
+    for b, a in wk_sections():
         num, den = np.polymul(num, b), np.polymul(den, a)
     return num, den
 
@@ -82,14 +86,39 @@ _KERNEL_SOS = np.array([
 def wk_sos(dt: float) -> np.ndarray:
     """The W_k weighting as second-order sections (scipy's layout) for samples every dt seconds.
 
-    First-order hold is exact for a piecewise-linear input; second-order sections keep the
-    0.4 Hz poles, which sit very close to z = 1, numerically sound.
+    First-order hold, exact for a piecewise-linear input. The weighting's 8th-order polynomials are
+    ill-conditioned (poles from 2.5 to 630 rad/s): going through them lost 10 % of the gain at 0.5 Hz
+    for dt = 0.5 ms and put a pole outside the unit circle at 0.25 ms. So the hold is applied to the
+    cascade of its factors in state space; the discrete poles are exp(p dt), the zeros the pencil's
+    finite eigenvalues, and the gain matches the state-space response at 5 Hz.
     """
-    from scipy import signal  # here, not at the top: start-up time (README "Start-up")
+    from scipy import linalg, signal  # here, not at the top: start-up time (README "Start-up")
 
-    z, p, k = signal.tf2zpk(*wk_transfer())
-    zd, pd, kd, _ = signal.cont2discrete((z, p, k), dt, method="foh")
-    return signal.zpk2sos(zd, pd, kd)
+    A, B, C, D = _cascade_state_space()
+    Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), dt, method="foh")
+    n = len(Ad)
+    pencil, weight = np.block([[Ad, Bd], [Cd, Dd]]), np.zeros((n + 1, n + 1))
+    weight[:n, :n] = np.eye(n)
+    zeros = linalg.eigvals(pencil, weight)
+    zeros = zeros[np.isfinite(zeros) & (np.abs(zeros) < 1e6)]
+    poles = np.exp(linalg.eigvals(A) * dt)
+    z0 = np.exp(2j * np.pi * 5.0 * dt)
+    response = (Cd @ np.linalg.solve(z0 * np.eye(n) - Ad, Bd) + Dd)[0, 0]
+    gain = (response * np.prod(z0 - poles) / np.prod(z0 - zeros)).real
+    return signal.zpk2sos(zeros, poles, gain)
+
+
+def _cascade_state_space() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A, B, C, D of W_k as its factors in series, each in controllable form (well conditioned)."""
+    from scipy import signal
+
+    A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.eye(1)
+    for b, a in wk_sections():
+        a2, b2, c2, d2 = signal.tf2ss(b, a)
+        n = len(A)
+        A = np.block([[A, np.zeros((n, 2))], [b2 @ C, a2]])
+        B, C, D = np.vstack([B, b2 @ D]), np.hstack([d2 @ C, c2]), d2 @ D
+    return A, B, C, D
 
 
 @lru_cache(maxsize=16)

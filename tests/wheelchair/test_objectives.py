@@ -45,6 +45,25 @@ def test_the_kernels_stored_filter_is_the_iso_weighting():
     np.testing.assert_array_equal(_wk_sos(1e-3), wk_sos(1e-3))  # any other interval is designed
 
 
+@pytest.mark.parametrize("dt", [5e-3, 2.5e-3, 1e-3, 5e-4, 2.5e-4, 1e-4])
+def test_the_designed_filter_is_the_iso_weighting_at_any_interval(dt):
+    """Issue 19: at 0.5 ms the gain at 0.5 Hz was 10.5 % low, at 0.25 ms a pole lay outside the unit circle."""
+    from scipy import signal
+
+    sos = wk_sos(dt)
+    frequency = np.geomspace(0.5, min(20.0, 0.05 / dt), 200)  # to a tenth of the Nyquist frequency
+    _, response = signal.sosfreqz(sos, worN=frequency, fs=1 / dt)
+    tolerance = 0.01 if dt > 1e-3 else 0.002  # the hold's error falls with the interval
+    np.testing.assert_allclose(np.abs(response), wk_magnitude(frequency), rtol=tolerance)
+    assert max(np.abs(np.roots([1, *section[4:]])).max() for section in sos) < 1
+
+
+def test_a_weighted_rms_at_a_fine_interval_is_finite():
+    dt = 2.5e-4
+    t = np.arange(0, 60, dt)
+    assert weighted_rms(np.sin(2 * np.pi * 0.5 * t), dt) == pytest.approx(wk_magnitude(0.5) / np.sqrt(2), rel=0.01)
+
+
 @pytest.mark.parametrize("frequency", [0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 31.5])
 def test_weighted_rms_of_a_sine(frequency):
     dt = 1e-3
