@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -142,7 +143,7 @@ class Evaluation:
     def to_dict(self) -> dict:
         """JSON-ready: the scenarios, every metric per scenario per design, the summary, the sensitivity."""
         names, variables = self.request.scenario_names, self.request.sensitivity
-        out = {"designs": self.request.designs,
+        out: dict[str, Any] = {"designs": self.request.designs,
                "scenarios": [s.as_dict() | {"name": n} for s, n in zip(self.request.cases, names)],
                "metrics": {n: {m: _finite(v[c]) for m, v in self.values.items()} for c, n in enumerate(names)},
                "summary": self.summary(), "sensitivity": None, "flat_directions": None}
