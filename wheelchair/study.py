@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AfterValidator, Field, ValidationError, field_validator, model_validator
+from pydantic import AfterValidator, Field, ValidationError, field_validator, model_serializer, model_validator
 
 from . import model
 from .fields import DESIGN_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, METRICS, PHYSICAL_LIMITS, STUDY, TERMINATIONS
@@ -89,12 +89,13 @@ class Objective(Request):
 
 
 _CONSTRAINT_TEXT = re.compile(r"^\s*(?P<metric>[^:<>=\s]+)\s*(:\s*(?P<aggregate>[^<>=\s]*))?\s*"
-                              r"(?P<op><=|>=)\s*(?P<limit>.*?)\s*$")
+                              r"(?P<op><=|>=)\s*(?P<limit>[^@]*?)\s*(@(?P<scenarios>.*))?$")
 
 
 class Constraint(Request):
-    """aggregate(metric) op limit over the study's scenarios. Text form: 'liftoff_f:max<=0.02' (max unless given).
+    """aggregate(metric) op limit over the study's scenarios, or over the named ones.
 
+    Text form: 'liftoff_f:max<=0.02' (max unless given), 'travel_peak<=0.025@curb 10 cm,road' (only there).
     Its value G is aggregate - limit for '<=' and limit - aggregate for '>=': G <= 0 is satisfied.
     """
 
@@ -102,6 +103,8 @@ class Constraint(Request):
     aggregate: Aggregate = Field(default="max", description="over the scenarios: max (in every scenario) or mean")
     op: Operator = Field(default="<=", description="<= (at most the limit) or >= (at least)")
     limit: float = Field(description="the limit, in the metric's unit")
+    scenarios: list[str] | None = Field(default=None, min_length=1, max_length=MAX_SCENARIOS,
+                                        description="the names of the scenarios it applies to (unset: every scenario)")
 
     @model_validator(mode="before")
     @classmethod
@@ -115,14 +118,27 @@ class Constraint(Request):
             raise error("expected METRIC[:AGGREGATE]<=LIMIT or METRIC[:AGGREGATE]>=LIMIT, e.g. liftoff_f:max<=0.02")
         _known(found["metric"], found["aggregate"])
         parts = {"metric": found["metric"], "op": found["op"], "limit": found["limit"]}
+        if found["scenarios"] is not None:
+            parts["scenarios"] = [name.strip() for name in found["scenarios"].split(",")]
         return parts if found["aggregate"] is None else parts | {"aggregate": found["aggregate"]}
 
     def value(self, aggregated):
         """G of the aggregated metric (<= 0: satisfied)."""
         return aggregated - self.limit if self.op == "<=" else self.limit - aggregated
 
+    @model_serializer(mode="wrap")
+    def _only_named_scenarios(self, handler):
+        """`scenarios` is written only when set: a constraint over every scenario keeps its four fields."""
+        data = handler(self)
+        return {k: v for k, v in data.items() if k != "scenarios" or v is not None}
+
+    def per_scenario(self, values):
+        """G of each scenario's own metric (rows of `values`): where it is largest, the constraint is violated most."""
+        return self.value(values)
+
     def __str__(self) -> str:
-        return f"{self.metric}:{self.aggregate}{self.op}{self.limit:g}"
+        where = "" if self.scenarios is None else "@" + ",".join(self.scenarios)
+        return f"{self.metric}:{self.aggregate}{self.op}{self.limit:g}{where}"
 
 
 PAPER_OBJECTIVES = (Objective(metric="f1"), Objective(metric="f2"), Objective(metric="f3"))
@@ -214,6 +230,21 @@ class StudySpec(Request):
         return scenarios
 
     @model_validator(mode="after")
+    def _constraints_name_scenarios(self) -> "StudySpec":
+        names = self.scenario_names
+        for i, constraint in enumerate(self.constraints):
+            unknown = [n for n in constraint.scenarios or [] if n not in names]
+            if unknown:
+                refuse(("constraints", i, "scenarios"), f"no scenario is named {unknown[0]!r}; the study's scenarios "
+                       "are " + ", ".join(repr(n) for n in names), constraint.scenarios)
+        return self
+
+    def constraint_rows(self, constraint: Constraint) -> list[int]:
+        """The indices of the scenarios a constraint applies to."""
+        names = self.scenario_names
+        return list(range(len(names))) if constraint.scenarios is None else [names.index(n) for n in constraint.scenarios]
+
+    @model_validator(mode="after")
     def _one_user(self) -> "StudySpec":
         if self.user_mass and any(s.user_mass_kg > 0 for s in self.scenarios):
             refuse(("user_mass",), ONE_USER, self.user_mass)
@@ -281,8 +312,20 @@ def objective_values(spec: StudySpec, metrics: dict[str, np.ndarray]) -> np.ndar
 def constraint_values(spec: StudySpec, metrics: dict[str, np.ndarray]) -> np.ndarray:
     """G (n_designs, n_constraints): each constraint's value, <= 0 where satisfied."""
     n = next(iter(metrics.values())).shape[1]
-    columns = [c.value(aggregate(metrics[c.metric], c.aggregate)) for c in spec.constraints]
+    columns = [c.value(aggregate(metrics[c.metric][spec.constraint_rows(c)], c.aggregate)) for c in spec.constraints]
     return np.stack(columns, axis=1) if columns else np.empty((n, 0))
+
+
+def worst_scenarios(spec: StudySpec, metrics: dict[str, np.ndarray]) -> list[list[str]]:
+    """Per design, per constraint: the scenario where its G is largest (the one that violates it, if any)."""
+    names = spec.scenario_names
+    columns = []
+    for c in spec.constraints:
+        rows = spec.constraint_rows(c)
+        G = np.nan_to_num(c.per_scenario(metrics[c.metric][rows]), nan=np.inf)
+        columns.append([names[rows[i]] for i in np.argmax(G, axis=0)])
+    n = next(iter(metrics.values())).shape[1]
+    return [list(row) for row in zip(*columns)] if columns else [[] for _ in range(n)]
 
 
 class StudyProblem:
@@ -376,6 +419,12 @@ class StudyResult:
         return [s.as_dict() | {"name": name, "mass_on_board_kg": mass}
                 for s, name, mass in zip(self.spec.scenarios, self.spec.scenario_names, self.spec.user_masses)]
 
+    def worst_scenarios(self) -> list[list[str]]:
+        """Per front design, per constraint: the scenario where G is largest (worst_scenarios)."""
+        if len(self.run.X) == 0:
+            return []
+        return worst_scenarios(self.spec, self.metrics)
+
     def scenario_metrics(self) -> dict[str, dict[str, list]]:
         """{scenario name: {metric: [value per front design]}} (null where not computed)."""
         names = self.spec.scenario_names
@@ -388,7 +437,8 @@ class StudyResult:
         G, feasible = (self.G if self.G is not None else np.empty((len(X), 0))), self.feasible
         out = {"variables": names, "objectives": objectives, "aggregates": [o.aggregate for o in self.spec.objectives],
                "scenarios": self.scenarios(), "constraints": [c.model_dump(mode="json") for c in self.spec.constraints],
-               "X": X.tolist(), "F": F.tolist(), "G": G.tolist(), "feasible": feasible.tolist(),
+               "X": X.tolist(), "F": F.tolist(), "G": G.tolist(), "G_scenario": self.worst_scenarios(),
+               "feasible": feasible.tolist(),
                "feasible_found": bool(feasible.any()), "metrics": self.scenario_metrics(), "nominal": self.nominal,
                "hypervolume": list(self.run.hypervolume),
                "ref_point": None if self.run.ref_point is None else list(map(float, self.run.ref_point)),
@@ -449,7 +499,8 @@ def evaluate_nominal(spec: StudySpec, problem: StudyProblem) -> dict:
     values = problem.every_metric(rows=problem.nominal_rows())
     F, G = objective_values(spec, values)[0], constraint_values(spec, values)[0]
     feasible = bool(np.all(np.isfinite(G)) and np.all(G <= 0.0))
-    return {"X": X[0].tolist(), "F": _finite(F), "G": _finite(G), "feasible": feasible,
+    return {"X": X[0].tolist(), "F": _finite(F), "G": _finite(G), "G_scenario": worst_scenarios(spec, values)[0],
+            "feasible": feasible,
             "metrics": {name: {metric: _finite(v[c])[0] for metric, v in values.items()}
                         for c, name in enumerate(spec.scenario_names)}}
 

@@ -154,6 +154,8 @@ class FrontPublic(BaseModel):
     X: list[list[float | None]]
     F: list[list[float | None]]
     G: list[list[float | None]] | None = Field(None, description="each design's constraint values, <= 0 satisfied")
+    G_scenario: list[list[str]] | None = Field(None, description="per design, per constraint: the scenario where its G "
+                                               "is largest (the one that violates it, if any)")
     feasible: list[bool] | None = None
     feasible_found: bool | None = Field(None, description="false: no design met the constraints; the front "
                                         "holds the least infeasible designs")

@@ -10,7 +10,7 @@ from wheelchair.parameters import INDEX, USER_MASS
 from wheelchair.presets import ENGINEERING, PAPER, PRESETS, RATTLE_SPACE
 from wheelchair.scenarios import PAPER_DURATION, Scenario
 from wheelchair.simulate import simulate_design
-from wheelchair.study import DESIGN_VARIABLES, Constraint, Objective, StudyProblem, StudySpec, run_study
+from wheelchair.study import DESIGN_VARIABLES, Constraint, Objective, StudyProblem, StudySpec, run_study, worst_scenarios
 
 SMALL = dict(variables={"m_s": (46, 80), "K_s": (10_000, 20_000), "N_s": (1_000, 2_500)},
              scenarios=[Scenario(duration=1.0)], pop_size=16, n_gen=6, seed=4)
@@ -292,3 +292,29 @@ def test_result_of_a_scenario_set_with_constraints():
     assert len(front["G"]) == n and all(len(g) == 1 for g in front["G"])
     header = result.to_csv().splitlines()[0]
     assert header == "m_s,K_s,N_s,f1,f2,G f3:max<=0.05,feasible"
+
+
+# --------------------------------------------------------------------------- per-scenario constraints (issue 19)
+def test_a_constraint_holds_only_in_the_scenarios_it_names():
+    road, curb = {"kind": "random", "duration": 2.0, "name": "road"}, {"kind": "curb", "curb_height": 0.1, "name": "curb"}
+    everywhere = StudySpec(scenarios=[road, curb], objectives=["f1w", "f2d"], pop_size=4, n_gen=1,
+                           constraints=["travel_peak<=0.001"])
+    only_road = everywhere.model_copy(update={"constraints": [Constraint.model_validate("travel_peak<=0.001@road")]})
+    assert only_road.constraints[0].scenarios == ["road"] and str(only_road.constraints[0]) == "travel_peak:max<=0.001@road"
+    X = np.array([[60.0, 2.0, 3.0, 8.0, 15_000.0, 2_000.0, 95_000.0, 95_000.0]])
+    problem = StudyProblem(everywhere)
+    values = problem.every_metric(X)
+    _, G_all = StudyProblem(everywhere).evaluate(X)
+    _, G_road = StudyProblem(only_road).evaluate(X)
+    assert G_all[0, 0] == pytest.approx(values["travel_peak"][:, 0].max() - 0.001)
+    assert G_road[0, 0] == pytest.approx(values["travel_peak"][0, 0] - 0.001)
+    assert values["travel_peak"][1, 0] > values["travel_peak"][0, 0]  # the curb is the worse case...
+    assert worst_scenarios(everywhere, values) == [["curb"]]  # ...and named as the violating one
+    assert worst_scenarios(only_road, values) == [["road"]]
+
+
+def test_a_constraint_naming_an_unknown_scenario_is_refused_at_its_field():
+    with pytest.raises(ValidationError) as info:
+        StudySpec(scenarios=[{"kind": "random", "name": "road"}], constraints=["liftoff_f<=0.02@rod"])
+    error = info.value.errors()[0]
+    assert error["loc"] == ("constraints", 0, "scenarios") and "'rod'" in error["msg"] and "'road'" in error["msg"]
