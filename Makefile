@@ -26,19 +26,19 @@ lint: install  ## ruff and mypy (wheelchair/, backend/), configured in pyproject
 	$(BIN)/ruff check .
 	$(BIN)/mypy
 
-test: install  ## the whole test suite (needs Redis and PostgreSQL on 127.0.0.1; see README)
+test: install  ## the whole test suite (needs Redis and PostgreSQL on 127.0.0.1; see README.md)
 	$(BIN)/python -m pytest
 
 test-fast: install  ## the science package only
 	$(BIN)/python -m pytest tests/wheelchair
 
-bench: install  ## speed and accuracy figures of the science package (README, Performance)
-	$(BIN)/python -m wheelchair bench
+bench: install  ## speed and accuracy figures of the science package (docs/performance.md)
+	$(BIN)/python -m benchmarks
 
-bench-service: install  ## submission latency and service overhead (README, Performance)
+bench-service: install  ## submission latency and service overhead (docs/performance.md)
 	$(BIN)/python scripts/bench_service.py --spawn
 
-load: install  ## 50 clients for 60 s against its own API + 2 workers (README, Reliability and security)
+load: install  ## 50 clients for 60 s against its own API + 2 workers (docs/reliability.md)
 	$(BIN)/python scripts/load_test.py --spawn --workers 2
 
 run: install  ## API + one worker on http://127.0.0.1:8000 (SQLite and an embedded broker by default)

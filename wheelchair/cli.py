@@ -5,14 +5,13 @@ convention); a failed integration exits with status 1. The flags build the same
 requests as the API (Scenario, SimulationRequest, StudySpec), so a refused value
 gets the same message here as in the API's 422: `FLAG: MESSAGE`.
 
-This module is the parser; `commands` builds the requests and runs them. The parser's help
-comes from the fields' declarations in `fields` (plain data), so `--help` and a parse error
-load neither numpy nor pydantic (README "Start-up").
+This module is the parser; `commands` builds the requests and runs them, and `__main__` calls
+one after the other. The parser's help comes from the fields' declarations in `fields` (plain
+data), so `--help` and a parse error load neither numpy nor pydantic (docs/performance.md, "Start-up").
 """
 from __future__ import annotations
 
 import argparse
-import sys
 
 from .fields import (DESIGN_VARIABLES, METRICS, PRESET_NAMES, ROAD_CLASSES, SCENARIO, SCENARIOS, SIMULATION,
                      START_OPTIONS, STUDY, TERMINATIONS)
@@ -31,7 +30,6 @@ STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "constr
                "ftol": "--ftol"}
 ROAD_KINDS = ("random", "road_bump")  # the kinds the road flags may be given with
 MAX_ROAD_SEEDS = 100  # simulate --road-seeds: one accurate run per seed
-BENCH_PARTS = ("kernel", "startup", "study")  # bench --only
 
 
 def _dest(flag: str) -> str:
@@ -160,34 +158,9 @@ def _add_optimise(sub) -> None:
     p.set_defaults(parser=p)
 
 
-def _add_bench(sub) -> None:
-    p = sub.add_parser("bench", help="speed and accuracy of the batched evaluator; the paper-scale study")
-    p.add_argument("--designs", type=int, default=50, help="random designs compared with the accurate simulator")
-    p.add_argument("--pop-size", type=int, default=250, help="population of the timed study (default 250)")
-    p.add_argument("--generations", type=int, default=400, help="generations of the timed study (default 400)")
-    p.add_argument("--only", action="append", choices=BENCH_PARTS, help="run only this part, repeatable (default "
-                   "all): kernel (throughput, accuracy, compile, bookkeeping), startup (the command line's start), "
-                   "study (paper-scale studies from the command line, both kernels, and the engineering preset)")
-    p.set_defaults(parser=p)
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m wheelchair", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     _add_simulate(sub)
     _add_optimise(sub)
-    _add_bench(sub)
     return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    # The requests (pydantic, numpy) and what runs them only now, after --help and a parse error: start-up time.
-    from .commands import RUNS
-
-    return RUNS[args.command](args.parser, args)  # the sub-command's parser, so errors show its usage
-
-
-if __name__ == "__main__":
-    sys.exit(main())

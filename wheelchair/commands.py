@@ -1,7 +1,7 @@
 """The commands of `python -m wheelchair`: the requests their flags build, the runs, what they print.
 
-`cli` parses the flags (with the standard library only); `cli.main` imports this module once a
-command is to run, since the requests need pydantic and numpy, and a study the kernel and pymoo.
+`cli` parses the flags (with the standard library only); `__main__.main` imports this module once
+a command is to run, since the requests need pydantic and numpy, and a study the kernel and pymoo.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from .cli import BENCH_PARTS, MAX_ROAD_SEEDS, ROAD_KINDS, SCENARIO_FLAGS, SIMULATE_FLAGS, STUDY_FLAGS, _dest, _value
+from .cli import MAX_ROAD_SEEDS, ROAD_KINDS, SCENARIO_FLAGS, SIMULATE_FLAGS, STUDY_FLAGS, _dest, _value
 from .metrics import METRICS
 from .parameters import ParameterError
 from .presets import PRESETS
@@ -313,14 +313,4 @@ def _compromise_metrics(front: dict) -> list[str]:
     return lines
 
 
-def run_bench(parser, args) -> int:
-    for name in ("designs", "pop_size", "generations"):
-        if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')}: must be >= 1")
-    from . import bench  # the bench only where it runs: start-up time (README "Start-up")
-
-    bench.run(args.designs, args.pop_size, args.generations, args.only or BENCH_PARTS)
-    return 0
-
-
-RUNS = {"simulate": run_simulate, "optimise": run_optimise, "bench": run_bench}  # by sub-command
+RUNS = {"simulate": run_simulate, "optimise": run_optimise}  # by sub-command

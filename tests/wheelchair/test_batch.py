@@ -16,14 +16,19 @@ from wheelchair.batch import (
     start_states,
     warm_up,
 )
-from wheelchair.bench import random_designs
 from wheelchair.objectives import _wk_sos, weighted_rms
 from wheelchair.parameters import Parameters
 from wheelchair.scenarios import Scenario
 from wheelchair.simulate import scenario_parameters, simulate, simulate_design
-from wheelchair.study import StudyProblem, StudySpec
+from wheelchair.study import DESIGN_VARIABLES, StudyProblem, StudySpec
 
 OBJECTIVES = ("f1", "f2", "f3")
+
+
+def random_designs(n: int, seed: int = 0) -> np.ndarray:
+    """n rows of the eight design variables, uniform inside the paper's bounds."""
+    low, high = np.array([b[1:] for b in DESIGN_VARIABLES.values()]).T
+    return np.random.default_rng(seed).uniform(low, high, (n, len(low)))
 
 
 def test_fifty_random_designs_agree_with_the_accurate_simulator_within_half_a_percent():

@@ -1,6 +1,6 @@
 """`python -m wheelchair simulate`: the paper's three cases from the command line, flags and their errors.
 
-The three scenarios run as real subprocesses (in parallel); the flag checks call `cli.main` in-process, which
+The three scenarios run as real subprocesses (in parallel); the flag checks call `__main__.main` in-process, which
 is the same code without paying the interpreter start-up for every case.
 """
 
@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wheelchair import cli, model
+from wheelchair import model
+from wheelchair.__main__ import main
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import Parameters
 from wheelchair.road import RandomRoad
@@ -97,7 +98,7 @@ def test_random_unladen_road_holding_is_paper_sized(paper_cases):
 
 
 def run(argv, capsys):
-    code = cli.main(argv)
+    code = main(argv)
     return code, capsys.readouterr()
 
 
@@ -158,7 +159,7 @@ def test_road_seeds_report_each_metric_over_the_seeds(capsys):
 ])
 def test_bad_seed_and_load_flags_exit_2_naming_the_flag(argv, message, capsys):
     with pytest.raises(SystemExit) as exit_:
-        cli.main(["simulate", *argv, "--duration", "0.1"])
+        main(["simulate", *argv, "--duration", "0.1"])
     assert exit_.value.code == 2
     assert message in capsys.readouterr().err
 
@@ -183,7 +184,7 @@ def test_bad_seed_and_load_flags_exit_2_naming_the_flag(argv, message, capsys):
 ])
 def test_bad_input_exits_2_naming_the_flag(argv, flag, capsys):
     with pytest.raises(SystemExit) as exit_:
-        cli.main(["simulate", *argv, "--duration", "0.1"] if "--duration" not in argv else ["simulate", *argv])
+        main(["simulate", *argv, "--duration", "0.1"] if "--duration" not in argv else ["simulate", *argv])
     assert exit_.value.code == 2
     err = capsys.readouterr().err
     assert flag in err, err

@@ -1,9 +1,9 @@
 """A fast CLI start (issue 12 item 3): what `python -m wheelchair` imports, in a fresh interpreter.
 
-A structural check, not a timed one (README "Start-up" and `make bench` have the times): `--help` builds
+A structural check, not a timed one (docs/performance.md "Start-up" and `make bench` have the times): `--help` builds
 its parsers from the fields' declarations (`fields`, plain data) with the standard library only, and a
 small study loads the kernel (numba) and the optimiser (pymoo) but none of sympy, scipy.signal,
-scipy.stats, scipy.integrate, matplotlib or the bench.
+scipy.stats, scipy.integrate, matplotlib or the benchmarks.
 """
 import json
 import subprocess
@@ -26,8 +26,7 @@ open(modules, "w").write(json.dumps(sorted(sys.modules)))
 """
 STUDY = ["optimise", "--pop-size", "4", "--generations", "1", "--variables", "K_s", "--duration", "1"]
 HEAVY_FOR_A_STUDY = ("sympy", "scipy.signal", "scipy.stats", "scipy.integrate", "scipy.optimize", "matplotlib",
-                     "wheelchair.bench",
-                     "wheelchair.bench_baseline", "wheelchair.jourdain", "wheelchair.plotting")
+                     "benchmarks", "wheelchair.jourdain", "wheelchair.plotting")
 
 
 def loaded_modules(tmp_path, *args) -> set[str]:
@@ -51,7 +50,7 @@ def test_help_loads_the_field_declarations_only(tmp_path, argv):
     assert packages(modules, ("numpy", "pydantic", "pydantic_core", "sympy", "numba", "scipy", "matplotlib", "pymoo",
                               "wheelchair.commands", "wheelchair.request", "wheelchair.scenarios", "wheelchair.study",
                               "wheelchair.simulate", "wheelchair.presets", "wheelchair.batch",
-                              "wheelchair.bench")) == set()
+                              "benchmarks")) == set()
 
 
 def test_a_study_loads_the_kernel_and_the_optimiser_only(tmp_path):

@@ -1,8 +1,8 @@
-"""`python -m wheelchair bench`: the figures behind the README's performance section.
+"""`make bench` (`python -m benchmarks`): the figures behind docs/performance.md.
 
 Measures, in one run on this machine: designs per second of the accurate
 simulator (solve_ivp, rtol 1e-9); the batched evaluator's throughput in
-design-seconds per second beside the pre-issue-12 kernel's (bench_baseline.py),
+design-seconds per second beside the pre-issue-12 kernel's (baseline.py),
 their ratio and the nanoseconds per RK4 stage per design on one core, each as
 the median and spread of three paired runs; the largest relative difference of
 both from the accurate simulator over random designs inside the paper's bounds;
@@ -25,29 +25,40 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.indicators.hv import HV
+from pymoo.problems import get_problem
 
-from . import batch, bench_baseline, model
-from .batch import BatchEvaluator
-from .bench_baseline import BaselineEvaluator
-from .cli import BENCH_PARTS
-from .parameters import Parameters
-from .simulate import simulate
-from .study import DESIGN_VARIABLES, StudyProblem, StudySpec
+from wheelchair import batch, model
+from wheelchair.batch import BatchEvaluator
+from wheelchair.optimise import ScaledProblem, optimise
+from wheelchair.parameters import Parameters
+from wheelchair.simulate import simulate
+from wheelchair.study import DESIGN_VARIABLES, StudyProblem, StudySpec
+
+from . import baseline
+from .baseline import BaselineEvaluator
+
+PARTS = ("kernel", "startup", "study")  # --only
+ROOT = Path(__file__).resolve().parents[1]  # the fresh processes import `benchmarks` from here
 
 OBJECTIVES = ("f1", "f2", "f3")
 REPEATS = 3  # paired runs of old and new kernel; the median and the spread are printed
 STARTUP_RUNS = 7  # fresh processes per start-up figure
 # `python -m wheelchair ARGV` in a fresh process; with "old" first, its studies run the pre-issue-12
-# kernel (the study's evaluator swapped for bench_baseline's), so both kernels run the same command.
+# kernel (the study's evaluator swapped for baseline's), so both kernels run the same command.
 CLI_WITH_KERNEL = """
 import sys
-from wheelchair import bench_baseline, cli, study
+from benchmarks import baseline
+from wheelchair import study
+from wheelchair.__main__ import main
 if sys.argv[1] == "old":
-    study.case_evaluator = bench_baseline.BaselineCases
-sys.exit(cli.main(sys.argv[2:]))
+    study.case_evaluator = baseline.BaselineCases
+sys.exit(main(sys.argv[2:]))
 """
 
 
@@ -126,7 +137,7 @@ def numpy_rk4(evaluator: BatchEvaluator, P: np.ndarray) -> np.ndarray:
     Kept only to measure the choice made in batch.py; returns f1, f2, f3 per design.
     """
     table, p, dt = evaluator.table, P.T, evaluator.dt
-    lookup = bench_baseline._lookup_many
+    lookup = baseline._lookup_many
 
     def rates(s, t):
         z, gam, phi, zd, gd, pd = s
@@ -181,12 +192,6 @@ def nsga2_bookkeeping(pop_size: int = 250, n_gen: int = 80, repeats: int = 3) ->
     CPU time of this process (one thread), which other load on a shared machine
     disturbs less than wall time.
     """
-    from pymoo.algorithms.moo.nsga2 import NSGA2
-    from pymoo.indicators.hv import HV
-    from pymoo.problems import get_problem
-
-    from .optimise import ScaledProblem, optimise
-
     dtlz2 = get_problem("dtlz2", n_var=8, n_obj=3)
 
     def before():
@@ -271,7 +276,7 @@ def command_times(argv: list[str], runs: int) -> tuple[list[float], list[float],
     for _ in range(runs):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        done = subprocess.run(argv, capture_output=True, text=True, check=True)
+        done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, check=True)
         walls.append(time.perf_counter() - start)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
@@ -342,7 +347,7 @@ def studies(pop_size: int = 250, n_gen: int = 400, repeats: int = REPEATS) -> No
           f"{w / np.median(wall['new']):.2f}x wall, {c / np.median(cpu['new']):.2f}x CPU")
 
 
-def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400, parts=BENCH_PARTS) -> None:
+def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400, parts=PARTS) -> None:
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, numba {numba.__version__}; {load()}")
     if "kernel" in parts:

@@ -1,4 +1,4 @@
-"""The pre-issue-12 kernel, kept only so that `python -m wheelchair bench` can measure the new one's ratio.
+"""The pre-issue-12 kernel, kept only so that `make bench` can measure the new one's ratio.
 
 Scalar RK4, one design per thread (prange), six states, the road read from the same
 InputTable, and the numpy-vectorised equilibria; it is batch.py as of commit 2e04ed7,
@@ -12,11 +12,11 @@ import copy
 import numba
 import numpy as np
 
-from . import compiled, model
-from .batch import BatchEvaluator, BatchResult
-from .metrics import METRICS
-from .model import L0
-from .objectives import road_holding, weighted_rms
+from wheelchair import compiled, model
+from wheelchair.batch import BatchEvaluator, BatchResult
+from wheelchair.metrics import METRICS
+from wheelchair.model import L0
+from wheelchair.objectives import road_holding, weighted_rms
 
 _response, _wheelbase = compiled.response, compiled.wheelbase
 
