@@ -7,7 +7,7 @@ roads, load cases and durations in one call (`simulate_rows`). `CaseEvaluator`
 is the front end a study uses (every metric of metrics.METRICS, every scenario of
 every design in one call per RK4 step); `BatchEvaluator` is its one-scenario form.
 
-Choices, by measurement (`python -m wheelchair bench`, README "Performance"):
+Choices, by measurement (`make bench`, docs/performance.md):
 - a **fixed-step classical Runge-Kutta (RK4)** integrator. An adaptive one buys
   nothing here: the chair's fastest mode (the rear tyre's spin on its slip
   spring, ~110 rad/s) sets the step everywhere, lift-off kinks are mild for the
