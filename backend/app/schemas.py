@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StringConstraints
 
 from wheelchair.request import error
+from wheelchair.evaluate import EvaluationRequest
 from wheelchair.simulate import SimulationRequest
 from wheelchair.study import StudySpec
 
@@ -48,6 +49,13 @@ class SimulationCreate(SimulationRequest):
 
     label: Label | None = Field(default=None, description="where the run came from, for lists, e.g. 'study "
                                 "class C road, design #3' (no control characters)")
+
+
+class EvaluationCreate(EvaluationRequest):
+    """Designs to evaluate on scenarios (wheelchair.evaluate.EvaluationRequest) with a label for lists."""
+
+    label: Label | None = Field(default=None, description="what is evaluated, for lists, e.g. 'study 3, compromise' "
+                                "(no control characters)")
 
 
 class OptimisationCreate(StudySpec):
@@ -197,6 +205,27 @@ class SimulationsPublic(BaseModel):
     """A page of simulations."""
 
     data: list[SimulationPublic]
+    count: int
+
+
+class EvaluationPublic(PublicModel):
+    """An evaluation's request, state and (when done) result: wheelchair.evaluate.Evaluation.to_dict."""
+
+    id: str
+    status: Status
+    error: str | None
+    label: str | None = None
+    request: dict[str, Any]
+    result: dict[str, Any] | None
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+
+
+class EvaluationsPublic(BaseModel):
+    """A page of evaluations."""
+
+    data: list[EvaluationPublic]
     count: int
 
 

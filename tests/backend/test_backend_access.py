@@ -35,6 +35,12 @@ ACCESS = {
     ("GET", f"{API}/simulations/{{sim_id}}/histories.csv"): OWNER,
     ("GET", f"{API}/simulations/{{sim_id}}/events"): OWNER,
     ("POST", f"{API}/simulations/{{sim_id}}/cancel"): OWNER,
+    ("POST", f"{API}/evaluations/"): KEY,
+    ("GET", f"{API}/evaluations/"): KEY,
+    ("GET", f"{API}/evaluations/{{evaluation_id}}"): OWNER,
+    ("DELETE", f"{API}/evaluations/{{evaluation_id}}"): OWNER,
+    ("GET", f"{API}/evaluations/{{evaluation_id}}/events"): OWNER,
+    ("POST", f"{API}/evaluations/{{evaluation_id}}/cancel"): OWNER,
     ("POST", f"{API}/optimisations/"): KEY,
     ("GET", f"{API}/optimisations/"): KEY,
     ("GET", f"{API}/optimisations/{{job_id}}"): OWNER,
@@ -51,6 +57,7 @@ ACCESS = {
 BODIES = {
     f"{API}/optimisations/": {"pop_size": 8, "n_gen": 2, "variables": {"K_s": [10000, 20000]}},
     f"{API}/simulations/": {"scenario": {"kind": "step", "duration": 0.5}},
+    f"{API}/evaluations/": {"designs": [{}], "scenarios": [{"kind": "step", "duration": 0.5}]},
     f"{API}/optimisations/{{job_id}}": {"name": "renamed", "notes": "a note"},  # PATCH
 }
 QUERIES = {f"{API}/optimisations/compare": "?ids={job_id},{job_id2}"}  # two of Alice's studies
@@ -67,6 +74,7 @@ def _settings(tmp_path, **extra) -> Settings:
         API_KEYS=",".join(f"{name}:{key}" for name, key in KEYS.items()),
         MAX_ACTIVE_STUDIES_PER_KEY=10_000,
         MAX_ACTIVE_SIMULATIONS_PER_KEY=10_000,
+        MAX_ACTIVE_EVALUATIONS_PER_KEY=10_000,
     )
     return Settings(_env_file=None, **(values | extra))
 
@@ -103,7 +111,9 @@ def alice(client):
         client.post(f"{API}/optimisations/{cancelled['id']}/cancel", headers=headers)
     sim = client.post(f"{API}/simulations/", json=BODIES[f"{API}/simulations/"], headers=headers).json()
     client.post(f"{API}/simulations/{sim['id']}/cancel", headers=headers)
-    return {"job_id": job["id"], "job_id2": job2["id"], "sim_id": sim["id"]}
+    evaluation = client.post(f"{API}/evaluations/", json=BODIES[f"{API}/evaluations/"], headers=headers).json()
+    client.post(f"{API}/evaluations/{evaluation['id']}/cancel", headers=headers)
+    return {"job_id": job["id"], "job_id2": job2["id"], "sim_id": sim["id"], "evaluation_id": evaluation["id"]}
 
 
 def test_every_route_has_an_access_rule(tmp_path):

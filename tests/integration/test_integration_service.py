@@ -8,6 +8,7 @@ import signal
 import numpy as np
 import pytest
 
+from wheelchair.evaluate import EvaluationRequest, evaluate
 from wheelchair.study import StudySpec, run_study
 
 SMALL = {
@@ -124,3 +125,23 @@ def test_worker_lost_mid_run_resumes_from_checkpoint(service):
     assert front["n_gen"] == n_gen and len(front["X"]) > 0
     direct = run_study(StudySpec.from_dict(done["spec"])).to_dict()  # the resumed run repeats the uninterrupted one
     np.testing.assert_allclose(np.array(front["F"], float), np.asarray(direct["F"]), rtol=1e-9)
+
+
+def test_evaluation_end_to_end(service):
+    """Given designs on scenarios through a worker: the same metrics as the science's evaluate, with elasticities."""
+    body = {"designs": [{}, {"K_s": 15000.0}], "scenarios": [{"kind": "random", "duration": 1.0, "name": "road"},
+                                                             {"kind": "curb", "duration": 1.5}],
+            "sensitivity": ["K_s"], "label": "two designs"}
+    r = service.http.post("/evaluations/", json=body)
+    assert r.status_code == 202, r.text
+    events = service.follow_events(r.json()["id"], timeout=300, path="evaluations")  # a cold numba cache compiles first
+    assert events[-1][0] == "end"
+    job = service.http.get(f"/evaluations/{r.json()['id']}").json()
+    assert job["status"] == "succeeded", job["error"]
+    assert job["label"] == "two designs"
+    expected = evaluate(EvaluationRequest.model_validate({k: v for k, v in body.items() if k != "label"})).to_dict()
+    assert job["result"]["metrics"] == expected["metrics"]
+    assert job["result"]["sensitivity"]["elasticity"][1]["road"]["f1"]["K_s"] == pytest.approx(
+        expected["sensitivity"]["elasticity"][1]["road"]["f1"]["K_s"])
+    too_much = service.http.post("/evaluations/", json=body | {"designs": [{"K_s": -1.0}]})
+    assert too_much.status_code == 422 and too_much.json()["detail"][0]["loc"][:3] == ["body", "designs", 0]

@@ -10,7 +10,7 @@ from fastapi import HTTPException, status
 from fastapi.exceptions import RequestValidationError
 
 from backend.app.core.config import Settings
-from backend.app.schemas import OptimisationCreate, SimulationCreate
+from backend.app.schemas import EvaluationCreate, OptimisationCreate, SimulationCreate
 from wheelchair.scenarios import Scenario
 from wheelchair.study import StudySpec
 
@@ -69,3 +69,15 @@ def check_active_limit(active: int, setting: str, limit: int, what: str) -> None
             "wait for one to finish or cancel one",
             headers={"Retry-After": "10"},
         )
+
+
+def check_evaluation(body: EvaluationCreate, settings: Settings) -> dict[str, Any]:
+    """Check an evaluation against the limits; returns the request to store (its JSON)."""
+    where = "scenarios" if body.scenarios is not None else "matrix"
+    for i, scenario in enumerate(body.cases):
+        check_scenario_limits(scenario, settings, (where, i) if where == "scenarios" else (where,))
+    runs = len(body.designs) * (1 + 2 * len(body.sensitivity))
+    simulated = runs * sum(s.run_time for s in body.cases)
+    _at_most((where,), "simulated seconds (designs x (1 + 2 x sensitivity variables) x the scenarios' durations)",
+             round(simulated), "MAX_EVALUATION_SECONDS", settings.MAX_EVALUATION_SECONDS)
+    return body.model_dump(mode="json", exclude={"label"})

@@ -75,6 +75,8 @@ class Settings(BaseSettings):
     MAX_BODY_BYTES: int = 65_536
     MAX_ACTIVE_STUDIES_PER_KEY: int = 4  # queued + running optimisations
     MAX_ACTIVE_SIMULATIONS_PER_KEY: int = 100  # queued + running simulations
+    MAX_EVALUATION_SECONDS: float = 200_000  # simulated seconds of one evaluation (about 20 s of the kernel)
+    MAX_ACTIVE_EVALUATIONS_PER_KEY: int = 20  # queued + running evaluations
 
     # Recovery. A running job's worker writes heartbeat_at every HEARTBEAT_TIMEOUT / 3 s and at
     # each generation; the API's sweep (every RECOVERY_INTERVAL s) requeues a running job whose
