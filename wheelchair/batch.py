@@ -30,8 +30,9 @@ Choices, by measurement (`python -m wheelchair bench`, README "Performance"):
 - the front-tyre spin beta is left out: it appears in no other equation and its
   own is linear and homogeneous (q_beta = -r_sf F_xf with F_xf proportional to
   beta and beta'), so it stays exactly 0 from rest. Six states remain.
-- the INTEGRALS are integrated along with the motion with the same RK4 weights,
-  so the RMS values are continuous-time ones, as in the accurate simulator.
+- the mean squares of metrics.MEAN_SQUARES are integrated along with the motion
+  with the same RK4 weights, so the RMS values are continuous-time ones, as in the
+  accurate simulator; their integrands are compiled from that table (`_integrands`).
 - the ISO W_k weighting runs inside the kernel too, on z'' every dt / 2
   (RowResult), so f1w needs no stored history and costs ~10 % more time.
 - a row whose state leaves a physical range (|z| > 1 m, |gamma| > 1.5 rad),
@@ -39,7 +40,7 @@ Choices, by measurement (`python -m wheelchair bench`, README "Performance"):
   and gets NaN.
 
 numba caches the compiled kernel on disk (`cache=True`), keyed on this file
-only: after a change to model.py's closed form, touch this file. `warm_up()`
+only: after a change to model.py's closed form or to metrics.py's MEAN_SQUARES, touch this file. `warm_up()`
 loads or compiles it (with the equilibria): 4-10 s the first time on the 2-core
 machine, depending on its load, and 0.2-0.3 s from the cache (the bench measures both).
 """
@@ -63,7 +64,7 @@ from numba.core.errors import RequireLiteralValue
 from numba.extending import intrinsic
 
 from . import compiled, model
-from .metrics import METRICS, WEIGHTED, RunStatistics, StaticState, WeightedStatistics, metrics
+from .metrics import MEAN_SQUARES, METRICS, SAMPLED, WEIGHTED, Instant, StaticState, Statistics, metrics
 from .model import L0, Parameters
 from .objectives import _wk_sos  # the W_k filter of weighted_rms, for a sample interval
 from .parameters import PARAMETER_NAMES
@@ -75,14 +76,11 @@ TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input v
 LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (README)
 N_PARAMS = len(PARAMETER_NAMES) + 1  # model.vector: the parameters, then l_0
 STATE = ("z", "gamma", "phi", "zd", "gammad", "phid")
-# Running integrals of each row; `_integrands` gives their integrands in this order. "dF" is a tyre
-# load less its static load on level ground, "travel" the spring length less its static length
-# (MODEL.md §11). A new metric that is a time average is one more name here and one more value there.
-INTEGRALS = ("zdd^2", "F_zf^2", "F_zr^2", "deformation^2", "dF_zf^2", "dF_zr^2", "travel^2")
-# What each row gathers from its samples every dt / 2 (`_take_sample`), in this order: the fractions
-# of the run with each tyre off the road, two peaks, and the mean square, mean fourth power and
-# peak of the W_k-weighted acceleration.
-SAMPLE_STATISTICS = ("liftoff_f", "liftoff_r", "peak_acc", "travel_peak", "aw_ms", "aw_m4", "aw_peak")
+# Running integrals of each row: the mean squares of metrics.MEAN_SQUARES, in that order.
+INTEGRALS = tuple(m.name for m in MEAN_SQUARES)
+# What each row gathers from its samples every dt / 2 (`_take_sample`), in this order: metrics.SAMPLED
+# but the time the weighted samples span, which is the row's run time.
+SAMPLE_STATISTICS = SAMPLED[:-1]
 STATISTICS = INTEGRALS + SAMPLE_STATISTICS  # the columns of RowResult.stats
 _OFF_FRONT, _OFF_REAR, _PEAK_ACC, _TRAVEL_PEAK, _AW_SUM2, _AW_SUM4, _AW_PEAK = range(len(SAMPLE_STATISTICS))
 # The static state of each row on level ground, the reference of the dynamic metrics (`static_references`).
@@ -231,11 +229,17 @@ def _lookup(values, offset, last, x0, inv_dx, x):
     return (1.0 - w) * values[offset + i] + w * values[offset + i + 1]
 
 
-@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _integrands(zdd, F_zf, F_zr, deformation, F_zf_dynamic, F_zr_dynamic, travel):
-    """The integrands of INTEGRALS, in that order."""
-    return (zdd * zdd, F_zf * F_zf, F_zr * F_zr, deformation * deformation,
-            F_zf_dynamic * F_zf_dynamic, F_zr_dynamic * F_zr_dynamic, travel * travel)
+def _squares_of(squares: Sequence) -> Any:
+    """(Instant) -> the tuple of the squared quantities of `squares` (metrics.MeanSquare), inlined in the lanes."""
+    namespace = {f"quantity_{i}": numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(m.quantity)
+                 for i, m in enumerate(squares)}
+    lines = ["def integrands(now):"] + [f"    q{i} = quantity_{i}(now)" for i in range(len(squares))]
+    lines.append("    return (" + "".join(f"q{i} * q{i}, " for i in range(len(squares))) + ")")
+    exec("\n".join(lines), namespace)  # noqa: S102 - generated from the table: one square per quantity
+    return numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(namespace["integrands"])
+
+
+_integrands = _squares_of(MEAN_SQUARES)
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -255,7 +259,7 @@ def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
         r_sf, r_sr = _loaded_radii(z, _sin(gam), u_f, u_r, p)
         travel = length - R[_L_STATIC, j]
         k = (zd, gd, pd, zdd, gdd, pdd)
-        g = _integrands(zdd, F_zf, F_zr, length - p[L0], F_zf - R[_F0_F, j], F_zr - R[_F0_R, j], travel)
+        g = _integrands(Instant(zdd, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j]))
         for i in range(N_STATE):
             KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
             Y[i, j] = S[i, j] + h * k[i]
@@ -425,16 +429,9 @@ class RowResult:
         """(n, 1): the mean square of the filtered z''."""
         return self.stats[:, [STATISTICS.index("aw_ms")]]
 
-    def statistics(self, duration) -> RunStatistics:
+    def statistics(self, duration) -> Statistics:
         """The rows' statistics as metrics.metrics takes them (arrays); `duration` (s) of each row."""
-        column = dict(zip(STATISTICS, self.stats.T))
-        weighted = WeightedStatistics(column["aw_ms"], column["aw_m4"], column["aw_peak"], np.asarray(duration, float))
-        return RunStatistics(
-            ms_acc=column["zdd^2"], ms_front=column["F_zf^2"], ms_rear=column["F_zr^2"],
-            ms_deformation=column["deformation^2"], ms_front_dynamic=column["dF_zf^2"],
-            ms_rear_dynamic=column["dF_zr^2"], ms_travel=column["travel^2"], liftoff_f=column["liftoff_f"],
-            liftoff_r=column["liftoff_r"], peak_acc=column["peak_acc"], travel_peak=column["travel_peak"],
-            weighted=weighted)
+        return dict(zip(STATISTICS, self.stats.T)) | {"aw_duration": np.asarray(duration, float)}
 
 
 def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_steps, dt: float = DEFAULT_DT,

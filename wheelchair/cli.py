@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .fields import (DESIGN_VARIABLES, METRICS, PRESET_NAMES, ROAD_CLASSES, SCENARIO, SCENARIOS, SIMULATION,
+from .fields import (DESIGN_VARIABLES, PRESET_NAMES, ROAD_CLASSES, SCENARIO, SCENARIOS, SIMULATION,
                      START_OPTIONS, STUDY, TERMINATIONS)
 from .parameters import PARAMETER_NAMES
 
@@ -143,7 +143,8 @@ def _add_optimise(sub) -> None:
     p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
                    help="bounds of a design variable (default: the paper's Tab. 5)")
     p.add_argument("--objectives", type=_comma_list, metavar="f1w:mean,f2d:max,...",
-                   help=_help(STUDY, "objectives", False) + "; metrics: " + ", ".join(METRICS) + " (default f1,f2,f3)")
+                   help=_help(STUDY, "objectives", False) + " (default f1,f2,f3); `python -m wheelchair metrics` lists "
+                   "the metrics")
     p.add_argument("--constraint", action="append", metavar="liftoff_f:max<=0.02",
                    help="a constraint, repeatable; the flags replace the preset's or the file's constraints. "
                    + _help(STUDY, "constraints", False))
@@ -171,12 +172,20 @@ def _add_bench(sub) -> None:
     p.set_defaults(parser=p)
 
 
+def _add_metrics(sub) -> None:
+    # The catalogue is metrics.TABLE, which needs numpy: this command lists it, not --help (start-up time).
+    p = sub.add_parser("metrics", help="list the metrics (objectives and constraints): name, unit, meaning")
+    p.add_argument("--json", action="store_true", help="print them as a JSON list, as GET /defaults/objectives")
+    p.set_defaults(parser=p)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m wheelchair", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     _add_simulate(sub)
     _add_optimise(sub)
     _add_bench(sub)
+    _add_metrics(sub)
     return parser
 
 

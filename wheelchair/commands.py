@@ -323,4 +323,13 @@ def run_bench(parser, args) -> int:
     return 0
 
 
-RUNS = {"simulate": run_simulate, "optimise": run_optimise, "bench": run_bench}  # by sub-command
+def run_metrics(parser, args) -> int:
+    catalogue = [{"name": m.name, "unit": m.unit, "description": m.description} for m in METRICS.values()]
+    if args.json:
+        print(json.dumps(catalogue, indent=1))
+    else:
+        print("\n".join(f"{m['name']:<12} {m['unit']:<9} {m['description']}" for m in catalogue))
+    return 0
+
+
+RUNS = {"simulate": run_simulate, "optimise": run_optimise, "bench": run_bench, "metrics": run_metrics}

@@ -8,7 +8,6 @@ This module imports neither numpy nor pydantic (0.3 s to import together on the 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 from .parameters import USER_MASS
@@ -35,32 +34,6 @@ START_OPTIONS = {
     "zero": "the paper's y = 0 (the rear tyre hangs above the road and the chair drops)",
 }
 
-
-@dataclass(frozen=True)
-class Metric:
-    """A name's unit and meaning, for labels, exports and the API's catalogue."""
-
-    unit: str
-    description: str
-
-
-METRICS: dict[str, Metric] = {
-    "f1": Metric("m/s^2", "ride comfort: RMS sprung-mass vertical acceleration"),
-    "f2": Metric("N", "road holding (paper): sqrt(0.36 RMS(F_zf)^2 + 0.16 RMS(F_zr)^2), static loads included"),
-    "f3": Metric("m", "suspension travel (paper): RMS spring deformation |r_DE| - l_0, static sag included"),
-    "f1w": Metric("m/s^2", "ride comfort, ISO 2631-1 W_k weighted RMS sprung-mass acceleration"),
-    "vdv": Metric("m/s^1.75", "vibration dose value (integral of a_w^4 dt)^(1/4), ISO 2631-1 §6.3"),
-    "crest": Metric("-", "crest factor max|a_w| / RMS(a_w); above 9 the basic RMS method is not enough"),
-    "dlc_f": Metric("-", "front dynamic load coefficient RMS(F_zf - F0_zf) / F0_zf"),
-    "dlc_r": Metric("-", "rear dynamic load coefficient RMS(F_zr - F0_zr) / F0_zr"),
-    "f2d": Metric("N", "dynamic road holding sqrt(0.36 RMS(F_zf - F0_zf)^2 + 0.16 RMS(F_zr - F0_zr)^2)"),
-    "liftoff_f": Metric("-", "fraction of the run with the front tyre off the road (F_zf = 0)"),
-    "liftoff_r": Metric("-", "fraction of the run with the rear tyre off the road (F_zr = 0)"),
-    "travel_rms": Metric("m", "RMS spring deflection about its static length L0 on level ground"),
-    "travel_peak": Metric("m", "largest spring deflection |(|r_DE| - L0)| about the static length"),
-    "sag": Metric("m", "static spring deformation L0 - l_0 on level ground"),
-    "peak_acc": Metric("m/s^2", "largest |z''| of the sprung mass"),
-}
 
 # name: (unit, lower bound, upper bound) of the paper's Tab. 5.
 DESIGN_VARIABLES: dict[str, tuple[str, float, float]] = {

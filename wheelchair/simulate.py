@@ -1,10 +1,9 @@
 """One design, accurately: scipy's solve_ivp on the closed-form equations.
 
-The state is y, v (eight values) and seven running integrals of squares (of the
-acceleration, the two tyre loads, the spring deformation, the two tyre loads about
-their static values and the spring length about its static length, each scaled to
-order one), so f_1..f_3 and the metrics of metrics.py are continuous-time RMS values
-under the integrator's own error control rather than sums over samples. Lift-off and touch-down of each tyre are
+The state is y, v (eight values) and the running integrals of the squares of
+metrics.MEAN_SQUARES (each scaled to order one), so f_1..f_3 and the metrics of
+metrics.py are continuous-time RMS values under the integrator's own error control
+rather than sums over samples. Lift-off and touch-down of each tyre are
 located by solve_ivp's event detection. Time histories are taken from the dense
 output at `sample_rate` and every derived quantity is recomputed from the state
 there (z''_S from M^-1 q, never by differencing samples). The right-hand side
@@ -23,15 +22,14 @@ from pydantic import Field, model_validator
 
 from . import model
 from .fields import SIMULATION, START_OPTIONS
-from .metrics import RunStatistics, StaticState, WeightedStatistics, comfort_note, metrics, static_state
+from .metrics import (MEAN_SQUARES, Instant, StaticState, Statistics, comfort_note, metrics, static_state,
+                      weighted_statistics)
 from .model import L0, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
 from .objectives import comfort_label, wk_filter
 from .request import Request, refuse
 from .scenarios import Scenario
 
 STATE_NAMES = ("z", "gamma", "beta", "phi", "zd", "gammad", "betad", "phid")
-# Scales of the integrated squares: acceleration m/s^2, tyre load N, deformation m.
-_SCALE_ACC, _SCALE_LOAD, _SCALE_DEFL = 1.0, 1000.0, 0.01
 
 
 class SimulationError(RuntimeError):
@@ -99,16 +97,14 @@ def _contacts(x, t, excitation, p):
 
 
 def _rhs(excitation, p, static: StaticState):
-    """The motion and the seven integrated squares of RunStatistics (scaled to order one)."""
+    """The motion and the integrated squares of metrics.MEAN_SQUARES (scaled to order one)."""
     from . import compiled  # numba only where it runs: start-up time (README "Start-up")
 
     def rhs(t, x):
         u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
         _, acc, (F_zf, F_zr, _, _), length, _ = compiled.response(*x[:8], u_f, u_r, p)
-        return [*x[4:8], *acc, (acc[0] / _SCALE_ACC) ** 2, (F_zf / _SCALE_LOAD) ** 2,
-                (F_zr / _SCALE_LOAD) ** 2, ((length - p[L0]) / _SCALE_DEFL) ** 2,
-                ((F_zf - static.F_zf) / _SCALE_LOAD) ** 2, ((F_zr - static.F_zr) / _SCALE_LOAD) ** 2,
-                ((length - static.length) / _SCALE_DEFL) ** 2]
+        now = Instant(acc[0], F_zf, F_zr, length, p[L0], static.F_zf, static.F_zr, static.length)
+        return [*x[4:8], *acc, *[(m.quantity(now) / m.scale) ** 2 for m in MEAN_SQUARES]]
     return rhs
 
 
@@ -157,7 +153,7 @@ def simulate(params: Parameters, excitation, duration: float, *, start: str = "e
     x0, eq = initial_state(params, excitation, start) if initial is None else (np.asarray(initial, float), None)
     static = static_state(params)
     events = _events(excitation, p)
-    sol = solve_ivp(_rhs(excitation, p, static), (0.0, duration), np.concatenate([x0, np.zeros(7)]),
+    sol = solve_ivp(_rhs(excitation, p, static), (0.0, duration), np.concatenate([x0, np.zeros(len(MEAN_SQUARES))]),
                     method=method, rtol=rtol, atol=atol, dense_output=True, events=events)
     if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
         raise SimulationError(f"integration failed at t = {sol.t[-1]:.4g} s: {sol.message}")
@@ -175,19 +171,15 @@ def simulate(params: Parameters, excitation, duration: float, *, start: str = "e
     return SimulationResult(params, duration, hist, objectives, eq, lift_off, scenario, stats, values)
 
 
-def _run_statistics(mean_squares, hist, lift_off, static: StaticState, duration, sample_rate, weighted):
-    """RunStatistics of an accurate run: integrated squares, exact lift-off times, peaks of the samples."""
-    acc, front, rear, deformation, front_dyn, rear_dyn, travel = (float(m) for m in mean_squares)
+def _run_statistics(mean_squares, hist, lift_off, static: StaticState, duration, sample_rate, weighted) -> Statistics:
+    """The statistics of an accurate run: integrated squares, exact lift-off times, peaks of the samples."""
+    stats = {m.name: float(value) * m.scale**2 for m, value in zip(MEAN_SQUARES, mean_squares)}
     off = {name: sum(b - a for a, b in spans) / duration for name, spans in lift_off.items()}
+    stats |= {"liftoff_f": off["front"], "liftoff_r": off["rear"],
+              "peak_acc": float(np.max(np.abs(hist["zdd"]))),
+              "travel_peak": float(np.max(np.abs(hist["spring_length"] - static.length)))}
     dt = 1.0 / sample_rate
-    return RunStatistics(
-        ms_acc=acc * _SCALE_ACC**2, ms_front=front * _SCALE_LOAD**2, ms_rear=rear * _SCALE_LOAD**2,
-        ms_deformation=deformation * _SCALE_DEFL**2, ms_front_dynamic=front_dyn * _SCALE_LOAD**2,
-        ms_rear_dynamic=rear_dyn * _SCALE_LOAD**2, ms_travel=travel * _SCALE_DEFL**2,
-        liftoff_f=off["front"], liftoff_r=off["rear"],
-        peak_acc=float(np.max(np.abs(hist["zdd"]))),
-        travel_peak=float(np.max(np.abs(hist["spring_length"] - static.length))),
-        weighted=WeightedStatistics.of_samples(wk_filter(hist["zdd"], dt), dt) if weighted else None)
+    return stats | weighted_statistics(wk_filter(hist["zdd"], dt), dt) if weighted else stats
 
 
 def _event_slopes(sol, i, event, h=1e-7):

@@ -25,16 +25,10 @@ export class Catalogue {
   constructor(defaults) {
     this.defaults = defaults;
     this.objectives = {};
-    for (const { name, description } of defaults.objectives) {
-      // "ride comfort: RMS sprung-mass vertical acceleration, m/s^2"
-      const comma = description.lastIndexOf(", ");
+    for (const { name, unit, description } of defaults.objectives) {
+      // "ride comfort: RMS sprung-mass vertical acceleration": what it measures is the part before the colon
       const colon = description.indexOf(":");
-      this.objectives[name] = {
-        name,
-        description,
-        unit: comma > 0 ? description.slice(comma + 2) : "",
-        what: description.slice(0, colon > 0 ? colon : comma > 0 ? comma : undefined),
-      };
+      this.objectives[name] = { name, description, unit, what: colon > 0 ? description.slice(0, colon) : description };
     }
     this.variables = Object.fromEntries(defaults.design_variables.map((v) => [v.name, v]));
     this.parameters = Object.fromEntries(defaults.parameters.map((p) => [p.name, p]));

@@ -23,7 +23,9 @@ def test_defaults(client):
     }
     assert {o["name"] for o in body["objectives"]} == set(METRICS)  # any metric can be an objective
     assert {o["name"] for o in body["objectives"] if o["paper"]} == set(OBJECTIVES)
-    assert all(o["description"].endswith(", " + o["unit"]) for o in body["objectives"])
+    # the unit once, as its own field: the description is the catalogue's, with no unit appended
+    assert [(o["unit"], o["description"]) for o in body["objectives"]] == [(m.unit, m.description) for m in METRICS.values()]
+    assert not any(o["description"].endswith(", " + o["unit"]) for o in body["objectives"])
     assert set(body["presets"]) == {"paper", "engineering"}
     posted = client.post(f"{API}/optimisations/", json=body["presets"]["engineering"] | {"n_gen": 2, "pop_size": 8})
     assert posted.status_code == 202, posted.text  # a preset is a request body as it is

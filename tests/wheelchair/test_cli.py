@@ -202,3 +202,15 @@ def test_plot_writes_a_png(tmp_path, capsys):
     assert code == 0
     data = target.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_metrics_lists_the_catalogue(capsys):
+    """`metrics` prints metrics.TABLE (the --help only points to it: it needs numpy); --json as /defaults/objectives."""
+    assert cli.main(["metrics", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert [(m["name"], m["unit"], m["description"]) for m in listed] == [
+        (m.name, m.unit, m.description) for m in METRICS.values()]
+    assert cli.main(["metrics"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == list(METRICS)
+    assert "ride comfort" in lines[0] and "m/s^2" in lines[0]

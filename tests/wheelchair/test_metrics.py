@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from wheelchair.metrics import METRICS, WeightedStatistics, aggregate, comfort_note, static_state, weighted_metrics
+from wheelchair.metrics import METRICS, aggregate, comfort_note, static_state, weighted_metrics, weighted_statistics
 from wheelchair.model import Parameters
 from wheelchair.road import ActuatorInputs, cubic_step
 from wheelchair.scenarios import Scenario
@@ -22,7 +22,7 @@ def test_vdv_and_crest_of_a_pure_sine():
     """a = A sin(w t) over whole periods: RMS A/sqrt(2), VDV A (3T/8)^(1/4), crest sqrt(2)."""
     A, f, T, dt = 1.7, 3.0, 4.0, 1e-4
     t = np.arange(0.0, T, dt)
-    values = weighted_metrics(WeightedStatistics.of_samples(A * np.sin(2 * np.pi * f * t), dt))
+    values = weighted_metrics(weighted_statistics(A * np.sin(2 * np.pi * f * t), dt))
     assert values["f1w"] == pytest.approx(A / np.sqrt(2), rel=1e-9)
     assert values["vdv"] == pytest.approx(A * (3 * T / 8) ** 0.25, rel=1e-9)
     assert values["crest"] == pytest.approx(np.sqrt(2), rel=1e-6)

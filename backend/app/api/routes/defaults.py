@@ -36,8 +36,8 @@ def read_objectives() -> list[dict[str, Any]]:
 
     `paper` marks the paper's objectives (f1, f2, f3 and the weighted f1w).
     """
-    return [{"name": name, "unit": metric.unit, "description": f"{metric.description}, {metric.unit}",
-             "paper": name in OBJECTIVES} for name, metric in METRICS.items()]
+    return [{"name": name, "unit": metric.unit, "description": metric.description, "paper": name in OBJECTIVES}
+            for name, metric in METRICS.items()]
 
 
 @router.get("/presets")
