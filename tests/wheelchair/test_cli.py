@@ -1,6 +1,6 @@
 """`python -m wheelchair simulate`: the paper's three cases from the command line, flags and their errors.
 
-The three scenarios run as real subprocesses (in parallel); the flag checks call `cli.main` in-process, which
+The three scenarios run as real subprocesses (in parallel); the flag checks call `__main__.main` in-process, which
 is the same code without paying the interpreter start-up for every case.
 """
 
@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wheelchair import cli, model
+from wheelchair import model
+from wheelchair.__main__ import main
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import Parameters
 from wheelchair.road import RandomRoad
@@ -97,7 +98,7 @@ def test_random_unladen_road_holding_is_paper_sized(paper_cases):
 
 
 def run(argv, capsys):
-    code = cli.main(argv)
+    code = main(argv)
     return code, capsys.readouterr()
 
 
@@ -158,7 +159,7 @@ def test_road_seeds_report_each_metric_over_the_seeds(capsys):
 ])
 def test_bad_seed_and_load_flags_exit_2_naming_the_flag(argv, message, capsys):
     with pytest.raises(SystemExit) as exit_:
-        cli.main(["simulate", *argv, "--duration", "0.1"])
+        main(["simulate", *argv, "--duration", "0.1"])
     assert exit_.value.code == 2
     assert message in capsys.readouterr().err
 
@@ -183,7 +184,7 @@ def test_bad_seed_and_load_flags_exit_2_naming_the_flag(argv, message, capsys):
 ])
 def test_bad_input_exits_2_naming_the_flag(argv, flag, capsys):
     with pytest.raises(SystemExit) as exit_:
-        cli.main(["simulate", *argv, "--duration", "0.1"] if "--duration" not in argv else ["simulate", *argv])
+        main(["simulate", *argv, "--duration", "0.1"] if "--duration" not in argv else ["simulate", *argv])
     assert exit_.value.code == 2
     err = capsys.readouterr().err
     assert flag in err, err
@@ -206,11 +207,11 @@ def test_plot_writes_a_png(tmp_path, capsys):
 
 def test_metrics_lists_the_catalogue(capsys):
     """`metrics` prints metrics.TABLE (the --help only points to it: it needs numpy); --json as /defaults/objectives."""
-    assert cli.main(["metrics", "--json"]) == 0
+    assert main(["metrics", "--json"]) == 0
     listed = json.loads(capsys.readouterr().out)
     assert [(m["name"], m["unit"], m["description"]) for m in listed] == [
         (m.name, m.unit, m.description) for m in METRICS.values()]
-    assert cli.main(["metrics"]) == 0
+    assert main(["metrics"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in lines] == list(METRICS)
     assert "ride comfort" in lines[0] and "m/s^2" in lines[0]
