@@ -11,7 +11,7 @@ x-app: &app
     DATABASE_URL: postgresql+psycopg://wheelchair:wheelchair@postgres:5432/wheelchair
     REDIS_URL: redis://redis:6379/0
     AUTO_MIGRATE: "false"
-    # API_KEYS=alice:secret docker compose up  (empty = open local mode; see README, Reliability and security)
+    # API_KEYS=alice:secret docker compose up  (empty = open local mode; see docs/reliability.md)
     API_KEYS: ${API_KEYS:-}
     CORS_ORIGINS: ${CORS_ORIGINS:-}
   restart: unless-stopped

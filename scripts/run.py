@@ -22,7 +22,7 @@ from backend.app.core.queue import create_celery, prepare_broker, queue_names  #
 # glibc keeps the memory of large freed blocks in its heaps by default (its mmap threshold grows
 # up to 32 MB); a fixed threshold returns each large block to the system when freed. With it the
 # API's RSS after 100 concurrent 8 MB time-history reads stays 30 MB above where it started
-# instead of 100 (README, Reliability and security).
+# instead of 100 (docs/reliability.md).
 API_ENV = {"MALLOC_MMAP_THRESHOLD_": "131072"}
 
 

@@ -70,9 +70,9 @@ from .parameters import PARAMETER_NAMES
 from .road import ActuatorInputs, RoadExcitation
 from .simulate import START_OPTIONS
 
-DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (README)
+DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (docs/performance.md)
 TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input values
-LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (README)
+LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (docs/performance.md)
 N_PARAMS = len(PARAMETER_NAMES) + 1  # model.vector: the parameters, then l_0
 STATE = ("z", "gamma", "phi", "zd", "gammad", "phid")
 # Running integrals of each row; `_integrands` gives their integrands in this order. "dF" is a tyre

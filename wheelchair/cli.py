@@ -131,7 +131,7 @@ def _bound(text: str) -> tuple[str, tuple[int | float | str, int | float | str]]
 
 def _add_optimise(sub) -> None:
     p = sub.add_parser("optimise", help="NSGA-II over the suspension design variables")
-    p.add_argument("--preset", choices=PRESET_NAMES, help="start from a ready study (README 'Studies and presets'); "
+    p.add_argument("--preset", choices=PRESET_NAMES, help="start from a ready study (docs/studies.md); "
                    "the other flags change it, a scenario flag in each of its scenarios")
     p.add_argument("--spec", metavar="STUDY.json", help="start from a study file, the API's request body; the other "
                    "flags change it, a scenario flag in each of its scenarios")

@@ -4,7 +4,7 @@ The request models (`scenarios.Scenario`, `simulate.SimulationRequest`, `study.S
 field as its type and `Field(**TABLE[name])` of the tables below, adding only what needs their own
 code (a default factory, a validator); the command line builds its flags' help from the same entries.
 This module imports neither numpy nor pydantic (0.3 s to import together on the 2-core machine), so
-`python -m wheelchair optimise --help` needs only the standard library (README "Start-up").
+`python -m wheelchair optimise --help` needs only the standard library (docs/performance.md "Start-up").
 """
 from __future__ import annotations
 
@@ -156,7 +156,7 @@ STUDY: dict[str, dict[str, Any]] = {
                         "front moves less than ftol"),
     # 0.05, not the paper's 1e-4: with pymoo's measure 1e-4 (and 0.01) never stopped a paper-scale run
     # (250 x 400) before its 400 generations; 0.05 stopped them after 81-198 generations (seeds 1-3, empty
-    # and laden) with a final hypervolume at or above the full run's (README, "Function tolerance")
+    # and laden) with a final hypervolume at or above the full run's (docs/studies.md, "Function tolerance")
     "ftol": dict(default=0.05, gt=0, lt=1, description="objective-space tolerance of termination=tolerance (pymoo's "
                  "DefaultMultiObjectiveTermination; 0.05 stops a paper-scale study after about 140 generations)"),
 }

@@ -161,7 +161,7 @@ GEOMETRY = ("r0_r", "r0_f", "l", "d", "a", "b", "n", "h", "f", "d2", "e", "g")  
 PAPER_CHAIR = Parameters()
 # l_0 of the paper's geometry as `solve_spring_length` finds it (test_model holds them equal to 1e-12,
 # not to a root finder's last digit): a study of the paper's chair, the common case, then needs no scipy.optimize, which takes
-# 0.15-0.2 s to import on the 2-core machine (README "Start-up").
+# 0.15-0.2 s to import on the 2-core machine (docs/performance.md "Start-up").
 PAPER_L0 = 0.5322860112953365
 
 
@@ -180,7 +180,7 @@ def solve_spring_length(params: Parameters) -> float:
     """l_0 solved: the unladen nominal chair (Tab. 1 masses and stiffnesses, m_s = 50 kg) on flat
     ground rests with the arm at gamma_c: find the heave z that carries its weight at that angle,
     then the spring tension that balances the arm, hence l_0."""
-    from scipy.optimize import brentq  # here, not at the top: start-up time (README "Start-up")
+    from scipy.optimize import brentq  # here, not at the top: start-up time (docs/performance.md "Start-up")
 
     nominal = Parameters(**{k: getattr(params, k) for k in GEOMETRY})
     gam = nominal_arm_angle(nominal)
@@ -238,7 +238,7 @@ def equilibrium(params: Parameters, inputs=lambda gamma: (0.0, 0.0), relax_slip:
     `relax_slip` phi is chosen so that the slip spring is slack, and every
     coordinate is at rest (q = 0 entirely).
     """
-    from scipy.optimize import root  # here, not at the top: start-up time (README "Start-up")
+    from scipy.optimize import root  # here, not at the top: start-up time (docs/performance.md "Start-up")
 
     p = vector(params)
 
@@ -269,7 +269,7 @@ def engine_model() -> MultibodyModel:
 
     Parameters are the symbols PARAMETER_NAMES followed by l_0, inputs (U_f, U_r).
     """
-    import sympy as sp  # sympy only where the engine model is built: start-up time (README "Start-up")
+    import sympy as sp  # sympy only where the engine model is built: start-up time (docs/performance.md "Start-up")
 
     from .jourdain import Body, MultibodyModel, PointForce
     z, gam, beta, phi = sp.symbols("z gamma beta phi")

@@ -73,7 +73,7 @@ def wk_magnitude(frequency_hz) -> np.ndarray:
 
 # `wk_sos(2.5e-3)` as scipy designed it when the kernel was pinned (tests/wheelchair/test_objectives.py holds it
 # to ISO 2631-1's gain and to today's design, not to scipy's last digits): the batched kernel samples z'' every 2.5 ms, and a study that needs no other interval then
-# imports neither scipy.signal nor scipy.stats with it (0.5 s): start-up time (README "Start-up").
+# imports neither scipy.signal nor scipy.stats with it (0.5 s): start-up time (docs/performance.md "Start-up").
 _KERNEL_INTERVAL = 2.5e-3
 _KERNEL_SOS = np.array([
     [0.012430101516746728, 0.08232584340102841, 0.045238368398624496, 1.0, -0.29244794390663087, 0.10845266488095319],
@@ -92,7 +92,7 @@ def wk_sos(dt: float) -> np.ndarray:
     cascade of its factors in state space; the discrete poles are exp(p dt), the zeros the pencil's
     finite eigenvalues, and the gain matches the state-space response at 5 Hz.
     """
-    from scipy import linalg, signal  # here, not at the top: start-up time (README "Start-up")
+    from scipy import linalg, signal  # here, not at the top: start-up time (docs/performance.md "Start-up")
 
     A, B, C, D = _cascade_state_space()
     Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), dt, method="foh")
@@ -129,7 +129,7 @@ def _wk_sos(dt: float) -> np.ndarray:
 
 def wk_filter(acceleration, dt: float, axis: int = -1) -> np.ndarray:
     """The W_k-weighted acceleration a_w of one sampled uniformly every dt seconds, from rest."""
-    from scipy import signal  # here, not at the top: start-up time (README "Start-up")
+    from scipy import signal  # here, not at the top: start-up time (docs/performance.md "Start-up")
 
     return signal.sosfilt(_wk_sos(float(dt)), np.asarray(acceleration, dtype=float), axis=axis)
 

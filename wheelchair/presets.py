@@ -1,7 +1,7 @@
-"""Ready studies: the paper's, and an engineer's default (README "Studies and presets").
+"""Ready studies: the paper's, and an engineer's default (docs/studies.md).
 
 - `paper`: the study of the paper (Tab. 5 bounds, f1, f2, f3 on its road for 5 s, the empty
-  chair, 250 x 400, seed 1), exactly as before scenario sets; it reproduces README's Tab. 8.
+  chair, 250 x 400, seed 1), exactly as before scenario sets; it reproduces the Tab. 8 of docs/studies.md.
 - `engineering`: the motion about the static state instead of the static values that dominate
   f2 and f3 (MODEL.md §11), on the paper's road for one full period, with the chair empty and
   with an 80 kg user, so one design serves both load cases; neither tyre may leave the road for
@@ -19,7 +19,7 @@ from .study import Constraint, Objective, StudySpec
 # rest, so 25 mm of extension is where it reaches its free length, and 25 mm of compression
 # swings the arm to about horizontal; the motion ratio is about 1 (25 mm of spring is 25 mm of
 # rear-wheel travel). The nominal chair uses 8.8 mm (empty) and 9.3 mm (laden) over one period
-# of the paper's road. README "Studies and presets" gives the measurements.
+# of the paper's road. docs/studies.md gives the measurements.
 RATTLE_SPACE = 0.025
 LIFTOFF_LIMIT = 0.02  # fraction of the run a tyre may spend off the road
 

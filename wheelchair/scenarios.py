@@ -15,7 +15,7 @@ from .fields import (BUMP_REAR_DELAY, DEFAULT_DURATION, MAX_DURATION, PAPER_DURA
 from .request import Request, error, refuse
 from .road import RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs, step_inputs
 
-# The batched kernel's RK4 step, s (batch.py; README "Performance"): 5 ms on a random road, where every
+# The batched kernel's RK4 step, s (batch.py; docs/performance.md): 5 ms on a random road, where every
 # metric is within 0.2 % of the accurate simulator; half of it on a sharp edge (step, bump, curb), where
 # 5 ms gives peaks and VDV only within 0.7 % and 2.5 ms within 0.2 %.
 ROAD_TIME_STEP, SHOCK_TIME_STEP = 5e-3, 2.5e-3

@@ -100,7 +100,7 @@ def _contacts(x, t, excitation, p):
 
 def _rhs(excitation, p, static: StaticState):
     """The motion and the seven integrated squares of RunStatistics (scaled to order one)."""
-    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+    from . import compiled  # numba only where it runs: start-up time (docs/performance.md "Start-up")
 
     def rhs(t, x):
         u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
@@ -151,7 +151,7 @@ def simulate(params: Parameters, excitation, duration: float, *, start: str = "e
              initial=None, rtol: float = 1e-9, atol: float = 1e-10, method: str = "DOP853",
              sample_rate: float = 1000.0, weighted: bool = True, scenario: Scenario | None = None) -> SimulationResult:
     """Simulate one design over `duration` seconds; `initial` (8 values) overrides `start`."""
-    from scipy.integrate import solve_ivp  # here, not at the top: start-up time (README "Start-up")
+    from scipy.integrate import solve_ivp  # here, not at the top: start-up time (docs/performance.md "Start-up")
 
     p = model.vector(params)
     x0, eq = initial_state(params, excitation, start) if initial is None else (np.asarray(initial, float), None)

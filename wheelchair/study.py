@@ -29,7 +29,7 @@ from .scenarios import PAPER_DURATION, Scenario
 from .simulate import chair_parameters
 
 # The kernel (numba), the optimiser and the decision support (pymoo) are imported where a study runs,
-# so that the declarations below load without them: start-up time (README "Start-up").
+# so that the declarations below load without them: start-up time (docs/performance.md "Start-up").
 if TYPE_CHECKING:
     from .optimise import OptimisationResult
 
@@ -267,7 +267,7 @@ class StudySpec(Request):
 
 
 def case_evaluator(cases, time_steps, max_wheelbase: float, weighted: bool = True):
-    """The kernel's evaluator of every case at once (imported here: start-up time, README "Start-up")."""
+    """The kernel's evaluator of every case at once (imported here: start-up time, docs/performance.md "Start-up")."""
     from .batch import CaseEvaluator
 
     return CaseEvaluator(cases, time_steps, max_wheelbase=max_wheelbase, weighted=weighted)
