@@ -1,10 +1,21 @@
-"""Dependencies shared by the routes: DB session, settings, Celery client, the caller's key."""
+"""Dependencies shared by the routes: DB session, settings, Celery client, the caller's key; the route class.
 
-from collections.abc import Iterator
-from typing import Annotated
+A request's database connection goes back to the pool as soon as its route function returns, in the
+route's own thread (SessionRoute). FastAPI validates and encodes the response afterwards, for a sync
+route in the same 40-thread pool: a session held until then (the request's end) made connection
+holders wait for threads while threads waited for connections, and 80 concurrent requests gave 40 x
+500 after the pool's 30 s timeout (issue 22). The dependencies without I/O are async, so they take no
+thread at all.
+"""
+
+import functools
+import inspect
+from collections.abc import Callable, Iterator
+from typing import Annotated, Any
 
 from celery import Celery
 from fastapi import Depends, HTTPException, Request, status
+from fastapi.routing import APIRoute
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
@@ -20,17 +31,17 @@ def get_db(request: Request) -> Iterator[Session]:
         yield session
 
 
-def get_app_settings(request: Request) -> Settings:
+async def get_app_settings(request: Request) -> Settings:
     """The settings the app was built with."""
     return request.app.state.settings
 
 
-def get_celery(request: Request) -> Celery:
+async def get_celery(request: Request) -> Celery:
     """The Celery client used to send tasks by name."""
     return request.app.state.celery
 
 
-def get_owner(
+async def get_owner(
     request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]
 ) -> str:
     """The owner name of the caller's API key (401 without a valid one); OPEN_OWNER in open mode."""
@@ -51,3 +62,32 @@ SessionDep = Annotated[Session, Depends(get_db)]
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
 CeleryDep = Annotated[Celery, Depends(get_celery)]
 OwnerDep = Annotated[str, Depends(get_owner)]
+
+
+def releasing_sessions(endpoint: Callable[..., Any]) -> Callable[..., Any]:
+    """A sync route function that closes its Session arguments when it returns (or raises), in its own thread.
+
+    What it returns must then be loaded already: the route builds its response model inside.
+    """
+    if inspect.iscoroutinefunction(endpoint) or getattr(endpoint, "releases_sessions", False):
+        return endpoint
+
+    @functools.wraps(endpoint)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return endpoint(*args, **kwargs)
+        finally:
+            for value in kwargs.values():
+                if isinstance(value, Session):
+                    value.close()
+
+    run.releases_sessions = True  # type: ignore[attr-defined]
+    return run
+
+
+class SessionRoute(APIRoute):
+    """The route class of every router: its function gives its database connection back before FastAPI
+    validates the response (see the module's docstring)."""
+
+    def __init__(self, path: str, endpoint: Callable[..., Any], **kwargs: Any) -> None:
+        super().__init__(path, releasing_sessions(endpoint), **kwargs)

@@ -12,7 +12,7 @@ from sse_starlette.sse import EventSourceResponse
 
 from backend.app import crud
 from backend.app.api.convert import check_active_limit
-from backend.app.api.deps import CeleryDep, OwnerDep, SessionDep, SettingsDep
+from backend.app.api.deps import CeleryDep, OwnerDep, SessionDep, SessionRoute, SettingsDep
 from backend.app.core.streams import SlotStreamResponse, StreamSlots
 from backend.app.jobs import protocol
 from backend.app.jobs.registry import JobKind, kind_of, no_options
@@ -34,7 +34,7 @@ def get_or_404(session: Session, table: type[crud.Job], job_id: str, owner: str)
 
 def job_router(kind: JobKind) -> APIRouter:
     """The generic routes of `kind` under /{kind.path}, followed by the kind's own routes."""
-    router = APIRouter(prefix=f"/{kind.path}", tags=[kind.path])
+    router = APIRouter(prefix=f"/{kind.path}", tags=[kind.path], route_class=SessionRoute)
     one = f"/{{{kind.id_param}}}"
     JobId = Annotated[str, Path(alias=kind.id_param)]
     Body, Public, Page = kind.create_model, kind.public_model, kind.page_model

@@ -20,7 +20,7 @@ from starlette.types import Message, Receive, Scope, Send
 
 from backend.app import crud
 from backend.app.api.convert import check_max_points, check_simulation
-from backend.app.api.deps import OwnerDep, SessionDep, SettingsDep
+from backend.app.api.deps import OwnerDep, SessionDep, SessionRoute, SettingsDep
 from backend.app.core.config import Settings
 from backend.app.jobs.registry import JobKind, JobRun, register
 from backend.app.jobs.routes import get_or_404
@@ -155,7 +155,7 @@ def store(_session: Session, sim: Simulation, outcome: dict[str, Any]) -> bool:
     return bool(outcome.get("stopped"))
 
 
-router = APIRouter()
+router = APIRouter(route_class=SessionRoute)
 
 
 @router.get("/{sim_id}/histories", response_model=dict[str, list[float | None]])

@@ -20,14 +20,14 @@ from pydantic import BaseModel, Field
 from pymoo.indicators.hv import HV
 from sqlalchemy.orm import Session
 
-from backend.app.api.deps import OwnerDep, SessionDep
+from backend.app.api.deps import OwnerDep, SessionDep, SessionRoute
 from backend.app.jobs.optimisation.store import front_columns, list_solutions
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.routes import get_or_404
 
 MIN_STUDIES, MAX_STUDIES = 2, 4
 
-router = APIRouter(prefix="/optimisations", tags=["optimisations"])
+router = APIRouter(prefix="/optimisations", tags=["optimisations"], route_class=SessionRoute)
 
 
 class ComparedStudy(BaseModel):

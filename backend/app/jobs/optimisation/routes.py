@@ -11,7 +11,7 @@ from fastapi import APIRouter, HTTPException, Query, Response
 from sqlalchemy.orm import Session
 
 from backend.app import crud
-from backend.app.api.deps import OwnerDep, SessionDep
+from backend.app.api.deps import OwnerDep, SessionDep, SessionRoute
 from backend.app.jobs.optimisation.store import front_columns, list_progress, list_solutions
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.routes import MAX_STEP, get_or_404
@@ -21,7 +21,7 @@ from backend.app.schemas import (
 from wheelchair.metrics import METRICS
 from wheelchair.model import PARAMETER_INFO
 
-router = APIRouter()
+router = APIRouter(route_class=SessionRoute)
 
 
 def to_public(job: Optimisation) -> OptimisationPublic:
