@@ -16,6 +16,12 @@ import numpy as np
 
 from .fields import ROAD_CLASSES as ROAD_CLASSES  # ISO 8608 class means, declared with the requests' fields
 
+# distances x sines that RandomRoad.height evaluates at once (one 128 MB array), whatever the table's length. A
+# table within it is one matrix product, as before; a longer one is sliced, whose heights may then differ from
+# one product in the last bit (OpenBLAS sums a row by a path that depends on where its thread's share of the
+# rows ends). The presets' tables (4.9 and 15.3 million terms) are within it, so their fronts stay bit for bit.
+ROAD_CHUNK_TERMS = 1 << 24
+
 
 def _sum_of_sines(s, omega, phase, amplitude):
     total = 0.0
@@ -114,7 +120,18 @@ class RandomRoad:
         s = np.asarray(s, dtype=float)
         if s.ndim == 0:  # the accurate integrator's call, thousands of times per run
             return _compiled_sum_of_sines()(float(s), self.omega, self.phase, self.amplitude)
-        return np.sin(np.multiply.outer(s, self.omega) - self.phase) @ self.amplitude
+        rows = max(1, ROAD_CHUNK_TERMS // self.n_sines)
+        if s.size <= rows:  # every table of the presets: one product, as before (the pinned fronts)
+            return self._sum_of_sines(s)
+        flat = s.reshape(-1)  # a longer table in slices of `rows` distances: 128 MB at a time, not 30 GiB
+        return np.concatenate([self._sum_of_sines(flat[i:i + rows]) for i in range(0, flat.size, rows)]).reshape(s.shape)
+
+    def _sum_of_sines(self, s):
+        """sum_i A_i sin(Omega_i s - psi_i) as one matrix product, in one array of s.size x n_sines."""
+        terms = np.multiply.outer(s, self.omega)
+        terms -= self.phase
+        np.sin(terms, out=terms)
+        return terms @ self.amplitude
 
 
 @dataclass(frozen=True)

@@ -38,6 +38,26 @@ class SimulationError(RuntimeError):
     """The integration failed (a diverging design or an impossible state)."""
 
 
+class SimulationStopped(RuntimeError):
+    """The caller's should_stop said stop (a cancelled or deleted job): the run ended early, with no result."""
+
+
+STOP_CHECK_CALLS = 500  # right-hand-side calls between two should_stop checks (a fraction of a second)
+
+
+def _stoppable(rhs, should_stop):
+    """`rhs` asking should_stop every STOP_CHECK_CALLS calls; SimulationStopped when it says stop."""
+    calls = 0
+
+    def checked(t, x):
+        nonlocal calls
+        calls += 1
+        if calls % STOP_CHECK_CALLS == 0 and should_stop():
+            raise SimulationStopped(f"stopped at t = {t:.4g} s on request")
+        return rhs(t, x)
+    return checked
+
+
 @dataclass
 class SimulationResult:
     """Time histories and summary figures of one run."""
@@ -149,15 +169,21 @@ def derived_histories(t, states, excitation, p) -> dict[str, np.ndarray]:
 
 def simulate(params: Parameters, excitation, duration: float, *, start: str = "equilibrium",
              initial=None, rtol: float = 1e-9, atol: float = 1e-10, method: str = "DOP853",
-             sample_rate: float = 1000.0, weighted: bool = True, scenario: Scenario | None = None) -> SimulationResult:
-    """Simulate one design over `duration` seconds; `initial` (8 values) overrides `start`."""
+             sample_rate: float = 1000.0, weighted: bool = True, scenario: Scenario | None = None,
+             should_stop=None) -> SimulationResult:
+    """Simulate one design over `duration` seconds; `initial` (8 values) overrides `start`.
+
+    `should_stop`, a callable, is asked every STOP_CHECK_CALLS right-hand-side calls: True ends the run
+    with SimulationStopped (a service's cancel).
+    """
     from scipy.integrate import solve_ivp  # here, not at the top: start-up time (README "Start-up")
 
     p = model.vector(params)
     x0, eq = initial_state(params, excitation, start) if initial is None else (np.asarray(initial, float), None)
     static = static_state(params)
     events = _events(excitation, p)
-    sol = solve_ivp(_rhs(excitation, p, static), (0.0, duration), np.concatenate([x0, np.zeros(7)]),
+    rhs = _rhs(excitation, p, static) if should_stop is None else _stoppable(_rhs(excitation, p, static), should_stop)
+    sol = solve_ivp(rhs, (0.0, duration), np.concatenate([x0, np.zeros(7)]),
                     method=method, rtol=rtol, atol=atol, dense_output=True, events=events)
     if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
         raise SimulationError(f"integration failed at t = {sol.t[-1]:.4g} s: {sol.message}")
@@ -280,6 +306,6 @@ class SimulationRequest(Request):
         return scenario_parameters(self.scenario, self.overrides, self.user_mass)
 
     def run(self, **integrator) -> SimulationResult:
-        """Simulate the request; `integrator` goes to `simulate` (rtol, atol, method, sample_rate)."""
+        """Simulate the request; `integrator` goes to `simulate` (rtol, atol, method, sample_rate, should_stop)."""
         return simulate_design(self.scenario, self.overrides, self.user_mass, start=self.start,
                                weighted=self.weighted, **integrator)

@@ -1,10 +1,12 @@
 """Excitations of MODEL.md §6: the random road's statistics, the cubic STEP, the paper's inputs, the wheelbase delay."""
 
+import tracemalloc
+
 import numpy as np
 import pytest
 from scipy import signal
 
-from wheelchair.road import (ROAD_CLASSES, ActuatorInputs, RandomRoad, RoadBump, RoadExcitation, bump_inputs,
+from wheelchair.road import (ROAD_CHUNK_TERMS, ROAD_CLASSES, ActuatorInputs, RandomRoad, RoadBump, RoadExcitation, bump_inputs,
                              cubic_step, pulse, step_inputs)
 
 LENGTH, SPACING = 10_000.0, 0.06  # m: 160 periods of the longest wave, Nyquist 52 rad/m > Omega_max = 32.83
@@ -141,3 +143,26 @@ def test_rear_input_follows_the_front_by_the_wheelbase(paper_road):
     # the delay follows the momentary wheelbase (an array of them, one per time)
     wb = np.full_like(t, 0.5)
     np.testing.assert_allclose(road.inputs(t, wb)[1], paper_road.height(speed * t - 0.5), rtol=1e-14)
+
+
+def test_a_long_road_table_is_built_in_bounded_memory():
+    """Issue 22: 2000 sines over 2e6 points took 30 GiB in one array; in slices of ROAD_CHUNK_TERMS it takes
+    one slice's memory, and its heights are those of the one product (to rounding)."""
+    road = RandomRoad(n_sines=2000, seed=5)
+    rows = ROAD_CHUNK_TERMS // road.n_sines
+    s = np.arange(2 * rows + 123) * 5e-4  # two slices and a bit: 1.3 GiB in one array
+    tracemalloc.start()
+    heights = road.height(s)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 1.5 * ROAD_CHUNK_TERMS * 8, f"{peak / 2**20:.0f} MiB for a table of {s.size} points"
+    for part in (slice(0, 50), slice(rows - 25, rows + 25), slice(-50, None)):  # the slices' joints included
+        whole = np.sin(np.multiply.outer(s[part], road.omega) - road.phase) @ road.amplitude
+        np.testing.assert_allclose(heights[part], whole, rtol=0, atol=1e-15)
+
+
+def test_a_table_within_one_slice_is_the_one_product_bit_for_bit():
+    """The presets' road tables are within ROAD_CHUNK_TERMS: the same product as before, so the pinned fronts stay."""
+    road = RandomRoad(n_sines=200)
+    s = np.arange(-1.1, 12.5, 5e-4)  # the paper's table: 5 s at 8 km/h
+    assert np.array_equal(road.height(s), np.sin(np.multiply.outer(s, road.omega) - road.phase) @ road.amplitude)

@@ -4,6 +4,7 @@ The request itself (bounds, types, cross-field rules) is checked by its declarat
 science package when FastAPI reads the body; these limits can only tighten it.
 """
 
+import math
 from typing import Any
 
 from fastapi import HTTPException, status
@@ -11,6 +12,7 @@ from fastapi.exceptions import RequestValidationError
 
 from backend.app.core.config import Settings
 from backend.app.schemas import OptimisationCreate, SimulationCreate
+from wheelchair.batch import TABLE_STEP
 from wheelchair.scenarios import Scenario
 from wheelchair.study import StudySpec
 
@@ -24,10 +26,19 @@ def _at_most(loc: tuple[str | int, ...], what: str, value: float, setting: str, 
         raise _error(("body", *loc), f"{what} {value} is over the limit {setting}={limit}", value)
 
 
+def road_terms(scenario: Scenario) -> int:
+    """A random road's sines x its points tabulated every TABLE_STEP over the distance driven (0 for other kinds)."""
+    if scenario.kind != "random":
+        return 0
+    return scenario.n_sines * math.ceil(scenario.speed * scenario.run_time / TABLE_STEP)
+
+
 def check_scenario_limits(scenario: Scenario, settings: Settings, loc: tuple[str | int, ...] = ("scenario",)) -> None:
-    """Run duration (the scenario's default, one road period, included) and road sines within the settings."""
+    """Run duration (the scenario's default, one road period, included), road sines and road work within the settings."""
     _at_most((*loc, "duration"), "run duration (s)", scenario.run_time, "MAX_RUN_DURATION", settings.MAX_RUN_DURATION)
     _at_most((*loc, "n_sines"), "n_sines", scenario.n_sines, "MAX_SINES", settings.MAX_SINES)
+    _at_most((*loc, "n_sines"), "road work (n_sines x the road's points every 0.5 mm over speed x duration)",
+             road_terms(scenario), "MAX_ROAD_TERMS", settings.MAX_ROAD_TERMS)
 
 
 def build_spec(body: OptimisationCreate, settings: Settings) -> StudySpec:

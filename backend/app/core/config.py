@@ -70,6 +70,11 @@ class Settings(BaseSettings):
     MAX_EVALUATIONS: int = 500_000  # pop_size * n_gen of one study
     MAX_RUN_DURATION: float = 60.0  # simulated seconds of one run (scenario duration)
     MAX_SINES: int = 2000  # sines of a random road
+    # work of one random road: its sines x its points tabulated every 0.5 mm over the distance driven (the
+    # study's road table, built once per scenario, and the simulator's cost both grow with it). The presets
+    # use 5 and 16 million; 2000 sines over 1000 m (60 s at 60 km/h) would be 4 billion (4 minutes, and 30
+    # GiB before the table was built in slices)
+    MAX_ROAD_TERMS: int = 100_000_000
     MAX_SCENARIOS: int = 8  # scenarios of one study
     MAX_SIMULATED_SECONDS: float = 1e7  # pop_size * n_gen * the durations of a study's scenarios
     MAX_BODY_BYTES: int = 65_536

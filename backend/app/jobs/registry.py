@@ -5,6 +5,7 @@ cancel, events), the Celery task (worker/tasks.py, named `task`, routed to `queu
 recovery sweep and the job protocol (backend/app/jobs/protocol.py) on `table`.
 """
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -16,6 +17,8 @@ from sqlalchemy.orm import Session, sessionmaker
 from backend.app.core.config import Settings
 from backend.app.jobs import protocol
 from backend.app.models import JobMixin
+
+STOP_CHECK_INTERVAL = 1.0  # s between a running simulation's looks for a cancel or a delete
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,18 @@ class JobRun:
         """A cancel was requested, the job was deleted or the claim was lost."""
         with self.sessions() as session:
             return protocol.should_stop(session, self.table, self.job_id, self.attempt)
+
+    def throttled_stop_check(self, interval: float = STOP_CHECK_INTERVAL) -> Callable[[], bool]:
+        """should_stop for a runner that asks often: it looks in the database at most every `interval` s."""
+        next_check = time.monotonic() + interval
+
+        def check() -> bool:
+            nonlocal next_check
+            if time.monotonic() < next_check:
+                return False
+            next_check = time.monotonic() + interval
+            return self.should_stop()
+        return check
 
 
 def no_options() -> dict[str, Any]:

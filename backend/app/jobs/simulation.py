@@ -26,7 +26,7 @@ from backend.app.jobs.registry import JobKind, JobRun, register
 from backend.app.jobs.routes import get_or_404
 from backend.app.models import Base, JobMixin
 from backend.app.schemas import SimulationCreate, SimulationPublic, SimulationsPublic
-from wheelchair.simulate import SimulationRequest
+from wheelchair.simulate import SimulationRequest, SimulationStopped
 
 logger = logging.getLogger(__name__)
 
@@ -139,8 +139,11 @@ def read_options(settings: SettingsDep, histories: bool = False, max_points: Max
 
 
 def run(sim: Simulation, job: JobRun) -> dict[str, Any]:
-    """Simulate the design; a cancel requested meanwhile ends it cancelled (with its result)."""
-    result = SimulationRequest.model_validate(sim.request).run()
+    """Simulate the design; a cancel or a delete stops it within about a second (cancelled, no result)."""
+    try:
+        result = SimulationRequest.model_validate(sim.request).run(should_stop=job.throttled_stop_check())
+    except SimulationStopped:
+        return {"summary": None, "histories": None, "stopped": True}
     return {
         "summary": result.summary(),
         "histories": result.histories(max_points=job.settings.SIMULATION_STORE_MAX_POINTS),
