@@ -120,7 +120,7 @@ def _contacts(x, t, excitation, p):
 
 def _rhs(excitation, p, static: StaticState):
     """The motion and the seven integrated squares of RunStatistics (scaled to order one)."""
-    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+    from . import compiled  # numba only where it runs: start-up time (docs/performance.md "Start-up")
 
     def rhs(t, x):
         u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
@@ -176,7 +176,7 @@ def simulate(params: Parameters, excitation, duration: float, *, start: str = "e
     `should_stop`, a callable, is asked every STOP_CHECK_CALLS right-hand-side calls: True ends the run
     with SimulationStopped (a service's cancel).
     """
-    from scipy.integrate import solve_ivp  # here, not at the top: start-up time (README "Start-up")
+    from scipy.integrate import solve_ivp  # here, not at the top: start-up time (docs/performance.md "Start-up")
 
     p = model.vector(params)
     x0, eq = initial_state(params, excitation, start) if initial is None else (np.asarray(initial, float), None)
