@@ -20,7 +20,8 @@ from backend.app.api.deps import get_owner
 from backend.app.api.main import api_router
 from backend.app.core.config import Settings, ensure_sqlite_dirs, get_settings
 from backend.app.core.db import create_db_engine
-from backend.app.core.limits import BodySizeLimit
+from backend.app.core.errors import GONE, UNAVAILABLE, database_unavailable, gone_meanwhile
+from backend.app.core.limits import BodySizeLimit, HeaderSizeLimit
 from backend.app.core.migrate import check_or_migrate
 from backend.app.core.queue import create_celery, prepare_broker
 from backend.app.core.security import parse_api_keys
@@ -85,6 +86,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.api_keys = api_keys
     app.state.streams = StreamSlots(settings.MAX_EVENT_STREAMS_PER_KEY, settings.MAX_EVENT_STREAMS)
     app.add_exception_handler(RequestValidationError, validation_error_handler)  # type: ignore[arg-type]  # Starlette types handlers for any Exception
+    for gone in GONE:
+        app.add_exception_handler(gone, gone_meanwhile)
+    for unavailable in UNAVAILABLE:
+        app.add_exception_handler(unavailable, database_unavailable)
     app.include_router(api_router(), prefix=settings.API_V1_STR)
 
     openapi_path = f"{settings.API_V1_STR}/openapi.json"
@@ -101,6 +106,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         return get_swagger_ui_html(openapi_url=openapi_path, title=f"{settings.PROJECT_NAME} - docs")
 
     app.add_middleware(BodySizeLimit, max_bytes=settings.MAX_BODY_BYTES)
+    app.add_middleware(HeaderSizeLimit, max_bytes=settings.MAX_HEADER_BYTES)
     if settings.cors_origins:  # outermost, so that refusals carry CORS headers too
         app.add_middleware(
             CORSMiddleware,

@@ -15,9 +15,11 @@ from backend.app.main import create_app
 API = "/api/v1"
 KEYS = {"alice": "alice-secret-key-1", "bob": "bob-secret-key-2"}
 PUBLIC, KEY, OWNER = "public", "any key", "owner's key"  # OWNER: another key gets 404, as if there were no such job
+OPERATOR = "operator key"  # OPERATOR_KEY only: an API key gets 403
+OPERATOR_KEY = "operator-secret-key-3"
 ACCESS = {
     ("GET", f"{API}/health/"): PUBLIC,
-    ("GET", f"{API}/health/details"): KEY,
+    ("GET", f"{API}/health/details"): OPERATOR,
     ("GET", f"{API}/openapi.json"): PUBLIC,  # unless DOCS_PUBLIC=false: test_docs_can_be_closed
     ("GET", "/docs"): PUBLIC,
     ("GET", "/vendor/plotly.min.js"): PUBLIC,
@@ -65,6 +67,7 @@ def _settings(tmp_path, **extra) -> Settings:
         EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp_path / 'broker.db'}",
         FRONTEND_DIR=tmp_path / "frontend",
         API_KEYS=",".join(f"{name}:{key}" for name, key in KEYS.items()),
+        OPERATOR_KEY=OPERATOR_KEY,
         MAX_ACTIVE_STUDIES_PER_KEY=10_000,
         MAX_ACTIVE_SIMULATIONS_PER_KEY=10_000,
     )
@@ -119,6 +122,9 @@ def test_access(client, alice, method, path, who):
     r = client.request(method, url, headers=_auth(WHO[who]), json=BODIES.get(path) if method in {"POST", "PATCH"} else None)
     if rule == PUBLIC:
         assert r.status_code == 200, r.text
+    elif rule == OPERATOR:
+        assert r.status_code == (401 if who in {"none", "wrong"} else 403), r.text
+        assert "OPERATOR_KEY" in r.json()["detail"]
     elif who in {"none", "wrong"}:
         assert r.status_code == 401, r.text
         assert "API key" in r.json()["detail"] and r.headers["www-authenticate"] == "Bearer"
@@ -126,9 +132,10 @@ def test_access(client, alice, method, path, who):
         assert r.status_code == 404, r.text
         named = alice["job_id"] if path.endswith("/compare") else url.split("/")[4]
         assert named in r.json()["detail"]  # names the id it did not find
-    else:  # a cancelled study has no front to compare, nor a cancelled simulation histories: 409, not 401 or 404
+    else:  # a cancelled study has no front to compare, nor a cancelled simulation histories, nor anything to cancel:
+        # 409, not 401 or 404
         assert 200 <= r.status_code < 300 or (
-            r.status_code == 409 and path.endswith(("/histories", "/histories.csv", "/compare"))), r.text
+            r.status_code == 409 and path.endswith(("/histories", "/histories.csv", "/compare", "/cancel"))), r.text
     if method == "GET" and path in {f"{API}/optimisations/", f"{API}/simulations/"} and r.status_code == 200:
         listed = {item["id"] for item in r.json()["data"]}
         assert (alice["job_id"] in listed or alice["sim_id"] in listed) == (who == "owner")
@@ -146,13 +153,18 @@ def test_docs_schema_and_dashboard_are_public(client):
     assert "dashboard" in client.get("/").text
     health = client.get(f"{API}/health/").json()
     assert health["auth"] == "api_key"
-    assert set(health) == {"status", "auth", "api", "database", "broker"} and "url" not in health["database"]
+    assert set(health) == {"status", "auth", "down", "api", "database", "broker"} and "url" not in health["database"]
 
 
-def test_health_details_need_a_key(client):
+def test_health_details_need_the_operator_key(client, tmp_path):
+    """Issue 22: any API key saw the deployment's URLs; now only OPERATOR_KEY does (none set: no API key does)."""
     assert client.get(f"{API}/health/details").status_code == 401
-    details = client.get(f"{API}/health/details", headers=_auth(KEYS["bob"])).json()
+    assert client.get(f"{API}/health/details", headers=_auth(KEYS["bob"])).status_code == 403
+    details = client.get(f"{API}/health/details", headers=_auth(OPERATOR_KEY)).json()
     assert details["database"]["url"].startswith("sqlite:///") and "revision" in details["database"]
+    assert client.get(f"{API}/optimisations/", headers=_auth(OPERATOR_KEY)).status_code == 401  # not an API key
+    with TestClient(create_app(_settings(tmp_path, OPERATOR_KEY=""))) as without:
+        assert without.get(f"{API}/health/details", headers=_auth(KEYS["alice"])).status_code == 403
 
 
 def test_docs_can_be_closed(tmp_path):

@@ -108,7 +108,8 @@ def test_simulation_cancel_and_events(client):
     queued = client.post(f"{API}/simulations/", json=step).json()
     r = client.post(f"{API}/simulations/{queued['id']}/cancel")
     assert r.status_code == 202 and r.json()["status"] == "cancelled"
-    assert client.post(f"{API}/simulations/{queued['id']}/cancel").json()["status"] == "cancelled"
+    again = client.post(f"{API}/simulations/{queued['id']}/cancel")  # nothing left to stop (issue 22)
+    assert again.status_code == 409 and "already cancelled" in again.json()["detail"]
     listed = client.get(f"{API}/simulations/", params={"status": "cancelled"}).json()
     assert [s["id"] for s in listed["data"]] == [queued["id"]]
     events = client.get(f"{API}/simulations/{queued['id']}/events").text

@@ -127,10 +127,8 @@ class Service:
         raise RuntimeError(f"API not healthy:\n{self.log('api')}")
 
     def _any_key(self) -> dict[str, str]:
-        """An Authorization header with the first of API_KEYS (/health/details needs a key when keys are set)."""
-        keys = self.env.get("API_KEYS", "")
-        key = keys.split(",")[0].split(":", 1)[-1].strip() if keys else ""
-        return {"Authorization": f"Bearer {key}"} if key else {}
+        """An Authorization header with the OPERATOR_KEY (/health/details needs it when API keys are set)."""
+        return {"Authorization": f"Bearer {self.env['OPERATOR_KEY']}"}
 
     def log(self, name: str) -> str:
         path = self.logs / f"{name}.log"
@@ -212,6 +210,7 @@ def running_service(tmp: Path, database_url: str, redis_url: str | None, **extra
         CHECKPOINT_INTERVAL="0.05",
         PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
         PYTHONUNBUFFERED="1",
+        OPERATOR_KEY=f"operator-{uuid.uuid4().hex}",
     )
     if redis_url:
         env["REDIS_URL"] = redis_url

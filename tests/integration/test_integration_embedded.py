@@ -13,7 +13,7 @@ SMALL = {
 
 
 def test_embedded_broker_runs_an_optimisation(embedded_service):
-    health = embedded_service.http.get("/health/details").json()
+    health = embedded_service.http.get("/health/details", headers=embedded_service._any_key()).json()
     assert health["broker"]["url"].startswith("sqla+sqlite:///")
     assert health["database"]["url"].startswith("sqlite:///")
     job = embedded_service.http.post("/optimisations/", json=SMALL).json()

@@ -81,7 +81,7 @@ def test_cancel_mid_run_keeps_what_it_has(service):
     assert 2 <= done["generation"] < long["n_gen"]
     front = service.http.get(f"/optimisations/{job['id']}/front").json()
     assert front["final"] is True and front["stopped"] is True and len(front["X"]) > 0
-    assert service.http.post(f"/optimisations/{job['id']}/cancel").json()["status"] == "cancelled"
+    assert service.http.post(f"/optimisations/{job['id']}/cancel").status_code == 409  # already cancelled
     listed = service.http.get("/optimisations/", params={"status": "cancelled"}).json()
     assert job["id"] in [j["id"] for j in listed["data"]]
 

@@ -9,6 +9,7 @@ thread at all.
 """
 
 import functools
+import hmac
 import inspect
 from collections.abc import Callable, Iterator
 from typing import Annotated, Any
@@ -56,6 +57,30 @@ async def get_owner(
             headers={"WWW-Authenticate": "Bearer"},
         )
     return owner
+
+
+async def require_operator(
+    request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]
+) -> None:
+    """The OPERATOR_KEY, for /health/details: 401 without a valid key, 403 for an API key that is not the operator's.
+
+    Without OPERATOR_KEY the details are open in open local mode (no API_KEYS) and closed to every API key otherwise.
+    """
+    operator = request.app.state.settings.OPERATOR_KEY.get_secret_value()
+    keys: dict[str, str] = request.app.state.api_keys
+    if not operator and not keys:
+        return
+    presented = credentials.credentials if credentials is not None else None
+    if operator and presented is not None and hmac.compare_digest(presented.encode(), operator.encode()):
+        return
+    if presented is not None and owner_of(keys, presented) is not None:
+        raise HTTPException(status_code=status.HTTP_403_FORBIDDEN,
+                            detail="the health details need the operator's key (OPERATOR_KEY), not an API key")
+    raise HTTPException(
+        status_code=status.HTTP_401_UNAUTHORIZED,
+        detail="missing or invalid operator key (OPERATOR_KEY): send the header `Authorization: Bearer <key>`",
+        headers={"WWW-Authenticate": "Bearer"},
+    )
 
 
 SessionDep = Annotated[Session, Depends(get_db)]

@@ -58,6 +58,9 @@ class Settings(BaseSettings):
     # Access control. API_KEYS: comma-separated `name:key` (or plain `key`, named key-<sha256 prefix>);
     # empty = open local mode (no key asked, said in the start-up log and in /health).
     API_KEYS: SecretStr = SecretStr("")
+    # The key of /health/details (the deployment's URLs, revisions and errors), not one of API_KEYS. Empty: the
+    # details are open in open local mode and refused (403) to every API key otherwise.
+    OPERATOR_KEY: SecretStr = SecretStr("")
     # /docs and the OpenAPI schema without a key (they hold no data).
     DOCS_PUBLIC: bool = True
     # Comma-separated browser origins allowed by CORS ("*" for any); empty = no cross-origin access.
@@ -78,6 +81,7 @@ class Settings(BaseSettings):
     MAX_SCENARIOS: int = 8  # scenarios of one study
     MAX_SIMULATED_SECONDS: float = 1e7  # pop_size * n_gen * the durations of a study's scenarios
     MAX_BODY_BYTES: int = 65_536
+    MAX_HEADER_BYTES: int = 16_384  # request line's target and headers together (431 beyond)
     MAX_ACTIVE_STUDIES_PER_KEY: int = 4  # queued + running optimisations
     MAX_ACTIVE_SIMULATIONS_PER_KEY: int = 100  # queued + running simulations
 

@@ -1,4 +1,4 @@
-"""Request-size limit as ASGI middleware: a body over MAX_BODY_BYTES is refused with 413."""
+"""Request-size limits as ASGI middleware: a body over MAX_BODY_BYTES is refused with 413, headers over MAX_HEADER_BYTES with 431."""
 
 import json
 
@@ -48,3 +48,28 @@ class BodySizeLimit:
             await send(message)
 
         await self.app(scope, limited_receive, guarded_send)
+
+
+class HeaderSizeLimit:
+    """431 for a request whose target (path and query) and headers together are over `max_bytes`.
+
+    uvicorn's h11 parser limits only the part of a request head still being received (16 KB), so a
+    100 KB header that arrives in one piece was accepted.
+    """
+
+    def __init__(self, app: ASGIApp, max_bytes: int):
+        self.app, self.max_bytes = app, max_bytes
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http":
+            size = len(scope.get("raw_path") or b"") + len(scope.get("query_string") or b"")
+            size += sum(len(name) + len(value) + 4 for name, value in scope["headers"])  # ": " and CRLF
+            if size > self.max_bytes:
+                detail = f"request headers of {size} bytes are over the limit of {self.max_bytes} bytes (MAX_HEADER_BYTES)"
+                body = json.dumps({"detail": detail}).encode()
+                headers = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode()),
+                           (b"connection", b"close")]
+                await send({"type": "http.response.start", "status": 431, "headers": headers})
+                await send({"type": "http.response.body", "body": body})
+                return
+        await self.app(scope, receive, send)

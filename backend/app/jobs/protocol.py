@@ -74,8 +74,8 @@ def claim(session: Session, table: type[Job], job_id: str, *, stale_after: float
     session.commit()
     if claimed != 1:
         return None
-    session.refresh(job)
-    return job
+    session.expunge(job)
+    return session.get(table, job_id)  # None if deleted since the claim (refresh would raise)
 
 
 def heartbeat(session: Session, table: type[JobMixin], job_id: str, attempt: int) -> bool:
@@ -96,7 +96,10 @@ def should_stop(session: Session, table: type[JobMixin], job_id: str, attempt: i
 
 
 def request_cancel(session: Session, job: Job) -> Job:
-    """Cancel: a queued job becomes cancelled at once, a running one stops at its runner's next check."""
+    """Cancel: a queued job becomes cancelled at once, a running one stops at its runner's next check.
+
+    A job deleted meanwhile makes the commit raise StaleDataError: the route answers 404 (core/errors.py).
+    """
     if job.status in TERMINAL_VALUES:
         return job
     job.cancel_requested = True

@@ -16,7 +16,7 @@ from backend.app.api.deps import CeleryDep, OwnerDep, SessionDep, SessionRoute, 
 from backend.app.core.streams import SlotStreamResponse, StreamSlots
 from backend.app.jobs import protocol
 from backend.app.jobs.registry import JobKind, kind_of, no_options
-from backend.app.models import TERMINAL_VALUES, JobMixin, JobStatus
+from backend.app.models import TERMINAL_VALUES, JobMixin
 from backend.app.recovery import send
 from backend.app.schemas import Status
 
@@ -98,7 +98,7 @@ def job_router(kind: JobKind) -> APIRouter:
                      "at its next check (keeping what it has).")
         def cancel_job(job_id: JobId, session: SessionDep, owner: OwnerDep) -> Any:
             job = get_or_404(session, kind.table, job_id, owner)
-            if job.status in {JobStatus.succeeded.value, JobStatus.failed.value}:
+            if job.status in TERMINAL_VALUES:  # nothing to stop: succeeded, failed or already cancelled
                 raise HTTPException(status_code=409, detail=f"{kind.name} {job_id} already {job.status}")
             return kind.to_public(protocol.request_cancel(session, job))
 

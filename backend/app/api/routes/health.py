@@ -1,24 +1,30 @@
 """Health: API, database (and its migration revision) and broker reachability.
 
 The public check says only ok or not per component; the URLs (user, host, database name) and
-error texts describe the deployment, so they need an API key (/health/details).
+error texts describe the deployment, so they need the operator's key (OPERATOR_KEY, /health/details).
 """
 
+import re
 from typing import Any
 
 from celery import Celery
 from fastapi import APIRouter, Depends, Request, Response
 from sqlalchemy import text
 
-from backend.app.api.deps import CeleryDep, SettingsDep, get_owner
+from backend.app.api.deps import CeleryDep, SettingsDep, require_operator
 from backend.app.core.config import Settings
 from backend.app.core.migrate import current_revision, head_revision
 
 router = APIRouter(prefix="/health", tags=["health"])
+COMPONENTS = ("api", "database", "broker")
+
+
+SECRET_QUERY = re.compile(r"([?&](?:password|passwd|pwd|pass|secret|token|key)=)[^&#]*", re.IGNORECASE)
 
 
 def _redact(url: str) -> str:
-    """URL without a password."""
+    """URL without a password: neither user:password@ nor ?password= (libpq and redis-py read both)."""
+    url = SECRET_QUERY.sub(r"\1***", url)
     if "@" in url and "://" in url:
         scheme, rest = url.split("://", 1)
         credentials, host = rest.rsplit("@", 1)
@@ -51,18 +57,20 @@ def check_components(request: Request, settings: Settings, celery: Celery) -> di
 
 @router.get("/")
 def read_health(request: Request, response: Response, settings: SettingsDep, celery: CeleryDep) -> dict[str, Any]:
-    """200 when the database and the broker answer, 503 otherwise: ok or not per component, no details.
+    """200 when the database and the broker answer, 503 otherwise: ok or not per component and the names of
+    those `down`, no details.
 
     `auth` is "api_key" when API_KEYS is set, "open" in open local mode (no key needed).
     URLs, revisions and errors are in /health/details, which needs a key.
     """
     health = check_components(request, settings, celery)
     response.status_code = 200 if health["status"] == "ok" else 503
-    public = {name: {"ok": health[name]["ok"]} for name in ("api", "database", "broker")}
-    return {"status": health["status"], "auth": health["auth"]} | public
+    public = {name: {"ok": health[name]["ok"]} for name in COMPONENTS}
+    down = [name for name in COMPONENTS if not health[name]["ok"]]
+    return {"status": health["status"], "auth": health["auth"], "down": down} | public
 
 
-@router.get("/details", dependencies=[Depends(get_owner)])
+@router.get("/details", dependencies=[Depends(require_operator)])
 def read_health_details(request: Request, response: Response, settings: SettingsDep, celery: CeleryDep) -> dict[str, Any]:
     """The same check with each component's URL (password hidden), migration revision and error."""
     health = check_components(request, settings, celery)

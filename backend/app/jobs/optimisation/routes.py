@@ -221,6 +221,5 @@ def update_optimisation(job_id: str, body: OptimisationUpdate, session: SessionD
     job = get_or_404(session, Optimisation, job_id, owner)
     for field in body.model_fields_set:
         setattr(job, field, getattr(body, field))
-    session.commit()
-    session.refresh(job)
-    return to_public(job)
+    session.commit()  # a study deleted meanwhile: StaleDataError here or ObjectDeletedError below, a 404 (core/errors.py)
+    return to_public(job)  # the columns the commit expired (updated_at) are loaded again
