@@ -20,8 +20,8 @@ import numpy as np
 from pydantic import AfterValidator, Field, ValidationError, field_validator, model_serializer, model_validator
 
 from . import model
-from .fields import DESIGN_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, METRICS, PHYSICAL_LIMITS, STUDY, TERMINATIONS
-from .metrics import AGGREGATES, WEIGHTED, aggregate
+from .fields import DESIGN_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, STUDY, TERMINATIONS
+from .metrics import AGGREGATES, METRICS, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
 from .parameters import INDEX, USER_MASS, Parameters
 from .request import Request, error, refuse, relocate
@@ -29,7 +29,7 @@ from .scenarios import PAPER_DURATION, Scenario
 from .simulate import chair_parameters
 
 # The kernel (numba), the optimiser and the decision support (pymoo) are imported where a study runs,
-# so that the declarations below load without them: start-up time (README "Start-up").
+# so that the declarations below load without them: start-up time (docs/performance.md "Start-up").
 if TYPE_CHECKING:
     from .optimise import OptimisationResult
 
@@ -298,7 +298,7 @@ class StudySpec(Request):
 
 
 def case_evaluator(cases, time_steps, max_wheelbase: float, weighted: bool = True):
-    """The kernel's evaluator of every case at once (imported here: start-up time, README "Start-up")."""
+    """The kernel's evaluator of every case at once (imported here: start-up time, docs/performance.md "Start-up")."""
     from .batch import CaseEvaluator
 
     return CaseEvaluator(cases, time_steps, max_wheelbase=max_wheelbase, weighted=weighted)

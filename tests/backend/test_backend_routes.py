@@ -23,7 +23,9 @@ def test_defaults(client):
     }
     assert {o["name"] for o in body["objectives"]} == set(METRICS)  # any metric can be an objective
     assert {o["name"] for o in body["objectives"] if o["paper"]} == set(OBJECTIVES)
-    assert all(o["description"].endswith(", " + o["unit"]) for o in body["objectives"])
+    # the unit once, as its own field: the description is the catalogue's, with no unit appended
+    assert [(o["unit"], o["description"]) for o in body["objectives"]] == [(m.unit, m.description) for m in METRICS.values()]
+    assert not any(o["description"].endswith(", " + o["unit"]) for o in body["objectives"])
     assert set(body["presets"]) == {"paper", "engineering"}
     posted = client.post(f"{API}/optimisations/", json=body["presets"]["engineering"] | {"n_gen": 2, "pop_size": 8})
     assert posted.status_code == 202, posted.text  # a preset is a request body as it is
@@ -108,7 +110,8 @@ def test_simulation_cancel_and_events(client):
     queued = client.post(f"{API}/simulations/", json=step).json()
     r = client.post(f"{API}/simulations/{queued['id']}/cancel")
     assert r.status_code == 202 and r.json()["status"] == "cancelled"
-    assert client.post(f"{API}/simulations/{queued['id']}/cancel").json()["status"] == "cancelled"
+    again = client.post(f"{API}/simulations/{queued['id']}/cancel")  # nothing left to stop (issue 22)
+    assert again.status_code == 409 and "already cancelled" in again.json()["detail"]
     listed = client.get(f"{API}/simulations/", params={"status": "cancelled"}).json()
     assert [s["id"] for s in listed["data"]] == [queued["id"]]
     events = client.get(f"{API}/simulations/{queued['id']}/events").text

@@ -58,6 +58,9 @@ class Settings(BaseSettings):
     # Access control. API_KEYS: comma-separated `name:key` (or plain `key`, named key-<sha256 prefix>);
     # empty = open local mode (no key asked, said in the start-up log and in /health).
     API_KEYS: SecretStr = SecretStr("")
+    # The key of /health/details (the deployment's URLs, revisions and errors), not one of API_KEYS. Empty: the
+    # details are open in open local mode and refused (403) to every API key otherwise.
+    OPERATOR_KEY: SecretStr = SecretStr("")
     # /docs and the OpenAPI schema without a key (they hold no data).
     DOCS_PUBLIC: bool = True
     # Comma-separated browser origins allowed by CORS ("*" for any); empty = no cross-origin access.
@@ -70,9 +73,15 @@ class Settings(BaseSettings):
     MAX_EVALUATIONS: int = 500_000  # pop_size * n_gen of one study
     MAX_RUN_DURATION: float = 60.0  # simulated seconds of one run (scenario duration)
     MAX_SINES: int = 2000  # sines of a random road
+    # work of one random road: its sines x its points tabulated every 0.5 mm over the distance driven (the
+    # study's road table, built once per scenario, and the simulator's cost both grow with it). The presets
+    # use 5 and 16 million; 2000 sines over 1000 m (60 s at 60 km/h) would be 4 billion (4 minutes, and 30
+    # GiB before the table was built in slices)
+    MAX_ROAD_TERMS: int = 100_000_000
     MAX_SCENARIOS: int = 8  # scenarios of one study
     MAX_SIMULATED_SECONDS: float = 1e7  # pop_size * n_gen * the durations of a study's scenarios
     MAX_BODY_BYTES: int = 65_536
+    MAX_HEADER_BYTES: int = 16_384  # request line's target and headers together (431 beyond)
     MAX_ACTIVE_STUDIES_PER_KEY: int = 4  # queued + running optimisations
     MAX_ACTIVE_SIMULATIONS_PER_KEY: int = 100  # queued + running simulations
     MAX_EVALUATION_SECONDS: float = 200_000  # simulated seconds of one evaluation (about 20 s of the kernel)
