@@ -15,6 +15,8 @@ from pydantic import ValidationError
 
 from .cli import BENCH_PARTS, MAX_ROAD_SEEDS, ROAD_KINDS, SCENARIO_FLAGS, SIMULATE_FLAGS, STUDY_FLAGS, _dest, _value
 from .metrics import METRICS
+from .fields import PAPER_DURATION
+from .front import Front, front_csv
 from .parameters import ParameterError
 from .presets import PRESETS
 from .scenarios import SCENARIOS, Scenario
@@ -201,13 +203,14 @@ def study_base(parser: argparse.ArgumentParser, args) -> tuple[dict, str | None]
 
 
 def _with_scenario_flags(data: dict, flags: dict) -> dict:
-    """The scenario flags in each scenario; a study without `scenarios` gets the default one, as older requests do."""
-    if "scenarios" in data:
-        if flags and isinstance(data["scenarios"], list):
-            return data | {"scenarios": [s | flags if isinstance(s, dict) else s for s in data["scenarios"]]}
-        return data
-    scenario = data.get("scenario", {})
-    return data | {"scenario": scenario | flags if isinstance(scenario, dict) else scenario}
+    """The scenario flags in each scenario; a study without `scenarios` gets the default one (the paper's road
+    for the paper's 5 s, unless the flags say otherwise) with the flags."""
+    if "scenarios" not in data:
+        default = {"duration": PAPER_DURATION} if flags.get("kind", "random") == "random" else {}
+        return data | {"scenarios": [default | flags]}
+    if flags and isinstance(data["scenarios"], list):
+        return data | {"scenarios": [s | flags if isinstance(s, dict) else s for s in data["scenarios"]]}
+    return data
 
 
 def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
@@ -230,7 +233,7 @@ def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
             if len(loc) > 1:
                 return f"--bounds {loc[1]}" if loc[1] in bounds else f"--variables {loc[1]}"
             return "--variables"
-        scenario_field = loc[1] if loc[0] == "scenario" else loc[2] if loc[0] == "scenarios" and len(loc) > 2 else None
+        scenario_field = loc[2] if loc[0] == "scenarios" and len(loc) > 2 else None
         if loc[0] in given or scenario_field in scenario_given or source is None:
             return _flag_of(loc, STUDY_FLAGS)
         return f"{source} {_dotted(loc)}"
@@ -265,51 +268,52 @@ def run_optimise(parser, args) -> int:
         parser.error(f"--resume: {err}")
     if sys.stderr.isatty():
         sys.stderr.write("\n")
-    front = result.to_dict() | {"spec": spec.to_dict()}
+    front = Front.of_study(result)
+    record = front.model_dump(mode="json") | {"spec": spec.to_dict()}
     if args.out:
-        Path(args.out).write_text(json.dumps(front, indent=1))
+        Path(args.out).write_text(json.dumps(record, indent=1))
     if args.csv:
-        Path(args.csv).write_text(result.to_csv())
-    print(json.dumps(front) if args.json else _front_summary(front))
+        Path(args.csv).write_text(front_csv(front, [f"spec: {json.dumps(spec.to_dict(), separators=(',', ':'))}"]))
+    print(json.dumps(record) if args.json else _front_summary(front))
     return 0
 
 
-def _front_summary(front: dict) -> str:
+def _front_summary(front: Front) -> str:
     """The paper's Tab. 8 (compromise and best design per criterion, variables included), then the
     compromise's metrics in each scenario and its constraints."""
-    table = front["table"]
+    table = front.table
     if table is None:
         return "no feasible design found"
-    rows = table["rows"]
-    names = table["variables"] + table["objectives"]
-    lines = [f"{len(front['F'])} non-dominated designs after {front['n_gen']} generations, "
-             f"{front['n_eval']} evaluations, hypervolume {front['hypervolume'][-1]:.5g}",
-             "objectives " + ", ".join(f"{o}:{a}" for o, a in zip(front["objectives"], front["aggregates"]))
-             + " over " + "; ".join(f"{s['name']} ({s['run_time']:.4g} s)" for s in front["scenarios"])]
-    if front.get("termination_reason") == "ftol":
-        lines.append(f"stopped by the function tolerance after {front['n_gen']} generations")
-    if not front["feasible_found"]:
+    rows = table.rows
+    names = table.variables + table.objectives
+    lines = [f"{len(front.F)} non-dominated designs after {front.n_gen} generations, "
+             f"{front.n_eval} evaluations, hypervolume {front.hypervolume[-1]:.5g}",
+             "objectives " + ", ".join(f"{o}:{a}" for o, a in zip(front.objectives, front.aggregates))
+             + " over " + "; ".join(f"{s.name} ({s.run_time:.4g} s)" for s in front.scenarios)]
+    if front.termination_reason == "ftol":
+        lines.append(f"stopped by the function tolerance after {front.n_gen} generations")
+    if not front.feasible_found:
         lines.append("no feasible design found: these are the least infeasible")
-    lines.append(f"{'':>12}" + "".join(f"{r['label']:>14}" for r in rows))
+    lines.append(f"{'':>12}" + "".join(f"{r.label:>14}" for r in rows))
     for name in names:
-        values = [r["x"].get(name, r["f"].get(name)) for r in rows]
+        values = [r.x.get(name, r.f.get(name)) for r in rows]
         lines.append(f"{name:>12}" + "".join(f"{v:>14.6g}" for v in values))
     return "\n".join(lines + _compromise_metrics(front))
 
 
-def _compromise_metrics(front: dict) -> list[str]:
+def _compromise_metrics(front: Front) -> list[str]:
     """Every metric of the compromise in each scenario, and each constraint's value G (<= 0 satisfied)."""
-    i = front["compromise"]["index"]
-    scenarios = list(front["metrics"])
+    i = front.compromise.index if front.compromise else 0
+    scenarios = list(front.metrics)
     lines = ["compromise in each scenario", f"{'':>12}" + "".join(f"{name[:18]:>20}" for name in scenarios)]
     for metric in METRICS:
-        values = [front["metrics"][name].get(metric, [None] * (i + 1))[i] for name in scenarios]
+        values = [front.metrics[name].get(metric, [None] * (i + 1))[i] for name in scenarios]
         if any(v is not None for v in values):
             lines.append(f"{metric:>12}" + "".join(f"{'-' if v is None else f'{v:.5g}':>20}" for v in values)
                          + f"  {METRICS[metric].unit}")
-    for c, g in zip(front["constraints"], front["G"][i]):
-        lines.append(f"constraint {c['metric']}:{c['aggregate']}{c['op']}{c['limit']:g}: G = {g:.4g} "
-                     f"({'satisfied' if g <= 0 else 'violated'})")
+    for c, g in zip(front.constraints, front.G[i]):
+        value = "-" if g is None else f"{g:.4g}"
+        lines.append(f"constraint {c}: G = {value} ({'satisfied' if g is not None and g <= 0 else 'violated'})")
     return lines
 
 

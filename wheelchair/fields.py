@@ -22,7 +22,7 @@ SCENARIOS: dict[str, str] = {
 }
 # Run length (s) when `duration` is unset; a random road runs one period of its sum of sines instead.
 DEFAULT_DURATION = {"step": 3.0, "bump": 2.0, "road_bump": 3.0, "curb": 3.0}
-PAPER_DURATION = 5.0  # s: the paper's study (and, before issue 10, every random road without a duration)
+PAPER_DURATION = 5.0  # s: the paper's study
 PAPER_PHI0 = 5e-6  # m^2/(rad/m), the paper's Tab. 6 (between ISO classes B and C)
 MAX_DURATION = 600.0  # s, a given duration or a road's period
 BUMP_REAR_DELAY = 0.5  # s between the bump case's pulse under the front and under the rear (the paper's)
@@ -137,9 +137,7 @@ STUDY: dict[str, dict[str, Any]] = {
                         "text 'metric[:aggregate]<=limit' (or >=), aggregated over the scenarios by max (the default) "
                         "or mean; the search puts feasible designs first"),
     "scenarios": dict(min_length=1, max_length=MAX_SCENARIOS, description="the load cases every design is evaluated "
-                      "on, each with its own user_mass_kg; names unique (unset names are made from kind and load). A "
-                      "single `scenario` object, as older requests give, reads as one scenario, and a random road in "
-                      f"it without a duration runs the paper's {PAPER_DURATION:g} s"),
+                      "on, each with its own user_mass_kg; names unique (unset names are made from kind and load)"),
     "user_mass": dict(default=False, description=f"the paper's shorthand: the user's {USER_MASS:g} kg on board in "
                       "every scenario"),
     "pop_size": dict(default=250, ge=4, le=5000, description="population size (the default is the paper's)"),

@@ -10,21 +10,19 @@ The workers, the API and the CLI all call `run_study`; presets.py names ready st
 """
 from __future__ import annotations
 
-import csv
-import io
 import re
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AfterValidator, Field, ValidationError, field_validator, model_validator
+from pydantic import AfterValidator, Field, field_validator, model_validator
 
 from . import model
 from .fields import DESIGN_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, METRICS, PHYSICAL_LIMITS, STUDY, TERMINATIONS
 from .metrics import AGGREGATES, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
 from .parameters import INDEX, USER_MASS, Parameters
-from .request import Request, error, refuse, relocate
+from .request import Request, error, refuse
 from .scenarios import PAPER_DURATION, Scenario
 from .simulate import chair_parameters
 
@@ -130,31 +128,13 @@ ONE_USER = (f"adds the paper's {USER_MASS:g} kg user to every scenario: give it 
             "not both")
 
 
-def _single_scenario(value: Any) -> Scenario:
-    """The `scenario` of a request older than scenario sets, as it was meant then.
-
-    Errors keep their place (`scenario`, ...); a random road without a duration ran for the
-    paper's 5 s then, and still does when given this way (a record with its run_time keeps it).
-    """
-    if isinstance(value, Scenario) and value.kind == "random" and value.duration is None:
-        value = value.model_dump()
-    if (isinstance(value, dict) and "run_time" not in value and value.get("kind", "random") == "random"
-            and value.get("duration") is None):
-        value = value | {"duration": PAPER_DURATION}
-    try:
-        return Scenario.model_validate(value)
-    except ValidationError as err:
-        raise relocate(err, ("scenario",)) from None
-
-
 class StudySpec(Request):
     """Everything that defines a study: variables and bounds, objectives, constraints, scenarios, GA settings.
 
     The defaults are the paper's study (presets.PRESETS["paper"]). GA settings left None take
     pymoo's defaults (see optimise.py for their relation to the paper's gamultiobj settings).
     `model_dump(mode="json")` (alias `to_dict`) is the JSON a service stores; `model_validate`
-    (alias `from_dict`) reads it back, and reads the older shape too: one `scenario` object
-    and objectives as plain names.
+    (alias `from_dict`) reads it back.
     """
 
     # Defaults, bounds and descriptions: fields.STUDY (the command line's help reads them too).
@@ -172,16 +152,6 @@ class StudySpec(Request):
     mutation_eta: float | None = Field(**STUDY["mutation_eta"])
     termination: Termination = Field(**STUDY["termination"])
     ftol: float = Field(**STUDY["ftol"])
-
-    @model_validator(mode="before")
-    @classmethod
-    def _read_single_scenario(cls, data: Any) -> Any:
-        if not (isinstance(data, dict) and "scenario" in data):
-            return data
-        if "scenarios" in data:
-            refuse(("scenario",), "give scenarios, or the single scenario of older requests, not both", data["scenario"])
-        rest = {k: v for k, v in data.items() if k != "scenario"}
-        return rest | {"scenarios": [_single_scenario(data["scenario"])]}
 
     @field_validator("variables")
     @classmethod
@@ -262,7 +232,7 @@ class StudySpec(Request):
 
     @classmethod
     def from_dict(cls, d: dict) -> "StudySpec":
-        """The inverse of to_dict (older shapes and scenarios with their run_time read too)."""
+        """The inverse of to_dict."""
         return cls.model_validate(d)
 
 
@@ -357,7 +327,7 @@ class StudyResult:
 
     `metrics` holds {metric: (n_cases, n_front)}; `G` (n_front, n_constraints) the constraints' values.
     `nominal` is the paper's chair (see `nominal_design`) evaluated the same way, the reference a
-    user compares the front with.
+    user compares the front with. Its record, as stored, served and written, is front.Front.of_study.
     """
 
     spec: StudySpec
@@ -381,55 +351,6 @@ class StudyResult:
         names = self.spec.scenario_names
         return {name: {metric: _finite(values[c]) for metric, values in self.metrics.items()}
                 for c, name in enumerate(names)}
-
-    def to_dict(self, norm: str = "2") -> dict:
-        """JSON-ready: X (physical), F, G, feasibility, metrics per scenario, level-diagram norms, compromise, Tab. 8."""
-        X, F, names, objectives = self.run.X, self.run.F, self.spec.names, self.spec.objective_names
-        G, feasible = (self.G if self.G is not None else np.empty((len(X), 0))), self.feasible
-        out = {"variables": names, "objectives": objectives, "aggregates": [o.aggregate for o in self.spec.objectives],
-               "scenarios": self.scenarios(), "constraints": [c.model_dump(mode="json") for c in self.spec.constraints],
-               "X": X.tolist(), "F": F.tolist(), "G": G.tolist(), "feasible": feasible.tolist(),
-               "feasible_found": bool(feasible.any()), "metrics": self.scenario_metrics(), "nominal": self.nominal,
-               "hypervolume": list(self.run.hypervolume),
-               "ref_point": None if self.run.ref_point is None else list(map(float, self.run.ref_point)),
-               "n_gen": self.run.n_gen, "n_eval": self.run.n_eval, "stopped": self.run.stopped,
-               "termination_reason": self.run.termination_reason}
-        if len(F) == 0:
-            return out | {"norms": {}, "compromise": None, "best": {}, "knees": [], "table": None}
-        from . import decision
-
-        def design(i):
-            return {"index": int(i), "x": dict(zip(names, map(float, X[i]))), "f": dict(zip(objectives, map(float, F[i])))}
-
-        # the compromise and the best designs are chosen among the feasible designs when there are any
-        # (else among the least infeasible the front then holds); level norms stay over the whole front
-        among = np.flatnonzero(feasible) if feasible.any() else np.arange(len(F))
-        compromise = among[decision.compromise(F[among], objectives, norm)]
-        best = among[decision.best_per_objective(F[among])]
-        table = decision.tradeoff_table(X[among], F[among], names, objectives, norm)
-        for row in table["rows"]:
-            row["index"] = int(among[row["index"]])
-        return out | {
-            "norms": {k: v.tolist() for k, v in decision.level_norms(F, objectives).items()},
-            "norm": norm,
-            "compromise": design(compromise),
-            "best": {name: design(i) for name, i in zip(objectives, best)},
-            "knees": decision.knees(F),
-            "table": table,
-        }
-
-    def to_csv(self) -> str:
-        """One row per solution: the variables (physical units), the objectives, then each constraint's G and feasible."""
-        buffer = io.StringIO()
-        writer = csv.writer(buffer)
-        constrained = bool(self.spec.constraints)
-        extra = [f"G {c}" for c in self.spec.constraints] + ["feasible"] if constrained else []
-        writer.writerow(self.spec.names + self.spec.objective_names + extra)
-        G = self.G if self.G is not None else np.empty((len(self.run.X), 0))
-        for x, f, g, ok in zip(self.run.X, self.run.F, G, self.feasible):
-            row = [repr(float(v)) for v in (*x, *f)]
-            writer.writerow(row + ([repr(float(v)) for v in g] + [int(ok)] if constrained else []))
-        return buffer.getvalue()
 
 
 def nominal_design(spec: StudySpec) -> np.ndarray:

@@ -26,7 +26,7 @@ def warm_batch() -> None:
     if callable(warm):
         warm()
         return
-    spec = StudySpec(scenario=Scenario(kind="random", duration=0.1))
+    spec = StudySpec(scenarios=[Scenario(kind="random", duration=0.1)])
     lower, upper = (np.array(bound) for bound in zip(*spec.variables.values()))
     StudyProblem(spec)(np.array([lower + 0.25 * (upper - lower), lower + 0.75 * (upper - lower)]))
 

@@ -12,6 +12,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StringConstraints
 
+from wheelchair.front import Front, LiveFront
 from wheelchair.request import error
 from wheelchair.simulate import SimulationRequest
 from wheelchair.study import StudySpec
@@ -135,45 +136,21 @@ class OptimisationProgressPublic(BaseModel):
     history: list[ProgressPublic]
 
 
-class FrontPublic(BaseModel):
-    """The Pareto front: X physical, F, constraints and metrics per scenario, level-diagram norms, compromise.
-
-    While a study runs (final = false) only the current X, F, feasible (since issue 11) and the study's
-    constraints are present. Fronts stored before
-    scenario sets have no G, feasible, metrics, scenarios or constraints.
-    """
+class FrontPublic(Front):
+    """A finished study's front (wheelchair.front.Front): its designs, every metric per scenario, the nominal
+    design, how the run went and the decision support (level-diagram norms, compromise, Tab. 8)."""
 
     id: str
     status: Status
-    final: bool
-    variables: list[str]
-    objectives: list[str] = Field(description="the metric of each column of F")
-    aggregates: list[str] | None = Field(None, description="how each objective aggregates over the scenarios")
-    scenarios: list[dict[str, Any]] | None = Field(None, description="each scenario's settings and `name`")
-    constraints: list[dict[str, Any]] | None = Field(None, description="{metric, aggregate, op, limit} each")
-    X: list[list[float | None]]
-    F: list[list[float | None]]
-    G: list[list[float | None]] | None = Field(None, description="each design's constraint values, <= 0 satisfied")
-    feasible: list[bool] | None = None
-    feasible_found: bool | None = Field(None, description="false: no design met the constraints; the front "
-                                        "holds the least infeasible designs")
-    metrics: dict[str, dict[str, list[float | None]]] | None = Field(
-        None, description="{scenario name: {metric: [value per front design]}}")
-    nominal: dict[str, Any] | None = Field(
-        None, description="the paper's chair (Tab. 1; in each scenario its own, as a simulation without overrides "
-        "runs it) evaluated as the front's designs: {X, F, G, feasible, metrics: {scenario: {metric: value}}}")
-    norms: dict[str, list[float | None]] | None = None
-    compromise: dict[str, Any] | None = None
-    best: dict[str, Any] | None = None
-    knees: list[int] | None = None
-    hypervolume: list[float | None] | None = None
-    ref_point: list[float | None] | None = None
-    n_gen: int | None = None
-    n_eval: int | None = None
-    stopped: bool | None = None
-    termination_reason: str | None = Field(None, description="n_gen, ftol or cancelled")
-    norm: str | None = Field(None, description="the norm the compromise minimises")
-    table: Any = None
+    final: Literal[True] = True
+
+
+class LiveFrontPublic(LiveFront):
+    """The current front of a study that has not finished (or failed): its designs so far."""
+
+    id: str
+    status: Status
+    final: Literal[False] = False
 
 
 class SimulationPublic(PublicModel):

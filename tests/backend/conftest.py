@@ -2,6 +2,9 @@
 
 import pytest
 
+from wheelchair.front import Front
+from wheelchair.study import StudySpec, run_study
+
 
 @pytest.fixture(params=["sqlite", "postgresql"])
 def db_url(request, tmp_path):
@@ -98,3 +101,18 @@ def live_api(tmp_path):
             proc.wait(timeout=20)
         except subprocess.TimeoutExpired:
             proc.kill()
+
+
+TINY_STUDY = StudySpec(variables={"K_s": (1e4, 2e4), "N_s": (1e3, 2.5e3)}, objectives=["f1", "f2"],
+                       scenarios=[{"kind": "step", "duration": 0.1}], pop_size=4, n_gen=1)
+
+
+@pytest.fixture(scope="session")
+def tiny_study() -> StudySpec:
+    return TINY_STUDY
+
+
+@pytest.fixture(scope="session")
+def tiny_front() -> Front:
+    """The front of a real study small enough to run in a second (two variables, one short step)."""
+    return Front.of_study(run_study(TINY_STUDY))

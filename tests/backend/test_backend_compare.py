@@ -12,6 +12,7 @@ from backend.app.jobs import protocol
 from backend.app.jobs.optimisation import Optimisation
 from backend.app.jobs.optimisation.store import store_result
 from backend.app.main import create_app
+from wheelchair.front import Front
 from wheelchair.study import StudySpec, run_study
 
 API = "/api/v1/optimisations"
@@ -28,7 +29,7 @@ SPECS = {
 
 @pytest.fixture(scope="module")
 def results():
-    return {name: run_study(StudySpec.model_validate(body)).to_dict() for name, body in SPECS.items()}
+    return {name: Front.of_study(run_study(StudySpec.model_validate(body))).model_dump(mode="json") for name, body in SPECS.items()}
 
 
 @pytest.fixture
@@ -42,7 +43,7 @@ def api(db_url, make_settings, results):
                 spec = StudySpec.model_validate(SPECS[name])
                 job = crud.create_job(s, Optimisation, spec=spec.to_dict(), n_gen=spec.n_gen, name=f"study {name}")
                 protocol.claim(s, Optimisation, job.id, stale_after=60.0, max_attempts=5)
-                assert protocol.finish(s, Optimisation, job.id, dict(result), store_result, job.attempts)
+                assert protocol.finish(s, Optimisation, job.id, Front.model_validate(result), store_result, job.attempts)
                 ids[name] = job.id
             queued = crud.create_job(s, Optimisation, spec=StudySpec.model_validate(SPECS["two"]).to_dict(), n_gen=3)
             ids["queued"] = queued.id

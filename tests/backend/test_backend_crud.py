@@ -11,6 +11,7 @@ from backend.app.jobs import protocol
 from backend.app.jobs.optimisation import Optimisation, OptimisationProgress, ParetoSolution
 from backend.app.jobs.optimisation import store as study
 from backend.app.jobs.simulation import Simulation
+from wheelchair.front import Front
 
 
 def _sessions(db_url):
@@ -47,25 +48,27 @@ def test_progress_is_stored_once_per_generation(db_url):
         assert job.attempts == 1 and job.status == "running"
 
 
-def test_result_and_front_rows(db_url):
+def test_result_and_front_rows(db_url, tiny_study, tiny_front):
     sessions = _sessions(db_url)
     with sessions() as s:
-        job = crud.create_job(s, Optimisation, spec={}, n_gen=3, name="x")
+        job = crud.create_job(s, Optimisation, spec=tiny_study.to_dict(), n_gen=1, name="x")
         _claim(s, Optimisation, job.id)
         study.save_checkpoint(s, job.id, b"\x00state")
         assert study.load_checkpoint(s, job.id) == b"\x00state"
-        result = {"X": np.array([[1.0, 2.0], [3.0, 4.0]]), "F": np.array([[0.1, 0.2], [0.2, 0.1]]),
-                  "n_gen": 3, "n_eval": 36, "stopped": False, "hypervolume": [0.1, np.inf]}
-        assert protocol.finish(s, Optimisation, job.id, result, study.store_result)
+        assert protocol.finish(s, Optimisation, job.id, tiny_front, study.store_result)
         s.expire_all()
         job = crud.get_job(s, Optimisation, job.id)
-        assert job.status == "succeeded" and "X" not in job.result
-        assert job.result["hypervolume"] == [0.1, None]
-        assert [(r.x, r.f) for r in study.list_solutions(s, job.id)] == [([1.0, 2.0], [0.1, 0.2]), ([3.0, 4.0], [0.2, 0.1])]
+        assert job.status == "succeeded" and not Front.DESIGN_COLUMNS & set(job.result)
+        assert job.result["hypervolume"] == tiny_front.hypervolume and job.stop_reason == "n_gen"
+        rows = study.list_solutions(s, job.id)
+        assert [(r.x, r.f, r.g, r.feasible) for r in rows] == list(zip(tiny_front.X, tiny_front.F, tiny_front.G,
+                                                                      tiny_front.feasible))
+        assert [r.metrics["step"]["f1"] for r in rows] == tiny_front.metrics["step"]["f1"]
+        assert study.stored_front(s, job) == tiny_front  # the front reads back as it was stored
         assert _claim(s, Optimisation, job.id) is None  # a late redelivery does nothing
 
 
-def test_stopped_on_request_is_cancelled_and_failure_keeps_reason(db_url):
+def test_stopped_on_request_is_cancelled_and_failure_keeps_reason(db_url, tiny_front):
     sessions = _sessions(db_url)
     with sessions() as s:
         job = crud.create_job(s, Optimisation, spec={}, n_gen=3, name=None)
@@ -74,7 +77,7 @@ def test_stopped_on_request_is_cancelled_and_failure_keeps_reason(db_url):
         assert not protocol.should_stop(s, Optimisation, job.id)
         protocol.request_cancel(s, crud.get_job(s, Optimisation, job.id))
         assert protocol.should_stop(s, Optimisation, job.id)
-        stopped = {"X": [[1.0]], "F": [[1.0, 2.0]], "n_gen": 1, "n_eval": 12, "stopped": True}
+        stopped = tiny_front.model_copy(update={"stopped": True, "termination_reason": "cancelled"})
         protocol.finish(s, Optimisation, job.id, stopped, study.store_result)
         assert crud.get_job(s, Optimisation, job.id).status == "cancelled"
         crud.delete_job(s, crud.get_job(s, Optimisation, job.id))  # its progress and front go with it

@@ -12,8 +12,9 @@ from backend.app.core.db import create_db_engine
 from backend.app.core.migrate import upgrade
 from backend.app.jobs import protocol
 from backend.app.jobs.optimisation import Optimisation
-from backend.app.jobs.optimisation.routes import build_front, front_csv
+from backend.app.jobs.optimisation.routes import build_front
 from backend.app.jobs.optimisation.store import store_result
+from wheelchair.front import Front, front_csv
 from wheelchair.study import StudySpec, run_study
 
 SPEC = StudySpec.model_validate({
@@ -28,7 +29,7 @@ SPEC = StudySpec.model_validate({
 
 @pytest.fixture(scope="module")
 def result():
-    return run_study(SPEC).to_dict()
+    return Front.of_study(run_study(SPEC)).model_dump(mode="json")
 
 
 def test_the_front_keeps_every_scenario_metric_and_constraint(db_url, result):
@@ -37,14 +38,15 @@ def test_the_front_keeps_every_scenario_metric_and_constraint(db_url, result):
     with sessions() as s:
         job = crud.create_job(s, Optimisation, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=None)
         protocol.claim(s, Optimisation, job.id, stale_after=60.0, max_attempts=5)
-        assert protocol.finish(s, Optimisation, job.id, dict(result), store_result, job.attempts)
+        assert protocol.finish(s, Optimisation, job.id, Front.model_validate(result), store_result, job.attempts)
     with sessions() as s:
         front = build_front(s, crud.get_job(s, Optimisation, job.id))
     n = len(result["X"])
     assert n > 0 and front.X == result["X"] and front.F == result["F"]
     assert front.G == result["G"] and front.feasible == result["feasible"] and front.feasible_found
-    assert [c["metric"] for c in front.constraints] == ["f1", "f3"] and front.aggregates == ["mean", "max"]
-    assert [sc["name"] for sc in front.scenarios] == ["empty", "laden"]
+    assert [c.metric for c in front.constraints] == ["f1", "f3"] and front.aggregates == ["mean", "max"]
+    assert [sc.name for sc in front.scenarios] == ["empty", "laden"]
+    assert front.model_dump(exclude={"id", "status", "final"}) == Front.model_validate(result).model_dump()  # as run
     assert set(front.metrics) == {"empty", "laden"}
     for scenario in ("empty", "laden"):
         assert front.metrics[scenario]["f1"] == pytest.approx(result["metrics"][scenario]["f1"])
@@ -59,6 +61,8 @@ def test_the_front_keeps_every_scenario_metric_and_constraint(db_url, result):
     header = rows[0]
     assert {"G f1:max<=4 [m/s^2]", "G f3:mean>=0.001 [m]", "feasible", "f1 @ empty [m/s^2]", "f1 @ laden [m/s^2]",
             "travel_rms @ laden [m]"} <= set(header)
-    assert len(rows) == n + 1
-    first = dict(zip(header, rows[1]))
-    assert float(first["f1 @ laden [m/s^2]"]) == pytest.approx(front.metrics["laden"]["f1"][0])
+    assert len(rows) == n + 2
+    first, nominal = dict(zip(header, rows[1])), dict(zip(header, rows[-1]))
+    assert float(first["f1 @ laden [m/s^2]"]) == front.metrics["laden"]["f1"][0]  # repr: the same float
+    assert nominal["index"] == "nominal" and float(nominal["f1 @ laden [m/s^2]"]) == front.nominal.metrics["laden"]["f1"]
+    assert float(nominal["G f1:max<=4 [m/s^2]"]) == front.nominal.G[0] and nominal["compromise"] == "0"

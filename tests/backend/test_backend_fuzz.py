@@ -10,6 +10,7 @@ by control characters and lone UTF-16 surrogates, and half of the ids a NUL.
 test_zz_request_count checks that at least MIN_REQUESTS requests were made on each database.
 """
 
+import functools
 import os
 import shutil
 import tempfile
@@ -33,6 +34,8 @@ from backend.app.jobs.optimisation import store as study
 from backend.app.jobs.simulation import Simulation
 from backend.app.jobs.simulation import store as store_simulation
 from backend.app.main import create_app
+from wheelchair.front import Front
+from wheelchair.study import StudySpec, run_study
 
 API = "/api/v1"
 AUTH = {"Authorization": "Bearer fuzz-key"}
@@ -145,22 +148,28 @@ def _claim(s, table, job_id):
     return protocol.claim(s, table, job_id, stale_after=60.0, max_attempts=5)
 
 
+FUZZ_STUDY = StudySpec(variables={"K_s": (1e4, 2e4)}, objectives=["f1", "f2"],
+                       scenarios=[{"kind": "step", "duration": 0.1}], pop_size=4, n_gen=1)
+
+
+@functools.cache
+def _fuzz_front() -> Front:
+    """A real study's front, cancelled after its one generation (run once)."""
+    return Front.of_study(run_study(FUZZ_STUDY)).model_copy(update={"stopped": True, "termination_reason": "cancelled"})
+
+
 def _real_ids(app) -> dict[str, str]:
     """Ids of a finished-looking study and simulation of the fuzzer's key, made again if deleted."""
     sessions: sessionmaker = app.state.sessionmaker
     ids = getattr(app.state, "fuzz_ids", {})
     with sessions() as s:
         if not ids or crud.get_job(s, Optimisation, ids["job_id"]) is None:
-            job = crud.create_job(s, Optimisation, spec={"variables": {"K_s": [1e4, 2e4]}, "objectives": ["f1", "f2"]},
-                                  n_gen=3, name="fuzz", owner="fuzzer")
+            job = crud.create_job(s, Optimisation, spec=FUZZ_STUDY.to_dict(), n_gen=1, name="fuzz", owner="fuzzer")
             _claim(s, Optimisation, job.id)
             study.record_progress(s, job.id, attempt=1, generation=1, n_gen=3, n_eval=8, elapsed=0.1, eta=0.2,
                                   hypervolume=0.5, X=[[1.5e4]], F=[[1.0, 2.0]])
             protocol.request_cancel(s, job)
-            protocol.finish(s, Optimisation, job.id, {"X": [[1.5e4]], "F": [[1.0, 2.0]], "n_gen": 1, "n_eval": 8,
-                                                      "stopped": True, "norms": {"2": [0.0]}, "compromise": {"index": 0},
-                                                      "best": {"f1": {"index": 0}}, "knees": [0]},
-                            study.store_result, attempt=1)
+            protocol.finish(s, Optimisation, job.id, _fuzz_front(), study.store_result, attempt=1)
             ids["job_id"] = job.id
         if "sim_id" not in ids or crud.get_job(s, Simulation, ids["sim_id"]) is None:
             sim = crud.create_job(s, Simulation, request={"scenario": {"kind": "step"}}, owner="fuzzer")

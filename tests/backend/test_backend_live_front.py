@@ -25,5 +25,5 @@ def test_the_live_front_says_which_designs_are_feasible(db_url):
     with sessions() as s:
         front = build_front(s, crud.get_job(s, Optimisation, job.id))
     assert not front.final and front.feasible == [True, False]
-    assert front.constraints == [{"metric": "f1", "aggregate": "max", "op": "<=", "limit": 2.0}]
+    assert [str(c) for c in front.constraints] == ["f1:max<=2"] and front.objectives == ["f1", "f2"]
 

@@ -59,7 +59,7 @@ def _claim(s, model, job_id, settings):
     return protocol.claim(s, model, job_id, stale_after=settings.HEARTBEAT_TIMEOUT, max_attempts=settings.MAX_JOB_ATTEMPTS)
 
 
-def test_one_claim_at_a_time_and_a_stale_runner_loses_its_writes(env):
+def test_one_claim_at_a_time_and_a_stale_runner_loses_its_writes(env, tiny_front):
     sessions, settings, _ = env
     with sessions() as s:
         job = crud.create_job(s, Optimisation, spec={}, n_gen=5, name=None)
@@ -74,10 +74,10 @@ def test_one_claim_at_a_time_and_a_stale_runner_loses_its_writes(env):
         assert not protocol.heartbeat(s, Optimisation, job.id, 1)
         assert not study.record_progress(s, job.id, attempt=1, generation=1, n_gen=5, n_eval=8, elapsed=1, eta=1, hypervolume=0)
         assert protocol.should_stop(s, Optimisation, job.id, 1) and not protocol.should_stop(s, Optimisation, job.id, 2)
-        assert not protocol.finish(s, Optimisation, job.id, {"X": [], "F": [], "n_gen": 5}, study.store_result, attempt=1)
+        assert not protocol.finish(s, Optimisation, job.id, tiny_front, study.store_result, attempt=1)
         assert study.record_progress(s, job.id, attempt=2, generation=1, n_gen=5, n_eval=8, elapsed=1, eta=1, hypervolume=0)
         assert [p.generation for p in study.list_progress(s, job.id)] == [1]
-        assert protocol.finish(s, Optimisation, job.id, {"X": [], "F": [], "n_gen": 5}, study.store_result, attempt=2)
+        assert protocol.finish(s, Optimisation, job.id, tiny_front, study.store_result, attempt=2)
         assert crud.get_job(s, Optimisation, job.id).status == "succeeded"
 
 

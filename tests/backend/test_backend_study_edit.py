@@ -19,6 +19,7 @@ from backend.app.jobs import protocol
 from backend.app.jobs.optimisation import Optimisation
 from backend.app.jobs.optimisation.store import store_result
 from backend.app.main import create_app
+from wheelchair.front import Front
 from wheelchair.study import StudySpec, run_study
 
 API = "/api/v1"
@@ -31,7 +32,7 @@ SPEC = StudySpec.model_validate({
 
 @pytest.fixture(scope="module")
 def result():
-    return run_study(SPEC).to_dict()
+    return Front.of_study(run_study(SPEC)).model_dump(mode="json")
 
 
 @pytest.fixture
@@ -47,7 +48,7 @@ def finished_study(client, result, name="Class C road, 8 km/h / laden?") -> str:
     with sessions() as s:
         job = crud.create_job(s, Optimisation, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=name)
         protocol.claim(s, Optimisation, job.id, stale_after=60.0, max_attempts=5)
-        assert protocol.finish(s, Optimisation, job.id, dict(result), store_result, job.attempts)
+        assert protocol.finish(s, Optimisation, job.id, Front.model_validate(result), store_result, job.attempts)
     return job.id
 
 

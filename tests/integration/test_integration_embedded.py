@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from wheelchair.front import Front
 from wheelchair.study import StudySpec, run_study
 
 SMALL = {
@@ -45,5 +46,5 @@ def test_embedded_broker_recovers_a_killed_worker(embedded_service):
     history = embedded_service.http.get(f"/optimisations/{job['id']}/progress").json()["history"]
     assert [p["generation"] for p in history] == list(range(1, n_gen + 1))
     front = embedded_service.http.get(f"/optimisations/{job['id']}/front").json()
-    direct = run_study(StudySpec.from_dict(done["spec"])).to_dict()  # the resumed run repeats the uninterrupted one
+    direct = Front.of_study(run_study(StudySpec.from_dict(done["spec"]))).model_dump(mode="json")  # the resumed run repeats the uninterrupted one
     np.testing.assert_allclose(np.array(front["F"], float), np.asarray(direct["F"]), rtol=1e-9)

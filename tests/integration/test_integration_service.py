@@ -8,6 +8,7 @@ import signal
 import numpy as np
 import pytest
 
+from wheelchair.front import Front
 from wheelchair.study import StudySpec, run_study
 
 SMALL = {
@@ -55,7 +56,7 @@ def test_optimisation_end_to_end(service):
     assert 0 <= front["compromise"]["index"] < len(X)
     assert set(front["best"]) == {"f1", "f2", "f3"}
 
-    direct = run_study(StudySpec.from_dict(done["spec"])).to_dict()
+    direct = Front.of_study(run_study(StudySpec.from_dict(done["spec"]))).model_dump(mode="json")
     np.testing.assert_allclose(F, np.asarray(direct["F"]), rtol=1e-9)
     np.testing.assert_allclose(X, np.asarray(direct["X"]), rtol=1e-9)
 
@@ -122,5 +123,5 @@ def test_worker_lost_mid_run_resumes_from_checkpoint(service):
     assert [p["generation"] for p in history] == list(range(1, n_gen + 1))
     front = service.http.get(f"/optimisations/{job['id']}/front").json()
     assert front["n_gen"] == n_gen and len(front["X"]) > 0
-    direct = run_study(StudySpec.from_dict(done["spec"])).to_dict()  # the resumed run repeats the uninterrupted one
+    direct = Front.of_study(run_study(StudySpec.from_dict(done["spec"]))).model_dump(mode="json")  # the resumed run repeats the uninterrupted one
     np.testing.assert_allclose(np.array(front["F"], float), np.asarray(direct["F"]), rtol=1e-9)

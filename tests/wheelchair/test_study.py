@@ -5,12 +5,18 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from wheelchair.front import Front, front_csv
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import INDEX, USER_MASS
 from wheelchair.presets import ENGINEERING, PAPER, PRESETS, RATTLE_SPACE
-from wheelchair.scenarios import PAPER_DURATION, Scenario
+from wheelchair.scenarios import Scenario
 from wheelchair.simulate import simulate_design
 from wheelchair.study import DESIGN_VARIABLES, Constraint, Objective, StudyProblem, StudySpec, run_study
+
+def front_of(result) -> dict:
+    """The front's record as JSON data."""
+    return Front.of_study(result).model_dump(mode="json")
+
 
 SMALL = dict(variables={"m_s": (46, 80), "K_s": (10_000, 20_000), "N_s": (1_000, 2_500)},
              scenarios=[Scenario(duration=1.0)], pop_size=16, n_gen=6, seed=4)
@@ -46,8 +52,7 @@ def test_defaults_are_the_paper_study():
     (dict(scenarios=[{"name": "a"}, {"name": "b"}, {"name": "a"}]), ("scenarios", 2, "name")),
     (dict(scenarios=[{"name": ""}]), ("scenarios", 0, "name")),
     (dict(scenarios=[{"speed_kmh": 61}]), ("scenarios", 0, "speed_kmh")),
-    (dict(scenario={"speed_kmh": 61}), ("scenario", "speed_kmh")),  # the older shape keeps its place
-    (dict(scenario={}, scenarios=[{}]), ("scenario",)),
+    (dict(scenario={"speed_kmh": 61}), ("scenario",)),  # the single scenario of before scenario sets (migration 0007)
     (dict(user_mass=True, scenarios=[{}, {"user_mass_kg": 70}]), ("user_mass",)),
     (dict(pop_size=2), ("pop_size",)),
     (dict(n_gen=0), ("n_gen",)),
@@ -71,14 +76,7 @@ def test_spec_round_trips_through_json():
         assert StudySpec.from_dict(json.loads(json.dumps(preset.to_dict()))) == preset
 
 
-def test_the_older_shape_reads_as_it_was_meant():
-    """One `scenario` and objectives as names (stored specs, older clients): a one-element list, the same run."""
-    old = StudySpec.model_validate({"scenario": {"kind": "random", "duration": None}, "objectives": ["f1", "f2"]})
-    assert old.scenarios == [Scenario(duration=PAPER_DURATION)]  # a random road without a duration ran 5 s then
-    assert old.objectives == [Objective(metric="f1"), Objective(metric="f2", aggregate="mean")]
-    assert StudySpec.model_validate({"scenario": {"kind": "step"}}).scenarios[0].run_time == 3.0
-    assert old.to_dict()["scenarios"][0]["duration"] == 5.0 and old.to_dict()["objectives"][1] == {
-        "metric": "f2", "aggregate": "mean"}
+def test_a_random_road_without_a_duration_runs_one_period():
     assert StudySpec.model_validate({"scenarios": [{"kind": "random"}]}).scenarios[0].run_time == pytest.approx(17.1647,
                                                                                                                  abs=1e-4)
 
@@ -173,8 +171,6 @@ def test_the_paper_preset_gives_the_numbers_it_gave_before_scenario_sets():
     result = run_study(PAPER.model_copy(update={"pop_size": 20, "n_gen": 5}))
     assert result.run.F.shape == (15, 3)
     assert result.run.F[:3] == pytest.approx(np.array(PAPER_SMALL_F), rel=1e-12)
-    older = StudySpec.model_validate({"scenario": {"kind": "random"}, "objectives": ["f1", "f2", "f3"]})
-    assert older == PAPER  # the stored paper study reads as the preset
 
 
 def test_the_engineering_preset():
@@ -192,7 +188,7 @@ def test_the_engineering_preset():
 def test_a_small_engineering_study_measures_every_metric_and_keeps_its_constraints():
     """The engineering preset on shorter roads: a front of finite designs, each tyre on the road as asked."""
     scenarios = [s.model_copy(update={"duration": 3.0}) for s in ENGINEERING.scenarios]
-    front = run_study(ENGINEERING.model_copy(update={"pop_size": 12, "n_gen": 3, "scenarios": scenarios})).to_dict()
+    front = front_of(run_study(ENGINEERING.model_copy(update={"pop_size": 12, "n_gen": 3, "scenarios": scenarios})))
     assert front["feasible_found"] and len(front["F"]) > 0 and np.isfinite(front["F"]).all()
     for scenario in front["metrics"].values():
         assert set(scenario) == set(METRICS) and all(np.isfinite(v).all() for v in scenario.values())
@@ -207,7 +203,7 @@ def test_constraints_are_honoured_by_the_feasible_designs():
     limit = float(np.median(free.metrics["f3"][0]))  # a limit that half of the free front breaks
     assert (free.metrics["f3"][0] > limit).any()
     bound = run_study(StudySpec(**(base | {"constraints": [f"f3:max<={limit!r}", "f1:mean>=0.5"]})))
-    front = bound.to_dict()
+    front = front_of(bound)
     assert front["feasible_found"] and len(front["F"]) > 0 and all(front["feasible"])
     f3 = np.array(front["metrics"]["road"]["f3"])
     assert np.all(f3 <= limit) and np.allclose(np.array(front["G"])[:, 0], f3 - limit, rtol=1e-12)
@@ -216,7 +212,7 @@ def test_constraints_are_honoured_by_the_feasible_designs():
 
 def test_a_study_without_a_feasible_design_says_so():
     result = run_study(StudySpec(**(SMALL | {"constraints": ["f1<=0.001"]})))
-    front = result.to_dict()
+    front = front_of(result)
     assert front["feasible_found"] is False and not any(front["feasible"])
     assert all(g[0] > 0 for g in front["G"])  # whatever the front returns is infeasible
 
@@ -258,7 +254,7 @@ def test_progress_reports_every_generation_with_hypervolume():
 
 def test_result_dict_and_csv_describe_the_front():
     result = run_study(StudySpec(**SMALL, objectives=("f1w", "f2")))
-    front = result.to_dict()
+    front = front_of(result)
     n = len(front["F"])
     assert front["variables"] == ["m_s", "K_s", "N_s"] and front["objectives"] == ["f1w", "f2"]
     assert front["aggregates"] == ["mean", "mean"] and front["constraints"] == [] and front["G"] == [[]] * n
@@ -273,8 +269,9 @@ def test_result_dict_and_csv_describe_the_front():
     assert set(front["best"]) == {"f1w", "f2"}
     assert front["best"]["f2"]["f"]["f2"] == min(f[1] for f in front["F"])
     assert [r["label"] for r in front["table"]["rows"]] == ["compromise", "best f1w", "best f2"]
-    lines = result.to_csv().strip().splitlines()
-    assert lines[0] == "m_s,K_s,N_s,f1w,f2" and len(lines) == n + 1
+    lines = front_csv(Front.of_study(result)).strip().splitlines()
+    assert lines[0].startswith("index,m_s [kg],K_s [N/m],N_s [N s/m],f1w [m/s^2],f2 [N],feasible,")
+    assert len(lines) == n + 2 and lines[-1].startswith("nominal,")  # the designs, then the nominal design
     json.dumps(front, allow_nan=False)  # JSON-ready, a metric not computed is null
 
 
@@ -282,7 +279,7 @@ def test_result_of_a_scenario_set_with_constraints():
     spec = StudySpec(**(SMALL | {"scenarios": [{"duration": 1.0}, {"duration": 1.0, "user_mass_kg": 80, "name": "laden"}],
                                  "objectives": ["f1:max", "f2:mean"], "constraints": ["f3:max<=0.05"]}))
     result = run_study(spec)
-    front = result.to_dict()
+    front = front_of(result)
     n = len(front["F"])
     assert [s["name"] for s in front["scenarios"]] == ["road", "laden"]
     assert [s["mass_on_board_kg"] for s in front["scenarios"]] == [0.0, 80.0]
@@ -290,5 +287,5 @@ def test_result_of_a_scenario_set_with_constraints():
     per = {name: np.array(front["metrics"][name]["f1"]) for name in ("road", "laden")}
     assert np.allclose([f[0] for f in front["F"]], np.maximum(per["road"], per["laden"]), rtol=1e-14)
     assert len(front["G"]) == n and all(len(g) == 1 for g in front["G"])
-    header = result.to_csv().splitlines()[0]
-    assert header == "m_s,K_s,N_s,f1,f2,G f3:max<=0.05,feasible"
+    header = front_csv(Front.of_study(result)).splitlines()[0]
+    assert header.startswith("index,m_s [kg],K_s [N/m],N_s [N s/m],f1 [m/s^2],f2 [N],G f3:max<=0.05 [m],feasible,")

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from wheelchair.front import Front
 from wheelchair.optimise import OptimisationResult
 from wheelchair.parameters import Parameters
 from wheelchair.simulate import simulate_design
@@ -15,7 +16,7 @@ TWO_CASES = StudySpec(variables={"K_s": (10_000, 20_000), "N_s": (1_000, 2_500)}
 
 def test_the_nominal_design_is_the_papers_chair_measured_as_the_accurate_simulator_does():
     """Oracle: the accurate simulator (scipy) run on each scenario with the paper's chair, no override."""
-    nominal = run_study(TWO_CASES).to_dict()["nominal"]
+    nominal = Front.of_study(run_study(TWO_CASES)).model_dump(mode="json")["nominal"]
     chair = Parameters()
     assert nominal["X"] == [chair.K_s, chair.N_s] == nominal_design(TWO_CASES).tolist()
     per_case = {}
@@ -41,12 +42,12 @@ def _result(F, feasible):
 
 def test_compromise_and_best_are_chosen_among_the_feasible_designs():
     """Design 0 is best in both objectives and would be the compromise, but it is infeasible."""
-    front = _result([[1.0, 100.0], [2.0, 300.0], [3.0, 200.0], [2.5, 250.0]], [False, True, True, True]).to_dict()
+    front = Front.of_study(_result([[1.0, 100.0], [2.0, 300.0], [3.0, 200.0], [2.5, 250.0]], [False, True, True, True])).model_dump(mode="json")
     assert front["compromise"]["index"] in (1, 2, 3) and front["compromise"]["index"] != 0
     assert front["best"]["f1"]["index"] == 1 and front["best"]["f2"]["index"] == 2
     assert [row["index"] for row in front["table"]["rows"]][1:] == [1, 2]
     # with no feasible design, the least infeasible ones the front holds are used, as before
-    none = _result([[1.0, 100.0], [2.0, 300.0]], [False, False]).to_dict()
+    none = Front.of_study(_result([[1.0, 100.0], [2.0, 300.0]], [False, False])).model_dump(mode="json")
     assert none["best"]["f1"]["index"] == 0 and none["feasible_found"] is False
 
 
@@ -54,7 +55,7 @@ def test_in_each_scenario_the_nominal_design_is_that_scenarios_own_paper_chair()
     """The actuator bump's paper chair has m_s 130 kg, the step's 50 kg: each is measured as `simulate` runs it."""
     spec = StudySpec(variables={"m_s": (46, 200), "K_s": (10_000, 20_000)}, objectives=["f1", "f2"], pop_size=4,
                      n_gen=1, scenarios=[{"kind": "bump", "duration": 1.0}, {"kind": "step", "duration": 1.0}])
-    nominal = run_study(spec).to_dict()["nominal"]
+    nominal = Front.of_study(run_study(spec)).model_dump(mode="json")["nominal"]
     assert nominal["X"] == [130.0, Parameters().K_s]
     for scenario, name in zip(spec.scenarios, spec.scenario_names):
         accurate = simulate_design(scenario).metrics

@@ -21,9 +21,10 @@ from pymoo.indicators.hv import HV
 from sqlalchemy.orm import Session
 
 from backend.app.api.deps import OwnerDep, SessionDep
-from backend.app.jobs.optimisation.store import front_columns, list_solutions
+from backend.app.jobs.optimisation.store import stored_front
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.routes import get_or_404
+from wheelchair.front import Front
 
 MIN_STUDIES, MAX_STUDIES = 2, 4
 
@@ -67,24 +68,22 @@ def _ids(ids: str) -> list[str]:
     return found
 
 
-def _objectives(result: dict[str, Any]) -> list[tuple[str, str]]:
-    """(metric, aggregate) of each column of F; fronts stored before scenario sets are means."""
-    metrics = result.get("objectives") or []
-    aggregates = result.get("aggregates") or ["mean"] * len(metrics)
-    return list(zip(metrics, aggregates))
+def _objectives(front: Front) -> list[tuple[str, str]]:
+    """(metric, aggregate) of each column of F."""
+    return list(zip(front.objectives, front.aggregates))
 
 
-def _finished_front(session: Session, job: Optimisation) -> dict[str, Any]:
-    """The stored result with its front's columns, 409 when the study has no final front."""
+def _finished_front(session: Session, job: Optimisation) -> Front:
+    """The study's final front, 409 when it has none."""
     if job.result is None:
         raise HTTPException(status_code=409, detail=f"optimisation {job.id} has no final front yet ({job.status})")
-    columns = front_columns(list_solutions(session, job.id))
-    if not columns["F"]:
+    front: Front = stored_front(session, job)
+    if not front.F:
         raise HTTPException(status_code=409, detail=f"optimisation {job.id} has an empty front")
-    return job.result | columns
+    return front
 
 
-def _common(fronts: list[dict[str, Any]]) -> list[tuple[str, str]]:
+def _common(fronts: list[Front]) -> list[tuple[str, str]]:
     """The objectives every study has, in the first study's order; 422 at `ids` when fewer than two."""
     first, *rest = (_objectives(front) for front in fronts)
     common = [o for o in first if all(o in others for others in rest)]
@@ -97,9 +96,9 @@ def _common(fronts: list[dict[str, Any]]) -> list[tuple[str, str]]:
     return common
 
 
-def _used(front: dict[str, Any]) -> np.ndarray:
+def _used(front: Front) -> np.ndarray:
     """The designs a study is judged by: its feasible ones, or all when it found none (least infeasible)."""
-    feasible = np.array(front.get("feasible") or [True] * len(front["F"]), dtype=bool)
+    feasible = np.array(front.feasible, dtype=bool)
     return feasible if feasible.any() else np.ones_like(feasible)
 
 
@@ -109,22 +108,21 @@ def compare(session: Session, owner: str, ids: list[str]) -> ComparisonPublic:
     fronts = [_finished_front(session, job) for job in jobs]
     common = _common(fronts)
     columns = [[_objectives(front).index(o) for o in common] for front in fronts]
-    Fs = [np.array(front["F"], dtype=float)[:, cols] for front, cols in zip(fronts, columns)]
+    Fs = [np.array(front.F, dtype=float)[:, cols] for front, cols in zip(fronts, columns)]
     used = [F[_used(front)] for F, front in zip(Fs, fronts)]
     worst = np.max(np.vstack(used), axis=0)
     ref_point = worst + 0.1 * np.abs(worst) + 1e-9
     studies = []
     for job, front, F, cols, points in zip(jobs, fronts, Fs, columns, used):
-        nominal = front.get("nominal")
+        nominal = front.nominal
         studies.append(ComparedStudy(
-            id=job.id, name=job.name, status=job.status, variables=front.get("variables") or [],
-            X=front["X"], F=F.tolist(), feasible=[bool(v) for v in (front.get("feasible") or [True] * len(F))],
-            feasible_found=bool(front.get("feasible_found", True)),
+            id=job.id, name=job.name, status=job.status, variables=front.variables,
+            X=front.X, F=F.tolist(), feasible=front.feasible, feasible_found=front.feasible_found,
             hypervolume=float(HV(ref_point=ref_point)(points)),
-            compromise=front.get("compromise"),
-            nominal=None if not nominal else {"F": [nominal["F"][j] for j in cols], "feasible": nominal.get("feasible")},
-            scenarios=[s.get("name", "") for s in front.get("scenarios") or []],
-            constraints=front.get("constraints") or [],
+            compromise=None if front.compromise is None else front.compromise.model_dump(),
+            nominal=None if nominal is None else {"F": [nominal.F[j] for j in cols], "feasible": nominal.feasible},
+            scenarios=[s.name for s in front.scenarios],
+            constraints=[c.model_dump(mode="json") for c in front.constraints],
         ))
     return ComparisonPublic(objectives=[{"metric": m, "aggregate": a} for m, a in common],
                             ref_point=ref_point.tolist(), studies=studies)

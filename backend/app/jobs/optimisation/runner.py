@@ -8,6 +8,7 @@ from backend.app.jobs.optimisation.store import load_checkpoint, record_generati
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.protocol import ClaimLost
 from backend.app.jobs.registry import JobRun
+from wheelchair.front import Front
 from wheelchair.study import StudySpec, run_study
 
 logger = logging.getLogger(__name__)
@@ -61,8 +62,8 @@ class OptimisationRun:
         return self.job.should_stop()
 
 
-def run(study: Optimisation, job: JobRun) -> dict[str, Any]:
-    """Run (or, after a lost worker, resume from its checkpoint) the study to its end; its result as a dict."""
+def run(study: Optimisation, job: JobRun) -> Front:
+    """Run (or, after a lost worker, resume from its checkpoint) the study to its end; its front."""
     with job.sessions() as session:
         resume = load_checkpoint(session, job.job_id)
     logger.info("optimisation %s attempt %d: %s", job.job_id, job.attempt, "resuming" if resume else "starting")
@@ -72,4 +73,4 @@ def run(study: Optimisation, job: JobRun) -> dict[str, Any]:
         resume=resume, should_stop=batches.should_stop, checkpoint_interval=job.settings.CHECKPOINT_INTERVAL,
     )
     batches.flush()  # a stopped run's last generations, which have no checkpoint
-    return result.to_dict()
+    return Front.of_study(result)

@@ -1,7 +1,7 @@
 """Reads and writes of a study's own rows: progress batches, checkpoint, live front, result and Pareto set."""
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 from sqlalchemy import delete, select, update
 from sqlalchemy.exc import IntegrityError
@@ -10,7 +10,10 @@ from sqlalchemy.orm import Session
 from backend.app.crud import finite_or_none, rows_changed, to_jsonable
 from backend.app.jobs.optimisation.tables import Optimisation, OptimisationProgress, ParetoSolution
 from backend.app.jobs.protocol import held
+from wheelchair.front import Front
 from backend.app.models import utcnow
+
+StoredFront = TypeVar("StoredFront", bound=Front)
 
 
 def record_progress(session: Session, job_id: str, *, attempt: int | None = None, generation: int, n_gen: int,
@@ -104,43 +107,39 @@ def list_solutions(session: Session, job_id: str) -> Sequence[ParetoSolution]:
     return session.scalars(query).all()
 
 
-def store_result(session: Session, job: Optimisation, result: dict[str, Any]) -> bool:
-    """Keep the final result, and its front as one row per design; True if the run stopped early on request."""
-    result = to_jsonable(result)
+def store_result(session: Session, job: Optimisation, front: Front) -> bool:
+    """Keep the final front: its designs one row each, the rest as the job's result; True if it was cancelled."""
     session.execute(delete(ParetoSolution).where(ParetoSolution.optimisation_id == job.id))
-    session.add_all(ParetoSolution(optimisation_id=job.id, position=i, **row) for i, row in enumerate(_front_rows(result)))
-    job.result = result
-    job.n_eval = int(result.get("n_eval") or job.n_eval)
-    job.generation = int(result.get("n_gen") or job.generation)
+    session.add_all(ParetoSolution(optimisation_id=job.id, position=i, **row) for i, row in enumerate(_front_rows(front)))
+    job.result = front.model_dump(mode="json", exclude=set(Front.DESIGN_COLUMNS))
+    job.n_eval = front.n_eval
+    job.generation = front.n_gen
     job.eta = 0.0
-    job.stop_reason = result.get("termination_reason") or ("cancelled" if result.get("stopped") else None)
-    return bool(result.get("stopped"))
+    job.stop_reason = front.termination_reason
+    return front.stopped
 
 
-def _front_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
-    """Takes X, F, G, feasible and metrics ({scenario: {metric: [per design]}}) out of `result`, one dict per design."""
-    X, F = result.pop("X", None) or [], result.pop("F", None) or []
-    G, feasible = result.pop("G", None), result.pop("feasible", None)
-    metrics = result.pop("metrics", None)
-    rows = []
-    for i, (x, f) in enumerate(zip(X, F)):
-        row: dict[str, Any] = {"x": list(x), "f": list(f)}
-        if G is not None:
-            row.update(g=list(G[i]), feasible=bool(feasible[i]))
-        if metrics is not None:
-            row["metrics"] = {scenario: {name: values[i] for name, values in by_metric.items()}
-                              for scenario, by_metric in metrics.items()}
-        rows.append(row)
-    return rows
+def _front_rows(front: Front) -> list[dict[str, Any]]:
+    """One dict of columns per design: x, f, g, feasible and metrics ({scenario: {metric: value}})."""
+    return [{"x": x, "f": f, "g": g, "feasible": ok,
+             "metrics": {scenario: {name: values[i] for name, values in by_metric.items()}
+                         for scenario, by_metric in front.metrics.items()}}
+            for i, (x, f, g, ok) in enumerate(zip(front.X, front.F, front.G, front.feasible))]
 
 
-def front_columns(solutions: Sequence[ParetoSolution]) -> dict[str, Any]:
-    """X, F and, for fronts stored since scenario sets, G, feasible and metrics per scenario, from the rows."""
-    columns: dict[str, Any] = {"X": [s.x for s in solutions], "F": [s.f for s in solutions]}
-    if solutions and solutions[0].g is not None:
-        columns.update(G=[s.g for s in solutions], feasible=[s.feasible for s in solutions])
-    per_design = [s.metrics for s in solutions]
-    if per_design and all(m is not None for m in per_design):
-        columns["metrics"] = {scenario: {name: [m[scenario][name] for m in per_design] for name in by_metric}  # type: ignore[index]
-                              for scenario, by_metric in per_design[0].items()}  # type: ignore[union-attr]
-    return columns
+def stored_front(session: Session, job: Optimisation, model: type[StoredFront] = Front,  # type: ignore[assignment]
+                 **fields: Any) -> StoredFront:
+    """The final front of a finished job (one with a result), as `model` (a Front) with `fields` besides."""
+    solutions, result = list_solutions(session, job.id), job.result or {}
+    return model.model_validate(result | fields | {
+        "X": [s.x for s in solutions], "F": [s.f for s in solutions], "G": [s.g for s in solutions],
+        "feasible": [s.feasible for s in solutions], "metrics": _metric_columns(result, solutions)})
+
+
+def _metric_columns(result: dict[str, Any], solutions: Sequence[ParetoSolution]) -> dict[str, dict[str, list]]:
+    """{scenario: {metric: [value per design]}} from the rows (an empty front has no metric)."""
+    if not solutions:
+        return {scenario["name"]: {} for scenario in result["scenarios"]}
+    first = solutions[0].metrics
+    return {scenario: {name: [s.metrics[scenario][name] for s in solutions] for name in by_metric}
+            for scenario, by_metric in first.items()}

@@ -82,8 +82,8 @@ class ParetoSolution(Base):
     position: Mapped[int] = mapped_column(Integer)
     x: Mapped[list[Any]]
     f: Mapped[list[Any]]
-    g: Mapped[list[Any] | None]
-    feasible: Mapped[bool | None]
-    metrics: Mapped[dict[str, Any] | None]
+    g: Mapped[list[Any]]
+    feasible: Mapped[bool]
+    metrics: Mapped[dict[str, Any]]
 
     optimisation: Mapped[Optimisation] = relationship(back_populates="solutions")
