@@ -63,6 +63,7 @@ class Nominal(Record):
     X: list[float]
     F: list[Value]
     G: list[Value]
+    G_scenario: list[str] = Field(description="per constraint, the scenario where its G is largest")
     feasible: bool
     metrics: dict[str, dict[str, Value]] = Field(description="{scenario name: {metric: value}}")
 
@@ -104,6 +105,8 @@ class Front(LiveFront):
 
     scenarios: list[FrontScenario]
     G: list[list[Value]] = Field(description="each design's constraint values, <= 0 satisfied")
+    G_scenario: list[list[str]] = Field(description="per design, per constraint: the scenario where its G is largest "
+                                        "(the one that violates it, if any)")
     feasible_found: bool = Field(description="false: no design met the constraints; the front holds the least "
                                  "infeasible designs")
     metrics: dict[str, dict[str, list[Value]]] = Field(description="{scenario name: {metric: [value per design]}}")
@@ -130,7 +133,8 @@ class Front(LiveFront):
         G = result.G if result.G is not None else np.empty((len(X), 0))
         common = dict(variables=spec.names, objectives=spec.objective_names,
                       aggregates=[o.aggregate for o in spec.objectives], constraints=spec.constraints,
-                      scenarios=result.scenarios(), X=X.tolist(), F=_rows(F), G=_rows(G), feasible=feasible.tolist(),
+                      scenarios=result.scenarios(), X=X.tolist(), F=_rows(F), G=_rows(G),
+                      G_scenario=result.worst_scenarios(), feasible=feasible.tolist(),
                       feasible_found=bool(feasible.any()), metrics=result.scenario_metrics(), nominal=result.nominal,
                       hypervolume=_values(run.hypervolume),
                       ref_point=None if run.ref_point is None else _values(run.ref_point),

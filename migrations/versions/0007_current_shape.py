@@ -102,14 +102,30 @@ def termination_reason(result: dict[str, Any], spec: dict[str, Any]) -> str:
     return "n_gen"
 
 
-def result(stored: dict[str, Any], spec: dict[str, Any], n_designs: int) -> dict[str, Any]:
-    """A front's result (its columns but the per-design ones) in the current shape."""
+def worst_scenarios(constraints: list[dict[str, Any]], metrics: dict[str, dict[str, Any]]) -> list[str]:
+    """Per constraint, the scenario where its G is largest (the first of equal ones; a missing value counts as
+    the largest), from one design's {scenario: {metric: value}}."""
+    def g(constraint: dict[str, Any], name: str) -> float:
+        value = metrics[name].get(constraint["metric"])
+        if value is None:
+            return float("inf")
+        return value - constraint["limit"] if constraint["op"] == "<=" else constraint["limit"] - value
+
+    return [max(c.get("scenarios") or list(metrics), key=lambda name: g(c, name)) for c in constraints]
+
+
+def result(stored: dict[str, Any], spec: dict[str, Any], metrics: list[dict[str, Any]]) -> dict[str, Any]:
+    """A front's result (its columns but the per-design ones) in the current shape; `metrics`: each design's
+    {scenario: {metric: value}}."""
     new = dict(stored)
     new["scenarios"] = [SCENARIO | s for s in new["scenarios"]] if "scenarios" in new else scenario_records(spec)
     new.setdefault("aggregates", [o["aggregate"] for o in spec["objectives"]])
     new.setdefault("constraints", spec["constraints"])
-    new.setdefault("feasible_found", n_designs > 0)  # no constraints before scenario sets
+    new.setdefault("G_scenario", [worst_scenarios(new["constraints"], m) for m in metrics])
+    new.setdefault("feasible_found", len(metrics) > 0)  # no constraints before scenario sets
     new.setdefault("nominal", None)
+    if new["nominal"] is not None and "G_scenario" not in new["nominal"]:
+        new["nominal"] = new["nominal"] | {"G_scenario": worst_scenarios(new["constraints"], new["nominal"]["metrics"])}
     new.setdefault("termination_reason", termination_reason(new, spec))
     new.setdefault("norm", None)  # an empty front had none
     return {"model": "paper"} | new | {"norms": named_norms(new["norms"], new["objectives"])}
@@ -139,25 +155,31 @@ def _upgrade_study(connection: sa.Connection, row: sa.RowMapping) -> None:
     if row["result"] is not None:
         designs = connection.execute(sa.select(solutions).where(solutions.c.optimisation_id == row["id"])
                                      .order_by(solutions.c.position)).mappings().all()
-        new_result = result(row["result"], new_spec, len(designs))
+        metrics = _upgrade_designs(connection, designs, new_spec, row["result"])
+        new_result = result(row["result"], new_spec, metrics)
         if new_result != row["result"]:
             values["result"] = new_result
         if row["stop_reason"] is None:
             values["stop_reason"] = new_result["termination_reason"]
-        _upgrade_designs(connection, designs, new_result)
     if values:
         connection.execute(studies.update().where(studies.c.id == row["id"]).values(**values))
 
 
-def _upgrade_designs(connection: sa.Connection, designs: Sequence[sa.RowMapping], front: dict[str, Any]) -> None:
-    """Rows stored before scenario sets: no constraint values, feasible, their objectives as their metrics."""
+def _upgrade_designs(connection: sa.Connection, designs: Sequence[sa.RowMapping], spec: dict[str, Any],
+                     stored: dict[str, Any]) -> list[dict[str, Any]]:
+    """Rows stored before scenario sets get no constraint values, feasible, and their objectives as their
+    metrics (in their one scenario); each design's metrics."""
+    metrics = []
     for design in designs:
+        metrics.append(design["metrics"])
         if design["g"] is not None and design["feasible"] is not None and design["metrics"] is not None:
             continue
-        (only,) = front["scenarios"]  # such a study has one scenario
+        if design["metrics"] is None:
+            (only,) = scenario_records(spec)  # such a study has one scenario
+            metrics[-1] = {only["name"]: dict(zip(stored["objectives"], design["f"]))}
         connection.execute(solutions.update().where(solutions.c.id == design["id"]).values(
-            g=[] if design["g"] is None else design["g"], feasible=design["feasible"] is not False,
-            metrics=design["metrics"] or {only["name"]: dict(zip(front["objectives"], design["f"]))}))
+            g=[] if design["g"] is None else design["g"], feasible=design["feasible"] is not False, metrics=metrics[-1]))
+    return metrics
 
 
 def downgrade() -> None:

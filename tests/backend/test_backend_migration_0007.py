@@ -129,7 +129,7 @@ def test_a_front_stored_before_scenario_sets_reads_as_a_front(migrated):
         front = build_front(s, job)
         csv_text = front_csv(front)
     assert front.final and front.X == X and front.F == F  # bit for bit
-    assert front.G == [[], []] and front.feasible == [True, True] and front.feasible_found
+    assert front.G == [[], []] and front.G_scenario == [[], []] and front.feasible == [True, True] and front.feasible_found
     assert front.aggregates == ["mean"] * 3 and front.constraints == [] and front.nominal is None
     assert [(sc.name, sc.run_time, sc.mass_on_board_kg) for sc in front.scenarios] == [("road, 80 kg", 5.0, 80.0)]
     assert front.metrics == {"road, 80 kg": {"f2": [F[0][0], F[1][0]], "f1": [F[0][1], F[1][1]],
@@ -148,6 +148,7 @@ def test_a_scenario_set_front_of_before_issue_11_and_the_stop_reasons(migrated):
         cancelled, tolerance = _job(s, ids["scenario set"]), _job(s, ids["tolerance"])
         front = build_front(s, cancelled)
         assert front.termination_reason == "cancelled" and cancelled.stop_reason == "cancelled"
+        assert front.G_scenario == [["step, 80 kg"]]  # its one scenario violates most
         assert build_front(s, tolerance).termination_reason == "ftol" and tolerance.stop_reason == "ftol"
     assert front.X == [SET_ROW["x"]] and front.G == [SET_ROW["g"]] and front.metrics == {
         name: {metric: [value] for metric, value in by_metric.items()} for name, by_metric in SET_ROW["metrics"].items()}
