@@ -2,8 +2,7 @@
 
 The walk goes through every field of SimulationRequest and StudySpec, and of the Scenario inside
 each (the declarations of wheelchair/): the study's list of scenarios, walked in its first entry
-(spelled on the command line by a flag on `--preset paper`), and the single `scenario` that older
-requests give (spelled by the flags alone); objectives and constraints, in their object and text
+(spelled on the command line by a flag on `--preset paper`); objectives and constraints, in their object and text
 forms. It derives values from the field's own constraints and type (at each bound and just past it,
 a wrong type, null, each choice of a Literal, each key of a dict), and puts each value through
 - the science: Model.model_validate(body);
@@ -30,9 +29,7 @@ import pytest
 from fastapi.testclient import TestClient
 from pydantic import BaseModel, ValidationError
 
-from backend.app import crud
 from backend.app.core.config import Settings
-from backend.app.jobs.optimisation import Optimisation
 from backend.app.main import create_app
 from wheelchair import cli, commands
 from wheelchair.metrics import METRICS
@@ -57,7 +54,7 @@ ON_PRESET = ["--preset=paper"]
 PAPER_SCENARIO = PAPER.scenarios[0].model_dump(mode="json")
 CLI_FLAGS = {
     "simulate": SCENARIO_FLAGS | {("overrides",): "--set", ("user_mass",): "--user-mass", ("start",): "--start"},
-    "optimise": SCENARIO_FLAGS | STUDY_SCENARIO_FLAGS | {
+    "optimise": STUDY_SCENARIO_FLAGS | {
         ("variables",): "--variables/--bounds", ("objectives",): "--objectives", ("constraints",): "--constraint",
         ("user_mass",): "--user-mass", ("pop_size",): "--pop-size", ("n_gen",): "--generations", ("seed",): "--seed",
         ("crossover_prob",): "--crossover-prob", ("crossover_eta",): "--crossover-eta",
@@ -71,8 +68,7 @@ CLI_FLAGS = {
 NO_FLAG_FIELDS = ("bump_start", "bump_length", "bump_height", "name", "step_time", "step_height", "pulse_time",
                   "pulse_height")
 NO_CLI_FLAG = {"simulate": [("scenario", name) for name in NO_FLAG_FIELDS] + [("weighted",)],
-               "optimise": [("scenario", name) for name in NO_FLAG_FIELDS]
-               + [("scenarios", 0, name) for name in NO_FLAG_FIELDS] + [("scenarios",)]}
+               "optimise": [("scenarios", 0, name) for name in NO_FLAG_FIELDS] + [("scenarios",)]}
 BOOLEAN_FLAGS = {"--user-mass"}  # store_true: the CLI spells True (flag given) and False (not given) only
 
 
@@ -116,9 +112,9 @@ def _leaves(model: type[BaseModel], prefix=()) -> list[tuple[tuple, Any]]:
 
 
 def paths(command) -> list[tuple[tuple, Any]]:
-    """Every field a command's request has, and for a study the single `scenario` of older requests."""
+    """Every field a command's request has."""
     model, _ = COMMANDS[command]
-    return _leaves(model) + (_leaves(Scenario, ("scenario",)) if command == "optimise" else [])
+    return _leaves(model)
 
 
 def _constraints(field) -> dict[str, Any]:
@@ -297,7 +293,7 @@ COMPOUND = {("objectives",): _objective_cases, ("constraints",): _constraint_cas
 
 def _verdict(command, path, value, ok):
     """A road without a duration runs one period, which must fit in the longest run: at a speed near 0 that
-    cross-field rule decides. A study's scenarios here have the paper's duration, older requests' the paper's 5 s."""
+    cross-field rule decides. A study's scenarios here have the paper's duration."""
     if command == "simulate" and path == ("scenario", "speed_kmh") and ok and isinstance(value, (int, float)):
         return ok if value >= 1 else None
     return ok
@@ -317,10 +313,11 @@ def walk() -> list[Case]:
 
 
 # Cross-field rules and readings the field walk does not reach, each through every door it can.
+ALONE = {"duration": PAPER_DURATION}  # the scenario that the scenario flags alone give a study (the paper's road)
 RULES = [
     Case("simulate", ("scenario",), "road_class+phi0", {"scenario": {"road_class": "B", "phi0": 1e-5}},
          ["--road-class=B", "--phi0=1e-05"], False),
-    Case("optimise", ("scenario",), "road_class+phi0", {"scenario": {"road_class": "B", "phi0": 1e-5}},
+    Case("optimise", ("scenarios",), "road_class+phi0", {"scenarios": [ALONE | {"road_class": "B", "phi0": 1e-5}]},
          ["--road-class=B", "--phi0=1e-05"], False),
     Case("simulate", ("scenario",), "as_dict", {"scenario": Scenario(kind="step").as_dict()}, None, True),
     Case("simulate", ("scenario",), "run_time", {"scenario": {"kind": "step", "run_time": 4.0}}, None, False),
@@ -328,7 +325,7 @@ RULES = [
     Case("simulate", ("overrides",), "user_mass", {"overrides": {"m_s": 1.0}, "user_mass": True},
          ["--set=m_s=1.0", "--user-mass"], True),
     Case("simulate", (), "unknown", {"no_such_field": 1}, None, False),
-    Case("optimise", (), "unknown", {"scenario": {"no_such_field": 1}}, None, False),
+    Case("optimise", (), "unknown", {"scenarios": [{"no_such_field": 1}]}, None, False),
     Case("optimise", (), "pairs", {"variables": {"K_s": [1e4, 2e4], "N_s": [2e3, 1e3]}, "objectives": ["f3", "f1w"]},
          _bounds_argv({"K_s": (1e4, 2e4), "N_s": (2e3, 1e3)}) + ["--objectives=f3,f1w"], False),
     # issue 10: one road period, one user, presets, the older shape beside the new
@@ -336,10 +333,11 @@ RULES = [
     Case("simulate", ("scenario",), "period+duration", {"scenario": {"speed_kmh": 0.2, "duration": 10}},
          ["--speed-kmh=0.2", "--duration=10"], True),
     Case("optimise", ("scenarios",), "period", {"scenarios": [{"speed_kmh": 0.2}]}, None, False),
-    Case("optimise", ("scenario",), "period", {"scenario": {"speed_kmh": 0.2}}, ["--speed-kmh=0.2"], True),  # 5 s
+    Case("optimise", ("scenarios",), "flags alone", {"scenarios": [ALONE | {"speed_kmh": 0.2}]}, ["--speed-kmh=0.2"],
+         True),
     Case("simulate", ("user_mass",), "two users", {"user_mass": True, "scenario": {"user_mass_kg": 70}},
          ["--user-mass", "--user-mass-kg=70"], False),
-    Case("optimise", ("user_mass",), "two users", {"user_mass": True, "scenario": {"user_mass_kg": 70}},
+    Case("optimise", ("user_mass",), "two users", {"user_mass": True, "scenarios": [ALONE | {"user_mass_kg": 70}]},
          ["--user-mass", "--user-mass-kg=70"], False),
     Case("optimise", ("user_mass",), "engineering", ENGINEERING.to_dict() | {"user_mass": True},
          ["--preset=engineering", "--user-mass"], False),
@@ -348,10 +346,8 @@ RULES = [
         "scenarios": [s | {"duration": 2.0} for s in ENGINEERING.to_dict()["scenarios"]]},
         ["--preset=engineering", "--duration=2"], True),
     Case("optimise", (), "paper", PAPER.to_dict(), ["--preset=paper"], True),
-    Case("optimise", (), "older shape", {"scenario": {"kind": "random"}, "objectives": ["f1", "f2"]},
-         ["--objectives=f1,f2"], True),
-    Case("optimise", ("scenario",), "and scenarios", {"scenario": {}, "scenarios": [{}]}, None, False),
-    Case("optimise", ("scenario",), "as_dict", {"scenario": Scenario().as_dict()}, None, True),
+    # the single scenario of before scenario sets is refused: migration 0007 rewrote the stored ones
+    Case("optimise", (), "single scenario", {"scenario": {"kind": "random"}, "objectives": ["f1", "f2"]}, None, False),
     Case("optimise", ("scenarios",), "as_dict", {"scenarios": [Scenario(kind="curb").as_dict()]}, None, True),
 ]
 # The drift that issue 9 found: bounds the API had and the science did not, now in the declaration.
@@ -460,7 +456,7 @@ def test_the_walk_reaches_every_field_and_both_verdicts():
             verdicts = {c.expect for c in CASES if c.command == command and c.path == path}
             assert {True, False} <= verdicts, (command, path)
     spelled = [c for c in CASES if c.argv is not None]
-    assert len(spelled) > 500 and len(CASES) > 700  # the walk is real, not a handful of cases
+    assert len(spelled) > 450 and len(CASES) > 700  # the walk is real, not a handful of cases
     assert {("scenarios", 0, "curb_height"), ("scenario", "user_mass_kg"), ("constraints",)} <= {c.path for c in spelled}
 
 
@@ -480,53 +476,13 @@ def test_cli_flag_table_matches_the_cli():
     assert simulate == cli.SIMULATE_FLAGS | {"overrides": "--set"}
 
 
-# Requests stored before the declaration was pydantic: StudySpec.to_dict() of the dataclass, a
-# scenario as Scenario.as_dict() wrote it (with its run_time), a simulation request as the API stored it.
-STORED_SPECS = [
-    {"variables": {"K_s": [10000.0, 20000.0], "N_s": [1000.0, 2500.0]}, "objectives": ["f2", "f1w"],
-     "scenario": {"kind": "road_bump", "road_class": None, "phi0": None, "speed_kmh": 8.0, "duration": 2.0,
-                  "road_seed": 0, "n_sines": 200, "bump_start": 1.0, "bump_length": 0.5, "bump_height": -0.01},
-     "user_mass": True, "pop_size": 12, "n_gen": 4, "seed": 1, "crossover_prob": 0.8, "crossover_eta": None,
-     "mutation_prob": None, "mutation_eta": None, "termination": "tolerance", "ftol": 0.0001},
-    {"variables": {"m_s": [46.0, 80.0], "m_c": [0.9, 3.5], "m_ft": [2.5, 4.5], "m_rt": [5.0, 14.0],
-                   "K_s": [10000.0, 20000.0], "N_s": [1000.0, 2500.0], "c_zf": [90000.0, 100000.0],
-                   "c_zr": [90000.0, 100000.0]}, "objectives": ["f1", "f2", "f3"],
-     "scenario": {"kind": "random", "road_class": None, "phi0": None, "speed_kmh": 8.0, "duration": None,
-                  "road_seed": 0, "n_sines": 200, "bump_start": 1.0, "bump_length": 0.5, "bump_height": 0.02},
-     "user_mass": False, "pop_size": 250, "n_gen": 400, "seed": 1, "crossover_prob": None, "crossover_eta": None,
-     "mutation_prob": None, "mutation_eta": None, "termination": "n_gen", "ftol": 0.0001},
-]
+# A simulation request as the API stored it before the declaration was pydantic: a scenario as
+# Scenario.as_dict() wrote it, with its run_time.
 STORED_SCENARIO = {"kind": "random", "road_class": "C", "phi0": None, "speed_kmh": 12, "duration": None,
                    "road_seed": 0, "n_sines": 200, "bump_start": 1.0, "bump_length": 0.5, "bump_height": 0.02,
                    "run_time": 5.0}
 STORED_SIMULATION = {"scenario": {**STORED_SCENARIO, "kind": "step", "road_class": None, "run_time": 3.0},
                      "overrides": {"K_s": 12000.0}, "user_mass": False, "start": "equilibrium", "weighted": True}
-
-
-def _as_meant(stored: dict) -> dict:
-    """What an older stored spec means in today's shape: one scenario in a list (a random road without a
-    duration ran the paper's 5 s; a record's run_time is the run time it ran), objectives as objects."""
-    scenario = dict(stored["scenario"])
-    if scenario.get("kind") == "random" and scenario.get("duration") is None:
-        scenario["duration"] = scenario.get("run_time", PAPER_DURATION)
-    scenario.pop("run_time", None)
-    rest = {k: v for k, v in stored.items() if k not in ("scenario", "objectives")}
-    return rest | {"scenarios": [scenario], "objectives": [{"metric": name} for name in stored["objectives"]]}
-
-
-@pytest.mark.parametrize("stored", [*STORED_SPECS, STORED_SPECS[0] | {"scenario": STORED_SCENARIO}])
-def test_stored_specs_decode_as_the_worker_reads_them_and_mean_what_they_meant(api, stored):
-    with api.app.state.sessionmaker() as session:  # the JSON column, as the worker reads it
-        job = crud.create_job(session, Optimisation, spec=stored, n_gen=stored["n_gen"], name=None)
-    column = api.get(f"{API}/optimisations/{job.id}").json()["spec"]
-    spec = StudySpec.model_validate(column)
-    assert spec == StudySpec.model_validate(_as_meant(stored)) and StudySpec.from_dict(stored) == spec
-    assert [s.run_time for s in spec.scenarios] == [Scenario.model_validate(stored["scenario"]).run_time
-                                                    if stored["scenario"]["kind"] != "random" else 5.0]
-    assert spec.objective_names == stored["objectives"] and [o.aggregate for o in spec.objectives] == ["mean"] * 2 + [
-        "mean"] * (len(stored["objectives"]) - 2)
-    again = StudySpec.model_validate(json.loads(json.dumps(spec.to_dict())))  # and today's shape reads back
-    assert again == spec and "scenario" not in spec.to_dict()
 
 
 def test_a_stored_simulation_request_decodes():

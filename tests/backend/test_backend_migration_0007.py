@@ -45,12 +45,14 @@ OLD_RESULT = {"variables": ["K_s", "N_s"], "objectives": ["f2", "f1", "f3"], "hy
 SET_SCENARIOS = [{"name": None, "kind": "step", "road_class": None, "phi0": None, "speed_kmh": 8.0, "duration": 0.6,
                   "road_seed": 0, "n_sines": 200, "bump_start": 1.0, "bump_length": 0.5, "bump_height": 0.02,
                   "curb_start": 1.0, "curb_height": 0.05, "user_mass_kg": 80.0}]
+SET_SCENARIOS += [SET_SCENARIOS[0] | {"user_mass_kg": 0.0}]
 SET_SPEC = {"variables": {"K_s": [10000.0, 20000.0]}, "objectives": [{"metric": "f1", "aggregate": "mean"},
             {"metric": "f2", "aggregate": "max"}], "constraints": [{"metric": "f3", "aggregate": "max", "op": "<=",
             "limit": 0.05}], "scenarios": SET_SCENARIOS, "user_mass": False, "pop_size": 8, "n_gen": 5, "seed": 2,
             "termination": "n_gen", **OLD_GA}
 SET_RESULT = {"variables": ["K_s"], "objectives": ["f1", "f2"], "aggregates": ["mean", "max"],
-              "scenarios": [SET_SCENARIOS[0] | {"run_time": 0.6, "name": "step, 80 kg", "mass_on_board_kg": 80.0}],
+              "scenarios": [SET_SCENARIOS[0] | {"run_time": 0.6, "name": "step, 80 kg", "mass_on_board_kg": 80.0},
+                            SET_SCENARIOS[1] | {"run_time": 0.6, "name": "step", "mass_on_board_kg": 0.0}],
               "constraints": SET_SPEC["constraints"], "feasible_found": True, "hypervolume": [0.25],
               "ref_point": [2.0, 300.0], "n_gen": 1, "n_eval": 8, "stopped": True,
               "norms": {"1": [0.0], "2": [0.0], "inf": [0.0], "f1f2": [0.0]}, "norm": "2",
@@ -58,7 +60,7 @@ SET_RESULT = {"variables": ["K_s"], "objectives": ["f1", "f2"], "aggregates": ["
               "best": {"f1": {"index": 0, "x": {"K_s": 15000.5}, "f": {"f1": 1.5, "f2": 280.25}}}, "knees": [0],
               "table": None}
 SET_ROW = {"x": [15000.5], "f": [1.5, 280.25], "g": [-0.01], "feasible": True,
-           "metrics": {"step, 80 kg": {"f1": 1.5, "f2": 280.25, "f3": 0.04}}}
+           "metrics": {"step, 80 kg": {"f1": 1.5, "f2": 280.25, "f3": 0.04}, "step": {"f1": 1.5, "f2": 260.0, "f3": 0.045}}}
 
 pareto = sa.table("pareto_solutions", sa.column("optimisation_id"), sa.column("position"), sa.column("x", sa.JSON),
                   sa.column("f", sa.JSON), sa.column("g", sa.JSON), sa.column("feasible"), sa.column("metrics", sa.JSON))
@@ -148,7 +150,7 @@ def test_a_scenario_set_front_of_before_issue_11_and_the_stop_reasons(migrated):
         cancelled, tolerance = _job(s, ids["scenario set"]), _job(s, ids["tolerance"])
         front = build_front(s, cancelled)
         assert front.termination_reason == "cancelled" and cancelled.stop_reason == "cancelled"
-        assert front.G_scenario == [["step, 80 kg"]]  # its one scenario violates most
+        assert front.G_scenario == [["step"]]  # f3 is largest in the empty chair's scenario
         assert build_front(s, tolerance).termination_reason == "ftol" and tolerance.stop_reason == "ftol"
     assert front.X == [SET_ROW["x"]] and front.G == [SET_ROW["g"]] and front.metrics == {
         name: {metric: [value] for metric, value in by_metric.items()} for name, by_metric in SET_ROW["metrics"].items()}
@@ -160,7 +162,8 @@ def test_every_front_scenario_has_the_fields_of_a_current_one(migrated, tiny_fro
     fields = list(tiny_front.scenarios[0].model_dump())
     with sessions() as s:
         for shape in ("issue 7", "scenario set", "tolerance", "current"):
-            assert [list(sc.model_dump()) for sc in build_front(s, _job(s, ids[shape])).scenarios] == [fields], shape
+            for scenario in build_front(s, _job(s, ids[shape])).scenarios:
+                assert list(scenario.model_dump()) == fields, shape
 
 
 def test_live_fronts_say_which_designs_are_feasible(migrated):

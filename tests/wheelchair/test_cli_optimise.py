@@ -28,8 +28,12 @@ def test_optimise_writes_the_front_as_json_and_csv(tmp_path):
     assert front["variables"] == ["m_s", "K_s"] and front["n_gen"] == 4
     assert all(12_000 <= x[1] <= 18_000 for x in front["X"])
     assert front["spec"]["variables"]["K_s"] == [12_000.0, 18_000.0]
-    assert csv.read_text().splitlines()[0] == "m_s,K_s,f1,f2,f3"
-    assert len(csv.read_text().splitlines()) == len(front["F"]) + 1
+    spec_line, header, *rows = csv.read_text().splitlines()
+    assert spec_line.startswith("# spec: {") and json.loads(spec_line[len("# spec: "):]) == front["spec"]
+    assert header.startswith("index,m_s [kg],K_s [N/m],f1 [m/s^2],f2 [N],f3 [m],feasible,f1 @ road [m/s^2],")
+    assert header.endswith(",norm_1 [-],norm_2 [-],norm_inf [-],norm_f1f2 [-],norm_f2f3 [-],norm_f1f3 [-],compromise,best_for")
+    assert len(rows) == len(front["F"]) + 1 and rows[-1].startswith(f"nominal,{front['nominal']['X'][0]!r},")
+    assert [float(v) for v in rows[0].split(",")[1:6]] == front["X"][0] + front["F"][0]  # to the bit
 
 
 def test_checkpoint_file_resumes_to_the_same_front(tmp_path):
@@ -77,9 +81,9 @@ def test_presets_and_study_files_build_the_same_specification(tmp_path):
     body = tmp_path / "study.json"
     body.write_text(json.dumps(ENGINEERING.to_dict() | {"name": "a label, as the API body may carry"}))
     assert study("--spec", str(body)) == ENGINEERING
-    older = tmp_path / "older.json"  # the API body of older clients: one scenario, objectives as names
+    older = tmp_path / "older.json"  # the body of before scenario sets: one scenario (refused since migration 0007)
     older.write_text(json.dumps({"scenario": {"kind": "step"}, "objectives": ["f1", "f2"], "pop_size": 8}))
-    assert study("--spec", str(older), "--duration", "2").scenarios[0].run_time == 2.0
+    assert study("--spec", str(older)).endswith("error: --spec scenario: Extra inputs are not permitted")
 
 
 def test_flags_change_a_preset_and_a_scenario_flag_each_of_its_scenarios():
