@@ -23,7 +23,7 @@ sys.path.insert(0, str(REPO / "scripts"))
 import local_service  # noqa: E402
 
 STUDY = {"variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]},
-         "scenario": {"kind": "random", "road_class": "B", "duration": 2}, "pop_size": 40, "n_gen": 5, "seed": 1}
+         "scenarios": [{"kind": "random", "road_class": "B", "duration": 2}], "pop_size": 40, "n_gen": 5, "seed": 1}
 
 
 def wait_for(predicate, timeout: float, what: str):

@@ -1,14 +1,13 @@
 // Feasibility on a front: which designs meet the study's constraints, how the figures draw those that do
 // not (hollow grey markers, grey lines), the "feasible only" toggle, and each constraint's value per design.
-// A front stored before constraints (no `feasible`) counts every design as feasible.
 
 import { h } from "./dom.js";
 
 export const INFEASIBLE = { color: "#8a939e", fill: "rgba(0,0,0,0)", symbol: "circle-open", symbol3d: "circle-open" };
 
-/** feasible[i] for every design of a FrontPublic (true where the front has no constraints). */
+/** feasible[i] for every design of a front (all true where the study has no constraints). */
 export function feasibleFlags(front) {
-  return front.X.map((_, i) => (front.feasible ? front.feasible[i] !== false : true));
+  return front.feasible;
 }
 
 /** The designs a figure draws: every design, or only the feasible ones when the toggle is on. */

@@ -23,12 +23,9 @@ export function normLabel(key, objectives) {
   return { text: `pair f̂(${a})² + f̂(${b})²`, axis: `f̂(${symbol(a)})² + f̂(${symbol(b)})² (–)` };
 }
 
-/** The two objectives of a pair-wise norm: named by them ("f2f3"), or, in results stored before, by column ("f1f2" = first two). */
+/** The two objectives of a pair-wise norm, which is named by them ("f2f3"). */
 function pairOf(key, objectives) {
-  const named = objectives.flatMap((a) => objectives.filter((b) => b !== a && a + b === key).map((b) => [a, b]));
-  if (named.length) return named[0];
-  const byColumn = /^f(\d)f(\d)$/.exec(key);
-  return byColumn && [objectives[byColumn[1] - 1] ?? `f${byColumn[1]}`, objectives[byColumn[2] - 1] ?? `f${byColumn[2]}`];
+  return objectives.flatMap((a) => objectives.filter((b) => b !== a && a + b === key).map((b) => [a, b]))[0] ?? null;
 }
 
 function hoverText(model, catalogue, i) {

@@ -18,7 +18,7 @@ export class FrontModel {
     front.objectives.forEach((name, j) => (columns[name] = front.F.map((f) => f[j])));
     this.columns = columns;
     this.feasible = feasibleFlags(front); // per design; the views draw the infeasible ones apart
-    this.constraints = front.constraints ?? [];
+    this.constraints = front.constraints;
     this.nominal = nominalValues(front); // {name: value} of the paper's chair, or null
     /** objective -> index of its best design (from the API, chosen among feasible designs; final fronts only). */
     this.best = Object.fromEntries(Object.entries(front.best ?? {}).map(([name, entry]) => [name, entry.index]));

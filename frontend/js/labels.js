@@ -77,11 +77,8 @@ export function fmtDuration(seconds) {
 
 export const fmtTime = (iso) => (iso ? new Date(iso).toLocaleString("en-GB", { dateStyle: "short", timeStyle: "medium" }) : "–");
 
-/** A study's first scenario: `scenarios[0]` since scenario sets (issue 10), `scenario` in specs stored before. */
-export const specScenario = (spec) => spec.scenarios?.[0] ?? spec.scenario;
-
-/** The metric names of a study's objectives: {metric, aggregate} since issue 10, plain names before. */
-export const objectiveNames = (objectives) => (objectives ?? []).map((o) => o.metric ?? o);
+/** The metric names of a study's objectives ({metric, aggregate} each). */
+export const objectiveNames = (objectives) => objectives.map((o) => o.metric);
 
 /** A one-line description of a study's scenario. */
 export function describeScenario(scenario) {
@@ -99,7 +96,7 @@ export function describeScenario(scenario) {
 
 /** Every scenario of a study, one line: "random, …" for one, "2 scenarios: random, …; curb, …" for a set. */
 export function describeScenarios(spec) {
-  const list = spec.scenarios ?? (spec.scenario ? [spec.scenario] : []);
-  if (list.length <= 1) return list.length ? describeScenario(list[0]) : "–";
+  const list = spec.scenarios;
+  if (list.length === 1) return describeScenario(list[0]);
   return `${list.length} scenarios: ${list.map((s) => (s.name ? `${s.name} (${describeScenario(s)})` : describeScenario(s))).join("; ")}`;
 }

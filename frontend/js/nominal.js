@@ -4,10 +4,11 @@
 
 export const NOMINAL = { color: "#111111", symbol: "x", glyph: "✕", label: "nominal design" };
 
-/** {name: value} of the nominal design's variables and objectives, or null (fronts stored before issue 11). */
+/** {name: value} of the nominal design's variables and objectives, or null (a running study's front, or one of a
+ * study run before the nominal was evaluated with it). */
 export function nominalValues(front) {
   const nominal = front.nominal;
-  if (!nominal || !nominal.X) return null;
+  if (!nominal) return null;
   const values = {};
   front.variables.forEach((name, j) => (values[name] = nominal.X[j]));
   front.objectives.forEach((name, j) => (values[name] = nominal.F?.[j] ?? null));

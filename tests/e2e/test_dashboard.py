@@ -268,7 +268,7 @@ def test_jobs_list_and_study_page_follow_a_running_study_cancel_and_delete(page,
     streams = []
     page.on("request", lambda r: "/events" in r.url and streams.append(r.url))
     long_job = dashboard.http.post("/optimisations/", json={
-        "name": "e2e long study", "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenario": {"duration": 1.0},
+        "name": "e2e long study", "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenarios": [{"duration": 1.0}],
         "pop_size": 8, "n_gen": 2000,
     }).json()
     job_id = long_job["id"]
@@ -321,7 +321,7 @@ def test_study_page_falls_back_to_polling_without_event_source(page, dashboard):
     page.add_init_script("delete window.EventSource")
     job = dashboard.http.post("/optimisations/", json={
         "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "objectives": ["f1", "f2"],
-        "scenario": {"kind": "bump"}, "pop_size": 8, "n_gen": 6,
+        "scenarios": [{"kind": "bump"}], "pop_size": 8, "n_gen": 6,
     }).json()
     page.goto(f"{dashboard.url}/#/study/{job['id']}")
     expect(page.get_by_role("progressbar", name="study progress")).to_have_attribute("aria-valuenow", "100", timeout=LONG)

@@ -11,7 +11,7 @@ import pytest
 from playwright.sync_api import expect
 
 LONG = 90_000
-SMALL = {"variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenario": {"kind": "step", "duration": 0.6},
+SMALL = {"variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenarios": [{"kind": "step", "duration": 0.6}],
          "pop_size": 12, "n_gen": 3, "seed": 1}
 
 
@@ -80,7 +80,7 @@ def test_url_state_survives_a_reload_and_a_shared_link(page, browser, dashboard)
 def test_new_study_from_this_one_prefills_the_form(page, dashboard):
     body = SMALL | {"name": "e2e source", "objectives": ["f1", "f3"], "seed": 7, "pop_size": 10,
                     "variables": {"K_s": [11000, 19000], "c_zf": [91000, 99000]},
-                    "scenario": {"kind": "step", "duration": 0.5, "step_height": 0.07},
+                    "scenarios": [{"kind": "step", "duration": 0.5, "step_height": 0.07}],
                     "termination": "tolerance", "ftol": 0.2, "crossover_prob": 0.8}
     job = finished(dashboard, body)
     page.goto(f"{dashboard.url}/#/study/{job['id']}")

@@ -13,7 +13,7 @@ def test_a_key_is_asked_for_kept_and_sent(page, keyed_dashboard):
     requests = []
     page.on("request", lambda r: requests.append(r))
     theirs = keyed.http.post("/optimisations/", headers=bearer(keyed, "bob"), json={
-        "name": "bob's study", "variables": {"K_s": [10000, 20000]}, "scenario": {"duration": 1.0}, "pop_size": 8, "n_gen": 3,
+        "name": "bob's study", "variables": {"K_s": [10000, 20000]}, "scenarios": [{"duration": 1.0}], "pop_size": 8, "n_gen": 3,
     })
     assert theirs.status_code == 202
 
@@ -29,7 +29,7 @@ def test_a_key_is_asked_for_kept_and_sent(page, keyed_dashboard):
 
     mine = keyed.http.post("/optimisations/", headers=bearer(keyed, "alice"), json={
         "name": "alice's study", "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]},
-        "scenario": {"duration": 1.0}, "pop_size": 8, "n_gen": 4,
+        "scenarios": [{"duration": 1.0}], "pop_size": 8, "n_gen": 4,
     }).json()
     page.reload()  # the key survives a reload (localStorage)
     page.get_by_role("link", name="alice's study").click()

@@ -7,7 +7,7 @@ from wheelchair.study import StudySpec, run_study
 
 SMALL = {
     "variables": {"K_s": [10000, 20000], "m_s": [46, 80]},
-    "scenario": {"kind": "random", "duration": 1.0},
+    "scenarios": [{"kind": "random", "duration": 1.0}],
     "pop_size": 12,
     "n_gen": 4,
 }

@@ -20,7 +20,7 @@ import redis
 REDIS_BASE = os.environ.get("TEST_REDIS_URL", "redis://127.0.0.1:6379")
 STUDY = {
     "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]},
-    "scenario": {"kind": "random", "road_class": "B", "duration": 1.0},
+    "scenarios": [{"kind": "random", "road_class": "B", "duration": 1.0}],
     "pop_size": 12,
     "seed": 11,
 }

@@ -12,7 +12,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 from scripts import local_service  # noqa: E402
 
-LONG_STUDY = {"pop_size": 100, "n_gen": 2000, "scenario": {"kind": "random", "duration": 5.0}}
+LONG_STUDY = {"pop_size": 100, "n_gen": 2000, "scenarios": [{"kind": "random", "duration": 5.0}]}
 
 
 def _wait(client, path, done, timeout):

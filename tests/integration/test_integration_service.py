@@ -14,7 +14,7 @@ from wheelchair.study import StudySpec, run_study
 SMALL = {
     "name": "small",
     "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]},
-    "scenario": {"kind": "random", "road_class": "B", "duration": 1.0},
+    "scenarios": [{"kind": "random", "road_class": "B", "duration": 1.0}],
     "pop_size": 12,
     "n_gen": 4,
     "seed": 7,

@@ -29,7 +29,7 @@ from wheelchair.study import StudySpec, run_study
 REPO = Path(__file__).resolve().parents[2]
 SPEC = StudySpec(
     variables={"K_s": (10000.0, 20000.0), "N_s": (1000.0, 2500.0)},
-    scenario=Scenario(kind="random", duration=1.0),
+    scenarios=[Scenario(kind="random", duration=1.0)],
     pop_size=12,
     n_gen=6,
     seed=3,

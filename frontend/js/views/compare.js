@@ -39,7 +39,7 @@ export async function mount(root, _params, ctx) {
   if (!ctx.active) return;
   replace(picker, finished.length ? finished.map((job) => {
     const id = `compare-${job.id}`;
-    const objectives = (job.spec.objectives ?? []).map((o) => (o.metric ? `${o.metric}:${o.aggregate}` : o)).join(", ");
+    const objectives = job.spec.objectives.map((o) => `${o.metric}:${o.aggregate}`).join(", ");
     return h("span", { class: "check" },
       h("input", { type: "checkbox", id, value: job.id, checked: ids.includes(job.id) }),
       h("label", { for: id }, `${job.name ?? `Study ${job.id.slice(0, 8)}`} `, h("span", { class: "muted small" }, `(${objectives})`)));

@@ -25,10 +25,10 @@ export async function mount(root, _params, ctx) {
   const name = textField({ path: "name", label: "Name (optional)", maxlength: 200, placeholder: "e.g. class C road, 8 km/h",
     value: source ? `${source.name ?? `study ${source.id.slice(0, 8)}`} (2)`.slice(0, 200) : "" });
   name.el.classList.add("span-2");
-  const scenarios = scenarioSetFieldset(defaults, allSchemas, study.scenarios ?? [study.scenario ?? {}]);
+  const scenarios = scenarioSetFieldset(defaults, allSchemas, study.scenarios);
   const variables = variablesFieldset(catalogue, study.variables);
   const objectives = objectivesSetFieldset(catalogue, study.objectives, rule("objectives"));
-  const constraints = constraintsFieldset(catalogue, allSchemas, study.constraints ?? []);
+  const constraints = constraintsFieldset(catalogue, allSchemas, study.constraints);
 
   const ga = {
     pop_size: numberField({ path: "pop_size", label: "Population", value: study.pop_size, rules: rule("pop_size"), required: true }),
@@ -104,10 +104,10 @@ export async function mount(root, _params, ctx) {
   /** Every field from a study body (a preset of /defaults/presets). */
   function fill(preset) {
     errors.clear();
-    scenarios.set(preset.scenarios ?? [preset.scenario ?? {}]);
-    objectives.set(preset.objectives ?? []);
-    constraints.set(preset.constraints ?? []);
-    variables.set(preset.variables ?? {});
+    scenarios.set(preset.scenarios);
+    objectives.set(preset.objectives);
+    constraints.set(preset.constraints);
+    variables.set(preset.variables);
     for (const [key, field] of Object.entries({ ...ga, ...advanced })) field.input.value = preset[key] ?? "";
     userMass.input.checked = !!preset.user_mass;
     termination.select.value = preset.termination ?? "n_gen";

@@ -8,15 +8,9 @@ import { percentChange } from "../nominal.js";
 import { COLORS } from "../plots.js";
 import { renderRuns, runSimulation } from "../simulations.js";
 
-/** The study's scenarios as simulation requests: the stored scenario without the derived run_time. */
+/** The study's scenarios as simulation requests (the stored spec's, as the API took them). */
 export function studyScenarios(spec) {
-  const list = spec.scenarios ?? (spec.scenario ? [spec.scenario] : []);
-  return list.map(({ run_time: _derived, ...scenario }) => scenario);
-}
-
-/** The scenario names the front's metrics are keyed by, in the study's order. */
-export function scenarioNames(front) {
-  return (front.scenarios ?? []).map((s) => s.name).filter((name) => front.metrics?.[name]);
+  return spec.scenarios;
 }
 
 export class ScenarioBreakdown {
@@ -28,11 +22,11 @@ export class ScenarioBreakdown {
   /** The table for design `index` of `model` (null: nothing selected yet). */
   render(model, index) {
     const front = model?.front;
-    const names = front ? scenarioNames(front) : [];
-    if (index === null || !names.length) {
-      replace(this.el, h("p", { class: "muted" }, names.length ? "Select a design." : "This study's front has no per-scenario metrics (stored before scenario sets)."));
+    if (index === null || !front?.final) {
+      replace(this.el, h("p", { class: "muted" }, front?.final ? "Select a design." : "Every metric in every scenario comes with the study's final front."));
       return;
     }
+    const names = front.scenarios.map((s) => s.name); // the keys of its metrics, in the study's order
     const nominal = front.nominal?.metrics ?? null;
     const metrics = Object.keys(front.metrics[names[0]]).filter((m) => names.some((s) => front.metrics[s][m]?.[index] !== null));
     const head = h("thead", {},
