@@ -11,7 +11,7 @@ API = "/api/v1"
 SURROGATE_BODIES = [
     ("optimisations", '{"objectives": ["\\udfff", "f2"]}'),
     ("optimisations", '{"name": "\\udfff"}'),
-    ("optimisations", '{"scenario": {"kind": "\\ud800x"}}'),
+    ("optimisations", '{"scenarios": [{"kind": "\\ud800x"}]}'),
     ("optimisations", '{"variables": {"\\udfff": [1, 2]}}'),
     ("simulations", '{"overrides": {"\\udfff": 1}}'),
     ("simulations", '{"start": "\\udc80"}'),

@@ -7,7 +7,6 @@ from fastapi.testclient import TestClient
 
 from backend.app.main import create_app
 from backend.app.schemas import OptimisationCreate, SimulationCreate
-from wheelchair.scenarios import Scenario
 
 API = "/api/v1"
 SMALL = {"pop_size": 12, "n_gen": 4, "variables": {"K_s": [10000, 20000]}}
@@ -45,8 +44,8 @@ def _refused(response, loc: tuple, setting: str) -> None:
         ("optimisations", SMALL | {"pop_size": 101}, ("pop_size",), "MAX_POP_SIZE"),
         ("optimisations", SMALL | {"n_gen": 51}, ("n_gen",), "MAX_GENERATIONS"),
         ("optimisations", SMALL | {"pop_size": 50, "n_gen": 41}, ("n_gen",), "MAX_EVALUATIONS"),
-        ("optimisations", SMALL | {"scenario": {"duration": 10.5}}, ("scenarios", 0, "duration"), "MAX_RUN_DURATION"),
-        ("optimisations", SMALL | {"scenario": {"n_sines": 301, "duration": 5}}, ("scenarios", 0, "n_sines"),
+        ("optimisations", SMALL | {"scenarios": [{"duration": 10.5}]}, ("scenarios", 0, "duration"), "MAX_RUN_DURATION"),
+        ("optimisations", SMALL | {"scenarios": [{"n_sines": 301, "duration": 5}]}, ("scenarios", 0, "n_sines"),
          "MAX_SINES"),
         ("optimisations", SMALL | {"scenarios": [{"duration": 5}, {"kind": "curb", "duration": 10.5}]},
          ("scenarios", 1, "duration"), "MAX_RUN_DURATION"),
@@ -134,7 +133,7 @@ def _with(body: dict, path: tuple[str, ...], literal: str) -> str:
 
 FLOAT_CASES = [("optimisations", p) for p in _float_fields(OptimisationCreate)] + [
     ("simulations", p) for p in _float_fields(SimulationCreate)
-] + [("optimisations", ("scenario", *p)) for p in _float_fields(Scenario)]  # a study's scenario, as older bodies give it
+]
 
 
 def test_float_field_list_is_complete():

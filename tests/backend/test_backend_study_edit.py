@@ -113,14 +113,16 @@ def test_csv_export_describes_itself(client, result):
     header = list(rows[0])
     assert header[:6] == ["index", "K_s [N/m]", "N_s [N s/m]", "f1 [m/s^2]", "f2 [N]", "f3 [m]"], header
     assert "f1 @ empty [m/s^2]" in header and "norm_2 [-]" in header
-    assert [float(row["K_s [N/m]"]) for row in rows] == pytest.approx([x[0] for x in result["X"]])
+    *designs, nominal = rows
+    assert [float(row["K_s [N/m]"]) for row in designs] == [x[0] for x in result["X"]]  # to the bit
+    assert nominal["index"] == "nominal" and float(nominal["K_s [N/m]"]) == result["nominal"]["X"][0]
 
 
 @pytest.mark.parametrize("norm", ["2", "f1f2", "f2f3"])
 def test_the_compromise_column_uses_the_norm_asked_for(client, result, norm):
     job_id = finished_study(client, result)
     _, rows = _csv(client.get(f"{API}/optimisations/{job_id}/front.csv", params={"norm": norm}).text)
-    flagged = [int(row["index"]) for row in rows if row["compromise"] == "1"]
+    flagged = [int(row["index"]) for row in rows[:-1] if row["compromise"] == "1"]  # the last row: the nominal design
     assert flagged == [int(np.argmin(result["norms"][norm]))]
     body = client.get(f"{API}/optimisations/{job_id}/front.json", params={"norm": norm}).json()
     assert body["norm"] == norm and body["compromise"]["index"] == flagged[0]
@@ -175,9 +177,9 @@ def test_a_running_study_exports_its_live_front(client, result):
     sessions = sessionmaker(bind=create_db_engine(client.db_url), expire_on_commit=False)
     with sessions() as s:
         job = crud.create_job(s, Optimisation, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name="live")
-        job.status, job.live_front = "running", {"X": result["X"][:2], "F": result["F"][:2]}
+        job.status, job.live_front = "running", {"X": result["X"][:2], "F": result["F"][:2], "feasible": [True, False]}
         s.commit()
     body = client.get(f"{API}/optimisations/{job.id}/front.json").json()
-    assert body["final"] is False and body["X"] == result["X"][:2] and body["compromise"] is None
+    assert body["final"] is False and body["X"] == result["X"][:2] and "compromise" not in body
     _, rows = _csv(client.get(f"{API}/optimisations/{job.id}/front.csv").text)
     assert len(rows) == 2 and {row["compromise"] for row in rows} == {"0"}

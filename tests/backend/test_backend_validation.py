@@ -22,8 +22,8 @@ def test_unknown_field_is_rejected(client):
 
 
 def test_unknown_field_in_nested_scenario(client):
-    r = client.post(f"{API}/optimisations/", json=SMALL | {"scenario": {"kind": "random", "roadclass": "B"}})
-    assert ("body", "scenario", "roadclass") in _locs(r)
+    r = client.post(f"{API}/optimisations/", json=SMALL | {"scenarios": [{"kind": "random", "roadclass": "B"}]})
+    assert ("body", "scenarios", 0, "roadclass") in _locs(r)
 
 
 @pytest.mark.parametrize("bounds", [[20000, 10000], [15000, 15000]])
@@ -58,8 +58,8 @@ def test_unknown_objective(client):
 
 
 def test_bad_road_class(client):
-    r = client.post(f"{API}/optimisations/", json=SMALL | {"scenario": {"kind": "random", "road_class": "Z"}})
-    assert ("body", "scenario", "road_class") in _locs(r)
+    r = client.post(f"{API}/optimisations/", json=SMALL | {"scenarios": [{"kind": "random", "road_class": "Z"}]})
+    assert ("body", "scenarios", 0, "road_class") in _locs(r)
     r = client.post(f"{API}/simulations/", json={"scenario": {"road_class": "b"}})
     assert ("body", "scenario", "road_class") in _locs(r)
 

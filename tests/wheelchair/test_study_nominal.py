@@ -37,7 +37,8 @@ def _result(F, feasible):
     G = np.where(np.asarray(feasible)[:, None], -1.0, 1.0)
     run = OptimisationResult(X=np.tile([15_000.0, 1_500.0], (len(F), 1)), F=F, G=G,
                              feasible=np.asarray(feasible), n_gen=1, n_eval=len(F))
-    return StudyResult(TWO_CASES, run, {}, G)
+    metrics = {name: np.vstack([F[:, j]] * len(TWO_CASES.scenarios)) for j, name in enumerate(("f1", "f2"))}
+    return StudyResult(TWO_CASES, run, metrics, G)
 
 
 def test_compromise_and_best_are_chosen_among_the_feasible_designs():
