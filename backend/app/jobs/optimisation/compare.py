@@ -20,7 +20,7 @@ from pydantic import BaseModel, Field
 from pymoo.indicators.hv import HV
 from sqlalchemy.orm import Session
 
-from backend.app.api.deps import OwnerDep, SessionDep
+from backend.app.api.deps import OwnerDep, SessionDep, SessionRoute
 from backend.app.jobs.optimisation.store import stored_front
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.routes import get_or_404
@@ -28,7 +28,7 @@ from wheelchair.front import Front
 
 MIN_STUDIES, MAX_STUDIES = 2, 4
 
-router = APIRouter(prefix="/optimisations", tags=["optimisations"])
+router = APIRouter(prefix="/optimisations", tags=["optimisations"], route_class=SessionRoute)
 
 
 class ComparedStudy(BaseModel):

@@ -8,7 +8,7 @@ from fastapi import APIRouter, HTTPException, Query, Response
 from sqlalchemy.orm import Session
 
 from backend.app import crud
-from backend.app.api.deps import OwnerDep, SessionDep
+from backend.app.api.deps import OwnerDep, SessionDep, SessionRoute
 from backend.app.jobs.optimisation.store import list_progress, stored_front
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.routes import MAX_STEP, get_or_404
@@ -18,7 +18,7 @@ from backend.app.schemas import (
 from wheelchair.front import Front, LiveFront, front_csv, unit_of
 from wheelchair.study import StudySpec
 
-router = APIRouter()
+router = APIRouter(route_class=SessionRoute)
 
 
 def to_public(job: Optimisation) -> OptimisationPublic:
@@ -146,6 +146,5 @@ def update_optimisation(job_id: str, body: OptimisationUpdate, session: SessionD
     job = get_or_404(session, Optimisation, job_id, owner)
     for field in body.model_fields_set:
         setattr(job, field, getattr(body, field))
-    session.commit()
-    session.refresh(job)
-    return to_public(job)
+    session.commit()  # a study deleted meanwhile: StaleDataError here or ObjectDeletedError below, a 404 (core/errors.py)
+    return to_public(job)  # the columns the commit expired (updated_at) are loaded again
