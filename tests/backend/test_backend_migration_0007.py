@@ -119,6 +119,8 @@ def test_every_stored_spec_is_in_the_current_shape(migrated):
         old = StudySpec.model_validate(_job(s, ids["issue 7"]).spec)
         assert old.scenarios[0].run_time == 5.0 and old.objective_names == ["f2", "f1", "f3"]  # ran 5 s then
         assert StudySpec.model_validate(_job(s, ids["running"]).spec).scenarios[0].run_time == 3.0
+        stored = [sc for job_id in ids.values() if (job := _job(s, job_id)) for sc in job.spec["scenarios"]]
+        assert stored and not any("run_time" in sc for sc in stored)  # Scenario need not read a run_time any more
         request = crud.get_job(s, Simulation, ids["simulation"]).request
         assert request["scenario"]["duration"] == 3.0 and "run_time" not in request["scenario"]
         assert SimulationRequest.model_validate(request).scenario.model_dump(mode="json") == request["scenario"]
