@@ -613,11 +613,12 @@ class CaseEvaluator:
             raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
         self.start, self.weighted, self.n_cases = start, bool(weighted), len(cases)
         steps = np.broadcast_to(np.asarray(dt, dtype=float), (len(cases),))
-        self.groups, built = [], {}
+        self.groups: list[_CaseGroup] = []
+        built: dict[tuple, InputTable] = {}
         for step in dict.fromkeys(steps.tolist()):  # in the order of the cases
             mine = np.flatnonzero(steps == step)
             durations = np.array([float(cases[c][1]) for c in mine])
-            inputs = [_shared_table(*cases[c], max_wheelbase, built) for c in mine]
+            inputs = [_shared_table(cases[c][0], cases[c][1], max_wheelbase, built) for c in mine]
             self.groups.append(_CaseGroup(mine, step, inputs, TableSet.pack(inputs),
                                           np.round(durations / step).astype(np.int64)))
 
