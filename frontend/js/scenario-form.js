@@ -4,12 +4,12 @@
 // the OpenAPI schema (forms.rulesOf), the metrics and their units from /defaults.
 
 import { h, replace } from "./dom.js";
-import { errorSlot, inputId, numberField, rulesOf, selectField, textField } from "./forms.js";
+import { errorSlot, inputId, numberField, parseNumber, rulesOf, selectField, textField } from "./forms.js";
 import { escapeHtml, fmt, symbol } from "./labels.js";
 
 const PAPER_ROAD = "";
 const CUSTOM_PHI0 = "phi0";
-const AGGREGATES = [{ value: "mean", label: "mean over the scenarios" }, { value: "max", label: "max over the scenarios" }];
+const AGGREGATES = ["mean", "max"]; // over the scenarios
 
 // The fields each kind reads besides name, duration and the user's mass (the others are left out of the request).
 const USES = {
@@ -147,7 +147,7 @@ export function objectivesSetFieldset(catalogue, initial, rules) {
   const rows = Object.values(catalogue.objectives).map((m) => {
     const use = h("input", { type: "checkbox", id: inputId(`objectives.${m.name}`), value: m.name, checked: m.name in chosen });
     const how = h("select", { id: inputId(`objectives.${m.name}.aggregate`), "aria-label": `${m.name}: aggregate over the scenarios` },
-      AGGREGATES.map((a) => h("option", { value: a.value, selected: (chosen[m.name] ?? "mean") === a.value }, a.value)));
+      AGGREGATES.map((a) => h("option", { value: a, selected: (chosen[m.name] ?? "mean") === a }, a)));
     const row = h("tr", { dataset: { metric: m.name } },
       h("td", {}, h("span", { class: "check" }, use, h("label", { for: use.id, html: `${symbol(m.name)} <span class="small">${escapeHtml(m.what)}</span> <span class="unit">(${escapeHtml(catalogue.unit(m.name) || "–")})</span>` }))),
       h("td", {}, how));
@@ -162,7 +162,7 @@ export function objectivesSetFieldset(catalogue, initial, rules) {
     h("div", { class: "table-scroll objectives-scroll" }, h("table", { class: "vars objectives-choice" },
       h("thead", {}, h("tr", {}, h("th", {}, "metric (unit)"), h("th", {}, "aggregate"))),
       h("tbody", {}, rows.map((r) => r.row)))),
-    h("p", { class: "help" }, "Two or three. f₁,w is the ISO 2631-1 W_k-weighted alternative to f₁ (not both). Until the batched kernel computes every metric, a study gets only f₁, f₂, f₃ and f₁,w (the others are not computed)."),
+    h("p", { class: "help" }, "Two or three. f₁,w is the ISO 2631-1 W_k-weighted alternative to f₁ (not both). The study's evaluator computes every metric of this list in every scenario."),
     slot);
   const message = () => {
     const n = rows.filter((r) => r.use.checked).length;
@@ -189,15 +189,50 @@ export function objectivesSetFieldset(catalogue, initial, rules) {
   };
 }
 
-/** One constraint: metric, aggregate, <= or >=, limit (in the metric's unit). */
+/** A limit's unit and what it means: lift-off metrics are fractions of the run, not per cent. */
+function limitHint(catalogue, metric) {
+  const unit = catalogue.unit(metric);
+  if (unit === "-" && metric.startsWith("liftoff")) return { unit: "fraction of the run", help: "0.02 = 2 % of the run off the road" };
+  if (unit === "m") return { unit, help: "in metres: 25 mm is 0.025" };
+  return { unit: unit === "-" ? "no unit" : unit, help: "" };
+}
+
+/** A limit that reads as a slip of units: metres above 1 m, a fraction above 1. */
+function implausibleLimit(catalogue, metric, value) {
+  const unit = catalogue.unit(metric);
+  if (value === undefined || !(Math.abs(value) > 1)) return null;
+  if (unit === "m") return `${fmt(value)} m is a long way: a limit in millimetres goes in as metres (${fmt(value)} mm = ${fmt(value / 1000)})`;
+  if (unit === "-" && metric.startsWith("liftoff")) return `a fraction is at most 1: ${fmt(value)} % goes in as ${fmt(value / 100)}`;
+  return null;
+}
+
+/** One constraint: metric, aggregate, <= or >=, limit (in the metric's unit, shown beside it). */
 function constraintRow(k, start, { catalogue, allSchemas, remove }) {
   const c = { metric: "f1", aggregate: "max", op: "<=", limit: undefined, ...(start ?? {}) };
   const path = (name) => `constraints.${k}.${name}`;
   const metric = selectField({ path: path("metric"), label: "Metric", value: c.metric,
     options: Object.values(catalogue.objectives).map((m) => ({ value: m.name, label: `${m.name} (${catalogue.unit(m.name) || "–"})` })) });
-  const aggregate = selectField({ path: path("aggregate"), label: "Aggregate", value: c.aggregate, options: AGGREGATES });
-  const op = selectField({ path: path("op"), label: "Must be", value: c.op, options: [{ value: "<=", label: "≤ (at most)" }, { value: ">=", label: "≥ (at least)" }] });
-  const limit = numberField({ path: path("limit"), label: "Limit", value: c.limit, rules: rulesOf(allSchemas, "Constraint", "limit"), required: true });
+  // short option labels: a select is as narrow as its column, and long ones were cut off ("max over ")
+  const aggregate = selectField({ path: path("aggregate"), label: "Over the scenarios", value: c.aggregate,
+    options: AGGREGATES.map((a) => ({ value: a, label: a })) });
+  const op = selectField({ path: path("op"), label: "Must be", value: c.op, options: [{ value: "<=", label: "≤ at most" }, { value: ">=", label: "≥ at least" }] });
+  const limit = numberField({ path: path("limit"), label: "Limit", unit: " ", help: " ", value: c.limit, rules: rulesOf(allSchemas, "Constraint", "limit"), required: true });
+  const unit = limit.el.querySelector(".unit");
+  const help = limit.el.querySelector(".help");
+  const warning = h("p", { class: "help warning", dataset: { warning: "" }, hidden: true });
+  help.after(warning);
+  const update = () => {
+    const hint = limitHint(catalogue, metric.select.value);
+    unit.textContent = ` (${hint.unit})`;
+    help.textContent = hint.help;
+    help.hidden = !hint.help;
+    const value = parseNumber(limit.input, {}, false).value;
+    warning.textContent = implausibleLimit(catalogue, metric.select.value, value) ?? "";
+    warning.hidden = !warning.textContent;
+  };
+  metric.select.addEventListener("change", update);
+  limit.input.addEventListener("input", update);
+  update();
   const el = h("fieldset", { dataset: { path: `constraints.${k}` }, class: "constraint" },
     h("legend", {}, `Constraint ${k + 1}`),
     h("div", { class: "fields" }, metric.el, aggregate.el, op.el, limit.el),

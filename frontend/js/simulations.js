@@ -3,7 +3,7 @@
 
 import { TERMINAL, createSimulation, getSimulation } from "./api.js";
 import { h, replace } from "./dom.js";
-import { fmt, symbol } from "./labels.js";
+import { escapeHtml, fmt, symbol } from "./labels.js";
 import { drawHistory } from "./plots.js";
 
 const POLL_INTERVAL = 400; // ms
@@ -48,26 +48,27 @@ export async function waitForSimulation(sim, { isActive = () => true } = {}) {
   return getSimulation(sim.id, MAX_POINTS);
 }
 
+/** A run's value of `name`: every metric is in summary.metrics; summaries stored before it had objectives only. */
+export const runMetric = (sim, name) => sim.summary.metrics?.[name] ?? sim.summary.objectives?.[name];
+
 /**
- * Objectives table and time-history figures of `runs` ([{label, sim, color, dash}]) into `container`.
- * Returns the figure elements (to purge on leaving).
+ * Table of every metric of the catalogue and time-history figures of `runs` ([{label, sim, color, dash}])
+ * into `container`. Returns the figure elements (to purge on leaving).
  */
 export function renderRuns(container, runs, catalogue, { figures = RESPONSE_FIGURES, filenamePrefix = "simulation" } = {}) {
-  const objectiveNames = Object.keys(catalogue.objectives);
+  const metricNames = Object.keys(catalogue.objectives);
   const cell = (text) => h("td", { class: "num" }, text);
   const rows = [
-    ...objectiveNames.map((name) => h("tr", {},
-      h("th", { html: `${symbol(name)} <span class="unit">${catalogue.objectives[name].what} (${catalogue.unit(name)})</span>` }),
-      runs.map((r) => cell(fmt(r.sim.summary.objectives[name]))))),
+    ...metricNames.map((name) => h("tr", { dataset: { metric: name } },
+      h("th", { html: `${symbol(name)} <span class="unit">${escapeHtml(catalogue.objectives[name].what)} (${escapeHtml(catalogue.unit(name) || "–")})</span>` }),
+      runs.map((r) => cell(fmt(runMetric(r.sim, name)))))),
     h("tr", {}, h("th", {}, "ISO 2631 comfort (from ", h("span", { html: symbol("f1w") }), ")"),
       runs.map((r) => h("td", { class: "num", dataset: { comfort: r.label } }, r.sim.summary.comfort ?? "–"))),
-    h("tr", {}, h("th", {}, "peak acceleration ", h("span", { class: "unit" }, "(m/s²)")),
-      runs.map((r) => cell(fmt(r.sim.summary.peak_acceleration)))),
     h("tr", {}, h("th", {}, "tyre lift-off ", h("span", { class: "unit" }, "(s, front / rear)")),
       runs.map((r) => cell(liftOff(r.sim.summary.lift_off)))),
   ];
   const table = h("table", { class: "data objectives-table" },
-    h("thead", {}, h("tr", {}, h("th", {}, "objective"), runs.map((r) => h("th", { class: "num", style: `color: ${r.color}` }, r.label)))),
+    h("thead", {}, h("tr", {}, h("th", {}, "metric"), runs.map((r) => h("th", { class: "num", style: `color: ${r.color}` }, r.label)))),
     h("tbody", {}, rows));
   const plots = figures.map((f) => h("div", { class: "plot plot-history", dataset: { history: f.key } }));
   replace(container, h("div", { class: "table-scroll" }, table), h("div", { class: "grid-history" }, plots));

@@ -126,7 +126,7 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
     runs = page.locator("[data-region='simulation'] .scenario-run")
     expect(runs).to_have_count(2, timeout=LONG)
     for k in range(2):
-        expect(runs.nth(k).locator(".objectives-table thead th")).to_have_text(["objective", "nominal design", f"design #{i}"])
+        expect(runs.nth(k).locator(".objectives-table thead th")).to_have_text(["metric", "nominal design", f"design #{i}"])
     expect(page.locator("[data-region='simulation'] h4")).to_have_text(["Scenario 1: road", "Scenario 2: laden"])
 
 

@@ -38,7 +38,8 @@ export async function mount(root, _params, ctx) {
   const userMass = checkboxField({ path: "user_mass", label: "With the user's mass (added to m_s, paper Tab. 9)", checked: study.user_mass });
   const termination = selectField({
     path: "termination", label: "Stop after", value: study.termination,
-    options: [{ value: "n_gen", label: "the number of generations" }, { value: "tolerance", label: "function tolerance (or the generations)" }],
+    options: [{ value: "n_gen", label: "every generation" }, { value: "tolerance", label: "function tolerance" }],
+    help: "function tolerance: when the front stops moving by more than it, at most after the generations",
   });
   const advanced = {
     ftol: numberField({ path: "ftol", label: "Function tolerance", value: study.ftol, rules: rule("ftol"), required: true }),

@@ -2,7 +2,7 @@
 
 import { ApiError, createSimulation, getSimulation, listSimulations } from "../api.js";
 import { h, replace, showBanner } from "../dom.js";
-import { FormErrors, checkboxField, numberField, scenarioFieldset, schemas, selectField } from "../forms.js";
+import { FormErrors, checkboxField, numberField, rulesOf, scenarioFieldset, schemas, selectField } from "../forms.js";
 import { describeScenario, fmt, fmtTime, prettyUnit } from "../labels.js";
 import { COLORS, purge } from "../plots.js";
 import { describeRun, drawRoadProfile, historiesCsvLink, overlayControls, overlayRuns, userMassText } from "../sim-tools.js";
@@ -26,7 +26,12 @@ export async function mount(root, [id], ctx) {
     path: `overrides.${p.name}`, label: p.name, unit: prettyUnit(p.unit), value: request.overrides?.[p.name],
     placeholder: String(p.default), help: p.description,
   }));
-  const userMass = checkboxField({ path: "user_mass", label: "With the user's mass (added to m_s)", checked: request.user_mass });
+  // the user on board: a mass in kg (the scenario's user_mass_kg, as a study's scenarios carry it) or the paper's 80 kg
+  const userKg = numberField({
+    path: "scenario.user_mass_kg", label: "User's mass on board", unit: "kg", value: request.scenario?.user_mass_kg || undefined,
+    placeholder: "0: an empty chair", rules: rulesOf(allSchemas, "Scenario", "user_mass_kg"),
+  });
+  const userMass = checkboxField({ path: "user_mass", label: "With the paper's 80 kg user (added to m_s; not with a mass above)", checked: request.user_mass });
   const start = selectField({
     path: "start", label: "Start from", value: request.start ?? "equilibrium",
     options: [{ value: "equilibrium", label: "static equilibrium" }, { value: "zero", label: "y = 0 (the paper's start)" }],
@@ -35,7 +40,7 @@ export async function mount(root, [id], ctx) {
   const form = h("form", { class: "study-form", novalidate: true, "aria-label": "Simulation" },
     summary,
     scenario.el,
-    h("fieldset", {}, h("legend", {}, "Run"), h("div", { class: "fields" }, start.el), userMass.el),
+    h("fieldset", {}, h("legend", {}, "Run"), h("div", { class: "fields" }, start.el, userKg.el), userMass.el),
     h("fieldset", { class: "wide", dataset: { path: "overrides" } },
       h("legend", {}, "Parameters (empty = the paper's value, shown in grey; SI units)"),
       h("div", { class: "fields" }, overrides.map((f) => f.el))),
@@ -53,6 +58,8 @@ export async function mount(root, [id], ctx) {
     event.preventDefault();
     errors.clear();
     const body = { scenario: scenario.read(errors), overrides: {}, user_mass: userMass.input.checked, start: start.select.value };
+    const kg = userKg.read(errors);
+    if (kg !== undefined) body.scenario.user_mass_kg = kg;
     overrides.forEach((field, k) => {
       const value = field.read(errors);
       if (value !== undefined) body.overrides[defaults.parameters[k].name] = value;
