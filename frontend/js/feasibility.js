@@ -3,6 +3,7 @@
 // A front stored before constraints (no `feasible`) counts every design as feasible.
 
 import { h } from "./dom.js";
+import { fmt } from "./labels.js";
 
 export const INFEASIBLE = { color: "#8a939e", fill: "rgba(0,0,0,0)", symbol: "circle-open", symbol3d: "circle-open" };
 
@@ -47,7 +48,82 @@ export function feasibilityBar(selection) {
       const n = model.feasible.filter(Boolean).length;
       summary.textContent = n
         ? `${n} of ${model.n} designs meet the constraints (${model.constraints.map(constraintLabel).join(", ")}); infeasible designs are drawn hollow and grey.`
-        : `No design meets the constraints (${model.constraints.map(constraintLabel).join(", ")}): the front holds the least infeasible designs, and the compromise and best designs are chosen among them.`;
+        : `No design meets the constraints (${model.constraints.map(constraintLabel).join(", ")}): the front holds the least infeasible designs, drawn hollow and grey; the compromise and best designs are chosen among them.`;
     },
   };
+}
+
+/**
+ * A study with constraints whose hypervolume is 0 has no feasible design (yet): the hypervolume is measured
+ * on the feasible designs only, against a reference point 10 % beyond the first of them, so that one feasible
+ * design is enough for more than 0. Works on a list item (no front needed).
+ */
+export function noFeasibleDesign(job) {
+  return (job.spec?.constraints ?? []).length > 0 && job.hypervolume === 0;
+}
+
+/** "no feasible design" beside a study's status badge ("… yet" while it runs), or null. */
+export function noFeasibleBadge(job, running) {
+  if (!noFeasibleDesign(job)) return null;
+  return h("span", { class: "badge infeasible", dataset: { feasibility: "none" } }, running ? "no feasible design yet" : "no feasible design");
+}
+
+/** A study's hypervolume with its unit, or what a 0 means when no design is feasible. */
+export function hypervolumeText(job, unit) {
+  if (job.hypervolume === null || job.hypervolume === undefined) return "–";
+  return noFeasibleDesign(job) ? "none: no feasible design" : `${fmt(job.hypervolume)} ${unit}`;
+}
+
+/** The front's least infeasible design: the smallest sum of constraint excesses (G > 0). */
+export function leastInfeasible(model) {
+  const G = model.front.G ?? [];
+  const excess = (i) => (G[i] ?? []).reduce((sum, g) => sum + Math.max(0, g ?? 0), 0);
+  return [...Array(model.n).keys()].reduce((best, i) => (best === null || excess(i) < excess(best) ? i : best), null);
+}
+
+/** A value with its metric's unit ("0.2116", "0.0251 m"); lift-off fractions also as per cent. */
+function withUnit(catalogue, metric, value) {
+  const unit = catalogue.unit(metric);
+  if (metric.startsWith("liftoff")) return `${fmt(value)} (${fmt(100 * value, 3)} % of the run)`;
+  return unit && unit !== "-" ? `${fmt(value)} ${unit}` : fmt(value);
+}
+
+/** Each scenario's value of a constraint's metric for design i, and whether it alone is beyond the limit. */
+function scenarioValues(model, constraint, i) {
+  const metrics = model.front.metrics ?? {};
+  return Object.keys(metrics).map((name) => {
+    const value = metrics[name]?.[constraint.metric]?.[i];
+    const beyond = value !== null && value !== undefined && (constraint.op === "<=" ? value > constraint.limit : value < constraint.limit);
+    return { name, value, beyond };
+  }).filter((s) => s.value !== null && s.value !== undefined);
+}
+
+/**
+ * "No design met the constraints": for the least infeasible design, each constraint it breaks, by how much,
+ * and in which scenario (FrontPublic's G and per-scenario metrics). Null when a design is feasible.
+ */
+export function infeasibilityReport(model, catalogue) {
+  if (!model.final || !model.constraints.length || model.feasible.some(Boolean)) return null;
+  const i = leastInfeasible(model);
+  const rows = model.constraints.map((c, k) => {
+    const g = model.front.G?.[i]?.[k];
+    if (g === null || g === undefined) return null;
+    const value = constrainedValue(c, g);
+    const scenarios = scenarioValues(model, c, i);
+    const where = scenarios.filter((s) => s.beyond);
+    return h("tr", { dataset: { constraint: k, broken: g > 0 ? "yes" : "no" } },
+      h("th", { scope: "row" }, constraintLabel(c)),
+      h("td", { class: "num" }, withUnit(catalogue, c.metric, value)),
+      h("td", { class: g > 0 ? "num violated" : "num" }, g > 0 ? `${withUnit(catalogue, c.metric, g)} ${c.op === "<=" ? "over" : "under"}` : "met"),
+      h("td", { class: "wrap" }, g > 0
+        ? (where.length ? where.map((s) => `${s.name}: ${fmt(s.value)}`).join("; ") : `on ${c.aggregate === "mean" ? "average" : "aggregate"}: ${scenarios.map((s) => `${s.name} ${fmt(s.value)}`).join(", ")}`)
+        : "–"));
+  });
+  return h("div", { class: "infeasible-report", role: "status", dataset: { region: "infeasible-report" } },
+    h("p", {}, h("strong", {}, "No design met the constraints."),
+      ` The front holds the least infeasible design${model.n > 1 ? "s" : ""}; design #${i} comes closest. What it breaks, and where:`),
+    h("div", { class: "table-scroll" }, h("table", { class: "data" },
+      h("thead", {}, h("tr", {}, ["constraint", `design #${i}`, "beyond the limit by", "scenarios beyond the limit"].map((t) => h("th", { scope: "col" }, t)))),
+      h("tbody", {}, rows))),
+    h("p", { class: "muted small" }, "Loosen the constraint that is furthest off, widen the design variables' bounds, or take out the scenario that breaks it."));
 }

@@ -62,13 +62,17 @@ function pointTraces(model, selection, catalogue, coords, { is3d = false, axes =
   const textOf = (indices) => indices.map((i) => hover[i]);
   const brushed = selection.brushed;
   const inBrush = (i) => !brushed || brushed.has(i);
-  const colors = all.map((i) => (!inBrush(i) ? COLORS.dimmed : model.feasible[i] ? COLORS.point : INFEASIBLE.color));
+  // the selected design stays red inside its ring even outside the brush
+  const colors = all.map((i) => (i === selection.index ? COLORS.selected : !inBrush(i) ? COLORS.dimmed : model.feasible[i] ? COLORS.point : INFEASIBLE.color));
   const symbols = all.map((i) => (model.feasible[i] ? "circle" : INFEASIBLE.symbol));
   const common = { type, hovertemplate: "%{hovertext}<extra></extra>", ...axes };
 
-  const bestEntries = Object.entries(model.best);
-  const bestIdx = bestEntries.map(([, i]) => i);
-  const special = compromise === null ? [] : [compromise];
+  // "feasible only" leaves out every infeasible marker, the best and compromise ones too (when none is
+  // feasible they are the least infeasible designs); one label per design best in several objectives
+  const drawn = (i) => !selection.feasibleOnly || model.feasible[i];
+  const bestOf = bestByDesign(model.best, drawn);
+  const bestIdx = [...bestOf.keys()];
+  const special = compromise === null || !drawn(compromise) ? [] : [compromise];
   const selected = selection.index === null ? [] : [selection.index];
   const traces = [
     { ...common, ...pick(all), name: "designs", mode: "markers", hovertext: textOf(all),
@@ -77,8 +81,8 @@ function pointTraces(model, selection, catalogue, coords, { is3d = false, axes =
         line: { width: is3d ? 0 : all.map((i) => (model.feasible[i] ? 0.5 : 1.5)),
           color: is3d ? "#fff" : all.map((i, k) => (model.feasible[i] ? "#fff" : colors[k])) } } },
     { ...common, ...pick(bestIdx), name: "best per objective", hovertext: textOf(bestIdx),
-      mode: labels ? "markers+text" : "markers", text: bestEntries.map(([name]) => `best ${name}`), textposition: "top center",
-      textfont: { size: 11, color: COLORS.best },
+      mode: labels ? "markers+text" : "markers", text: bestIdx.map((i) => `best ${bestOf.get(i).join(", ")}`), textposition: "top center",
+      textfont: { size: 11, color: COLORS.best }, ...(is3d ? {} : { cliponaxis: false }), // a label at an edge runs into the margin
       marker: { size: is3d ? 6 : 10, symbol: "diamond", color: COLORS.best, line: { width: 1, color: "#114d22" } } },
     is3d
       ? { ...common, ...pick(special), name: "suggested compromise", hovertext: textOf(special),
@@ -101,6 +105,13 @@ function pointTraces(model, selection, catalogue, coords, { is3d = false, axes =
         marker: { size: 12, symbol: NOMINAL.symbol, color: NOMINAL.color, line: { width: 1, color: NOMINAL.color } } });
   }
   return traces;
+}
+
+/** Map design index -> the objectives it is best in (in the objectives' order), of the designs drawn. */
+function bestByDesign(best, drawn) {
+  const out = new Map();
+  for (const [name, i] of Object.entries(best)) if (drawn(i)) out.set(i, [...(out.get(i) ?? []), name]);
+  return out;
 }
 
 /** The nominal design's place in a panel whose axes show the quantities x, y (and z). */
@@ -186,7 +197,9 @@ export function levels(model, selection, catalogue, { norm, compromise, columns 
   });
   // The y range is the front's: a nominal design far above it (its norm on the front's scale is often
   // several times the front's largest) is drawn at the top edge instead of squeezing the front flat.
-  const top = 1.08 * Math.max(1e-12, ...y.filter((v) => v !== null));
+  // a front of one design (or of equal norms) has norms of 0 only: the axis then spans 0 to 1, not 0 to 1e-12
+  const largest = Math.max(0, ...y.filter((v) => v !== null));
+  const top = 1.08 * (largest > 0 ? largest : 1);
   const nominalY = model.nominal ? nominalNorm(model, norm) : null;
   const nominalShownY = nominalY === null ? null : Math.min(nominalY, top);
   const data = [];
@@ -196,7 +209,7 @@ export function levels(model, selection, catalogue, { norm, compromise, columns 
     layout[`xaxis${n}`] = { title: axisTitle(catalogue.axis(name)), tickformat: tickFormat(model.column(name)), nticks: 4, zeroline: false, automargin: true };
     layout[`yaxis${n}`] = {
       title: axisTitle(k % columns === 0 ? label.axis : ""), zeroline: false,
-      ...(k ? { matches: "y" } : { range: [0, top * 1.04] }),
+      ...(k ? { matches: "y" } : { range: [-0.04 * top, top * 1.04] }), // markers at 0 drawn whole, not cut in half
     };
     const traces = pointTraces(model, selection, catalogue, { x: model.column(name), y }, {
       axes: { xaxis: `x${n}`, yaxis: `y${n}` }, compromise, labels: false,

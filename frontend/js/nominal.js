@@ -39,10 +39,29 @@ export function nominalNorm(model, key) {
   return null;
 }
 
-/** "+12.3 %" of value against the nominal one ("–" when either is missing or the nominal is 0). */
+/**
+ * "+12.3 %" of value against the nominal one ("–" when either is missing or the nominal is 0): relative to the
+ * nominal with its sign, so that a negative quantity (the sag) that grows in size reads "+", as a positive one.
+ */
 export function percentChange(value, nominal) {
   if (value === null || value === undefined || nominal === null || nominal === undefined || nominal === 0) return "–";
-  const change = (100 * (value - nominal)) / Math.abs(nominal);
+  const change = (100 * (value - nominal)) / nominal;
   const rounded = Math.abs(change) >= 10 ? change.toFixed(0) : change.toFixed(1);
   return `${change > 0 ? "+" : change < 0 ? "" : "±"}${rounded} %`;
 }
+
+/**
+ * Whether a metric's value is "better" or "worse" than the nominal's: every metric is a cost (objectives are
+ * minimised, constraints mostly cap them), so a smaller size is better. Null when equal or unknown.
+ */
+export function changeSense(value, nominal) {
+  if (value === null || value === undefined || nominal === null || nominal === undefined) return null;
+  const [a, b] = [Math.abs(value), Math.abs(nominal)];
+  return a < b ? "better" : a > b ? "worse" : null;
+}
+
+/** The class that colours a metric's change (green better, red worse), or "". */
+export const changeClass = (value, nominal) => {
+  const sense = changeSense(value, nominal);
+  return sense ? `change-${sense}` : "";
+};

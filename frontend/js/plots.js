@@ -65,9 +65,16 @@ export function purge(...elements) {
   for (const el of elements) if (el && el.data) Plotly.purge(el);
 }
 
-/** Hypervolume per generation (in the units of F, against the study's fixed reference point). */
-export function drawHypervolume(el, history, unit) {
+/**
+ * Hypervolume per generation (in the units of F, against the study's fixed reference point); `infeasible`:
+ * no feasible design yet, so the line lies on 0 and a note on the figure says why.
+ */
+export function drawHypervolume(el, history, unit, { infeasible = false } = {}) {
   const rows = history.filter((r) => r.hypervolume !== null);
+  const note = infeasible ? [{
+    text: "no feasible design: the hypervolume counts feasible designs only", showarrow: false,
+    xref: "paper", yref: "paper", x: 0.5, y: 0.5, font: { size: 12, color: "#9a6700" },
+  }] : [];
   return draw(el, [{
     type: "scatter", mode: "lines+markers", name: "hypervolume",
     x: rows.map((r) => r.generation), y: rows.map((r) => r.hypervolume),
@@ -76,7 +83,8 @@ export function drawHypervolume(el, history, unit) {
   }], baseLayout({
     title: { text: "Hypervolume per generation", font: { size: 13 } },
     xaxis: { title: axisTitle("generation (–)"), rangemode: "tozero" },
-    yaxis: { title: axisTitle(`hypervolume (${unit})`), exponentformat: "power" },
+    yaxis: { title: axisTitle(`hypervolume (${unit})`), exponentformat: "power", ...(infeasible ? { range: [-0.05, 1] } : {}) },
+    annotations: note,
     margin: { l: 70, r: 16, t: 32, b: 46 },
   }), "hypervolume");
 }

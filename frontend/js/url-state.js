@@ -1,10 +1,11 @@
 // The state of a study view kept in the URL, so that a reload or a shared link shows the same view.
 // It rides after "?" in the hash (app.js passes it to the view as ctx.query):
 //
-//   #/study/ID?design=3&norm=inf&brush=K_s:10000:15000,f1:1.2:1.5&compare=ID2,ID3
+//   #/study/ID?design=3&norm=inf&feasible=1&brush=K_s:10000:15000,f1:1.2:1.5&compare=ID2,ID3
 //
 //   design   the selected design's index on the study's final front
 //   norm     the level-diagram norm ("1", "2", "inf" or a pair such as "f1f2"), which also places the compromise
+//   feasible 1: the "feasible designs only" toggle is on
 //   brush    parallel-coordinate constraint ranges, "name:lo:hi" joined by ","; an axis with several ranges
 //            repeats its name (K_s:1:2,K_s:4:5); numbers in JavaScript's shortest round-trip form
 //   compare  ids of finished studies compared with this one, joined by "," (read by the compare view)
@@ -13,7 +14,7 @@
 
 const ID = /^[0-9a-f]{32}$/;
 
-/** {design, norm, ranges, compare} of a query; anything malformed is left out (a link is user input). */
+/** {design, norm, feasibleOnly, ranges, compare} of a query; anything malformed is left out (a link is user input). */
 export function readStudyState(query) {
   const design = Number.parseInt(query.get("design") ?? "", 10);
   const ranges = {};
@@ -27,16 +28,18 @@ export function readStudyState(query) {
   return {
     design: Number.isInteger(design) && design >= 0 ? design : null,
     norm: query.get("norm") || null,
+    feasibleOnly: query.get("feasible") === "1",
     ranges,
     compare: (query.get("compare") ?? "").split(",").filter((id) => ID.test(id)),
   };
 }
 
 /** The query string of a state (only what is set). */
-export function studyQuery({ design = null, norm = null, ranges = {}, compare = [] }) {
+export function studyQuery({ design = null, norm = null, feasibleOnly = false, ranges = {}, compare = [] }) {
   const query = new URLSearchParams();
   if (design !== null) query.set("design", String(design));
   if (norm && norm !== "2") query.set("norm", norm);
+  if (feasibleOnly) query.set("feasible", "1");
   const brush = Object.entries(ranges).flatMap(([name, r]) => (r && r.length ? (Array.isArray(r[0]) ? r : [r]).map(([lo, hi]) => `${name}:${lo}:${hi}`) : []));
   if (brush.length) query.set("brush", brush.join(","));
   if (compare.length) query.set("compare", compare.join(","));
@@ -58,9 +61,10 @@ export function linkSelectionToUrl(selection, query) {
   const initial = readStudyState(query);
   let restored = false;
   if (initial.norm) selection.norm = initial.norm; // FrontPanel falls back to the first norm if it is unknown
+  selection.feasibleOnly = initial.feasibleOnly; // applies to live fronts too: it names no design
   const write = () => {
     if (!restored) return; // do not overwrite a shared link's state before the front it refers to is there
-    writeQuery(studyQuery({ design: selection.index, norm: selection.norm, ranges: selection.ranges, compare: initial.compare }));
+    writeQuery(studyQuery({ design: selection.index, norm: selection.norm, feasibleOnly: selection.feasibleOnly, ranges: selection.ranges, compare: initial.compare }));
   };
   selection.subscribe(write);
   return {

@@ -23,6 +23,7 @@ SPECS = {
     "three": BASE | {"objectives": ["f1", "f2", "f3"], "seed": 7},
     "weighted": BASE | {"objectives": ["f1w", "f3"]},  # nothing in common with "two"
     "max": BASE | {"objectives": ["f1", "f2:max"]},  # f2 by max is not f2 by mean: one in common with "two"
+    "infeasible": BASE | {"objectives": ["f1", "f2"], "constraints": ["f1:max<=0.01"]},  # no chair is that smooth
 }
 
 
@@ -76,6 +77,18 @@ def test_two_studies_on_their_common_objectives(api, results):
         assert study["hypervolume"] > 0
     assert three["compromise"]["index"] == results["three"]["compromise"]["index"]
     assert len(two["nominal"]["F"]) == 2 and two["scenarios"] == ["step", "step, 80 kg"]
+
+
+def test_a_study_without_a_feasible_design_has_no_hypervolume(api, results):
+    """Its least infeasible designs are drawn, but measure nothing and leave the reference point alone."""
+    client, ids = api
+    assert results["infeasible"]["feasible_found"] is False
+    body = client.get(f"{API}/compare", params={"ids": f"{ids['two']},{ids['infeasible']}"}).json()
+    two, infeasible = body["studies"]
+    assert infeasible["hypervolume"] is None and infeasible["feasible_found"] is False and infeasible["F"]
+    worst = np.array(results["two"]["F"])[:, :2].max(axis=0)
+    np.testing.assert_allclose(body["ref_point"], 1.1 * worst + 1e-9)
+    assert two["hypervolume"] == pytest.approx(_area(np.array(results["two"]["F"]), body["ref_point"]), rel=1e-12)
 
 
 def test_refusals(api):

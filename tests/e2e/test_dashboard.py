@@ -150,7 +150,7 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
     assert len(front3d[0]["x"]) == len(front3d[0]["z"]) == n
     assert np.allclose(front3d[0]["z"], F[:, 2])
     assert front3d[2]["customdata"] == [front["compromise"]["index"]] and front3d[2]["text"] == ["★"]
-    assert front3d[1]["customdata"] == [front["best"][o]["index"] for o in objectives]
+    assert front3d[1]["customdata"] == list(dict.fromkeys(front["best"][o]["index"] for o in objectives))  # one marker per design
     for a, b in (("f1", "f2"), ("f1", "f3"), ("f2", "f3")):
         data = figure(page, f"proj-{a}-{b}")
         assert len(data[0]["x"]) == n and data[2]["marker"]["symbol"] == "star"

@@ -157,7 +157,10 @@ def test_comparing_two_studies_overlays_their_fronts_with_common_hypervolumes(pa
     assert set(hollow["marker"]["symbol"]) == {"circle-open"}
     for study in api["studies"]:
         cell = page.locator(f".compare-hv tr[data-study='{study['id']}'] td").first
-        assert float(cell.get_attribute("data-hypervolume")) == pytest.approx(study["hypervolume"])
+        if study["hypervolume"] is None:  # the infeasible study: nothing met its constraints
+            expect(cell).to_have_text("none: no feasible design")
+        else:
+            assert float(cell.get_attribute("data-hypervolume")) == pytest.approx(study["hypervolume"])
     header = page.locator(".compare-compromises thead th")
     expect(header).to_have_count(3)
     compromise = front_a["compromise"]

@@ -156,12 +156,13 @@ function hypervolumeTable(comparison, names, catalogue) {
       h("thead", {}, h("tr", {}, ["study", `hypervolume (${unit})`, "designs", "feasible", "scenarios", "constraints"].map((t) => h("th", { scope: "col" }, t)))),
       h("tbody", {}, comparison.studies.map((s, k) => h("tr", { dataset: { study: s.id } },
         h("th", { scope: "row", style: `color: ${STUDY_COLORS[k % STUDY_COLORS.length]}` }, h("a", { href: `#/study/${s.id}` }, names[k])),
-        h("td", { class: "num", dataset: { hypervolume: s.hypervolume } }, fmt(s.hypervolume)),
+        // null: no design met the study's constraints, so there is nothing to measure (its designs are drawn hollow)
+        h("td", { class: "num", dataset: { hypervolume: s.hypervolume ?? "none" } }, s.hypervolume === null ? "none: no feasible design" : fmt(s.hypervolume)),
         h("td", { class: "num" }, String(s.F.length)),
-        h("td", { class: "num" }, s.feasible_found ? String(s.feasible.filter(Boolean).length) : "none (least infeasible used)"),
+        h("td", { class: "num" }, s.feasible_found ? String(s.feasible.filter(Boolean).length) : "none (its least infeasible drawn hollow)"),
         h("td", { class: "wrap" }, s.scenarios.join(", ") || "–"),
         h("td", { class: "wrap" }, s.constraints.map((c) => `${c.metric}:${c.aggregate} ${c.op} ${c.limit}`).join(", ") || "–"))))),
-    h("p", { class: "muted small" }, `Reference point (the worst value over every study's designs, moved out by 10 %): ${reference}. A larger hypervolume is a front that dominates more of the objective space up to that point; the figures are comparable only within this table.`));
+    h("p", { class: "muted small" }, `Reference point (the worst value over every study's feasible designs, moved out by 10 %): ${reference}. A larger hypervolume is a front that dominates more of the objective space up to that point; the figures are comparable only within this table.`));
 }
 
 function compromiseTable(comparison, names, catalogue) {

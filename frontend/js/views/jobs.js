@@ -3,8 +3,9 @@
 
 import { TERMINAL, cancelOptimisation, deleteOptimisation, listOptimisations } from "../api.js";
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
-import { describeScenarios, objectiveNames, fmt, fmtDuration, fmtTime } from "../labels.js";
+import { describeScenarios, objectiveNames, fmtDuration, fmtTime } from "../labels.js";
 import { doneFraction, followJob, mergeJob } from "../live.js";
+import { hypervolumeText, noFeasibleBadge } from "../feasibility.js";
 import { HYPERVOLUME_NOTE } from "../study-tools.js";
 
 export const NAME = "jobs";
@@ -137,8 +138,8 @@ function jobRow(initial, { onCancel, onDelete, catalogue }) {
       Object.assign(job, mergeJob(job, partial));
       bar.set(doneFraction(job), job.status);
       generation.textContent = `generation ${job.generation} of ${job.n_gen}, ${job.n_eval} evaluations`;
-      replace(statusCell, badge(job.status), job.cancel_requested && !TERMINAL.has(job.status) ? h("div", { class: "small muted" }, "stopping…") : null);
-      hv.textContent = job.hypervolume === null || job.hypervolume === undefined ? "–" : `${fmt(job.hypervolume)} ${hvUnit}`;
+      replace(statusCell, badge(job.status), noFeasibleBadge(job, !TERMINAL.has(job.status)), job.cancel_requested && !TERMINAL.has(job.status) ? h("div", { class: "small muted" }, "stopping…") : null);
+      hv.textContent = hypervolumeText(job, hvUnit);
       eta.textContent = TERMINAL.has(job.status) ? "–" : fmtDuration(job.eta);
       cancel.hidden = TERMINAL.has(job.status);
       cancel.disabled = !!job.cancel_requested;

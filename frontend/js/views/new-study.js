@@ -124,7 +124,7 @@ export async function mount(root, _params, ctx) {
       h("div", {},
         h("h1", {}, "New study"),
         h("p", { class: "muted" }, "NSGA-II over the chosen design variables on a set of scenarios, with constraints. The defaults are the paper's (Tab. 5-7); a small population and a few generations give a first front in seconds."),
-        from ? h("p", { class: "notice", dataset: { region: "prefilled" } }, source
+        from ? h("p", { class: source ? "notice" : "notice warning-notice", role: source ? null : "alert", dataset: { region: "prefilled" } }, source
           ? ["Pre-filled from ", h("a", { href: `#/study/${source.id}` }, source.name ?? `study ${source.id.slice(0, 8)}`), "; change what you want and start."]
           : `There is no study ${from} to start from: the form shows the defaults.`) : null)),
     form);

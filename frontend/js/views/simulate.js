@@ -49,6 +49,9 @@ export async function mount(root, [id], ctx) {
   const status = h("p", { class: "status-line", "aria-live": "polite" });
   const results = h("div", { dataset: { region: "simulation" } });
   const tools = h("div", { class: "toolbar sim-tools" });
+  const recentEl = h("div");
+  const showRecent = () => replace(recentEl, recentList(recent.data));
+  showRecent();
   const roadEl = h("div", { class: "plot plot-history", dataset: { figure: "road-profile" } });
   roadEl.hidden = true;
   let plots = [roadEl];
@@ -89,7 +92,7 @@ export async function mount(root, [id], ctx) {
     h("section", { class: "panel", style: "margin-top: 1rem", "aria-labelledby": "sim-result-title" },
       h("h2", { id: "sim-result-title" }, existing ? `Simulation ${existing.id.slice(0, 8)}` : "Result"),
       status, tools, results, roadEl),
-    recentList(recent.data));
+    recentEl);
 
   if (id && !existing) status.textContent = `There is no simulation ${id}.`;
   if (!existing) return;
@@ -97,6 +100,8 @@ export async function mount(root, [id], ctx) {
   try {
     const sim = await waitForSimulation(existing, { isActive: () => ctx.active });
     if (!ctx.active) return;
+    recent.data = recent.data.map((s) => (s.id === sim.id ? { ...s, status: sim.status } : s)); // listed as it was at load
+    showRecent();
     const changed = Object.entries(sim.request.overrides).map(([k, v]) => `${k} = ${fmt(v)}`).join(", ") || "the paper's parameters";
     status.textContent = `${describeScenario(sim.request.scenario)} · ${changed} · ${userMassText(sim.request)} · finished ${fmtTime(sim.finished_at)}`;
     const main = { label: "this design", sim, color: COLORS.selected };
@@ -134,7 +139,7 @@ function recentList(sims) {
   return h("section", { class: "panel", "aria-labelledby": "recent-title" },
     h("h2", { id: "recent-title" }, "Recent simulations"),
     h("ul", { class: "recent-list" }, sims.map((s) => h("li", { dataset: { sim: s.id } },
-      h("a", { href: `#/simulate/${s.id}` }, s.id), ` ${s.status} · ${describeScenario(s.request.scenario)} · ${describeRun(s)}`,
+      h("a", { href: `#/simulate/${s.id}` }, s.id), " ", h("span", { dataset: { status: s.status } }, s.status), ` · ${describeScenario(s.request.scenario)} · ${describeRun(s)}`,
       ` · ${fmtTime(s.created_at)}`, origin(s.label)))));
 }
 

@@ -6,7 +6,7 @@ import { h, replace } from "../dom.js";
 import { constrainedValue, constraintLabel } from "../feasibility.js";
 import { normLabel } from "../figures.js";
 import { describeScenario, escapeHtml, fmt, symbol } from "../labels.js";
-import { percentChange } from "../nominal.js";
+import { changeClass, changeSense, percentChange } from "../nominal.js";
 import { purge } from "../plots.js";
 import { ScenarioBreakdown, simulateEveryScenario, studyScenarios } from "./study-scenarios.js";
 
@@ -90,21 +90,23 @@ export class DecisionPanel {
       replace(this.table, h("p", { class: "muted" }, "Appears when the study has finished."));
       return;
     }
+    const none = !model.feasible.some(Boolean); // then each is the least infeasible of its kind, and says so
     const columns = [
-      { label: `compromise, ${normLabel(selection.norm, model.objectives).text}`, index: compromise },
-      ...model.objectives.map((o) => ({ label: `best ${o}`, index: model.best[o] })),
+      { label: `${none ? "least infeasible " : ""}compromise, ${normLabel(selection.norm, model.objectives).text}`, index: compromise },
+      ...model.objectives.map((o) => ({ label: `${none ? "least infeasible, " : ""}best ${o}`, index: model.best[o] })),
     ];
     if (selection.index !== null && !columns.some((c) => c.index === selection.index)) columns.push({ label: "selected", index: selection.index });
     const isSel = (c) => (c.index === selection.index ? "num is-selected" : "num");
     const nominal = model.nominal;
     const front = model.front;
     // a design's value, and under it its change against the nominal design (the paper's chair)
-    const valueCell = (c, value, reference) => h("td", { class: isSel(c) }, fmt(value, 5),
-      nominal && reference !== undefined ? h("div", { class: "small muted", dataset: { change: "" } }, percentChange(value, reference)) : null);
+    // objectives' changes coloured (green smaller, red larger); a design variable's is neither better nor worse
+    const valueCell = (c, value, reference, coloured) => h("td", { class: isSel(c) }, fmt(value, 5),
+      nominal && reference !== undefined ? h("div", { class: `small muted ${coloured ? changeClass(value, reference) : ""}`, dataset: { change: coloured ? changeSense(value, reference) ?? "" : "" } }, percentChange(value, reference)) : null);
     const label = (name) => `${symbol(name)} <span class="unit">(${escapeHtml(catalogue.unit(name))})</span>`;
     const quantityRow = (name) => h("tr", {},
       h("th", { scope: "row", html: label(name) }),
-      columns.map((c) => valueCell(c, model.column(name)[c.index], nominal?.[name])),
+      columns.map((c) => valueCell(c, model.column(name)[c.index], nominal?.[name], model.objectives.includes(name))),
       nominal ? h("td", { class: "num nominal-col" }, fmt(nominal[name], 5)) : null);
     // each constraint: the aggregated metric it limits (and its margin G, <= 0 met), then feasibility
     const constraintRows = model.constraints.map((con, k) => h("tr", { dataset: { constraint: k } },

@@ -3,7 +3,7 @@
 // Selection; every figure is then redrawn from (front, selection) with Plotly.react.
 
 import { h, replace } from "../dom.js";
-import { INFEASIBLE, feasibilityBar } from "../feasibility.js";
+import { INFEASIBLE, feasibilityBar, infeasibilityReport } from "../feasibility.js";
 import { NOMINAL } from "../nominal.js";
 import { front3d, levels, normLabel, parcoords, projection } from "../figures.js";
 import { inRanges } from "../front.js";
@@ -20,6 +20,7 @@ export class FrontPanel {
     this.figures = []; // {el, key, build(model, selection, compromise) -> {data, layout, height?}}
     this.notice = h("p", { class: "notice", hidden: true });
     this.feasibility = feasibilityBar(selection);
+    this.report = h("div");
     this.scatterGrid = h("div", { class: "grid-proj" });
     this.parcoordsEl = h("div", { class: "plot plot-parcoords", dataset: { figure: "parcoords" } });
     this.levelsEl = h("div", { class: "plot plot-levels", dataset: { figure: "levels" } });
@@ -30,6 +31,7 @@ export class FrontPanel {
       h("section", { class: "panel", "aria-labelledby": "front-title" },
         h("h2", { id: "front-title" }, "Pareto front"),
         this.notice,
+        this.report,
         this.feasibility.el,
         this.scatterGrid,
         legendNote()),
@@ -53,8 +55,9 @@ export class FrontPanel {
     const shape = `${model.objectives.join()}|${model.variables.join()}|${!!model.norms}`;
     this.model = model;
     this.feasibility.update(model);
+    replace(this.report, infeasibilityReport(model, this.catalogue));
     this.notice.hidden = model.final;
-    this.notice.textContent = model.final ? "" : `Live: the current non-dominated set (${model.n} designs); it is redrawn as generations complete.`;
+    this.notice.textContent = model.final ? "" : `Live: the current non-dominated set (${model.n} design${model.n === 1 ? "" : "s"}); it is redrawn as generations complete.`;
     if (shape !== this.shape) {
       this.shape = shape;
       this.build();

@@ -4,7 +4,7 @@
 
 import { h, replace } from "../dom.js";
 import { escapeHtml, fmt, symbol } from "../labels.js";
-import { percentChange } from "../nominal.js";
+import { changeClass, percentChange } from "../nominal.js";
 import { COLORS } from "../plots.js";
 import { renderRuns, runSimulation } from "../simulations.js";
 
@@ -46,7 +46,7 @@ export class ScenarioBreakdown {
         const value = front.metrics[s][m][index];
         const reference = nominal?.[s]?.[m];
         return [h("td", { class: "num", dataset: { scenario: s } }, fmt(value, 5)),
-          nominal ? [h("td", { class: "num muted" }, fmt(reference, 5)), h("td", { class: "num small" }, percentChange(value, reference))] : null];
+          nominal ? [h("td", { class: "num muted" }, fmt(reference, 5)), h("td", { class: `num small ${changeClass(value, reference)}` }, percentChange(value, reference))] : null];
       })));
     const missing = Object.keys(front.metrics[names[0]]).length - metrics.length;
     replace(this.el,

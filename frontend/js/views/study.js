@@ -3,8 +3,9 @@
 
 import { ApiError, TERMINAL, cancelOptimisation, deleteOptimisation, getFront, getOptimisation, getProgress } from "../api.js";
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
+import { hypervolumeText, noFeasibleBadge, noFeasibleDesign } from "../feasibility.js";
 import { FrontModel, Selection, inRanges } from "../front.js";
-import { describeScenarios, fmt, fmtDuration, fmtTime, objectiveNames, prettyUnit } from "../labels.js";
+import { describeScenarios, fmtDuration, fmtTime, objectiveNames, prettyUnit } from "../labels.js";
 import { doneFraction, followJob, mergeJob, throttled } from "../live.js";
 import { drawHypervolume, purge } from "../plots.js";
 import { HYPERVOLUME_NOTE, exportLinks, newStudyFromLink, notesPanel, stopReasonText, waitingText } from "../study-tools.js";
@@ -73,14 +74,14 @@ export async function mount(root, [id], ctx) {
     frontArea);
 
   function showJob() {
-    replace(statusEl, badge(job.status));
+    replace(statusEl, badge(job.status), " ", noFeasibleBadge(job, !TERMINAL.has(job.status)));
     bar.set(doneFraction(job), job.status);
     replace(facts,
       h("dt", {}, "generation"), h("dd", {}, `${job.generation} of ${job.n_gen}`),
       h("dt", {}, "evaluations"), h("dd", {}, String(job.n_eval)),
       h("dt", {}, "optimiser time"), h("dd", {}, fmtDuration(job.elapsed)),
       h("dt", {}, "time left"), h("dd", {}, TERMINAL.has(job.status) ? "–" : fmtDuration(job.eta)),
-      h("dt", {}, "hypervolume"), h("dd", {}, `${fmt(job.hypervolume)} ${hvUnit}`),
+      h("dt", {}, "hypervolume"), h("dd", { dataset: { field: "hypervolume" } }, hypervolumeText(job, hvUnit)),
       h("dt", {}, "created"), h("dd", {}, fmtTime(job.created_at)),
       h("dt", {}, "finished"), h("dd", {}, fmtTime(job.finished_at)),
       h("dt", {}, "stopped"), h("dd", { dataset: { field: "stop-reason" } }, stopReasonText(job) || "–"));
@@ -92,7 +93,7 @@ export async function mount(root, [id], ctx) {
     cancelButton.disabled = job.cancel_requested;
   }
 
-  const drawHv = () => drawHypervolume(hvEl, history, hvUnit);
+  const drawHv = () => drawHypervolume(hvEl, history, hvUnit, { infeasible: noFeasibleDesign(job) });
 
   let frontRequests = 0;
   async function showFront() {

@@ -2,8 +2,9 @@
 
 Two studies' objectives are common when they are the same metric with the same aggregate (f1 by
 mean in one and by max in the other measure different things). Each study's hypervolume is
-computed by pymoo on its feasible designs (all of its designs when it found none), on the common
-objectives only, against one reference point shared by all the studies compared, so that the
+computed by pymoo on its feasible designs, on the common objectives only, against one reference
+point shared by all the studies compared (a study that found no feasible design has none: null,
+and its least infeasible designs do not move the reference point), so that the
 figures can be set against each other; the study's own hypervolume (Studies list) has a
 reference point of its own and cannot. This is a comparison, computed on read from the stored
 fronts: it is cheap (a few hundred points) and deterministic.
@@ -41,7 +42,8 @@ class ComparedStudy(BaseModel):
     F: list[list[float | None]] = Field(description="the front on the common objectives, in their order")
     feasible: list[bool]
     feasible_found: bool
-    hypervolume: float = Field(description="of its feasible designs on the common objectives, against ref_point")
+    hypervolume: float | None = Field(description="of its feasible designs on the common objectives, against "
+                                      "ref_point; null when no design met its constraints (nothing to measure)")
     compromise: dict[str, Any] | None = Field(description="the study's own suggested compromise: index, x, f")
     nominal: dict[str, Any] | None = Field(None, description="the nominal design's F on the common objectives")
     scenarios: list[str] = Field(description="its scenarios' names")
@@ -53,7 +55,8 @@ class ComparisonPublic(BaseModel):
 
     objectives: list[dict[str, str]] = Field(description="the common objectives, {metric, aggregate} each")
     ref_point: list[float] = Field(description="the worst value of each common objective over every study's "
-                                   "designs used, moved outwards by 10 % (as a study's own reference point is)")
+                                   "feasible designs (all designs when no study has one), moved outwards by 10 % "
+                                   "(as a study's own reference point is)")
     studies: list[ComparedStudy]
 
 
@@ -97,10 +100,9 @@ def _common(fronts: list[dict[str, Any]]) -> list[tuple[str, str]]:
     return common
 
 
-def _used(front: dict[str, Any]) -> np.ndarray:
-    """The designs a study is judged by: its feasible ones, or all when it found none (least infeasible)."""
-    feasible = np.array(front.get("feasible") or [True] * len(front["F"]), dtype=bool)
-    return feasible if feasible.any() else np.ones_like(feasible)
+def _feasible(front: dict[str, Any]) -> np.ndarray:
+    """The designs a study is judged by: its feasible ones (every design of a front without constraints)."""
+    return np.array(front.get("feasible") or [True] * len(front["F"]), dtype=bool)
 
 
 def compare(session: Session, owner: str, ids: list[str]) -> ComparisonPublic:
@@ -110,8 +112,8 @@ def compare(session: Session, owner: str, ids: list[str]) -> ComparisonPublic:
     common = _common(fronts)
     columns = [[_objectives(front).index(o) for o in common] for front in fronts]
     Fs = [np.array(front["F"], dtype=float)[:, cols] for front, cols in zip(fronts, columns)]
-    used = [F[_used(front)] for F, front in zip(Fs, fronts)]
-    worst = np.max(np.vstack(used), axis=0)
+    used = [F[_feasible(front)] for F, front in zip(Fs, fronts)]
+    worst = np.max(np.vstack([points for points in used if len(points)] or Fs), axis=0)
     ref_point = worst + 0.1 * np.abs(worst) + 1e-9
     studies = []
     for job, front, F, cols, points in zip(jobs, fronts, Fs, columns, used):
@@ -120,7 +122,7 @@ def compare(session: Session, owner: str, ids: list[str]) -> ComparisonPublic:
             id=job.id, name=job.name, status=job.status, variables=front.get("variables") or [],
             X=front["X"], F=F.tolist(), feasible=[bool(v) for v in (front.get("feasible") or [True] * len(F))],
             feasible_found=bool(front.get("feasible_found", True)),
-            hypervolume=float(HV(ref_point=ref_point)(points)),
+            hypervolume=float(HV(ref_point=ref_point)(points)) if len(points) else None,
             compromise=front.get("compromise"),
             nominal=None if not nominal else {"F": [nominal["F"][j] for j in cols], "feasible": nominal.get("feasible")},
             scenarios=[s.get("name", "") for s in front.get("scenarios") or []],
