@@ -48,6 +48,9 @@ class SimulationCreate(SimulationRequest):
 
     label: Label | None = Field(default=None, description="where the run came from, for lists, e.g. 'study "
                                 "class C road, design #3' (no control characters)")
+    reuse: bool = Field(default=False, description="answer with the caller's simulation of the same request if one "
+                        "is queued, running or succeeded (200, that simulation and its label) instead of running it "
+                        "again (202, a new one): a simulation is deterministic")
 
 
 class OptimisationCreate(StudySpec):

@@ -29,9 +29,12 @@ export const COORDINATE_FIGURES = [
 
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
-/** Submit one simulation and wait for it (see waitForSimulation). Throws an ApiError on a 422. */
+/**
+ * Submit one simulation and wait for it (see waitForSimulation). Throws an ApiError on a 422. With `reuse`
+ * the API answers with the caller's identical simulation if there is one (run once, however often asked).
+ */
 export async function runSimulation(body, options = {}) {
-  return waitForSimulation(await createSimulation(body), options);
+  return waitForSimulation(await createSimulation({ ...body, reuse: true }), options);
 }
 
 /**
@@ -48,30 +51,37 @@ export async function waitForSimulation(sim, { isActive = () => true } = {}) {
   return getSimulation(sim.id, MAX_POINTS);
 }
 
-/** A run's value of `name`: every metric is in summary.metrics; summaries stored before it had objectives only. */
-export const runMetric = (sim, name) => sim.summary.metrics?.[name] ?? sim.summary.objectives?.[name];
+/** A summary's value of `name`: every metric is in summary.metrics; summaries stored before it had objectives only. */
+const summaryMetric = (summary, name) => summary.metrics?.[name] ?? summary.objectives?.[name];
 
 /**
- * Table of every metric of the catalogue and time-history figures of `runs` ([{label, sim, color, dash}])
- * into `container`. Returns the figure elements (to purge on leaving).
+ * Every metric of the catalogue, the comfort label and the lift-off times of `runs` ([{label, color, summary}]):
+ * a simulation's summary, or {metrics} alone (the study's evaluator, before the accurate runs are there).
  */
-export function renderRuns(container, runs, catalogue, { figures = RESPONSE_FIGURES, filenamePrefix = "simulation" } = {}) {
-  const metricNames = Object.keys(catalogue.objectives);
+export function metricsTable(runs, catalogue) {
   const cell = (text) => h("td", { class: "num" }, text);
   const rows = [
-    ...metricNames.map((name) => h("tr", { dataset: { metric: name } },
+    ...Object.keys(catalogue.objectives).map((name) => h("tr", { dataset: { metric: name } },
       h("th", { html: `${symbol(name)} <span class="unit">${escapeHtml(catalogue.objectives[name].what)} (${escapeHtml(catalogue.unit(name) || "–")})</span>` }),
-      runs.map((r) => cell(fmt(runMetric(r.sim, name)))))),
+      runs.map((r) => cell(fmt(summaryMetric(r.summary, name)))))),
     h("tr", {}, h("th", {}, "ISO 2631 comfort (from ", h("span", { html: symbol("f1w") }), ")"),
-      runs.map((r) => h("td", { class: "num", dataset: { comfort: r.label } }, r.sim.summary.comfort ?? "–"))),
+      runs.map((r) => h("td", { class: "num", dataset: { comfort: r.label } }, r.summary.comfort ?? "–"))),
     h("tr", {}, h("th", {}, "tyre lift-off ", h("span", { class: "unit" }, "(s, front / rear)")),
-      runs.map((r) => cell(liftOff(r.sim.summary.lift_off)))),
+      runs.map((r) => cell(liftOff(r.summary.lift_off)))),
   ];
-  const table = h("table", { class: "data objectives-table" },
+  return h("div", { class: "table-scroll" }, h("table", { class: "data objectives-table" },
     h("thead", {}, h("tr", {}, h("th", {}, "metric"), runs.map((r) => h("th", { class: "num", style: `color: ${r.color}` }, r.label)))),
-    h("tbody", {}, rows));
+    h("tbody", {}, rows)));
+}
+
+/**
+ * The metrics table and time-history figures of `runs` ([{label, sim, color, dash}]) into `container`.
+ * Returns the figure elements (to purge on leaving).
+ */
+export function renderRuns(container, runs, catalogue, { figures = RESPONSE_FIGURES, filenamePrefix = "simulation" } = {}) {
+  const table = metricsTable(runs.map((r) => ({ ...r, summary: r.sim.summary })), catalogue);
   const plots = figures.map((f) => h("div", { class: "plot plot-history", dataset: { history: f.key } }));
-  replace(container, h("div", { class: "table-scroll" }, table), h("div", { class: "grid-history" }, plots));
+  replace(container, table, h("div", { class: "grid-history" }, plots));
   figures.forEach((f, i) => drawHistory(plots[i], runs.map((r) => ({ ...r, histories: r.sim.histories })), {
     ...f, filename: `${filenamePrefix}-${f.key}`,
   }));

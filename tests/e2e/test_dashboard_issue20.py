@@ -3,6 +3,7 @@ user's mass on the Simulate page, units beside constraint limits, a study with n
 such, reused simulations, the minor ones, and the layouts at 1366, 1024 and 390 px.
 """
 
+import json
 import time
 
 import pytest
@@ -58,11 +59,15 @@ def test_the_simulate_page_keeps_the_users_mass(page, dashboard, laden_run):
     mass = page.get_by_label("User's mass on board (kg)")
     expect(mass).to_have_value("80")  # prefilled from the run's scenario
     expect(page.locator("#f-user_mass")).not_to_be_checked()  # the paper's user is another thing
-    page.get_by_role("button", name="Run simulation").click()  # a re-run
+    page.get_by_role("button", name="Run simulation").click()  # the same request again: the same run
+    expect(page.locator(".status-line")).to_contain_text("not run twice")
+    assert page.url.endswith(laden_run["id"])
+    page.fill("#f-overrides-K_s", "16000")  # another design, the same user on board
+    page.get_by_role("button", name="Run simulation").click()
     page.wait_for_function("id => location.hash.startsWith('#/simulate/') && !location.hash.endsWith(id)", arg=laden_run["id"])
     rerun = dashboard.http.get(f"/simulations/{page.url.rsplit('/', 1)[1]}").json()
     assert rerun["request"]["scenario"]["user_mass_kg"] == 80  # not an empty chair
-    assert rerun["request"]["overrides"] == {"K_s": 15000}
+    assert rerun["request"]["overrides"] == {"K_s": 16000}
 
     page.goto(f"{dashboard.url}/#/simulate")
     page.get_by_label("User's mass on board (kg)").fill("300")
@@ -90,3 +95,118 @@ def test_no_stale_help_under_objectives(page, dashboard):
     help_text = page.locator("fieldset[data-path=objectives] .help")
     expect(help_text).to_contain_text("every metric")
     expect(help_text).not_to_contain_text("only f₁, f₂, f₃")
+
+
+CLASS_D = [{"kind": "random", "road_class": "D", "duration": 2.0},
+           {"kind": "random", "road_class": "D", "duration": 2.0, "user_mass_kg": 80}]
+CAPS = [{"metric": "liftoff_f", "aggregate": "max", "op": "<=", "limit": 0.02},
+        {"metric": "travel_peak", "aggregate": "max", "op": "<=", "limit": 0.025}]
+
+
+@pytest.fixture(scope="module")
+def no_feasible(dashboard):
+    """A class D road with the engineering preset's caps: no chair keeps its front tyre down 98 % of the run."""
+    job = finished(dashboard, "optimisations", {
+        "name": "class D", "variables": VARIABLES, "objectives": ["f1w", "f2d:max", "travel_rms:max"],
+        "constraints": CAPS, "scenarios": CLASS_D, "pop_size": 8, "n_gen": 3})
+    front = dashboard.http.get(f"/optimisations/{job['id']}/front").json()
+    assert front["feasible_found"] is False and job["hypervolume"] == 0  # the premise
+    return job, front
+
+
+def test_a_study_with_no_feasible_design_says_so(page, dashboard, no_feasible):
+    job, front = no_feasible
+    page.goto(f"{dashboard.url}/#/jobs")
+    row = page.locator(f"tr[data-job='{job['id']}']")
+    expect(row.locator("[data-status]")).to_have_text("succeeded")
+    expect(row.locator("[data-feasibility=none]")).to_have_text("no feasible design")
+    expect(row.locator("td").nth(5)).to_have_text("none: no feasible design")  # not "0 m/s²·N·m"
+
+    page.goto(f"{dashboard.url}/#/study/{job['id']}")
+    wait_figure(page, "levels")
+    expect(page.locator("h1 [data-feasibility=none]")).to_have_text("no feasible design")
+    expect(page.locator("[data-field=hypervolume]")).to_have_text("none: no feasible design")
+    assert "no feasible design" in page.evaluate("document.querySelector(`[data-figure='hypervolume']`).layout.annotations[0].text")
+    report = page.locator("[data-region=infeasible-report]")
+    expect(report).to_contain_text("No design met the constraints")
+    liftoff = report.locator("tr[data-constraint='0']")
+    expect(liftoff).to_have_attribute("data-broken", "yes")
+    i = int(report.locator("thead th").nth(1).inner_text().removeprefix("design #"))
+    excess = front["G"][i][0]
+    assert excess > 0
+    expect(liftoff.locator("td").nth(1)).to_contain_text(f"{100 * excess:.3g} % of the run")  # by how much
+    worst = [s["name"] for s in front["scenarios"] if front["metrics"][s["name"]]["liftoff_f"][i] > 0.02]
+    for name in worst:  # and where
+        expect(liftoff.locator("td").nth(2)).to_contain_text(f"{name}:")
+    expect(page.locator(".tradeoff-table thead")).to_contain_text("least infeasible compromise")
+
+    levels = page.evaluate("document.querySelector(`[data-figure='levels']`).layout.yaxis.range")
+    assert levels[1] > 0.5  # a one-design front: 0 to about 1, not 0 to 1e-12 ("0.5p / 1p")
+    best = figure(page, "proj-f1w-f2d")[1]
+    assert len(best["text"]) == len(set(best["customdata"]))  # one label per design, none over another
+
+    page.get_by_label("Feasible designs only").check()
+    page.wait_for_function("() => document.querySelector(`[data-figure='proj-f1w-f2d']`).data[0].x.length === 0")
+    traces = figure(page, "proj-f1w-f2d")
+    assert [len(t["x"]) for t in traces[:3]] == [0, 0, 0]  # designs, best, compromise: no infeasible marker
+    assert traces[-1]["name"] == "nominal design"
+    assert "feasible=1" in page.evaluate("location.hash")
+    page.reload()
+    wait_figure(page, "proj-f1w-f2d")
+    expect(page.get_by_label("Feasible designs only")).to_be_checked()
+    assert len(figure(page, "proj-f1w-f2d")[0]["x"]) == 0
+
+
+def test_compare_gives_no_hypervolume_to_a_study_without_a_feasible_design(page, dashboard, no_feasible):
+    job, _ = no_feasible
+    other = finished(dashboard, "optimisations", {
+        "name": "class D, no caps", "variables": VARIABLES, "objectives": ["f1w", "f2d:max"], "scenarios": CLASS_D[:1],
+        "pop_size": 8, "n_gen": 3})
+    page.goto(f"{dashboard.url}/#/compare?ids={job['id']},{other['id']}")
+    expect(page.locator(f".compare-hv tr[data-study='{job['id']}'] td").first).to_have_text("none: no feasible design")
+    cell = page.locator(f".compare-hv tr[data-study='{other['id']}'] td").first
+    api = dashboard.http.get("/optimisations/compare", params={"ids": f"{job['id']},{other['id']}"}).json()
+    assert api["studies"][0]["hypervolume"] is None
+    assert float(cell.get_attribute("data-hypervolume")) == pytest.approx(api["studies"][1]["hypervolume"])
+
+
+def test_minor_defects(page, dashboard, laden_run):
+    page.goto(f"{dashboard.url}/#/new?from={'0' * 32}")
+    expect(page.locator("[data-region=prefilled][role=alert]")).to_contain_text("There is no study")
+
+    page.goto(f"{dashboard.url}/#/simulate/{laden_run['id']}")
+    expect(page.locator("[data-region=simulation] .objectives-table")).to_be_visible(timeout=LONG)
+    expect(page.locator(f".recent-list li[data-sim='{laden_run['id']}'] [data-status]")).to_have_text("succeeded")
+
+    change = "async ([v, n]) => (await import('./js/nominal.js')).percentChange(v, n)"
+    assert page.evaluate(change, [-0.03, -0.02]) == "+50 %"  # a sag that grows reads +, as any quantity
+    assert page.evaluate(change, [0.01, 0.02]) == "-50 %"
+    sense = "async ([v, n]) => (await import('./js/nominal.js')).changeSense(v, n)"
+    assert page.evaluate(sense, [-0.01, -0.02]) == "better" and page.evaluate(sense, [3, 2]) == "worse"
+
+
+def test_simulate_this_design_shows_the_evaluator_at_once_and_runs_each_simulation_once(page, dashboard, no_feasible):
+    job, front = no_feasible
+    before = dashboard.http.get("/simulations/").json()["count"]
+    page.goto(f"{dashboard.url}/#/study/{job['id']}")
+    wait_figure(page, "proj-f1w-f2d")
+    button = page.get_by_role("button", name="Simulate the suggested compromise")
+    button.click()
+    runs = page.locator("[data-region='simulation'] .scenario-run")
+    expect(runs).to_have_count(2)
+    i = front["compromise"]["index"]
+    for k, name in enumerate(s["name"] for s in front["scenarios"]):  # the study's evaluator, before any run ends
+        cell = runs.nth(k).locator("tr[data-metric='liftoff_f'] td").last
+        assert float(cell.inner_text(timeout=5_000)) == pytest.approx(front["metrics"][name]["liftoff_f"][i], rel=1e-3)
+    page.wait_for_function("() => document.querySelectorAll(`[data-region='simulation'] [data-history]`).length === 8", timeout=LONG)
+    expect(runs.locator("[data-pending]")).to_have_count(0)
+    ran = dashboard.http.get("/simulations/").json()
+    assert ran["count"] == before + 4  # two designs in two scenarios
+
+    page.reload()  # a new page: the same four requests, answered by the four runs there
+    page.get_by_role("button", name="Simulate the suggested compromise").click()
+    page.wait_for_function("() => document.querySelectorAll(`[data-region='simulation'] [data-history]`).length === 8", timeout=LONG)
+    assert dashboard.http.get("/simulations/").json()["count"] == before + 4
+    study_runs = [s for s in dashboard.http.get("/simulations/").json()["data"] if job["id"] in (s["label"] or "")]
+    requests = [json.dumps(s["request"], sort_keys=True) for s in study_runs]
+    assert len(requests) == 4 and len(set(requests)) == 4  # Recent simulations lists each run once

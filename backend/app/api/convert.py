@@ -49,7 +49,7 @@ def build_spec(body: OptimisationCreate, settings: Settings) -> StudySpec:
 def check_simulation(body: SimulationCreate, settings: Settings) -> dict[str, Any]:
     """Check a simulation request against the limits; returns the request to store (its JSON)."""
     check_scenario_limits(body.scenario, settings)
-    return body.model_dump(mode="json", exclude={"label"})  # the science's request; the label has its column
+    return body.model_dump(mode="json", exclude={"label", "reuse"})  # the science's request; the label has its column
 
 
 def check_max_points(max_points: int | None, settings: Settings) -> None:

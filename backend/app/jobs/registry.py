@@ -66,6 +66,8 @@ class JobKind:
     event_exclude: frozenset[str] = frozenset()  # public fields left out of `status` events
     id_param: str = "job_id"  # name of the id in the paths
     routes: APIRouter | None = None  # the kind's own routes under /{path}
+    # (session, owner, body, columns) -> a job of the owner to answer a create with instead of a new one, or None
+    reuse: Callable[[Session, str, Any, dict[str, Any]], JobMixin | None] | None = None
 
     def queue_name(self, settings: Settings) -> str:
         """The queue its tasks go to (QUEUE_PREFIX lets deployments and test runs share one broker)."""

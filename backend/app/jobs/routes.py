@@ -40,11 +40,20 @@ def job_router(kind: JobKind) -> APIRouter:
     Body, Public, Page = kind.create_model, kind.public_model, kind.page_model
     ReadOptions = Annotated[dict[str, Any], Depends(kind.read_options)]
 
+    reused: dict[int | str, dict[str, Any]] = {
+        200: {"model": Public, "description": f"an identical {kind.name} of the caller's, instead of a new one"}}
+
     @router.post("/", status_code=status.HTTP_202_ACCEPTED, response_model=Public, name=f"create_{kind.name}",
-                 description=f"Queue a new {kind.name} (429 when the key has {kind.limit_setting} unfinished).")
+                 description=f"Queue a new {kind.name} (429 when the key has {kind.limit_setting} unfinished).",
+                 responses=reused if kind.reuse is not None else None)
     def create_job(body: Body, session: SessionDep, settings: SettingsDep, celery: CeleryDep,  # type: ignore[valid-type]
                    owner: OwnerDep, response: Response) -> Any:
         columns = kind.columns(body, settings)
+        same = kind.reuse(session, owner, body, columns) if kind.reuse is not None else None
+        if same is not None:
+            response.status_code = status.HTTP_200_OK
+            response.headers["Location"] = f"{settings.API_V1_STR}/{kind.path}/{same.id}"
+            return kind.to_public(same)
         crud.lock_quota(session, owner, kind.name)  # until the commit: no other submission of this key and kind
         try:
             active = crud.count_active(session, kind.table, owner)

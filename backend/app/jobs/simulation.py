@@ -24,7 +24,7 @@ from backend.app.api.deps import OwnerDep, SessionDep, SettingsDep
 from backend.app.core.config import Settings
 from backend.app.jobs.registry import JobKind, JobRun, register
 from backend.app.jobs.routes import get_or_404
-from backend.app.models import Base, JobMixin
+from backend.app.models import Base, JobMixin, JobStatus
 from backend.app.schemas import SimulationCreate, SimulationPublic, SimulationsPublic
 from wheelchair.simulate import SimulationRequest
 
@@ -47,8 +47,31 @@ class Simulation(JobMixin, Base):
 
 
 def columns(body: SimulationCreate, settings: Settings) -> dict[str, Any]:
-    """The new row's request, checked against the science and the limits (422 otherwise)."""
-    return {"request": check_simulation(body, settings), "label": body.label}
+    """The new row's request, checked against the science and the limits (422 otherwise); its overrides in
+    name order, so that one design is one request whatever the order it was sent in (see `reuse`)."""
+    request = check_simulation(body, settings)
+    request["overrides"] = dict(sorted(request["overrides"].items()))
+    return {"request": request, "label": body.label}
+
+
+REUSABLE = (JobStatus.succeeded.value, JobStatus.running.value, JobStatus.queued.value)  # in this order of preference
+
+
+def reuse(session: Session, owner: str, body: SimulationCreate, columns: dict[str, Any]) -> Simulation | None:
+    """With `body.reuse`, the caller's simulation of this very request, succeeded (else running, else queued)
+    and not being cancelled; None without one. A simulation is deterministic, so it need not run twice.
+
+    Looked up by the stored JSON's text (the engine writes JSON with json.dumps, as here), then compared as data.
+    """
+    if not body.reuse:
+        return None
+    request = crud.to_jsonable(columns["request"])
+    same = session.scalars(select(Simulation).where(
+        Simulation.owner == owner, Simulation.status.in_(REUSABLE), Simulation.cancel_requested.is_(False),
+        cast(Simulation.request, Text) == json.dumps(request),
+    ).order_by(Simulation.created_at.desc()).limit(20)).all()
+    found = [sim for sim in same if sim.request == request]
+    return min(found, key=lambda sim: REUSABLE.index(sim.status), default=None)
 
 
 def downsample(histories: dict[str, list[Any]], max_points: int | None) -> dict[str, list[Any]]:
@@ -236,4 +259,5 @@ KIND = register(JobKind(
     event_exclude=frozenset({"histories"}),
     id_param="sim_id",
     routes=router,
+    reuse=reuse,
 ))

@@ -73,8 +73,9 @@ export async function mount(root, [id], ctx) {
     }
     submit.disabled = true;
     try {
-      const sim = await createSimulation(body);
-      location.hash = `#/simulate/${sim.id}`; // this view again, waiting for the new simulation
+      const sim = await createSimulation({ ...body, reuse: true }); // an identical run of yours answers: no second run
+      if (sim.id === existing?.id) status.textContent = "This very simulation is the one shown: the same request is not run twice.";
+      location.hash = `#/simulate/${sim.id}`; // this view again, waiting for the (new or earlier) simulation
     } catch (error) {
       if (error instanceof ApiError && error.status === 422) {
         errors.fromApi(error);

@@ -146,9 +146,10 @@ export class DecisionPanel {
     this.render();
     try {
       purge(...this.plots);
-      this.plots = await simulateEveryScenario(this.simResults, {
+      this.plots = [];
+      await simulateEveryScenario(this.simResults, {
         spec: this.spec, model, index, catalogue: this.catalogue, studyId: this.studyId, isActive: this.isActive,
-        nominals: this.nominals, onStatus: (text) => (this.simStatus.textContent = text),
+        nominals: this.nominals, plots: this.plots, onStatus: (text) => (this.simStatus.textContent = text),
       });
       if (!this.isActive()) return;
       this.simStatus.textContent = `Design #${index} (red) against the nominal design (grey, dashed), in each scenario.`;

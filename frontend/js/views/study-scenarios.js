@@ -6,7 +6,7 @@ import { h, replace } from "../dom.js";
 import { escapeHtml, fmt, symbol } from "../labels.js";
 import { changeClass, percentChange } from "../nominal.js";
 import { COLORS } from "../plots.js";
-import { renderRuns, runSimulation } from "../simulations.js";
+import { metricsTable, renderRuns, runSimulation } from "../simulations.js";
 
 /** The study's scenarios as simulation requests: the stored scenario without the derived run_time. */
 export function studyScenarios(spec) {
@@ -55,30 +55,52 @@ export class ScenarioBreakdown {
   }
 }
 
+/** The study evaluator's metrics of design `index` and of the nominal design in scenario `name` (FrontPublic). */
+function evaluatorRuns(front, index, name) {
+  const design = Object.fromEntries(Object.entries(front.metrics?.[name] ?? {}).map(([m, values]) => [m, values[index]]));
+  const nominal = front.nominal?.metrics?.[name];
+  return [
+    nominal ? { label: "nominal design", color: COLORS.nominal, summary: { metrics: nominal } } : null,
+    { label: `design #${index}`, color: COLORS.selected, summary: { metrics: design } },
+  ].filter(Boolean);
+}
+
 /**
- * Simulate design `index` and the nominal design in each of the study's scenarios, one block of results
- * per scenario in `container`; returns the figure elements. `nominals` caches the nominal runs by scenario.
+ * Simulate design `index` and the nominal design in each of the study's scenarios, one block of results per
+ * scenario in `container`. Each block shows the study evaluator's metrics at once, and its accurate runs
+ * (metrics and time histories) as soon as they are done; the API runs a request it has seen only once.
+ * `nominals` caches the nominal runs by scenario; the figure elements go into `plots` (to purge), even when
+ * a run fails (the first failure is thrown once every scenario has ended).
  */
-export async function simulateEveryScenario(container, { spec, model, index, catalogue, studyId, isActive, nominals, onStatus }) {
+export async function simulateEveryScenario(container, { spec, model, index, catalogue, studyId, isActive, nominals, plots, onStatus }) {
   const scenarios = studyScenarios(spec);
   const names = (model.front.scenarios ?? []).map((s) => s.name);
   const opts = { isActive };
-  const runs = scenarios.map((scenario, k) => {
+  // the blocks go into the page first: Plotly sizes a figure from its element's place in the layout
+  const blocks = scenarios.map((_, k) => h("div", { class: "scenario-run", dataset: { scenario: names[k] ?? String(k) } }));
+  replace(container, blocks.map((block, k) => [h("h4", {}, `Scenario ${k + 1}: ${names[k] ?? scenarios[k].kind}`), block]));
+  blocks.forEach((block, k) => {
+    if (!model.front.metrics?.[names[k]]) return replace(block, h("p", { class: "muted" }, "Simulating…"));
+    replace(block, h("p", { class: "muted small", dataset: { pending: "" } }, "The study's evaluator, while the accurate simulations run:"),
+      metricsTable(evaluatorRuns(model.front, index, names[k]), catalogue));
+  });
+  const total = scenarios.length;
+  let done = 0;
+  onStatus(`Simulating design #${index} and the nominal design in ${total} scenario${total > 1 ? "s" : ""}…`);
+  const outcomes = await Promise.allSettled(scenarios.map(async (scenario, k) => {
     const base = { scenario, user_mass: spec.user_mass };
     const origin = `study ${studyId}, ${names[k] ?? `scenario ${k + 1}`}`; // the label says where a run came from (Simulate page's list)
     nominals[k] ??= runSimulation({ ...base, overrides: {}, label: `${origin}, nominal design` }, opts)
       .catch((error) => { nominals[k] = null; throw error; });
-    return Promise.all([nominals[k], runSimulation({ ...base, overrides: model.overrides(index), label: `${origin}, design #${index}` }, opts)]);
-  });
-  onStatus(`Simulating design #${index} and the nominal design in ${scenarios.length} scenario${scenarios.length > 1 ? "s" : ""}…`);
-  const results = await Promise.all(runs);
-  if (!isActive()) return [];
-  // the blocks go into the page first: Plotly sizes a figure from its element's place in the layout
-  const blocks = results.map((_, k) => h("div", { class: "scenario-run", dataset: { scenario: names[k] ?? String(k) } }));
-  replace(container, blocks.map((block, k) => [h("h4", {}, `Scenario ${k + 1}: ${names[k] ?? scenarios[k].kind}`), block]));
-  return results.flatMap(([nominal, chosen], k) => renderRuns(blocks[k], [
-    { label: "nominal design", sim: nominal, color: COLORS.nominal, dash: "dash" },
-    { label: `design #${index}`, sim: chosen, color: COLORS.selected },
-  ], catalogue, { filenamePrefix: `study-${studyId.slice(0, 8)}-design-${index}-scenario-${k + 1}` }));
+    const [nominal, chosen] = await Promise.all([nominals[k], runSimulation({ ...base, overrides: model.overrides(index), label: `${origin}, design #${index}` }, opts)]);
+    if (!isActive()) return;
+    plots.push(...renderRuns(blocks[k], [
+      { label: "nominal design", sim: nominal, color: COLORS.nominal, dash: "dash" },
+      { label: `design #${index}`, sim: chosen, color: COLORS.selected },
+    ], catalogue, { filenamePrefix: `study-${studyId.slice(0, 8)}-design-${index}-scenario-${k + 1}` }));
+    done += 1;
+    if (done < total) onStatus(`Accurate simulations: ${done} of ${total} scenarios done…`);
+  }));
+  const failure = outcomes.find((o) => o.status === "rejected");
+  if (failure) throw failure.reason;
 }
-
