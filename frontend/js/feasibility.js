@@ -68,10 +68,11 @@ export function noFeasibleBadge(job, running) {
   return h("span", { class: "badge infeasible", dataset: { feasibility: "none" } }, running ? "no feasible design yet" : "no feasible design");
 }
 
-/** A study's hypervolume with its unit, or what a 0 means when no design is feasible. */
-export function hypervolumeText(job, unit) {
+/** A study's hypervolume with its unit, or what a 0 means when no design is feasible (`short`: for a list). */
+export function hypervolumeText(job, unit, { short = false } = {}) {
   if (job.hypervolume === null || job.hypervolume === undefined) return "–";
-  return noFeasibleDesign(job) ? "none: no feasible design" : `${fmt(job.hypervolume)} ${unit}`;
+  if (noFeasibleDesign(job)) return short ? "none feasible" : "none: no feasible design";
+  return `${fmt(job.hypervolume)} ${unit}`;
 }
 
 /** The front's least infeasible design: the smallest sum of constraint excesses (G > 0). */

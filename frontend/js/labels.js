@@ -103,3 +103,19 @@ export function describeScenarios(spec) {
   if (list.length <= 1) return list.length ? describeScenario(list[0]) : "–";
   return `${list.length} scenarios: ${list.map((s) => (s.name ? `${s.name} (${describeScenario(s)})` : describeScenario(s))).join("; ")}`;
 }
+
+/** A scenario in a few words for lists: "random C", "random C, 80 kg", "curb 5 cm", "step". */
+export function shortScenario(scenario) {
+  const parts = [scenario.name || scenario.kind];
+  if (!scenario.name && scenario.kind === "random") parts[0] += scenario.road_class ? ` ${scenario.road_class}` : "";
+  if (!scenario.name && scenario.kind === "curb") parts[0] += ` ${fmt(100 * (scenario.curb_height ?? 0.05))} cm`;
+  if (!scenario.name && scenario.user_mass_kg > 0) parts.push(`${fmt(scenario.user_mass_kg)} kg`);
+  return parts.join(", ");
+}
+
+/** A study's scenarios in a few words ("3 scenarios: random C; random C, 80 kg; curb 5 cm"). */
+export function shortScenarios(spec) {
+  const list = spec.scenarios ?? (spec.scenario ? [spec.scenario] : []);
+  if (list.length <= 1) return list.length ? shortScenario(list[0]) : "–";
+  return `${list.length} scenarios: ${list.map(shortScenario).join("; ")}`;
+}

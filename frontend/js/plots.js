@@ -72,7 +72,7 @@ export function purge(...elements) {
 export function drawHypervolume(el, history, unit, { infeasible = false } = {}) {
   const rows = history.filter((r) => r.hypervolume !== null);
   const note = infeasible ? [{
-    text: "no feasible design: the hypervolume counts feasible designs only", showarrow: false,
+    text: "no feasible design:<br>the hypervolume counts feasible designs only", showarrow: false,
     xref: "paper", yref: "paper", x: 0.5, y: 0.5, font: { size: 12, color: "#9a6700" },
   }] : [];
   return draw(el, [{

@@ -185,8 +185,17 @@ def test_minor_defects(page, dashboard, laden_run):
     assert page.evaluate(sense, [-0.01, -0.02]) == "better" and page.evaluate(sense, [3, 2]) == "worse"
 
 
-def test_simulate_this_design_shows_the_evaluator_at_once_and_runs_each_simulation_once(page, dashboard, no_feasible):
-    job, front = no_feasible
+@pytest.fixture(scope="module")
+def class_c(dashboard):
+    """A class C road, empty and laden (on class D the accurate simulator finds no equilibrium for the laden chair)."""
+    scenarios = [{**s, "road_class": "C"} for s in CLASS_D]
+    job = finished(dashboard, "optimisations", {"name": "class C", "variables": VARIABLES, "objectives": ["f1w", "f2d:max"],
+                                                 "constraints": CAPS[:1], "scenarios": scenarios, "pop_size": 8, "n_gen": 3})
+    return job, dashboard.http.get(f"/optimisations/{job['id']}/front").json()
+
+
+def test_simulate_this_design_shows_the_evaluator_at_once_and_runs_each_simulation_once(page, dashboard, class_c):
+    job, front = class_c
     before = dashboard.http.get("/simulations/").json()["count"]
     page.goto(f"{dashboard.url}/#/study/{job['id']}")
     wait_figure(page, "proj-f1w-f2d")

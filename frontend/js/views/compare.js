@@ -119,7 +119,9 @@ function overlay(comparison, names, catalogue, axes) {
     const color = STUDY_COLORS[k % STUDY_COLORS.length];
     const traces = [{
       type, mode: "markers", name: names[k], ...coords(study.F),
-      marker: { size: is3d ? 4 : 7, color: study.feasible.map((ok) => (ok ? color : "rgba(0,0,0,0)")),
+      // hollow: in 2-D an outline round a clear fill; in 3-D the open symbol drawn in the study's colour (a
+      // clear colour there made them invisible)
+      marker: { size: is3d ? 4 : 7, color: study.feasible.map((ok) => (ok || is3d ? color : "rgba(0,0,0,0)")),
         symbol: study.feasible.map((ok) => (ok ? "circle" : INFEASIBLE.symbol)),
         line: { width: is3d ? 0 : 1.2, color } },
       hovertemplate: `${escapeHtml(names[k])}<extra></extra>`,
@@ -140,11 +142,16 @@ function overlay(comparison, names, catalogue, axes) {
     return traces;
   });
   const axis = (name) => ({ title: is3d ? { text: catalogue.axis(name) } : axisTitle(catalogue.axis(name)), exponentformat: "power", zeroline: false });
-  const legend = { orientation: "h", x: 0, y: 1.02, yanchor: "bottom", xanchor: "left", font: { size: 11 } };
+  const narrow = window.matchMedia("(max-width: 700px)").matches; // a phone: the legend under the figure, clear of the toolbar
+  const legend = narrow
+    ? { orientation: "h", x: 0, y: is3d ? -0.02 : -0.3, yanchor: "top", xanchor: "left", font: { size: 11 } }
+    : { orientation: "h", x: 0, y: 1.02, yanchor: "bottom", xanchor: "left", font: { size: 11 } };
+  // the 3-D camera as the study page's: further back, so that the axis titles stay inside the figure (clipped on a phone)
   const layout = is3d
-    ? baseLayout({ showlegend: true, legend, margin: { l: 0, r: 0, t: 40, b: 0 },
-      scene: { xaxis: axis(axes[0]), yaxis: axis(axes[1]), zaxis: axis(axes[2]), aspectmode: "cube", camera: { eye: { x: 1.45, y: 1.45, z: 0.95 } } } })
-    : baseLayout({ showlegend: true, legend, xaxis: axis(axes[0]), yaxis: axis(axes[1]), margin: { l: 66, r: 12, t: 52, b: 48 } });
+    ? baseLayout({ showlegend: true, legend, margin: { l: 0, r: 0, t: narrow ? 30 : 40, b: narrow ? 40 : 0 },
+      scene: { xaxis: axis(axes[0]), yaxis: axis(axes[1]), zaxis: axis(axes[2]), aspectmode: "cube",
+        camera: { eye: { x: 1.7, y: 1.7, z: 1.05 }, center: { x: 0, y: 0, z: -0.08 } } } })
+    : baseLayout({ showlegend: true, legend, xaxis: axis(axes[0]), yaxis: axis(axes[1]), margin: { l: 66, r: 12, t: narrow ? 30 : 52, b: narrow ? 96 : 48 } });
   return { data, layout };
 }
 

@@ -3,7 +3,7 @@
 
 import { TERMINAL, cancelOptimisation, deleteOptimisation, listOptimisations } from "../api.js";
 import { badge, h, progressBar, replace, showBanner } from "../dom.js";
-import { describeScenarios, objectiveNames, fmtDuration, fmtTime } from "../labels.js";
+import { describeScenarios, fmtDuration, fmtTime, objectiveNames, shortScenarios } from "../labels.js";
 import { doneFraction, followJob, mergeJob } from "../live.js";
 import { hypervolumeText, noFeasibleBadge } from "../feasibility.js";
 import { HYPERVOLUME_NOTE } from "../study-tools.js";
@@ -112,9 +112,10 @@ function jobRow(initial, { onCancel, onDelete, catalogue }) {
   const job = { ...initial };
   const bar = progressBar(`progress of ${initial.name ?? initial.id}`);
   const generation = h("div", { class: "small muted" });
-  const statusCell = h("td");
-  const hv = h("td", { class: "num" });
-  const eta = h("td", { class: "num" });
+  // data-label: the column's name where a phone shows a row as a card (style.css)
+  const statusCell = h("td", { class: "status-cell" });
+  const hv = h("td", { class: "num", dataset: { label: "hypervolume" } });
+  const eta = h("td", { class: "num", dataset: { label: "time left" } });
   const cancel = h("button", { type: "button", class: "danger", onclick: () => onCancel(job, api) }, "Cancel");
   const del = h("button", { type: "button", class: "danger", onclick: () => onDelete(job, api) }, "Delete");
   const spec = initial.spec ?? {};
@@ -124,13 +125,13 @@ function jobRow(initial, { onCancel, onDelete, catalogue }) {
   const tr = h("tr", { dataset: { job: initial.id } },
     h("td", { class: "wrap" }, h("a", { href: `#/study/${initial.id}` }, initial.name ?? `study ${initial.id.slice(0, 8)}`),
       h("div", { class: "small muted" }, fmtTime(initial.created_at))),
-    h("td", { class: "small wrap" }, describeScenarios(spec)),
+    h("td", { class: "small wrap", title: describeScenarios(spec) }, shortScenarios(spec)),
     h("td", { class: "small wrap" }, `${nVar} × ${objectiveNames(spec.objectives).join(", ")}, population ${spec.pop_size}`),
     statusCell,
-    h("td", {}, bar.el, generation),
+    h("td", { class: "progress-cell" }, bar.el, generation),
     hv,
     eta,
-    h("td", {}, h("div", { class: "toolbar" }, h("a", { class: "button", href: `#/study/${initial.id}` }, "Open"), cancel, del)));
+    h("td", { class: "actions" }, h("div", { class: "toolbar" }, h("a", { class: "button", href: `#/study/${initial.id}` }, "Open"), cancel, del)));
 
   const api = {
     tr,
@@ -139,7 +140,7 @@ function jobRow(initial, { onCancel, onDelete, catalogue }) {
       bar.set(doneFraction(job), job.status);
       generation.textContent = `generation ${job.generation} of ${job.n_gen}, ${job.n_eval} evaluations`;
       replace(statusCell, badge(job.status), noFeasibleBadge(job, !TERMINAL.has(job.status)), job.cancel_requested && !TERMINAL.has(job.status) ? h("div", { class: "small muted" }, "stopping…") : null);
-      hv.textContent = hypervolumeText(job, hvUnit);
+      hv.textContent = hypervolumeText(job, hvUnit, { short: true });
       eta.textContent = TERMINAL.has(job.status) ? "–" : fmtDuration(job.eta);
       cancel.hidden = TERMINAL.has(job.status);
       cancel.disabled = !!job.cancel_requested;

@@ -85,7 +85,9 @@ export class FrontPanel {
     this.parcoordsEl.style.minWidth = `${90 * (model.variables.length + model.objectives.length)}px`;
     figures.push({ el: this.parcoordsEl, key: "parcoords", build: (m, s, c) => parcoords(m, s, catalogue, { compromise: c }) });
     if (model.norms) {
-      const columns = window.innerWidth >= 1600 ? 6 : 4;
+      // panels of at least ~220 px: a phone gets one column (four of 80 px were unreadable)
+      const width = window.innerWidth;
+      const columns = width >= 1600 ? 6 : width >= 900 ? 4 : width >= 560 ? 2 : 1;
       figures.push({ el: this.levelsEl, key: "level-diagrams", build: (m, s, c) => levels(m, s, catalogue, { norm: s.norm, compromise: c, columns }) });
       replace(this.normSelect, model.normKeys.map((k) => h("option", { value: k, selected: k === this.selection.norm }, normLabel(k, model.objectives).text)));
       if (!model.normKeys.includes(this.selection.norm)) this.selection.norm = model.normKeys[0];
