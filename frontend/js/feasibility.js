@@ -18,9 +18,10 @@ export function shownDesigns(model, selection) {
   return selection.feasibleOnly ? all.filter((i) => model.feasible[i]) : all;
 }
 
-/** "f1:max ≤ 1.9" for a constraint {metric, aggregate, op, limit}. */
+/** "f1:max ≤ 1.9" for a constraint {metric, aggregate, op, limit}, "… @curb,road" when it names its scenarios. */
 export function constraintLabel(c) {
-  return `${c.metric}:${c.aggregate} ${c.op === "<=" ? "≤" : "≥"} ${c.limit}`;
+  const where = c.scenarios?.length ? ` @${c.scenarios.join(",")}` : "";
+  return `${c.metric}:${c.aggregate} ${c.op === "<=" ? "≤" : "≥"} ${c.limit}${where}`;
 }
 
 /** The aggregated metric a constraint limits, from its value G (G = agg - limit for <=, limit - agg for >=). */
@@ -89,10 +90,12 @@ function withUnit(catalogue, metric, value) {
   return unit && unit !== "-" ? `${fmt(value)} ${unit}` : fmt(value);
 }
 
-/** Each scenario's value of a constraint's metric for design i, and whether it alone is beyond the limit. */
+/** Each scenario's value of a constraint's metric for design i (of the scenarios it applies to), and whether
+ * it alone is beyond the limit. */
 function scenarioValues(model, constraint, i) {
   const metrics = model.front.metrics ?? {};
-  return Object.keys(metrics).map((name) => {
+  const names = Object.keys(metrics).filter((name) => !constraint.scenarios?.length || constraint.scenarios.includes(name));
+  return names.map((name) => {
     const value = metrics[name]?.[constraint.metric]?.[i];
     const beyond = value !== null && value !== undefined && (constraint.op === "<=" ? value > constraint.limit : value < constraint.limit);
     return { name, value, beyond };
@@ -111,7 +114,8 @@ export function infeasibilityReport(model, catalogue) {
     if (g === null || g === undefined) return null;
     const value = constrainedValue(c, g);
     const scenarios = scenarioValues(model, c, i);
-    const where = scenarios.filter((s) => s.beyond);
+    const worst = model.front.G_scenario?.[i]?.[k]; // the API's scenario of largest G, first in the list
+    const where = scenarios.filter((s) => s.beyond).sort((a, b) => (b.name === worst) - (a.name === worst));
     return h("tr", { dataset: { constraint: k, broken: g > 0 ? "yes" : "no" } },
       h("th", { scope: "row" }, constraintLabel(c)),
       h("td", { class: "num" }, withUnit(catalogue, c.metric, value)),

@@ -5,7 +5,7 @@
 
 import { ApiError, compareOptimisations, listOptimisations } from "../api.js";
 import { h, replace } from "../dom.js";
-import { INFEASIBLE } from "../feasibility.js";
+import { INFEASIBLE, constraintLabel } from "../feasibility.js";
 import { escapeHtml, fmt, prettyUnit, symbol } from "../labels.js";
 import { NOMINAL } from "../nominal.js";
 import { axisTitle, baseLayout, draw, purge } from "../plots.js";
@@ -168,7 +168,7 @@ function hypervolumeTable(comparison, names, catalogue) {
         h("td", { class: "num" }, String(s.F.length)),
         h("td", { class: "num" }, s.feasible_found ? String(s.feasible.filter(Boolean).length) : "none (its least infeasible drawn hollow)"),
         h("td", { class: "wrap" }, s.scenarios.join(", ") || "–"),
-        h("td", { class: "wrap" }, s.constraints.map((c) => `${c.metric}:${c.aggregate} ${c.op} ${c.limit}`).join(", ") || "–"))))),
+        h("td", { class: "wrap" }, s.constraints.map(constraintLabel).join(", ") || "–"))))),
     h("p", { class: "muted small" }, `Reference point (the worst value over every study's feasible designs, moved out by 10 %): ${reference}. A larger hypervolume is a front that dominates more of the objective space up to that point; the figures are comparable only within this table.`));
 }
 
