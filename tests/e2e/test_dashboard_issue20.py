@@ -5,10 +5,12 @@ such, reused simulations, the minor ones, and the layouts at 1366, 1024 and 390 
 
 import json
 import time
+from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect
 
+ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 LONG = 120_000  # ms: a study or a simulation, with the worker's first warm-up under load
 VARIABLES = {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500]}
 ROAD = {"kind": "random", "duration": 2.0}
@@ -120,7 +122,7 @@ def test_a_study_with_no_feasible_design_says_so(page, dashboard, no_feasible):
     row = page.locator(f"tr[data-job='{job['id']}']")
     expect(row.locator("[data-status]")).to_have_text("succeeded")
     expect(row.locator("[data-feasibility=none]")).to_have_text("no feasible design")
-    expect(row.locator("td").nth(5)).to_have_text("none: no feasible design")  # not "0 m/s²·N·m"
+    expect(row.locator("td").nth(5)).to_have_text("none feasible")  # not "0 m/s²·N·m"
 
     page.goto(f"{dashboard.url}/#/study/{job['id']}")
     wait_figure(page, "levels")
@@ -139,6 +141,11 @@ def test_a_study_with_no_feasible_design_says_so(page, dashboard, no_feasible):
     for name in worst:  # and where
         expect(liftoff.locator("td").nth(2)).to_contain_text(f"{name}:")
     expect(page.locator(".tradeoff-table thead")).to_contain_text("least infeasible compromise")
+    c = front["compromise"]["index"]  # the per-scenario table marks each value beyond a max constraint
+    for scenario in (s["name"] for s in front["scenarios"]):
+        cell = page.locator(f"[data-region=scenario-breakdown] tr[data-metric=liftoff_f] td[data-scenario='{scenario}']")
+        beyond = front["metrics"][scenario]["liftoff_f"][c] > 0.02
+        assert ("violated" in cell.get_attribute("class")) == beyond, scenario
 
     levels = page.evaluate("document.querySelector(`[data-figure='levels']`).layout.yaxis.range")
     assert levels[1] > 0.5  # a one-design front: 0 to about 1, not 0 to 1e-12 ("0.5p / 1p")
@@ -219,3 +226,53 @@ def test_simulate_this_design_shows_the_evaluator_at_once_and_runs_each_simulati
     study_runs = [s for s in dashboard.http.get("/simulations/").json()["data"] if job["id"] in (s["label"] or "")]
     requests = [json.dumps(s["request"], sort_keys=True) for s in study_runs]
     assert len(requests) == 4 and len(set(requests)) == 4  # Recent simulations lists each run once
+
+
+SIZES = [{"width": 1366, "height": 900}, {"width": 1024, "height": 768}, {"width": 390, "height": 844}]
+TEXT_FITS = """sel => {  // a select shows its whole choice: its text is narrower than the box less the arrow
+    const ctx = document.createElement('canvas').getContext('2d');
+    ctx.font = getComputedStyle(sel).font;
+    return ctx.measureText(sel.selectedOptions[0].text).width + 28 <= sel.clientWidth;
+}"""
+
+
+def in_view(page, locator):
+    box = locator.bounding_box()
+    return box is not None and box["x"] >= 0 and box["x"] + box["width"] <= page.viewport_size["width"] + 0.5
+
+
+def test_layouts_at_1366_1024_and_390(browser, dashboard, no_feasible):
+    job, _ = no_feasible
+    running = dashboard.http.post("/optimisations/", json={
+        "name": "a long study", "variables": VARIABLES, "objectives": ["f1", "f2"], "pop_size": 8, "n_gen": 5000,
+        "scenarios": [*CLASS_D, {"kind": "curb", "curb_height": 0.05, "duration": 2.0}]}).json()
+    try:
+        for size in SIZES:
+            context = browser.new_context(viewport=size)
+            page = context.new_page()
+            page.goto(f"{dashboard.url}/#/jobs")
+            row = page.locator(f"tr[data-job='{running['id']}']")
+            expect(row.locator("[data-status]")).to_have_text("running", timeout=LONG)
+            for part in (row.locator("[data-status]"), row.get_by_role("button", name="Cancel"), row.get_by_role("button", name="Delete")):
+                assert in_view(page, part), (size, part)
+            if size["width"] > 640:  # a table: the scenario column in at most three lines
+                cell = row.locator("td").nth(1)
+                lines = cell.evaluate("td => td.getBoundingClientRect().height / parseFloat(getComputedStyle(td).lineHeight)")
+                assert lines <= 3.6, (size, lines)
+            assert page.evaluate("document.documentElement.scrollWidth <= window.innerWidth"), size
+            ARTIFACTS.mkdir(exist_ok=True)
+            page.screenshot(path=ARTIFACTS / f"issue20-jobs-{size['width']}.png", full_page=True)
+
+            page.goto(f"{dashboard.url}/#/new")
+            page.locator("[data-preset=engineering]").click()
+            selects = page.locator("fieldset.constraint select, #f-termination")
+            assert all(selects.nth(k).evaluate(TEXT_FITS) for k in range(selects.count())), size  # not "max over ", "≤ (at most"
+
+            page.goto(f"{dashboard.url}/#/study/{job['id']}")
+            wait_figure(page, "levels")
+            columns = page.evaluate("document.querySelector(`[data-figure='levels']`).layout.grid.columns")
+            assert columns == (1 if size["width"] < 560 else 4), (size, columns)  # one panel a row on a phone
+            page.screenshot(path=ARTIFACTS / f"issue20-study-{size['width']}.png", full_page=True)
+            context.close()
+    finally:
+        dashboard.http.post(f"/optimisations/{running['id']}/cancel")

@@ -19,6 +19,16 @@ export function scenarioNames(front) {
   return (front.scenarios ?? []).map((s) => s.name).filter((name) => front.metrics?.[name]);
 }
 
+/**
+ * (metric, scenario, value) -> whether that value alone breaks a constraint: one aggregated by max (it holds in
+ * every scenario it applies to) on that metric; a mean is judged on the average only.
+ */
+function breaksConstraint(constraints) {
+  return (metric, scenario, value) => value !== null && value !== undefined && constraints.some((c) => c.metric === metric
+    && c.aggregate === "max" && (!c.scenarios?.length || c.scenarios.includes(scenario))
+    && (c.op === "<=" ? value > c.limit : value < c.limit));
+}
+
 export class ScenarioBreakdown {
   constructor(catalogue) {
     this.catalogue = catalogue;
@@ -40,13 +50,15 @@ export class ScenarioBreakdown {
         names.map((s) => h("th", { colspan: nominal ? 3 : 1, class: "num", scope: "colgroup" }, s))),
       h("tr", {}, names.map(() => [h("th", { class: "num" }, `design #${index}`),
         nominal ? [h("th", { class: "num" }, "nominal"), h("th", { class: "num" }, "change")] : null])));
+    const breaks = breaksConstraint(model.constraints ?? []);
+    const mark = (m, s, value) => (breaks(m, s, value) ? " violated" : "");
     const rows = metrics.map((m) => h("tr", { dataset: { metric: m } },
       h("th", { scope: "row", html: `${symbol(m)} <span class="unit">(${escapeHtml(this.catalogue.unit(m) || "–")})</span>` }),
       names.map((s) => {
         const value = front.metrics[s][m][index];
         const reference = nominal?.[s]?.[m];
-        return [h("td", { class: "num", dataset: { scenario: s } }, fmt(value, 5)),
-          nominal ? [h("td", { class: "num muted" }, fmt(reference, 5)), h("td", { class: `num small ${changeClass(value, reference)}` }, percentChange(value, reference))] : null];
+        return [h("td", { class: `num${mark(m, s, value)}`, dataset: { scenario: s } }, fmt(value, 5)),
+          nominal ? [h("td", { class: `num muted${mark(m, s, reference)}` }, fmt(reference, 5)), h("td", { class: `num small ${changeClass(value, reference)}` }, percentChange(value, reference))] : null];
       })));
     const missing = Object.keys(front.metrics[names[0]]).length - metrics.length;
     replace(this.el,
