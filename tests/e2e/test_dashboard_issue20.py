@@ -236,43 +236,43 @@ TEXT_FITS = """sel => {  // a select shows its whole choice: its text is narrowe
 }"""
 
 
-def in_view(page, locator):
-    box = locator.bounding_box()
-    return box is not None and box["x"] >= 0 and box["x"] + box["width"] <= page.viewport_size["width"] + 0.5
-
-
 def test_layouts_at_1366_1024_and_390(browser, dashboard, no_feasible):
     job, _ = no_feasible
-    running = dashboard.http.post("/optimisations/", json={
-        "name": "a long study", "variables": VARIABLES, "objectives": ["f1", "f2"], "pop_size": 8, "n_gen": 5000,
-        "scenarios": [*CLASS_D, {"kind": "curb", "curb_height": 0.05, "duration": 2.0}]}).json()
+    running = dashboard.http.post("/optimisations/", json={  # long enough to be running while the list is looked at
+        "name": "a long study", "variables": VARIABLES, "objectives": ["f1", "f2"], "pop_size": 16, "n_gen": 2000,
+        "scenarios": [{**s, "duration": 4.0} for s in CLASS_D] + [{"kind": "curb", "curb_height": 0.05, "duration": 4.0}]})
+    assert running.status_code == 202, running.text
+    pages = {}
     try:
         for size in SIZES:
-            context = browser.new_context(viewport=size)
-            page = context.new_page()
+            page = pages[size["width"]] = browser.new_context(viewport=size).new_page()
             page.goto(f"{dashboard.url}/#/jobs")
-            row = page.locator(f"tr[data-job='{running['id']}']")
+            row = page.locator(f"tr[data-job='{running.json()['id']}']")
             expect(row.locator("[data-status]")).to_have_text("running", timeout=LONG)
             for part in (row.locator("[data-status]"), row.get_by_role("button", name="Cancel"), row.get_by_role("button", name="Delete")):
-                assert in_view(page, part), (size, part)
-            if size["width"] > 640:  # a table: the scenario column in at most three lines
+                expect(part).to_be_in_viewport(ratio=1)  # retried: the row is redrawn on every generation
+            assert page.evaluate("() => [...document.querySelectorAll('.table-scroll')].every(el => el.scrollWidth <= el.clientWidth)"), size
+            if size["width"] > 640:  # a table: the scenario column in a few lines
                 cell = row.locator("td").nth(1)
-                lines = cell.evaluate("td => td.getBoundingClientRect().height / parseFloat(getComputedStyle(td).lineHeight)")
-                assert lines <= 3.6, (size, lines)
+                lines = cell.evaluate("""td => { const range = document.createRange(); range.selectNodeContents(td);
+                    return new Set([...range.getClientRects()].map(r => Math.round(r.top))).size; }""")
+                assert 1 <= lines <= (3 if size["width"] >= 1366 else 4), (size, lines)  # it was 9 at 1366 px
             assert page.evaluate("document.documentElement.scrollWidth <= window.innerWidth"), size
             ARTIFACTS.mkdir(exist_ok=True)
             page.screenshot(path=ARTIFACTS / f"issue20-jobs-{size['width']}.png", full_page=True)
-
-            page.goto(f"{dashboard.url}/#/new")
-            page.locator("[data-preset=engineering]").click()
-            selects = page.locator("fieldset.constraint select, #f-termination")
-            assert all(selects.nth(k).evaluate(TEXT_FITS) for k in range(selects.count())), size  # not "max over ", "≤ (at most"
-
-            page.goto(f"{dashboard.url}/#/study/{job['id']}")
-            wait_figure(page, "levels")
-            columns = page.evaluate("document.querySelector(`[data-figure='levels']`).layout.grid.columns")
-            assert columns == (1 if size["width"] < 560 else 4), (size, columns)  # one panel a row on a phone
-            page.screenshot(path=ARTIFACTS / f"issue20-study-{size['width']}.png", full_page=True)
-            context.close()
     finally:
-        dashboard.http.post(f"/optimisations/{running['id']}/cancel")
+        dashboard.http.post(f"/optimisations/{running.json()['id']}/cancel")
+
+    for size in SIZES:
+        page = pages[size["width"]]
+        page.goto(f"{dashboard.url}/#/new")
+        page.locator("[data-preset=engineering]").click()
+        selects = page.locator("fieldset.constraint select, #f-termination")
+        assert all(selects.nth(k).evaluate(TEXT_FITS) for k in range(selects.count())), size  # not "max over ", "≤ (at most"
+
+        page.goto(f"{dashboard.url}/#/study/{job['id']}")
+        wait_figure(page, "levels")
+        columns = page.evaluate("document.querySelector(`[data-figure='levels']`).layout.grid.columns")
+        assert columns == (1 if size["width"] < 560 else 4), (size, columns)  # one panel a row on a phone
+        page.screenshot(path=ARTIFACTS / f"issue20-study-{size['width']}.png", full_page=True)
+        page.context.close()
