@@ -69,6 +69,7 @@ def running_dashboard(tmp: Path, **extra_env: str):
         CHECKPOINT_INTERVAL="0.1",  # the worker's writes (progress, live front): often, so live views move
         PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
         PYTHONUNBUFFERED="1",
+        OPERATOR_KEY=f"operator-{uuid.uuid4().hex}",  # the Service's health check reads /health/details with it
         **extra_env,
     )
     service = _integration_runner().Service(env, tmp)
