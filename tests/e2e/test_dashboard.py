@@ -229,7 +229,8 @@ def test_study_from_the_form_live_to_linked_views_and_simulation(page, dashboard
 
     csv = page.request.get(href("Export front (CSV)"))
     rows = [line for line in csv.text().strip().splitlines() if not line.startswith("#")]  # '#': the study's settings
-    assert csv.ok and csv.headers["content-type"].startswith("text/csv") and len(rows) == n + 1
+    assert csv.ok and csv.headers["content-type"].startswith("text/csv") and len(rows) == n + 2  # header, nominal
+    assert rows[-1].startswith("nominal,")
     exported = page.request.get(href("Export front (JSON)")).json()
     assert exported["X"] == front["X"]
 

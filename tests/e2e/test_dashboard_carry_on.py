@@ -137,10 +137,11 @@ def test_exports_are_named_after_the_study_and_use_the_norm_on_screen(page, dash
     text = open(download.value.path()).read()
     assert "# compromise: minimum of the inf-norm" in text and text.startswith("# study: e2e export: road C")
     rows = list(csv.DictReader(line for line in io.StringIO(text) if not line.startswith("#")))
-    assert "K_s [N/m]" in rows[0]
+    *designs, nominal = rows  # the nominal design's row last
+    assert "K_s [N/m]" in rows[0] and nominal["index"] == "nominal" and nominal["compromise"] == "0"
     front = dashboard.http.get(f"/optimisations/{job['id']}/front").json()
-    chosen = min(range(len(rows)), key=lambda i: front["norms"]["inf"][i])
-    assert [int(r["compromise"]) for r in rows] == [int(i == chosen) for i in range(len(rows))]
+    chosen = min(range(len(designs)), key=lambda i: front["norms"]["inf"][i])
+    assert [int(r["compromise"]) for r in designs] == [int(i == chosen) for i in range(len(designs))]
 
 
 def test_waiting_message_cancel_confirmation_and_no_export_without_a_front(page, dashboard):

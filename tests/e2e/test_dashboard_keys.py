@@ -47,7 +47,7 @@ def test_a_key_is_asked_for_kept_and_sent(page, keyed_dashboard):
         page.get_by_role("link", name="Export front (CSV)").click()
     assert download.value.suggested_filename == "front-alice-s-study.csv"  # the study's name, sanitised
     lines = open(download.value.path()).read().strip().splitlines()
-    assert lines[0] == "# study: alice's study" and len([x for x in lines if not x.startswith("#")]) == n + 1
+    assert lines[0] == "# study: alice's study" and len([x for x in lines if not x.startswith("#")]) == n + 2  # header, nominal
 
     page.locator("#api-key summary").click()
     page.get_by_role("button", name="Forget").click()
