@@ -35,6 +35,7 @@ from pymoo.problems import get_problem
 
 from wheelchair import batch, model
 from wheelchair.batch import BatchEvaluator
+from wheelchair.ga import GASettings
 from wheelchair.optimise import ScaledProblem, optimise
 from wheelchair.parameters import Parameters
 from wheelchair.simulate import simulate
@@ -208,7 +209,8 @@ def nsga2_bookkeeping(pop_size: int = 250, n_gen: int = 80, repeats: int = 3) ->
         return F
 
     def after():
-        return optimise(dtlz2.evaluate, dtlz2.xl, dtlz2.xu, 3, pop_size=pop_size, n_gen=n_gen, seed=1).F
+        settings = GASettings(pop_size=pop_size, n_gen=n_gen, seed=1)
+        return optimise(ScaledProblem(dtlz2.evaluate, dtlz2.xl, dtlz2.xu, 3), settings).F
 
     best: dict[str, float] = {}
     fronts: dict[str, np.ndarray] = {}

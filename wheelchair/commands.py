@@ -257,10 +257,13 @@ def run_optimise(parser, args) -> int:
             resume = Path(args.resume).read_bytes()
         except OSError as err:
             parser.error(f"--resume: cannot read {args.resume}: {err.strerror}")
-    checkpoint = (lambda state: Path(args.checkpoint).write_bytes(state)) if args.checkpoint else None
+    from .optimise import Checkpointer, Reporter  # pymoo where a study runs: start-up time (docs/performance.md)
+
+    callbacks = [Reporter(_progress_bar)] if sys.stderr.isatty() else []
+    if args.checkpoint:
+        callbacks.append(Checkpointer(Path(args.checkpoint).write_bytes))
     try:
-        result = run_study(spec, progress=_progress_bar if sys.stderr.isatty() else None,
-                           checkpoint=checkpoint, resume=resume)
+        result = run_study(spec, callbacks, resume=resume)
     except ValueError as err:  # a checkpoint that does not belong to this study
         parser.error(f"--resume: {err}")
     if sys.stderr.isatty():

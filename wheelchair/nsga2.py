@@ -19,10 +19,17 @@ against pymoo's own NSGA2. It supports what `optimise` builds: real variables,
 the default sampling, tournament, survival and duplicate elimination, SBX with
 two children, no repair, and inequality constraints G (any number of columns,
 feasibility first as in pymoo: see `tournament` and `survive`).
+
+This module is also the only one that uses pymoo's private API (underscored methods, and the
+algorithm's and termination criteria's internal state that a checkpoint saves and restores:
+`next_generation`, `forced`, `random_state`, `restore`, `criterion_state`, `restore_criterion`).
+It was checked against pymoo PYMOO_VERSION, the version requirements.lock pins;
+tests/wheelchair/test_optimise.py fails on another, so a pymoo upgrade starts here.
 """
 
 import functools
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +37,12 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.core.duplicate import DefaultDuplicateElimination
 from pymoo.core.variable import get
 from pymoo.util.misc import cdist, random_permutations
+from pymoo.termination.default import DefaultTermination
+from pymoo.termination.delta import DeltaToleranceTermination
+from pymoo.termination.robust import RobustTermination
 from pymoo.util.randomized_argsort import randomized_argsort
+
+PYMOO_VERSION = "0.6.2"  # the pymoo whose private API this module was checked against
 
 
 @dataclass
@@ -213,3 +225,69 @@ class ArrayNSGA2(NSGA2):
         """NSGA2._set_optimum: the first front, or the least infeasible design if none is feasible."""
         pop = self.pop
         self.opt = pop.take(pop.rank == 0) if pop.feas.any() else pop.take([np.argmin(pop.CV)])
+
+
+# --- the state a checkpoint holds: pymoo's internals, read and written here only ----------------
+
+def next_generation(algorithm) -> int:
+    """pymoo's counter n_iter as it stands after the generation that pymoo's callback is called for
+    (`_post_advance` counts it only once the callback returns): the number of the next generation."""
+    return algorithm.n_iter + 1
+
+
+def forced(algorithm) -> bool:
+    """Whether the algorithm forced its termination (mating found no new design, as pymoo's _infill)."""
+    return bool(algorithm.termination.force_termination)
+
+
+def random_state(algorithm) -> dict:
+    """The state of the Generator every random number of pymoo 0.6.2 is drawn from."""
+    return algorithm.random_state.bit_generator.state
+
+
+def restore(algorithm, pop: Individuals, n_iter: int, n_eval: int, rng_state: dict) -> None:
+    """Put a saved population, counters and Generator state into a freshly set-up ArrayNSGA2."""
+    algorithm.pop = pop
+    algorithm.n_iter, algorithm.evaluator.n_eval = n_iter, n_eval
+    algorithm.random_state.bit_generator.state = rng_state
+    algorithm.is_initialized, algorithm.start_time = True, time.time()
+    algorithm._set_optimum()  # opt is a function of pop, as after the last survival
+
+
+def criterion_state(t) -> dict:
+    """The mutable state of a termination criterion and of those it holds, as plain values: `perc`,
+    `force`; `criteria` of a DefaultTermination; `history` and `inner` of a RobustTermination (its
+    sliding window and criterion); `counter` and `data` of a DeltaToleranceTermination (the previous
+    update's: an array, a dict of the previous front, a float or None).
+
+    MultiObjectiveSpaceTermination's delta_* attributes are left out: pymoo only writes them (for its
+    verbose display), it never reads them back.
+    """
+    state: dict = {"perc": float(t.perc), "force": bool(t.force_termination)}
+    if isinstance(t, DefaultTermination):
+        state["criteria"] = [criterion_state(c) for c in t.criteria]
+    if isinstance(t, RobustTermination):
+        state["history"], state["inner"] = [float(p) for p in t.history], criterion_state(t.termination)
+    if isinstance(t, DeltaToleranceTermination):
+        state["counter"], state["data"] = t.counter, t.data
+    return state
+
+
+def restore_criterion(t, state: dict) -> None:
+    """Put `criterion_state`'s values back into a criterion freshly built from the same settings."""
+    t.perc, t.force_termination = state["perc"], state["force"]
+    if isinstance(t, DefaultTermination):
+        if state.get("criteria") is None or len(state["criteria"]) != len(t.criteria):
+            raise ValueError("checkpoint does not match its termination")
+        for saved, criterion in zip(state["criteria"], t.criteria):
+            restore_criterion(criterion, saved)
+    if isinstance(t, RobustTermination):
+        if state.get("history") is None or state.get("inner") is None:
+            raise ValueError("checkpoint does not match its termination")
+        for perc in state["history"]:
+            t.history.append(perc)
+        restore_criterion(t.termination, state["inner"])
+    if isinstance(t, DeltaToleranceTermination):
+        if state.get("counter") is None:
+            raise ValueError("checkpoint does not match its termination")
+        t.counter, t.data = state["counter"], state["data"]

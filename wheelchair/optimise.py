@@ -2,7 +2,12 @@
 
 `optimise` is generic: it knows nothing about wheelchairs. It drives pymoo's
 NSGA-II one generation at a time so that a long study can report progress,
-be checkpointed and be stopped or resumed between generations. The NSGA-II is
+be checkpointed and be stopped or resumed between generations, through pymoo's
+own seams: the problem is a pymoo `Problem` (`ScaledProblem`, one function of
+the population X), progress and checkpoints are pymoo `Callback`s (`Reporter`,
+`Checkpointer`), a cancel is a pymoo `Termination` (`Cancel`), and the GA
+settings are one object (`ga.GASettings`), stored in the checkpoint as it is.
+Every use of pymoo's private API is in nsga2.py. The NSGA-II is
 `nsga2.ArrayNSGA2`: pymoo's NSGA2 with its population held as arrays, which
 gives pymoo's result bit for bit at about a fifth of its bookkeeping time
 (≈ 2-3 ms instead of 13 ms per generation of 250 designs; `make bench`).
@@ -13,7 +18,8 @@ N/m; `evaluate` always receives the whole population in physical units.
 
 The interface (what a study's problem implements; `study.StudyProblem` returns
 F of its objectives and G of its constraints, and `run_study` passes
-n_constr = the number of constraints). `evaluate(X)` gets the
+n_constr = the number of constraints). `ScaledProblem(evaluate, xl, xu, n_obj,
+n_constr)`: `evaluate(X)` gets the
 population, X of shape (n, n_var) in physical units, and returns F of shape
 (n, n_obj), every objective minimised; with `n_constr` > 0 it returns the tuple
 (F, G), G of shape (n, n_constr), a design satisfying constraint j when
@@ -63,8 +69,8 @@ algorithms are not identical, so the mapping is approximate:
   window. Same intent, different measure; `n_gen` remains the cap. pymoo's
   measure is noisier, so a tolerance as small as 1e-4 seldom stops a run
   before the cap (on ZDT1 with 20 individuals, not even 1e-2 does).
-  A study's default (StudySpec.ftol) is therefore 0.05, which stops the
-  paper-scale study after about 140 generations; this function keeps 1e-4.
+  The default (GASettings.ftol) is therefore 0.05, which stops the
+  paper-scale study after about 140 generations.
 
 Hypervolume. Measured every generation on the feasible non-dominated set (0
 while there is none), in the units of F (progress shows it; it costs ~0.15 ms
@@ -75,7 +81,7 @@ feasible value of each objective in the first generation that has a feasible
 design, w, moved outwards: w + 0.1 |w| + 1e-9 (that is 1.1 w + ε for positive
 objectives).
 
-Checkpoints are plain data, UTF-8 JSON that `load` validates field by field
+Checkpoints (checkpoint.py) are plain data, UTF-8 JSON that `load` validates field by field
 before it builds anything: the settings, the number of constraints, the
 population in the unit cube (X, F, G and the rank and crowding distance that
 NSGA-II's tournament reads), the counters, the state of the numpy Generator
@@ -89,44 +95,27 @@ compact, and strict JSON even for the infinite crowding distance of a front's
 extremes.
 """
 
-import base64
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Field,
-    NonNegativeFloat,
-    NonNegativeInt,
-    PositiveFloat,
-    PositiveInt,
-    PrivateAttr,
-    ValidationError,
-    model_validator,
-)
+from pymoo.core.callback import Callback
 from pymoo.core.problem import Problem
+from pymoo.core.termination import Termination
 from pymoo.indicators.hv import HV
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
-from pymoo.termination.default import (
-    DefaultMultiObjectiveTermination,
-    DefaultTermination,
-)
-from pymoo.termination.delta import DeltaToleranceTermination
+from pymoo.termination.default import DefaultMultiObjectiveTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
-from pymoo.termination.robust import RobustTermination
 
-from .nsga2 import ArrayNSGA2, Individuals
+from .checkpoint import Checkpoint
+from .ga import GASettings
+from .nsga2 import ArrayNSGA2
 
 FAILED_F = 1e30
 FAILED_G = 1e30
-CHECKPOINT_FORMAT: Literal["wheelchair.optimise"] = "wheelchair.optimise"
-CHECKPOINT_VERSION: Literal[3] = 3  # 3 added n_constr; a version 2 checkpoint reads as n_constr = 0
 
 
 @dataclass(frozen=True)
@@ -190,6 +179,11 @@ class ScaledProblem(Problem):
     """
 
     def __init__(self, function, xl, xu, n_obj, n_constr=0):
+        """`function(X)` of the whole population in physical units returns F, or (F, G) with n_constr > 0."""
+        xl, xu = _bounds(xl, xu)
+        if not (isinstance(n_constr, (int, np.integer)) and n_constr >= 0):
+            raise ValueError(f"n_constr must be a whole number >= 0, not {n_constr!r}")
+        n_constr = int(n_constr)
         super().__init__(n_var=len(xl), n_obj=n_obj, n_ieq_constr=max(n_constr, 1), xl=0.0, xu=1.0)
         self.function, self.n_user_constr = function, n_constr  # pymoo's n_constr counts the failure column
         self.lower, self.upper = xl, xu
@@ -218,48 +212,80 @@ class ScaledProblem(Problem):
                 np.asarray(G, dtype=float).reshape(n, self.n_user_constr))
 
 
-def optimise(evaluate: Callable[[np.ndarray], np.ndarray | tuple[np.ndarray, np.ndarray]], xl, xu,
-             n_obj: int, n_constr: int = 0, *,
-             pop_size: int, n_gen: int, seed: int | None,
-             crossover_prob: float | None = None, crossover_eta: float | None = None,
-             mutation_prob: float | None = None, mutation_eta: float | None = None,
-             termination: str = "n_gen", ftol: float = 1e-4,
-             progress: Callable[[Progress], None] | None = None,
-             checkpoint: Callable[[bytes], None] | None = None,
-             checkpoint_interval: float = 0.0,
-             resume: bytes | None = None,
-             should_stop: Callable[[], bool] | None = None,
-             ref_point=None) -> OptimisationResult:
-    """Run NSGA-II on `evaluate` over the box [xl, xu] and return the front.
+def optimise(problem: ScaledProblem, settings: GASettings, callbacks: Sequence[Callback] = (), *,
+             stop: Termination | None = None, resume: bytes | None = None, ref_point=None) -> OptimisationResult:
+    """Run NSGA-II on `problem` with `settings` and return the front.
 
-    `evaluate(X)` returns F, or (F, G) when `n_constr` > 0 (module docstring).
+    After every generation the callbacks run, in their order, as pymoo calls an algorithm's
+    callback (`Reporter` hands on a Progress, `Checkpointer` the run's state). `stop` is a
+    termination criterion besides the settings' own (`Cancel`: a caller's request); the result's
+    `termination_reason` names the criterion that fired, the settings' winning a tie.
 
-    `checkpoint` is called after every generation, or, with `checkpoint_interval`
-    > 0, after the first generation that ends at least that many seconds after
-    the previous checkpoint, and always after the last one: writing a checkpoint
-    of 250 designs costs about a millisecond, a generation of a large study more.
-    A run resumed from an older checkpoint repeats the generations since then
-    exactly, so nothing but time is lost.
-
-    With `resume` the run continues from that checkpoint; the settings stored
-    in it (population, operators, termination, seed) win over the arguments.
-    A checkpoint that is not one of ours, or was made for other bounds,
-    objectives or constraints, raises ValueError.
+    With `resume` the run continues from that checkpoint; the settings stored in it win over
+    `settings`. A checkpoint that is not one of ours, or was made for other bounds, objectives or
+    constraints, raises ValueError. A run resumed from an older checkpoint repeats the
+    generations since then exactly, so nothing but time is lost.
     """
-    xl, xu = _bounds(xl, xu)
-    if not (isinstance(n_constr, (int, np.integer)) and n_constr >= 0):
-        raise ValueError(f"n_constr must be a whole number >= 0, not {n_constr!r}")
-    problem = ScaledProblem(evaluate, xl, xu, n_obj, int(n_constr))
     if resume is None:
-        settings = _Settings(pop_size=pop_size, n_gen=n_gen, seed=seed,
-                             crossover_prob=crossover_prob, crossover_eta=crossover_eta,
-                             mutation_prob=mutation_prob, mutation_eta=mutation_eta,
-                             termination=termination, ftol=ftol)
-        run = _Run(settings, _algorithm(settings, problem),
-                   None if ref_point is None else np.asarray(ref_point, float))
+        run = _Run(settings, _algorithm(settings, problem), None if ref_point is None else np.asarray(ref_point, float))
     else:
         run = _Run.load(resume, problem)
-    return run.loop(progress, checkpoint, should_stop, checkpoint_interval)
+    return run.loop(callbacks, stop)
+
+
+class Reporter(Callback):
+    """Calls `report(Progress)` after every generation."""
+
+    def __init__(self, report: Callable[[Progress], None]):
+        super().__init__()
+        self.report = report
+
+    def notify(self, algorithm):
+        self.report(algorithm.data["run"].progress)
+
+
+class Checkpointer(Callback):
+    """Calls `write(checkpoint)` after every generation or, with `interval` > 0, after the first
+    generation that ends at least that many seconds after the previous checkpoint, and always after
+    the last one: writing a checkpoint of 250 designs costs about a millisecond, a generation of a
+    large study more. The checkpoint is UTF-8 JSON bytes (module docstring)."""
+
+    def __init__(self, write: Callable[[bytes], object], interval: float = 0.0):
+        super().__init__()
+        self.write, self.interval, self.last = write, interval, -math.inf
+
+    def notify(self, algorithm):
+        run = algorithm.data["run"]
+        if run.session - self.last >= self.interval or not algorithm.has_next():
+            self.write(run.dump())
+            self.last = run.session
+
+
+class Cancel(Termination):
+    """Ends the run when `asked()` is true, looked up after every generation but the last, once its
+    callbacks have run (a cancel, a lost claim): what they saved and reported is the run's end."""
+
+    def __init__(self, asked: Callable[[], bool]):
+        super().__init__()
+        self.asked = asked
+
+    def _update(self, algorithm) -> float:
+        return 1.0 if self.asked() else 0.0
+
+
+class _Either(Termination):
+    """The settings' criterion, which pymoo updates after every generation, or `stop`, which the run
+    updates once the generation's callbacks have run."""
+
+    def __init__(self, settings: Termination, stop: Termination):
+        super().__init__()
+        self.settings, self.stop = settings, stop
+
+    def _update(self, algorithm) -> float:
+        return self.settings.update(algorithm)
+
+    def has_terminated(self) -> bool:
+        return super().has_terminated() or self.stop.has_terminated()
 
 
 def _bounds(xl, xu):
@@ -283,7 +309,7 @@ def _termination(name, n_gen, ftol):
     raise ValueError(f"termination must be 'n_gen' or 'tolerance', not {name!r}")
 
 
-def _algorithm(settings, problem):
+def _algorithm(settings: GASettings, problem):
     """A fresh NSGA-II set up on `problem`: the same for a new run and a resumed one."""
     s = settings
     algorithm = ArrayNSGA2(pop_size=s.pop_size,
@@ -293,19 +319,25 @@ def _algorithm(settings, problem):
     return algorithm
 
 
-class _Run:
-    """The algorithm plus what the wrapper adds to it: reference point, HV, clock."""
+class _Run(Callback):
+    """The algorithm plus what the wrapper adds to it: reference point, HV, clock. It is the
+    algorithm's callback: after each generation it measures the front, then runs the caller's."""
 
-    def __init__(self, settings, algorithm, ref_point, hypervolume=(), elapsed=0.0):
+    def __init__(self, settings: GASettings, algorithm, ref_point, hypervolume=(), elapsed=0.0):
+        super().__init__()
         self.settings, self.algorithm, self.n_gen = settings, algorithm, settings.n_gen
+        self.termination = algorithm.termination  # the settings' criterion, which the checkpoint holds
         self.ref_point = ref_point
         self.hypervolume = list(hypervolume)
         self.elapsed_before = elapsed
+        self.callbacks: Sequence[Callback] = ()
+        self.stop: Termination | None = None
+        self.session, self.progress = 0.0, None
 
     @classmethod
     def load(cls, state: bytes, problem):
         """Rebuild a run from `dump` for `problem`, whose function is the user's evaluate."""
-        saved = _Checkpoint.parse(state)
+        saved = Checkpoint.parse(state)
         if (saved.n_obj != problem.n_obj or saved.n_constr != problem.n_user_constr
                 or saved.xl != problem.lower.tolist() or saved.xu != problem.upper.tolist()):
             raise ValueError("checkpoint was made for other bounds, objectives or constraints")
@@ -314,39 +346,39 @@ class _Run:
         ref_point = None if saved.ref_point is None else np.array(saved.ref_point)
         return cls(saved.settings, algorithm, ref_point, saved.hypervolume, saved.elapsed)
 
-    def dump(self, elapsed) -> bytes:
+    def dump(self) -> bytes:
         """The run as UTF-8 JSON: everything `load` needs, nothing that runs."""
-        return _Checkpoint.capture(self, elapsed).model_dump_json().encode()
+        return Checkpoint.capture(self, self.elapsed_before + self.session).model_dump_json().encode()
 
-    def loop(self, progress, checkpoint, should_stop, checkpoint_interval=0.0):
-        """Advance one generation at a time, reporting and saving after each."""
-        algorithm, start = self.algorithm, time.perf_counter()
-        first, stopped = algorithm.n_iter or 1, False
-        last_checkpoint = -float("inf")
+    def loop(self, callbacks: Sequence[Callback], stop: Termination | None) -> OptimisationResult:
+        """Advance one generation at a time; after each, `notify` measures and calls the callbacks."""
+        algorithm = self.algorithm
+        self.callbacks, self.first, self.start = list(callbacks), algorithm.n_iter or 1, time.perf_counter()
+        algorithm.data["run"], algorithm.callback, self.stop = self, self, stop
+        if stop is not None:
+            algorithm.termination = _Either(self.termination, stop)
         while algorithm.has_next():
             algorithm.next()
-            generation = algorithm.n_iter - 1
-            front = self.front()
-            self.hypervolume.append(self.measure(front.F[front.feasible]))
-            session = time.perf_counter() - start
-            if checkpoint is not None and (session - last_checkpoint >= checkpoint_interval
-                                           or not algorithm.has_next()):
-                checkpoint(self.dump(self.elapsed_before + session))
-                last_checkpoint = session
-            if progress is not None:
-                eta = session / (generation - first + 1) * (self.n_gen - generation)
-                progress(Progress(generation, self.n_gen, algorithm.evaluator.n_eval,
-                                  self.elapsed_before + session, eta, **vars(front),
-                                  hypervolume=self.hypervolume[-1]))
-            # a run that has just finished is complete, not stopped
-            if should_stop is not None and algorithm.has_next() and should_stop():
-                stopped = True
-                break
         n_done = algorithm.n_iter - 1
+        stopped = stop is not None and stop.has_terminated() and not self.termination.has_terminated()
         reason = "cancelled" if stopped else "n_gen" if n_done >= self.n_gen else "ftol"
         return OptimisationResult(**vars(self.front()), n_gen=n_done,
                                   n_eval=algorithm.evaluator.n_eval, hypervolume=list(self.hypervolume),
                                   ref_point=self.ref_point, stopped=stopped, termination_reason=reason)
+
+    def notify(self, algorithm):
+        """pymoo's callback after generation `algorithm.n_iter` (counted only after it returns)."""
+        generation = algorithm.n_iter
+        front = self.front()
+        self.hypervolume.append(self.measure(front.F[front.feasible]))
+        self.session = time.perf_counter() - self.start
+        eta = self.session / (generation - self.first + 1) * (self.n_gen - generation)
+        self.progress = Progress(generation, self.n_gen, algorithm.evaluator.n_eval, self.elapsed_before + self.session,
+                                 eta, **vars(front), hypervolume=self.hypervolume[-1])
+        for callback in self.callbacks:
+            callback(algorithm)
+        if self.stop is not None and algorithm.has_next():  # a run that has just finished is complete
+            self.stop.update(algorithm)
 
     def front(self) -> "_Front":
         """The feasible non-dominated set of the population, else its least infeasible designs.
@@ -384,236 +416,3 @@ class _Front:
     F: np.ndarray
     G: np.ndarray
     feasible: np.ndarray
-
-
-# --- checkpoints: the run as plain data ---------------------------------------------------------
-
-class _Plain(BaseModel):
-    """Strict plain data: unknown fields are refused, infinities written as strings."""
-
-    model_config = ConfigDict(extra="forbid", ser_json_inf_nan="strings")
-
-
-_Dtype = Literal["<f8", "<i8", "|b1"]
-_DTYPES: dict[str, _Dtype] = {"f": "<f8", "i": "<i8", "b": "|b1"}
-
-
-class _Array(_Plain):
-    """A numpy array: dtype, shape and its little-endian bytes in base64."""
-
-    dtype: _Dtype
-    shape: list[NonNegativeInt]
-    data: str
-    _value: np.ndarray = PrivateAttr()
-
-    @classmethod
-    def of(cls, array) -> "_Array":
-        array = np.asarray(array)
-        dtype = _DTYPES[array.dtype.kind]
-        return cls(dtype=dtype, shape=list(array.shape),
-                   data=base64.b64encode(array.astype(dtype).tobytes()).decode("ascii"))
-
-    @model_validator(mode="after")
-    def _decode(self):
-        raw = base64.b64decode(self.data, validate=True)
-        if len(raw) != math.prod(self.shape) * np.dtype(self.dtype).itemsize:
-            raise ValueError("array data does not match its shape")
-        self._value = np.frombuffer(raw, self.dtype).reshape(self.shape).astype(self.dtype[1:])
-        return self
-
-    @property
-    def value(self) -> np.ndarray:
-        return self._value.copy()
-
-
-def _array(value):
-    return None if value is None else _Array.of(value)
-
-
-def _value(array):
-    return None if array is None else array.value
-
-
-class _SpaceData(_Plain):
-    """What MultiObjectiveSpaceTermination keeps of the previous front."""
-
-    ideal: _Array | None
-    nadir: _Array | None
-    F: _Array
-    feas: bool
-
-
-class _Criterion(_Plain):
-    """The mutable state of one pymoo termination criterion; its structure comes from the settings.
-
-    MultiObjectiveSpaceTermination's delta_* attributes are left out: pymoo only
-    writes them (for its verbose display), it never reads them back.
-    """
-
-    perc: float
-    force: bool
-    counter: NonNegativeInt | None = None  # DeltaToleranceTermination: data of the previous update
-    data: _Array | _SpaceData | float | None = None
-    history: list[float] | None = None  # RobustTermination: its sliding window, and the criterion
-    inner: "_Criterion | None" = None
-    criteria: list["_Criterion"] | None = None  # DefaultTermination's criteria
-
-    @classmethod
-    def capture(cls, t) -> "_Criterion":
-        state = cls(perc=float(t.perc), force=t.force_termination)
-        if isinstance(t, DefaultTermination):
-            state.criteria = [cls.capture(c) for c in t.criteria]
-        if isinstance(t, RobustTermination):
-            state.history, state.inner = [float(p) for p in t.history], cls.capture(t.termination)
-        if isinstance(t, DeltaToleranceTermination):
-            state.counter, state.data = t.counter, cls._plain(t.data)
-        return state
-
-    @staticmethod
-    def _plain(data):
-        if isinstance(data, dict):
-            return _SpaceData(ideal=_array(data["ideal"]), nadir=_array(data["nadir"]),
-                              F=_Array.of(data["F"]), feas=bool(data["feas"]))
-        return _array(data) if isinstance(data, np.ndarray) else data
-
-    def restore(self, t) -> None:
-        t.perc, t.force_termination = self.perc, self.force
-        if isinstance(t, DefaultTermination):
-            if self.criteria is None or len(self.criteria) != len(t.criteria):
-                raise ValueError("checkpoint does not match its termination")
-            for state, criterion in zip(self.criteria, t.criteria):
-                state.restore(criterion)
-        if isinstance(t, RobustTermination):
-            if self.history is None or self.inner is None:
-                raise ValueError("checkpoint does not match its termination")
-            for perc in self.history:
-                t.history.append(perc)
-            self.inner.restore(t.termination)
-        if isinstance(t, DeltaToleranceTermination):
-            if self.counter is None:
-                raise ValueError("checkpoint does not match its termination")
-            t.counter, t.data = self.counter, self._live(self.data)
-
-    @staticmethod
-    def _live(data):
-        if isinstance(data, _SpaceData):
-            return dict(ideal=_value(data.ideal), nadir=_value(data.nadir), F=data.F.value, feas=data.feas)
-        if isinstance(data, _Array):
-            return data.value
-        return None if data is None else np.float64(data)  # what pymoo's CV.min() returns
-
-
-class _PCG64(_Plain):
-    """numpy's `Generator.bit_generator.state` for PCG64, the default_rng that pymoo uses."""
-
-    bit_generator: Literal["PCG64"]
-    state: dict[Literal["state", "inc"], int] = Field(min_length=2)
-    has_uint32: Literal[0, 1]
-    uinteger: int = Field(ge=0, lt=2**32)
-
-    @model_validator(mode="after")
-    def _in_range(self):
-        if not all(0 <= v < 2**128 for v in self.state.values()):
-            raise ValueError("PCG64 state out of range")
-        return self
-
-
-class _Settings(_Plain):
-    """The run's settings: a resumed run is built from these, not from its arguments."""
-
-    pop_size: PositiveInt
-    n_gen: PositiveInt
-    seed: int | None
-    crossover_prob: float | None
-    crossover_eta: float | None
-    mutation_prob: float | None
-    mutation_eta: float | None
-    termination: str  # checked where the termination is built
-    ftol: PositiveFloat
-
-
-class _Population(_Plain):
-    """NSGA-II's survivors in the unit cube; rank -1 marks an unranked (infeasible) one.
-
-    G has pymoo's columns: the n_constr constraints, or the failure column without them.
-    """
-
-    X: _Array
-    F: _Array
-    G: _Array
-    rank: _Array
-    crowding: _Array
-
-    def shapes(self, n_var, n_obj, n_constr):
-        n = self.X.shape[0] if self.X.shape else 0
-        expected = dict(X=("<f8", [n, n_var]), F=("<f8", [n, n_obj]), G=("<f8", [n, max(n_constr, 1)]),
-                        rank=("<i8", [n]), crowding=("<f8", [n]))
-        for name, (dtype, shape) in expected.items():
-            array = getattr(self, name)
-            if n == 0 or (array.dtype, array.shape) != (dtype, shape):
-                raise ValueError(f"population {name}: expected {dtype} of shape {shape}")
-
-
-class _Checkpoint(_Plain):
-    """Everything a resumed run needs, as plain data."""
-
-    format: Literal["wheelchair.optimise"]  # = CHECKPOINT_FORMAT
-    version: Literal[2, 3]  # CHECKPOINT_VERSION, or 2: the same without n_constr
-    xl: list[float]
-    xu: list[float]
-    n_obj: PositiveInt
-    n_constr: NonNegativeInt = 0
-    settings: _Settings
-    n_iter: PositiveInt  # pymoo's counter: the number of the next generation
-    n_eval: NonNegativeInt
-    random_state: _PCG64
-    population: _Population
-    termination: _Criterion
-    ref_point: list[float] | None
-    hypervolume: list[float]
-    elapsed: NonNegativeFloat
-
-    @model_validator(mode="after")
-    def _consistent(self):
-        self.population.shapes(len(self.xl), self.n_obj, self.n_constr)
-        if len(self.xu) != len(self.xl) or len(self.hypervolume) != self.n_iter - 1:
-            raise ValueError("bounds or hypervolumes do not match the population")
-        if self.ref_point is not None and len(self.ref_point) != self.n_obj:
-            raise ValueError("reference point does not match the objectives")
-        return self
-
-    @classmethod
-    def parse(cls, state: bytes) -> "_Checkpoint":
-        """Validate `state` as JSON of this shape; nothing in it is executed."""
-        try:
-            return cls.model_validate_json(state)
-        except ValidationError as err:
-            first = err.errors()[0]
-            where = ".".join(str(part) for part in first["loc"])
-            raise ValueError(f"not a checkpoint of this optimiser (version {CHECKPOINT_VERSION}): "
-                             f"{where + ': ' if where else ''}{first['msg']}") from None
-
-    @classmethod
-    def capture(cls, run, elapsed) -> "_Checkpoint":
-        algorithm, problem = run.algorithm, run.algorithm.problem
-        pop = algorithm.pop
-        population = _Population(X=_Array.of(pop.X), F=_Array.of(pop.F), G=_Array.of(pop.G),
-                                 rank=_Array.of(pop.rank), crowding=_Array.of(pop.crowding))
-        return cls(format=CHECKPOINT_FORMAT, version=CHECKPOINT_VERSION,
-                   xl=problem.lower.tolist(), xu=problem.upper.tolist(), n_obj=problem.n_obj,
-                   n_constr=problem.n_user_constr, settings=run.settings, n_iter=algorithm.n_iter,
-                   n_eval=algorithm.evaluator.n_eval,
-                   random_state=algorithm.random_state.bit_generator.state, population=population,
-                   termination=_Criterion.capture(algorithm.termination),
-                   ref_point=None if run.ref_point is None else run.ref_point.tolist(),
-                   hypervolume=run.hypervolume, elapsed=elapsed)
-
-    def restore(self, algorithm) -> None:
-        """Put the saved state into `algorithm`, freshly built from the same settings."""
-        p = self.population
-        algorithm.pop = Individuals(p.X.value, p.F.value, p.G.value, p.rank.value, p.crowding.value)
-        algorithm.n_iter, algorithm.evaluator.n_eval = self.n_iter, self.n_eval
-        algorithm.random_state.bit_generator.state = self.random_state.model_dump()
-        algorithm.is_initialized, algorithm.start_time = True, time.time()
-        algorithm._set_optimum()  # opt is a function of pop, as after the last survival
-        self.termination.restore(algorithm.termination)

@@ -20,7 +20,8 @@ import numpy as np
 from pydantic import AfterValidator, Field, ValidationError, field_validator, model_serializer, model_validator
 
 from . import model
-from .fields import DESIGN_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, STUDY, TERMINATIONS
+from .fields import DESIGN_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, STUDY
+from .ga import GASettings
 from .metrics import AGGREGATES, METRICS, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
 from .parameters import INDEX, USER_MASS, Parameters
@@ -42,7 +43,6 @@ VariableName = Literal[VARIABLE_NAMES]  # type: ignore[valid-type]
 MetricName = Literal[METRIC_NAMES]  # type: ignore[valid-type]
 Aggregate = Literal[AGGREGATES]  # type: ignore[valid-type]
 Operator = Literal[OPERATORS]  # type: ignore[valid-type]
-Termination = Literal[TERMINATIONS]  # type: ignore[valid-type]
 
 
 def _lower_below_upper(bounds: tuple[float, float]) -> tuple[float, float]:
@@ -163,11 +163,11 @@ def _single_scenario(value: Any) -> Scenario:
         raise relocate(err, ("scenario",)) from None
 
 
-class StudySpec(Request):
+class StudySpec(GASettings):
     """Everything that defines a study: variables and bounds, objectives, constraints, scenarios, GA settings.
 
-    The defaults are the paper's study (presets.PRESETS["paper"]). GA settings left None take
-    pymoo's defaults (see optimise.py for their relation to the paper's gamultiobj settings).
+    The defaults are the paper's study (presets.PRESETS["paper"]). The GA settings are ga.GASettings'
+    (its fields come first); `ga_settings()` hands them to the optimiser.
     `model_dump(mode="json")` (alias `to_dict`) is the JSON a service stores; `model_validate`
     (alias `from_dict`) reads it back, and reads the older shape too: one `scenario` object
     and objectives as plain names.
@@ -179,15 +179,6 @@ class StudySpec(Request):
     constraints: list[Constraint] = Field(default_factory=list, **STUDY["constraints"])
     scenarios: list[Scenario] = Field(default_factory=lambda: [Scenario(duration=PAPER_DURATION)], **STUDY["scenarios"])
     user_mass: bool = Field(**STUDY["user_mass"])
-    pop_size: int = Field(**STUDY["pop_size"])
-    n_gen: int = Field(**STUDY["n_gen"])
-    seed: int = Field(**STUDY["seed"])
-    crossover_prob: float | None = Field(**STUDY["crossover_prob"])
-    crossover_eta: float | None = Field(**STUDY["crossover_eta"])
-    mutation_prob: float | None = Field(**STUDY["mutation_prob"])
-    mutation_eta: float | None = Field(**STUDY["mutation_eta"])
-    termination: Termination = Field(**STUDY["termination"])
-    ftol: float = Field(**STUDY["ftol"])
 
     @model_validator(mode="before")
     @classmethod
@@ -515,18 +506,13 @@ def front_result(spec: StudySpec, problem: StudyProblem, run: OptimisationResult
     return StudyResult(spec, run, values, constraint_values(spec, values), nominal)
 
 
-def run_study(spec: StudySpec, progress=None, checkpoint=None, resume: bytes | None = None,
-              should_stop=None, checkpoint_interval: float = 0.0) -> StudyResult:
-    """Run (or resume) a study; the callbacks are those of optimise.optimise."""
-    from .optimise import optimise
+def run_study(spec: StudySpec, callbacks=(), resume: bytes | None = None, stop=None) -> StudyResult:
+    """Run (or resume) a study; `callbacks` (pymoo Callbacks: optimise.Reporter, optimise.Checkpointer)
+    and `stop` (a pymoo Termination: optimise.Cancel) are those of optimise.optimise."""
+    from .optimise import ScaledProblem, optimise
 
     problem = StudyProblem(spec)
     xl, xu = spec.bounds
-    run = optimise(problem.evaluate, xl, xu, len(spec.objectives), n_constr=len(spec.constraints),
-                   pop_size=spec.pop_size, n_gen=spec.n_gen, seed=spec.seed,
-                   crossover_prob=spec.crossover_prob, crossover_eta=spec.crossover_eta,
-                   mutation_prob=spec.mutation_prob, mutation_eta=spec.mutation_eta,
-                   termination=spec.termination, ftol=spec.ftol, progress=progress,
-                   checkpoint=checkpoint, checkpoint_interval=checkpoint_interval, resume=resume,
-                   should_stop=should_stop)
+    box = ScaledProblem(problem.evaluate, xl, xu, len(spec.objectives), len(spec.constraints))
+    run = optimise(box, spec.ga_settings(), callbacks, stop=stop, resume=resume)
     return front_result(spec, problem, run)

@@ -19,6 +19,7 @@ from backend.app.jobs import protocol
 from backend.app.jobs.optimisation import Optimisation
 from backend.app.jobs.optimisation.store import store_result
 from backend.app.main import create_app
+from wheelchair.optimise import Cancel
 from wheelchair.study import StudySpec, run_study
 
 API = "/api/v1"
@@ -165,7 +166,7 @@ def test_the_science_says_why_a_run_stopped():
     run = run_study(tolerant).run
     assert run.termination_reason == "ftol" and run.n_gen < 300
     calls = iter(range(100))
-    stopped = run_study(SPEC.model_copy(update={"n_gen": 50}), should_stop=lambda: next(calls) >= 2).run
+    stopped = run_study(SPEC.model_copy(update={"n_gen": 50}), stop=Cancel(lambda: next(calls) >= 2)).run
     assert stopped.termination_reason == "cancelled" and stopped.stopped
 
 

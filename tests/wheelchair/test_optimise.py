@@ -17,10 +17,22 @@ from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
 from pymoo.termination.default import DefaultMultiObjectiveTermination
 
-from wheelchair.optimise import OptimisationResult, Progress, ScaledProblem, optimise
+from wheelchair.ga import GASettings
+from wheelchair.nsga2 import PYMOO_VERSION
+from wheelchair.optimise import Cancel, Checkpointer, OptimisationResult, Progress, Reporter, ScaledProblem, optimise
 
 ZDT1 = get_problem("zdt1")
 SMALL = dict(pop_size=40, n_gen=60, seed=1)
+
+
+def run_optimise(function, xl, xu, n_obj, n_constr=0, *, progress=None, checkpoint=None, checkpoint_interval=0.0,
+                 should_stop=None, resume=None, ref_point=None, ftol=1e-4, **settings):
+    """optimise on `function` over [xl, xu], with pymoo's seams: the problem, the settings (ftol 1e-4 unless
+    given, as these tests were written for), a Checkpointer, then a Reporter, and a Cancel."""
+    callbacks = ([Checkpointer(checkpoint, checkpoint_interval)] if checkpoint else []) + (
+        [Reporter(progress)] if progress else [])
+    return optimise(ScaledProblem(function, xl, xu, n_obj, n_constr), GASettings(**settings, ftol=ftol), callbacks,
+                    stop=Cancel(should_stop) if should_stop else None, resume=resume, ref_point=ref_point)
 
 
 def zdt1(X):
@@ -28,7 +40,7 @@ def zdt1(X):
 
 
 def run_zdt1(**kwargs):
-    return optimise(zdt1, ZDT1.xl, ZDT1.xu, 2, **{**SMALL, **kwargs})
+    return run_optimise(zdt1, ZDT1.xl, ZDT1.xu, 2, **{**SMALL, **kwargs})
 
 
 def two_parabolas(X):
@@ -152,7 +164,7 @@ def test_same_front_as_pymoos_own_nsga2(case):
     """ArrayNSGA2 repeats pymoo's NSGA2 bit for bit: same operators, same draws, same survivors."""
     function, xl, xu, n_constr, settings, crossover, mutation = SAME_AS_PYMOO[case]
     X, F, G, n_gen = pymoos_own(function, xl, xu, 2, n_constr, **settings, crossover=crossover, mutation=mutation)
-    ours = optimise(function, xl, xu, 2, n_constr, **settings,
+    ours = run_optimise(function, xl, xu, 2, n_constr, **settings,
                     **{f"crossover_{k}": v for k, v in crossover.items()},
                     **{f"mutation_{k}": v for k, v in mutation.items()})
     assert ours.n_gen == n_gen and len(F) > 0
@@ -180,8 +192,8 @@ def test_a_run_with_failed_designs_resumes_exactly(termination):
     """Unranked (infeasible) designs and tie draws survive the checkpoint too."""
     states = []
     args = dict(pop_size=20, n_gen=40, seed=2, termination=termination, ftol=0.05)
-    whole = optimise(fragile, [0, 0], [1, 1], 2, **args, checkpoint=states.append)
-    resumed = optimise(fragile, [0, 0], [1, 1], 2, **args, resume=states[9])
+    whole = run_optimise(fragile, [0, 0], [1, 1], 2, **args, checkpoint=states.append)
+    resumed = run_optimise(fragile, [0, 0], [1, 1], 2, **args, resume=states[9])
     assert np.array_equal(resumed.F, whole.F) and resumed.hypervolume == whole.hypervolume
     assert (resumed.n_gen, resumed.n_eval) == (whole.n_gen, whole.n_eval)
 
@@ -206,10 +218,10 @@ def test_tolerance_run_resumed_inside_its_sliding_window_stops_where_it_would_ha
     """The termination's windows are restored: a resume at any point stops at the same generation."""
     states = []
     args = dict(pop_size=20, n_gen=1000, seed=1, termination="tolerance", ftol=0.1)
-    whole = optimise(two_parabolas, [0, 0], [1, 1], 2, **args, checkpoint=states.append)
+    whole = run_optimise(two_parabolas, [0, 0], [1, 1], 2, **args, checkpoint=states.append)
     assert whole.n_gen < 1000 and len(states) == whole.n_gen
     for k in (1, 30, whole.n_gen - 3):
-        resumed = optimise(two_parabolas, [0, 0], [1, 1], 2, **args, resume=states[k - 1])
+        resumed = run_optimise(two_parabolas, [0, 0], [1, 1], 2, **args, resume=states[k - 1])
         assert (resumed.n_gen, resumed.n_eval) == (whole.n_gen, whole.n_eval)
         assert np.array_equal(resumed.F, whole.F) and resumed.hypervolume == whole.hypervolume
 
@@ -221,7 +233,7 @@ def test_resume_rejects_a_checkpoint_of_another_problem(change):
     run_zdt1(n_gen=2, checkpoint=states.append)
     problem = dict(xl=ZDT1.xl, xu=ZDT1.xu, n_obj=2) | change
     with pytest.raises(ValueError, match="other bounds, objectives or constraints"):
-        optimise(zdt1, **problem, **SMALL, resume=states[-1])
+        run_optimise(zdt1, **problem, **SMALL, resume=states[-1])
 
 
 def refuse_infinity(name):
@@ -332,7 +344,7 @@ def test_evaluate_sees_the_whole_population_in_physical_units():
         seen.append(X.copy())
         return two_parabolas((X - xl) / (xu - xl))
 
-    result = optimise(evaluate, xl, xu, 2, pop_size=20, n_gen=5, seed=1)
+    result = run_optimise(evaluate, xl, xu, 2, pop_size=20, n_gen=5, seed=1)
     assert seen[0].shape == (20, 2)
     X = np.vstack(seen)
     assert np.all(X >= xl) and np.all(X <= xu) and np.ptp(X[:, 0]) > 5
@@ -340,14 +352,14 @@ def test_evaluate_sees_the_whole_population_in_physical_units():
 
 
 def test_failed_designs_stay_out_of_the_front():
-    result = optimise(fragile, [0, 0], [1, 1], 2, pop_size=20, n_gen=15, seed=1)
+    result = run_optimise(fragile, [0, 0], [1, 1], 2, pop_size=20, n_gen=15, seed=1)
     assert len(result.F) > 0 and np.all(np.isfinite(result.F))
     assert np.all(result.X <= 0.5)
     assert np.all(np.isfinite(result.hypervolume))
 
 
 def test_all_failed_designs_give_an_empty_front():
-    result = optimise(lambda X: np.full((len(X), 2), np.nan), [0, 0], [1, 1], 2,
+    result = run_optimise(lambda X: np.full((len(X), 2), np.nan), [0, 0], [1, 1], 2,
                       pop_size=10, n_gen=3, seed=1)
     assert result.F.shape == (0, 2) and result.X.shape == (0, 2)
     assert result.hypervolume == [0.0, 0.0, 0.0] and result.ref_point is None
@@ -360,7 +372,7 @@ def test_reference_point_comes_from_the_first_generation_and_stays():
         evaluated.append(zdt1(X))
         return evaluated[-1]
 
-    result = optimise(evaluate, ZDT1.xl, ZDT1.xu, 2, **SMALL, checkpoint=states.append)
+    result = run_optimise(evaluate, ZDT1.xl, ZDT1.xu, 2, **SMALL, checkpoint=states.append)
     expected = 1.1 * evaluated[0].max(axis=0) + 1e-9  # generation 1 = initial sample
     np.testing.assert_allclose(result.ref_point, expected)
     assert json.loads(states[0])["ref_point"] == result.ref_point.tolist()
@@ -377,7 +389,7 @@ class TwoParabolas(Problem):
 def test_tolerance_termination_stops_where_plain_pymoo_stops():
     termination = DefaultMultiObjectiveTermination(ftol=0.1, n_max_gen=1000, n_max_evals=None)
     plain = minimize(TwoParabolas(), NSGA2(pop_size=20), termination, seed=1)
-    ours = optimise(two_parabolas, [0, 0], [1, 1], 2, pop_size=20, n_gen=1000, seed=1,
+    ours = run_optimise(two_parabolas, [0, 0], [1, 1], 2, pop_size=20, n_gen=1000, seed=1,
                     termination="tolerance", ftol=0.1)
     assert ours.n_gen < 1000 and not ours.stopped
     assert ours.n_gen == plain.algorithm.n_gen - 1  # pymoo counts one past the last
@@ -386,10 +398,10 @@ def test_tolerance_termination_stops_where_plain_pymoo_stops():
 
 def test_bad_arguments_are_rejected():
     with pytest.raises(ValueError):
-        optimise(two_parabolas, [0, 0], [1, 1], 2, pop_size=10, n_gen=2, seed=1,
+        run_optimise(two_parabolas, [0, 0], [1, 1], 2, pop_size=10, n_gen=2, seed=1,
                  termination="forever")
     with pytest.raises(ValueError):
-        optimise(two_parabolas, [0, 1], [1, 1], 2, pop_size=10, n_gen=2, seed=1)
+        run_optimise(two_parabolas, [0, 1], [1, 1], 2, pop_size=10, n_gen=2, seed=1)
 
 
 def test_checkpoint_interval_thins_checkpoints_and_resume_stays_exact():
@@ -408,7 +420,7 @@ def test_an_unconstrained_front_is_feasible_with_no_constraint_columns():
     result = run_zdt1(n_gen=5)
     assert result.G.shape == (len(result.F), 0) and result.feasible.all() and result.feasible_found
     # (F, G) with G of no column is the same as F alone
-    tupled = optimise(lambda X: (zdt1(X), np.empty((len(X), 0))), ZDT1.xl, ZDT1.xu, 2, **SMALL | dict(n_gen=5))
+    tupled = run_optimise(lambda X: (zdt1(X), np.empty((len(X), 0))), ZDT1.xl, ZDT1.xu, 2, **SMALL | dict(n_gen=5))
     assert np.array_equal(tupled.F, result.F) and np.array_equal(tupled.X, result.X)
 
 
@@ -424,7 +436,7 @@ def bnh_front():
 
 
 def test_bnh_front_is_feasible_and_approaches_the_analytic_front():
-    result = optimise(pymoo_function(BNH), BNH.xl, BNH.xu, 2, 2, pop_size=60, n_gen=150, seed=1)
+    result = run_optimise(pymoo_function(BNH), BNH.xl, BNH.xu, 2, 2, pop_size=60, n_gen=150, seed=1)
     x1, x2 = result.X.T
     # the constraints as published, not pymoo's scaled G
     assert np.all((x1 - 5) ** 2 + x2**2 <= 25) and np.all((x1 - 8) ** 2 + (x2 + 3) ** 2 >= 7.7)
@@ -442,7 +454,7 @@ def tnk_c1(X):
 
 def test_tnk_front_is_feasible_and_lies_on_its_constraint_boundary():
     """TNK's front is the part of the boundary c1 = 0 that is not dominated (Tanaka 1995)."""
-    result = optimise(pymoo_function(TNK), TNK.xl, TNK.xu, 2, 2, pop_size=60, n_gen=150, seed=1)
+    result = run_optimise(pymoo_function(TNK), TNK.xl, TNK.xu, 2, 2, pop_size=60, n_gen=150, seed=1)
     X = result.X
     assert np.all(tnk_c1(X) >= 0) and np.all((X[:, 0] - 0.5) ** 2 + (X[:, 1] - 0.5) ** 2 <= 0.5)
     assert result.feasible.all() and np.all(result.G <= 0)
@@ -452,7 +464,7 @@ def test_tnk_front_is_feasible_and_lies_on_its_constraint_boundary():
 
 def test_notched_front_keeps_both_branches_up_to_the_constraint():
     """Feasible iff |x0 + x1 - 1| >= 0.2: the front is f = (2 t^2, 2 (1 - t)^2), t in [0, 0.4] or [0.6, 1]."""
-    result = optimise(notched, [0, 0], [1, 1], 2, 1, pop_size=40, n_gen=100, seed=1)
+    result = run_optimise(notched, [0, 0], [1, 1], 2, 1, pop_size=40, n_gen=100, seed=1)
     assert np.all(np.abs(result.X.sum(axis=1) - 1) >= 0.2) and np.all(result.G <= 0) and result.feasible.all()
     t = np.r_[np.linspace(0, 0.4, 20_001), np.linspace(0.6, 1, 20_001)]
     assert distance_to(result.F, np.column_stack([2 * t**2, 2 * (1 - t) ** 2]), [2, 2]).max() < 0.03
@@ -472,7 +484,7 @@ def recording(function, seen):
 @pytest.mark.parametrize("function", [out_of_reach, two_sides])
 def test_nothing_feasible_returns_the_least_infeasible_designs(function):
     seen, reports = [], []
-    result = optimise(recording(function, seen), [0, 0], [1, 1], 2, 2, pop_size=20, n_gen=30, seed=1,
+    result = run_optimise(recording(function, seen), [0, 0], [1, 1], 2, 2, pop_size=20, n_gen=30, seed=1,
                       progress=reports.append)
     assert not result.feasible_found and not result.feasible.any() and len(result.F) >= 1
     assert np.all(result.G.max(axis=1) > 0)
@@ -485,13 +497,13 @@ def test_nothing_feasible_returns_the_least_infeasible_designs(function):
 
 
 def test_failed_designs_never_enter_a_constrained_front():
-    result = optimise(fragile_notched, [0, 0], [1, 1], 2, 1, pop_size=20, n_gen=30, seed=1)
+    result = run_optimise(fragile_notched, [0, 0], [1, 1], 2, 1, pop_size=20, n_gen=30, seed=1)
     assert result.feasible.all() and np.all(result.G <= 0) and np.all(result.X <= 0.8)
     assert np.all(np.isfinite(result.F)) and np.all(np.isfinite(result.hypervolume))
 
 
 def test_all_failed_constrained_designs_give_an_empty_front():
-    result = optimise(lambda X: (two_parabolas(X), np.full((len(X), 3), np.nan)), [0, 0], [1, 1], 2, 3,
+    result = run_optimise(lambda X: (two_parabolas(X), np.full((len(X), 3), np.nan)), [0, 0], [1, 1], 2, 3,
                       pop_size=10, n_gen=3, seed=1)
     assert result.X.shape == (0, 2) and result.F.shape == (0, 2) and result.G.shape == (0, 3)
     assert not result.feasible_found and result.hypervolume == [0.0] * 3
@@ -503,7 +515,7 @@ def test_a_failed_design_ranks_behind_every_real_infeasible_one():
         F, G = two_parabolas(X), 5 - X.sum(axis=1, keepdims=True)
         F[X[:, 0] > 0.5] = np.nan
         return F, G
-    result = optimise(evaluate, [0, 0], [1, 1], 2, 1, pop_size=20, n_gen=30, seed=1)
+    result = run_optimise(evaluate, [0, 0], [1, 1], 2, 1, pop_size=20, n_gen=30, seed=1)
     assert not result.feasible_found and len(result.F) >= 1 and np.all(np.isfinite(result.F))
     assert np.all(result.X[:, 0] <= 0.5) and np.all(result.X[:, 0] > 0.45) and np.all(result.X[:, 1] > 0.95)
 
@@ -513,7 +525,7 @@ def test_progress_reports_the_front_as_feasibility_is_reached():
     def evaluate(X):
         return two_parabolas(X), 1.9 - X.sum(axis=1, keepdims=True)
     reports = []
-    result = optimise(evaluate, [0, 0], [1, 1], 2, 1, pop_size=20, n_gen=20, seed=1, progress=reports.append)
+    result = run_optimise(evaluate, [0, 0], [1, 1], 2, 1, pop_size=20, n_gen=20, seed=1, progress=reports.append)
     found = [p.feasible_found for p in reports]
     first = found.index(True)
     assert 0 < first and all(found[first:])  # feasibility, once reached, is kept (survival is elitist)
@@ -527,9 +539,9 @@ def test_progress_reports_the_front_as_feasibility_is_reached():
 
 def test_constrained_evaluate_must_return_g():
     with pytest.raises(TypeError, match=r"\(F, G\)"):
-        optimise(two_parabolas, [0, 0], [1, 1], 2, 1, pop_size=10, n_gen=2, seed=1)
+        run_optimise(two_parabolas, [0, 0], [1, 1], 2, 1, pop_size=10, n_gen=2, seed=1)
     with pytest.raises(ValueError, match="n_constr"):
-        optimise(two_parabolas, [0, 0], [1, 1], 2, -1, pop_size=10, n_gen=2, seed=1)
+        run_optimise(two_parabolas, [0, 0], [1, 1], 2, -1, pop_size=10, n_gen=2, seed=1)
 
 
 RESUMABLE = {
@@ -545,10 +557,10 @@ def test_a_constrained_run_resumes_exactly(case, termination):
     function, xl, xu, n_constr = RESUMABLE[case]
     states = []
     args = dict(pop_size=20, n_gen=60, seed=3, termination=termination, ftol=0.05)
-    whole = optimise(function, xl, xu, 2, n_constr, **args, checkpoint=states.append)
+    whole = run_optimise(function, xl, xu, 2, n_constr, **args, checkpoint=states.append)
     assert json.loads(states[0])["n_constr"] == n_constr
     for k in (1, 10, 25):
-        resumed = optimise(function, xl, xu, 2, n_constr, **args, resume=states[k - 1])
+        resumed = run_optimise(function, xl, xu, 2, n_constr, **args, resume=states[k - 1])
         for name in ("X", "F", "G", "feasible"):
             assert np.array_equal(getattr(resumed, name), getattr(whole, name))
         assert resumed.hypervolume == whole.hypervolume
@@ -557,11 +569,11 @@ def test_a_constrained_run_resumes_exactly(case, termination):
 
 def test_resume_rejects_a_checkpoint_of_other_constraints():
     states = []
-    optimise(notched, [0, 0], [1, 1], 2, 1, pop_size=10, n_gen=2, seed=1, checkpoint=states.append)
+    run_optimise(notched, [0, 0], [1, 1], 2, 1, pop_size=10, n_gen=2, seed=1, checkpoint=states.append)
     with pytest.raises(ValueError, match="other bounds, objectives or constraints"):
-        optimise(two_parabolas, [0, 0], [1, 1], 2, pop_size=10, n_gen=2, seed=1, resume=states[-1])
+        run_optimise(two_parabolas, [0, 0], [1, 1], 2, pop_size=10, n_gen=2, seed=1, resume=states[-1])
     with pytest.raises(ValueError, match="other bounds, objectives or constraints"):
-        optimise(lambda X: (two_parabolas(X), np.zeros((len(X), 2))), [0, 0], [1, 1], 2, 2,
+        run_optimise(lambda X: (two_parabolas(X), np.zeros((len(X), 2))), [0, 0], [1, 1], 2, 2,
                  pop_size=10, n_gen=2, seed=1, resume=states[-1])
 
 
@@ -572,3 +584,38 @@ def test_a_version_2_checkpoint_resumes_as_unconstrained():
     old = {k: v for k, v in json.loads(states[4]).items() if k != "n_constr"} | {"version": 2}
     resumed = run_zdt1(n_gen=12, resume=json.dumps(old).encode())
     assert np.array_equal(resumed.F, whole.F) and resumed.hypervolume == whole.hypervolume
+
+
+def test_the_private_api_was_checked_against_the_pinned_pymoo():
+    """nsga2.py, the one module that uses pymoo's private API, names the pymoo it was checked against:
+    the installed one, which requirements.lock pins. A pymoo upgrade fails here first."""
+    import pymoo
+
+    lock = (Path(__file__).resolve().parents[2] / "requirements.lock").read_text()
+    assert f"pymoo=={PYMOO_VERSION}\n" in lock
+    assert pymoo.__version__ == PYMOO_VERSION
+
+
+def test_the_seams_are_pymoos_and_the_reason_is_the_criterion_that_fired():
+    """Reporter and Checkpointer are pymoo Callbacks run in their order after each generation, Cancel a
+    pymoo Termination; the stop reason names the criterion that fired (the settings' own winning a tie)."""
+    from pymoo.core.callback import Callback
+    from pymoo.core.termination import Termination
+
+    order, states = [], []
+    callbacks = [Checkpointer(lambda state: order.append("checkpoint") or states.append(state)),
+                 Reporter(lambda p: order.append(f"progress {p.generation}"))]
+    assert all(isinstance(c, Callback) for c in callbacks) and isinstance(Cancel(lambda: False), Termination)
+    problem = ScaledProblem(zdt1, ZDT1.xl, ZDT1.xu, 2)
+    cancelled = optimise(problem, GASettings(pop_size=20, n_gen=10, seed=1), callbacks,
+                         stop=Cancel(lambda: len(states) >= 3))
+    assert order == ["checkpoint", "progress 1", "checkpoint", "progress 2", "checkpoint", "progress 3"]
+    assert (cancelled.termination_reason, cancelled.stopped, cancelled.n_gen) == ("cancelled", True, 3)
+    asked = []
+    done = optimise(problem, GASettings(pop_size=20, n_gen=3, seed=1), stop=Cancel(lambda: asked.append(1) or False))
+    assert (done.termination_reason, done.stopped, len(asked)) == ("n_gen", False, 2)  # never asked after the last
+    converged = optimise(ScaledProblem(two_parabolas, [0, 0], [1, 1], 2),
+                         GASettings(pop_size=20, n_gen=1000, seed=1, termination="tolerance", ftol=0.1))
+    assert converged.termination_reason == "ftol" and converged.n_gen < 1000
+    saved = json.loads(states[-1])["settings"]
+    assert saved == GASettings(pop_size=20, n_gen=10, seed=1).model_dump()  # the settings object as it is

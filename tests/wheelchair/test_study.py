@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from wheelchair.optimise import Cancel, Checkpointer, Reporter
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import INDEX, USER_MASS
 from wheelchair.presets import ENGINEERING, PAPER, PRESETS, RATTLE_SPACE
@@ -239,7 +240,7 @@ def test_resumed_study_ends_with_the_uninterrupted_front(constraints):
     spec = StudySpec(**SMALL, constraints=constraints)
     whole = run_study(spec)
     saved = []
-    stopped = run_study(spec, checkpoint=saved.append, should_stop=lambda: len(saved) >= 3)
+    stopped = run_study(spec, [Checkpointer(saved.append)], stop=Cancel(lambda: len(saved) >= 3))
     assert stopped.run.stopped and stopped.run.n_gen == 3
     resumed = run_study(spec, resume=saved[-1])
     assert np.array_equal(resumed.run.F, whole.run.F) and np.array_equal(resumed.run.X, whole.run.X)
@@ -248,7 +249,7 @@ def test_resumed_study_ends_with_the_uninterrupted_front(constraints):
 
 def test_progress_reports_every_generation_with_hypervolume():
     reports = []
-    run_study(StudySpec(**SMALL), progress=reports.append)
+    run_study(StudySpec(**SMALL), [Reporter(reports.append)])
     assert [p.generation for p in reports] == list(range(1, 7))
     assert all(p.n_gen == 6 and p.hypervolume >= 0 for p in reports)
     assert [p.n_eval for p in reports] == [16 * g for g in range(1, 7)]

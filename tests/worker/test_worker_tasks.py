@@ -22,6 +22,7 @@ from backend.app.jobs.optimisation import Optimisation
 from backend.app.jobs.optimisation import store as study
 from backend.app.jobs.simulation import Simulation
 from backend.app.models import utcnow
+from wheelchair.optimise import Checkpointer
 from wheelchair.scenarios import Scenario
 from wheelchair.study import StudySpec, run_study
 
@@ -93,7 +94,7 @@ def test_a_simulation_without_equilibrium_fails_naming_its_parameter(db, tmp_pat
 def test_a_redelivered_job_resumes_from_its_checkpoint(db, tmp_path):
     url, sessions = db
     states: list[bytes] = []
-    full = run_study(SPEC, checkpoint=states.append).to_dict()
+    full = run_study(SPEC, [Checkpointer(states.append)]).to_dict()
     with sessions() as s:
         job = crud.create_job(s, Optimisation, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=None)
         protocol.claim(s, Optimisation, job.id, stale_after=60.0, max_attempts=5)  # the first delivery: it got to generation 3, then died

@@ -8,13 +8,14 @@ from backend.app.jobs.optimisation.store import load_checkpoint, record_generati
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.protocol import ClaimLost
 from backend.app.jobs.registry import JobRun
+from wheelchair.optimise import Cancel, Checkpointer, Reporter
 from wheelchair.study import StudySpec, run_study
 
 logger = logging.getLogger(__name__)
 
 
 class OptimisationRun:
-    """The callbacks run_study gets; they write to the database about once per CHECKPOINT_INTERVAL.
+    """What run_study's callbacks and stop call; they write to the database about once per CHECKPOINT_INTERVAL.
 
     Every generation's progress is kept and stored, but in batches: the rows since the last
     write go out in one transaction with the checkpoint (which run_study hands over at most
@@ -67,9 +68,8 @@ def run(study: Optimisation, job: JobRun) -> dict[str, Any]:
         resume = load_checkpoint(session, job.job_id)
     logger.info("optimisation %s attempt %d: %s", job.job_id, job.attempt, "resuming" if resume else "starting")
     batches = OptimisationRun(job)
-    result = run_study(
-        StudySpec.model_validate(study.spec), progress=batches.progress, checkpoint=batches.checkpoint,
-        resume=resume, should_stop=batches.should_stop, checkpoint_interval=job.settings.CHECKPOINT_INTERVAL,
-    )
+    # the checkpoint first: progress() stores the generations queued with it
+    callbacks = [Checkpointer(batches.checkpoint, job.settings.CHECKPOINT_INTERVAL), Reporter(batches.progress)]
+    result = run_study(StudySpec.model_validate(study.spec), callbacks, resume=resume, stop=Cancel(batches.should_stop))
     batches.flush()  # a stopped run's last generations, which have no checkpoint
     return result.to_dict()
