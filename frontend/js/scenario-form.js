@@ -217,6 +217,11 @@ function constraintRow(k, start, { catalogue, allSchemas, remove }) {
     options: AGGREGATES.map((a) => ({ value: a, label: a })) });
   const op = selectField({ path: path("op"), label: "Must be", value: c.op, options: [{ value: "<=", label: "≤ at most" }, { value: ">=", label: "≥ at least" }] });
   const limit = numberField({ path: path("limit"), label: "Limit", unit: " ", help: " ", value: c.limit, rules: rulesOf(allSchemas, "Constraint", "limit"), required: true });
+  // the scenarios it applies to, by name (the API's 422 names an unknown one at constraints.k.scenarios)
+  const where = textField({ path: path("scenarios"), label: "Only in the scenarios named (separated by “;”)",
+    value: (c.scenarios ?? []).join("; "), placeholder: "empty: in every scenario" });
+  where.el.classList.add("span-2");
+  const scenarioNames = () => where.input.value.split(";").map((name) => name.trim()).filter(Boolean);
   const unit = limit.el.querySelector(".unit");
   const help = limit.el.querySelector(".help");
   const warning = h("p", { class: "help warning", dataset: { warning: "" }, hidden: true });
@@ -235,17 +240,20 @@ function constraintRow(k, start, { catalogue, allSchemas, remove }) {
   update();
   const el = h("fieldset", { dataset: { path: `constraints.${k}` }, class: "constraint" },
     h("legend", {}, `Constraint ${k + 1}`),
-    h("div", { class: "fields" }, metric.el, aggregate.el, op.el, limit.el),
+    h("div", { class: "fields" }, metric.el, aggregate.el, op.el, limit.el, where.el),
     h("button", { type: "button", class: "link", "aria-label": `remove constraint ${k + 1}`, onclick: remove }, "Remove this constraint"),
     errorSlot(`constraints.${k}`));
   return {
     el,
-    read: (errors) => ({ metric: metric.select.value, aggregate: aggregate.select.value, op: op.select.value, limit: limit.read(errors) }),
-    snapshot: () => ({ metric: metric.select.value, aggregate: aggregate.select.value, op: op.select.value,
-      limit: limit.input.value.trim() === "" ? undefined : Number(limit.input.value) }),
+    read: (errors) => withScenarios({ metric: metric.select.value, aggregate: aggregate.select.value, op: op.select.value, limit: limit.read(errors) }, scenarioNames()),
+    snapshot: () => withScenarios({ metric: metric.select.value, aggregate: aggregate.select.value, op: op.select.value,
+      limit: limit.input.value.trim() === "" ? undefined : Number(limit.input.value) }, scenarioNames()),
     focus: () => metric.select.focus(),
   };
 }
+
+/** A constraint body with `scenarios` only when it names some (unset: every scenario). */
+const withScenarios = (body, names) => (names.length ? { ...body, scenarios: names } : body);
 
 /** The constraints: none or more, each metric, aggregate, <= or >=, limit; feasible designs come first. */
 export function constraintsFieldset(catalogue, allSchemas, initial) {

@@ -4,6 +4,7 @@ such, reused simulations, the minor ones, and the layouts at 1366, 1024 and 390 
 """
 
 import json
+import re
 import time
 from pathlib import Path
 
@@ -190,6 +191,37 @@ def test_minor_defects(page, dashboard, laden_run):
     assert page.evaluate(change, [0.01, 0.02]) == "-50 %"
     sense = "async ([v, n]) => (await import('./js/nominal.js')).changeSense(v, n)"
     assert page.evaluate(sense, [-0.01, -0.02]) == "better" and page.evaluate(sense, [3, 2]) == "worse"
+    colors = page.evaluate("""async () => {  // design 1 selected, the brush around design 0 only
+        const { projection } = await import('./js/figures.js');
+        const columns = { f1: [1, 2], f2: [3, 4] };
+        const model = { n: 2, objectives: ["f1", "f2"], variables: [], column: (n) => columns[n], feasible: [true, true], best: {}, nominal: null };
+        const selection = { index: 1, brushed: new Set([0]), feasibleOnly: false, ranges: {} };
+        return projection(model, selection, { axis: (n) => n, unit: () => "" }, { a: "f1", b: "f2", compromise: null }).data[0].marker.color;
+    }""")
+    assert colors == ["#3b6fb6", "#d62728"]  # the selected design stays red outside the brush
+
+
+def test_constraints_name_their_scenarios_and_changes_are_coloured(page, dashboard, no_feasible):
+    job, front = no_feasible
+    page.goto(f"{dashboard.url}/#/study/{job['id']}")
+    wait_figure(page, "proj-f1w-f2d")
+    changes = page.locator(".tradeoff-table tbody tr").first.locator("[data-change]")
+    sense = changes.first.get_attribute("data-change")
+    assert sense in {"better", "worse"}
+    expect(changes.first).to_have_class(re.compile(f"change-{sense}"))
+
+    page.goto(f"{dashboard.url}/#/new")
+    page.locator("[data-preset=engineering]").click()
+    page.fill("#f-constraints-2-scenarios", "road, 80 kg; nowhere")
+    page.get_by_role("button", name="Start study").click()
+    expect(page.locator("#err-constraints-2-scenarios")).to_contain_text("nowhere")  # the API's 422, at the field
+    page.fill("#f-constraints-2-scenarios", "road, 80 kg")
+    page.fill("#f-pop_size", "8")
+    page.fill("#f-n_gen", "2")
+    page.get_by_role("button", name="Start study").click()
+    page.wait_for_url("**/#/study/*")
+    spec = dashboard.http.get(f"/optimisations/{page.url.rsplit('/', 1)[1]}").json()["spec"]
+    assert spec["constraints"][2]["scenarios"] == ["road, 80 kg"] and "scenarios" not in spec["constraints"][0]
 
 
 @pytest.fixture(scope="module")
