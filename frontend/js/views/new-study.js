@@ -38,7 +38,8 @@ export async function mount(root, _params, ctx) {
   const userMass = checkboxField({ path: "user_mass", label: "With the user's mass (added to m_s, paper Tab. 9)", checked: study.user_mass });
   const termination = selectField({
     path: "termination", label: "Stop after", value: study.termination,
-    options: [{ value: "n_gen", label: "the number of generations" }, { value: "tolerance", label: "function tolerance (or the generations)" }],
+    options: [{ value: "n_gen", label: "every generation" }, { value: "tolerance", label: "function tolerance" }],
+    help: "function tolerance: when the front stops moving by more than it, at most after the generations",
   });
   const advanced = {
     ftol: numberField({ path: "ftol", label: "Function tolerance", value: study.ftol, rules: rule("ftol"), required: true }),
@@ -123,7 +124,7 @@ export async function mount(root, _params, ctx) {
       h("div", {},
         h("h1", {}, "New study"),
         h("p", { class: "muted" }, "NSGA-II over the chosen design variables on a set of scenarios, with constraints. The defaults are the paper's (Tab. 5-7); a small population and a few generations give a first front in seconds."),
-        from ? h("p", { class: "notice", dataset: { region: "prefilled" } }, source
+        from ? h("p", { class: source ? "notice" : "notice warning-notice", role: source ? null : "alert", dataset: { region: "prefilled" } }, source
           ? ["Pre-filled from ", h("a", { href: `#/study/${source.id}` }, source.name ?? `study ${source.id.slice(0, 8)}`), "; change what you want and start."]
           : `There is no study ${from} to start from: the form shows the defaults.`) : null)),
     form);
