@@ -156,6 +156,44 @@ def _add_optimise(sub) -> None:
     p.add_argument("--out", metavar="FRONT.json", help="write the front (X, F, norms, compromise) as JSON")
     p.add_argument("--csv", metavar="FRONT.csv", help="write the front as CSV")
     p.add_argument("--json", action="store_true", help="print the front as one JSON object")
+    p.add_argument("--no-review", action="store_true", help="skip the compromise's review: its sensitivity in the "
+                   "study's scenarios and its robustness over a matrix of roads, speeds, loads and curbs")
+    p.set_defaults(parser=p)
+
+
+EVALUATE_MATRIX_FLAGS = {"road_seeds": "--seeds", "road_classes": "--classes", "speeds_kmh": "--speeds",
+                         "user_masses_kg": "--loads", "curb_heights": "--curbs", "duration": "--duration"}
+
+
+def _design(text: str) -> dict[str, int | float | str]:
+    """'K_s=15000,N_s=1800' as a design; '' or 'nominal' is the paper's chair."""
+    if text.strip() in ("", "nominal"):
+        return {}
+    return dict(_assignment(part) for part in text.split(","))
+
+
+def _add_evaluate(sub) -> None:
+    p = sub.add_parser("evaluate", help="every metric of given designs on a robustness matrix or a study's scenarios, "
+                       "and their sensitivity (the batched kernel: seconds)")
+    p.add_argument("--spec", metavar="EVALUATION.json", help="the API's request body (POST /evaluations/); the other "
+                   "flags change it")
+    p.add_argument("--design", action="append", type=_design, default=[], metavar="NAME=VALUE,...",
+                   help="a design, repeatable: parameter values (SI units, as --set); 'nominal' is the paper's chair "
+                   "(default: the paper's chair)")
+    p.add_argument("--front", metavar="FRONT.json", help="add the compromise of this front (optimise --out) and the "
+                   "paper's chair as designs")
+    p.add_argument("--preset", choices=PRESET_NAMES, help="run in this preset study's scenarios instead of a matrix")
+    p.add_argument("--seeds", type=_seed_list, metavar="1-4", help="the matrix's road seeds (default 1-4)")
+    p.add_argument("--classes", type=_comma_list, metavar="B,C,D", help="the matrix's ISO 8608 classes (default B,C,D)")
+    p.add_argument("--speeds", type=_comma_list, metavar="4,12", help="the matrix's speeds, km/h (default 4,12)")
+    p.add_argument("--loads", type=_comma_list, metavar="0,80", help="the matrix's users on board, kg (default 0,80)")
+    p.add_argument("--curbs", type=_comma_list, metavar="0.05,0.1", help="the matrix's curb heights, m (default "
+                   "0.05,0.1; 'none' for no curb)")
+    p.add_argument("--duration", help="each matrix road's run length, s (default one period of the road)")
+    p.add_argument("--sensitivity", type=_comma_list, metavar="K_s,N_s,...", help="variables of which every metric's "
+                   "elasticity d ln metric / d ln variable is computed")
+    p.add_argument("--step", help="relative step of the central differences (default 0.05)")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object (as the API's)")
     p.set_defaults(parser=p)
 
 
@@ -171,5 +209,6 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _add_simulate(sub)
     _add_optimise(sub)
+    _add_evaluate(sub)
     _add_metrics(sub)
     return parser

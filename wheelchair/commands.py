@@ -19,6 +19,7 @@ from .fields import PAPER_DURATION
 from .front import Front, front_csv
 from .parameters import ParameterError
 from .presets import PRESETS
+from .review import review_compromise, run_evaluate
 from .scenarios import SCENARIOS, Scenario
 from .simulate import SimulationError, SimulationRequest
 from .study import DESIGN_VARIABLES, StudySpec, run_study
@@ -278,6 +279,8 @@ def run_optimise(parser, args) -> int:
     if args.csv:
         Path(args.csv).write_text(front_csv(front, [f"spec: {json.dumps(spec.to_dict(), separators=(',', ':'))}"]))
     print(json.dumps(record) if args.json else _front_summary(front))
+    if not (args.json or args.no_review):
+        print("\n".join(review_compromise(spec, front)))
     return 0
 
 
@@ -329,4 +332,4 @@ def run_metrics(parser, args) -> int:
     return 0
 
 
-RUNS = {"simulate": run_simulate, "optimise": run_optimise, "metrics": run_metrics}  # by sub-command
+RUNS = {"simulate": run_simulate, "optimise": run_optimise, "evaluate": run_evaluate, "metrics": run_metrics}

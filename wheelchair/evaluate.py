@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from . import model
 from .fields import ROAD_CLASSES
@@ -37,6 +37,11 @@ DEFAULT_FLAT_METRICS = ("f1w", "f2d", "travel_rms")
 MetricName = str
 
 
+# a scenario's field -> the matrix's list it comes from
+_MATRIX_FIELD = {"speed_kmh": "speeds_kmh", "user_mass_kg": "user_masses_kg", "curb_height": "curb_heights",
+                 "duration": "duration", "road_seed": "road_seeds", "road_class": "road_classes"}
+
+
 class RobustnessMatrix(Request):
     """Scenarios every combination of which a design is run in: random roads and curb descents."""
 
@@ -49,6 +54,17 @@ class RobustnessMatrix(Request):
     curb_heights: list[float] = Field(default=[0.05, 0.10], max_length=4, description="curb descents, m")
     duration: float | None = Field(default=None, gt=0, le=60, description="each road's run length, s (unset: one "
                                    "period of its sum of sines)")
+
+    @model_validator(mode="after")
+    def _valid_scenarios(self) -> "RobustnessMatrix":
+        """Each combination must be a valid scenario: its error lands at the list it came from."""
+        try:
+            self.scenarios()
+        except ValidationError as err:
+            first = err.errors()[0]
+            field = _MATRIX_FIELD.get(str(first["loc"][-1]) if first["loc"] else "", "road_classes")
+            refuse((field,), first["msg"], getattr(self, field))
+        return self
 
     def scenarios(self) -> list[Scenario]:
         """The matrix as named scenarios (roads first, then curbs)."""

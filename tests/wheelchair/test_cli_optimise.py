@@ -11,7 +11,7 @@ from wheelchair import cli, commands
 from wheelchair.presets import ENGINEERING, PAPER
 from wheelchair.study import Constraint, Objective, StudySpec
 
-SMALL = ["--pop-size", "12", "--generations", "4", "--variables", "m_s,K_s", "--duration", "1", "--seed", "3"]
+SMALL = ["--pop-size", "12", "--generations", "4", "--variables", "m_s,K_s", "--duration", "1", "--seed", "3", "--no-review"]
 
 
 def run(*args):
@@ -152,3 +152,13 @@ def test_optimise_says_when_the_function_tolerance_stopped_it():
     capped = subprocess.run([sys.executable, "-m", "wheelchair", *args[:4], "3", *args[5:]], capture_output=True,
                             text=True, check=True).stdout
     assert "stopped by the function tolerance" not in capped
+
+
+def test_optimise_reviews_its_compromise(tmp_path):
+    """Its sensitivity in the study's scenarios, then its robustness beside the paper's chair (issue 19)."""
+    done = run(*SMALL[:-1])
+    assert done.returncode == 0, done.stderr
+    review = done.stdout.split("the compromise in the study's scenarios", 1)[1]
+    assert "sensitivity of the compromise" in review and "flat directions" in review
+    assert "robustness over scenarios the study did not see" in review
+    assert "56 scenarios" in review and "paper's chair" in review and "compromise" in review

@@ -81,6 +81,8 @@ def test_the_summary_spans_the_scenarios():
     ({"designs": [{}], "scenarios": [ROAD], "matrix": {}}, ("scenarios",)),
     ({"designs": [{}], "scenarios": [ROAD], "flat_metrics": ["f9"]}, ("flat_metrics",)),
     ({"designs": [{}] * 50, "matrix": {}, "sensitivity": ["K_s"]}, ("designs",)),
+    ({"matrix": {"speeds_kmh": [100]}}, ("matrix", "speeds_kmh")),
+    ({"matrix": {"curb_heights": [-0.1]}}, ("matrix", "curb_heights")),
 ])
 def test_bad_requests_name_their_field(body, loc):
     with pytest.raises(ValidationError) as info:

@@ -1,0 +1,51 @@
+"""python -m wheelchair evaluate: designs on a matrix or a preset's scenarios, their sensitivity; flags in errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from wheelchair.evaluate import EvaluationRequest, evaluate
+
+SMALL = ["--classes", "B", "--seeds", "1", "--speeds", "8", "--loads", "0,80", "--curbs", "none", "--duration", "2"]
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "wheelchair", "evaluate", *args], capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_evaluate_prints_the_apis_result():
+    done = run(*SMALL, "--design", "nominal", "--design", "K_s=15000,N_s=1800", "--sensitivity", "K_s", "--json")
+    assert done.returncode == 0, done.stderr
+    printed = json.loads(done.stdout)
+    request = EvaluationRequest(designs=[{}, {"K_s": 15000, "N_s": 1800}], sensitivity=["K_s"],
+                                matrix={"road_classes": ["B"], "road_seeds": [1], "speeds_kmh": [8],
+                                        "user_masses_kg": [0, 80], "curb_heights": [], "duration": 2})
+    assert printed == json.loads(json.dumps(evaluate(request).to_dict()))
+    assert list(printed["metrics"]) == ["class B, 8 km/h, 0 kg, seed 1", "class B, 8 km/h, 80 kg, seed 1"]
+
+
+def test_evaluate_reads_a_front_and_a_presets_scenarios(tmp_path):
+    front = tmp_path / "front.json"
+    made = subprocess.run([sys.executable, "-m", "wheelchair", "optimise", "--pop-size", "8", "--generations", "2",
+                           "--variables", "K_s", "--duration", "1", "--no-review", "--out", str(front)],
+                          capture_output=True, text=True, timeout=300)
+    assert made.returncode == 0, made.stderr
+    done = run("--front", str(front), "--preset", "paper")
+    assert done.returncode == 0, done.stderr
+    assert "2 designs in 1 scenarios" in done.stdout and "paper's chair" in done.stdout and "K_s=" in done.stdout
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--design", "K_s=-1"], "--design: "),
+    (["--design", "nope=1"], "--design: "),
+    (["--speeds", "100"], "--speeds: "),
+    (["--sensitivity", "K_s,nope"], "--sensitivity: "),
+    (["--classes", "Z"], "--classes: "),
+    (["--step", "2"], "--step: "),
+])
+def test_bad_flags_are_named(args, message):
+    done = run(*SMALL, *args)
+    assert done.returncode == 2 and message in done.stderr, done.stderr
