@@ -106,7 +106,7 @@ export function shortScenario(scenario) {
 
 /** A study's scenarios in a few words ("3 scenarios: random C; random C, 80 kg; curb 5 cm"). */
 export function shortScenarios(spec) {
-  const list = spec.scenarios ?? (spec.scenario ? [spec.scenario] : []);
-  if (list.length <= 1) return list.length ? shortScenario(list[0]) : "–";
+  const list = spec.scenarios;
+  if (list.length === 1) return shortScenario(list[0]);
   return `${list.length} scenarios: ${list.map(shortScenario).join("; ")}`;
 }

@@ -51,8 +51,8 @@ export async function waitForSimulation(sim, { isActive = () => true } = {}) {
   return getSimulation(sim.id, MAX_POINTS);
 }
 
-/** A summary's value of `name`: every metric is in summary.metrics; summaries stored before it had objectives only. */
-const summaryMetric = (summary, name) => summary.metrics?.[name] ?? summary.objectives?.[name];
+/** A summary's value of `name` (every metric is in summary.metrics). */
+const summaryMetric = (summary, name) => summary.metrics[name];
 
 /**
  * Every metric of the catalogue, the comfort label and the lift-off times of `runs` ([{label, color, summary}]):

@@ -7,7 +7,8 @@ per design; before issue 11 no nominal design, no termination_reason and a live 
 `feasible`; before named pair norms (issue 9), pair norms named by column ("f1f2": the first two
 objectives). This rewrites each of them as it was meant when it ran, so that the code reads one
 shape only. A stored scenario whose run time was written beside it (Scenario.as_dict) gets it as
-its duration where it had none; a study's and a simulation's scenarios get every field.
+its duration where it had none; a study's and a simulation's scenarios get every field; a
+simulation's summary of before the metrics catalogue gets its objectives as its metrics.
 
 The shapes are written out here as they are at this revision, on purpose: the migration must do
 the same thing on any later code. What was never computed stays absent: an old front's metrics are
@@ -44,7 +45,8 @@ studies = sa.table("optimisations", sa.column("id", sa.String), sa.column("spec"
 solutions = sa.table("pareto_solutions", sa.column("id", sa.Integer), sa.column("optimisation_id", sa.String),
                      sa.column("position", sa.Integer), sa.column("f", sa.JSON), sa.column("g", sa.JSON),
                      sa.column("feasible", sa.Boolean), sa.column("metrics", sa.JSON))
-simulations = sa.table("simulations", sa.column("id", sa.String), sa.column("request", sa.JSON))
+simulations = sa.table("simulations", sa.column("id", sa.String), sa.column("request", sa.JSON),
+                       sa.column("summary", sa.JSON))
 
 
 def scenario(stored: dict[str, Any]) -> dict[str, Any]:
@@ -136,14 +138,23 @@ def upgrade() -> None:
     for row in connection.execute(sa.select(studies)).mappings().all():
         _upgrade_study(connection, row)
     for row in connection.execute(sa.select(simulations)).mappings().all():
-        request = row["request"]
-        if isinstance(request.get("scenario"), dict) and scenario(request["scenario"]) != request["scenario"]:
-            connection.execute(simulations.update().where(simulations.c.id == row["id"])
-                               .values(request=request | {"scenario": scenario(request["scenario"])}))
+        _upgrade_simulation(connection, row)
     with op.batch_alter_table("pareto_solutions") as batch:
         batch.alter_column("g", existing_type=sa.JSON(), nullable=False)
         batch.alter_column("feasible", existing_type=sa.Boolean(), nullable=False)
         batch.alter_column("metrics", existing_type=sa.JSON(), nullable=False)
+
+
+def _upgrade_simulation(connection: sa.Connection, row: sa.RowMapping) -> None:
+    """Its scenario with every field; a summary of before the metrics catalogue gets its objectives as its metrics."""
+    request, summary = row["request"], row["summary"]
+    values: dict[str, Any] = {}
+    if isinstance(request.get("scenario"), dict) and scenario(request["scenario"]) != request["scenario"]:
+        values["request"] = request | {"scenario": scenario(request["scenario"])}
+    if summary is not None and "metrics" not in summary:
+        values["summary"] = summary | {"metrics": summary["objectives"]}
+    if values:
+        connection.execute(simulations.update().where(simulations.c.id == row["id"]).values(**values))
 
 
 def _upgrade_study(connection: sa.Connection, row: sa.RowMapping) -> None:

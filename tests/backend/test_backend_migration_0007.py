@@ -99,6 +99,8 @@ def migrated(db_url, tiny_study, tiny_front):
         assert protocol.finish(s, Optimisation, current.id, tiny_front, store_result, current.attempts)
         ids["current"] = current.id
         sim = crud.create_job(s, Simulation, request={"scenario": {"kind": "step", "run_time": 3.0}})
+        sim.status, sim.summary = "succeeded", {"objectives": {"f1": 1.25, "f2": 280.5}, "comfort": "not uncomfortable"}
+        s.commit()
         ids["simulation"] = sim.id
     upgrade(db_url)
     return ids, sessions
@@ -121,7 +123,9 @@ def test_every_stored_spec_is_in_the_current_shape(migrated):
         assert StudySpec.model_validate(_job(s, ids["running"]).spec).scenarios[0].run_time == 3.0
         stored = [sc for job_id in ids.values() if (job := _job(s, job_id)) for sc in job.spec["scenarios"]]
         assert stored and not any("run_time" in sc for sc in stored)  # Scenario need not read a run_time any more
-        request = crud.get_job(s, Simulation, ids["simulation"]).request
+        simulation = crud.get_job(s, Simulation, ids["simulation"])
+        request = simulation.request
+        assert simulation.summary["metrics"] == {"f1": 1.25, "f2": 280.5}  # what a summary of before issue 10 measured
         assert request["scenario"]["duration"] == 3.0 and "run_time" not in request["scenario"]
         assert SimulationRequest.model_validate(request).scenario.model_dump(mode="json") == request["scenario"]
 
