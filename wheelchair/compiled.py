@@ -11,7 +11,7 @@ import numba
 
 from . import model
 
-_CLOSED_FORM = ("spring_geometry", "loaded_radii", "tyre_forces", "mass_matrix", "response", "wheelbase")
+_CLOSED_FORM = ("positive", "tyre_load", "spring_geometry", "loaded_radii", "tyre_forces", "mass_matrix", "response", "wheelbase")
 
 
 def _compile_model() -> dict:

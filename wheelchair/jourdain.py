@@ -62,6 +62,11 @@ class Torque:
     torque: sp.Expr
 
 
+def unilateral_tyre(stiffness, damping, compression, compression_rate) -> sp.Expr:
+    """F_z = max(0, c delta + d delta') while delta > 0, else 0 (MODEL.md §12): a tyre only pushes."""
+    return sp.Max(0, stiffness * compression + damping * compression_rate * sp.Heaviside(compression, 0))
+
+
 class MultibodyModel:
     """The equations of motion M(y) z' = q(y, z, u) of a declared planar model.
 

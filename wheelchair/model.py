@@ -41,6 +41,7 @@ TH_C, TH_RT, TH_FT = INDEX["theta_c"], INDEX["theta_rt"], INDEX["theta_ft"]
 K_S, N_S = INDEX["K_s"], INDEX["N_s"]
 C_XR, D_XR, C_ZR = INDEX["c_xr"], INDEX["d_xr"], INDEX["c_zr"]
 C_XF, D_XF, C_ZF = INDEX["c_xf"], INDEX["d_xf"], INDEX["c_zf"]
+D_ZF, D_ZR = INDEX["d_zf"], INDEX["d_zr"]
 R0_R, R0_F = INDEX["r0_r"], INDEX["r0_f"]
 LA, D, A, B, N, H, F, D2, E, G = (INDEX[k] for k in ("l", "d", "a", "b", "n", "h", "f", "d2", "e", "g"))
 
@@ -66,11 +67,24 @@ def loaded_radii(z, sg, u_f, u_r, p):
     return p[B] + z - p[N] - u_f, p[B] + z - p[A] + p[D] * sg - u_r
 
 
-def tyre_forces(z, cg, sg, beta, phi, gd, bd, pd, u_f, u_r, p):
-    """F_zf, F_zr (unilateral: a tyre never pulls) and F_xf, F_xr (slip spring and damper)."""
+def positive(x):
+    """1 where x > 0, else 0 (the Heaviside step, branch-free)."""
+    return (x > 0.0) * 1.0
+
+
+def tyre_load(stiffness, damping, compression, compression_rate):
+    """F_z = max(0, c delta + d delta') while delta > 0, else 0 (MODEL.md §12): a tyre only pushes.
+
+    With d = 0 this is c max(0, delta) to the bit, the paper's tyre."""
+    return np.maximum(0.0, stiffness * compression + damping * compression_rate * positive(compression))
+
+
+def tyre_forces(z, cg, sg, beta, phi, gd, bd, pd, u_f, u_r, p, zd=0.0, ud_f=0.0, ud_r=0.0):
+    """F_zf, F_zr (unilateral: a tyre never pulls; a spring and a damper d_z on the compression, MODEL.md §12)
+    and F_xf, F_xr (slip spring and damper). zd is the heave rate, ud_f and ud_r the road's rates."""
     r_sf, r_sr = loaded_radii(z, sg, u_f, u_r, p)
-    F_zf = p[C_ZF] * np.maximum(0.0, p[R0_F] - r_sf)
-    F_zr = p[C_ZR] * np.maximum(0.0, p[R0_R] - r_sr)
+    F_zf = tyre_load(p[C_ZF], p[D_ZF], p[R0_F] - r_sf, ud_f - zd)
+    F_zr = tyre_load(p[C_ZR], p[D_ZR], p[R0_R] - r_sr, ud_r - zd - p[D] * cg * gd)
     F_xf = p[C_XF] * r_sf * beta + p[D_XF] * r_sf * bd  # s_f = -r_sf beta (sign of MODEL.md §3)
     s_r = p[D] * (1.0 - cg) - r_sr * phi
     sd_r = p[D] * sg * gd - r_sr * pd
@@ -86,16 +100,17 @@ def mass_matrix(cg, p):
     return m_tot, m_arm * cg, I_arm, p[TH_FT], p[TH_RT]
 
 
-def response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p):
+def response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p, ud_f=0.0, ud_r=0.0):
     """Everything the equations of motion give at one state.
 
+    ud_f, ud_r: the rates of the road heights (the tyre dampers d_z read them).
     Returns q (4 components of M v' = q), v' = M^-1 q (the 2x2 (z, gamma) block
     solved by hand, the spins are diagonal), the tyre loads (F_zf, F_zr, F_xf,
     F_xr), the spring length and the spring tension
     T = K_s (L - l_0) + N_s dL/dt (T > 0 pulls E and D together).
     """
     cg, sg = np.cos(gam), np.sin(gam)
-    F_zf, F_zr, F_xf, F_xr = tyre_forces(z, cg, sg, beta, phi, gd, bd, pd, u_f, u_r, p)
+    F_zf, F_zr, F_xf, F_xr = tyre_forces(z, cg, sg, beta, phi, gd, bd, pd, u_f, u_r, p, zd, ud_f, ud_r)
     r_sf, r_sr = loaded_radii(z, sg, u_f, u_r, p)
     length, dL = spring_geometry(cg, sg, p)
     T = p[K_S] * (length - p[L0]) + p[N_S] * dL * gd
@@ -109,14 +124,14 @@ def response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p):
     return (q_z, q_g, q_b, q_p), acc, (F_zf, F_zr, F_xf, F_xr), length, T
 
 
-def forcing(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p):
+def forcing(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p, ud_f=0.0, ud_r=0.0):
     """q(y, v) of M v' = q, component by component."""
-    return response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p)[0]
+    return response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p, ud_f, ud_r)[0]
 
 
-def accelerations(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p):
+def accelerations(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p, ud_f=0.0, ud_r=0.0):
     """v' = M^-1 q."""
-    return response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p)[1]
+    return response(z, gam, beta, phi, zd, gd, bd, pd, u_f, u_r, p, ud_f, ud_r)[1]
 
 
 def spring_length(gam, p):
@@ -267,16 +282,16 @@ def equilibrium(params: Parameters, inputs=lambda gamma: (0.0, 0.0), relax_slip:
 def engine_model() -> MultibodyModel:
     """The NL2D-EWC declared through the generic Jourdain engine (bodies and forces only).
 
-    Parameters are the symbols PARAMETER_NAMES followed by l_0, inputs (U_f, U_r).
+    Parameters are the symbols PARAMETER_NAMES followed by l_0, inputs (U_f, U_r) and their rates.
     """
     import sympy as sp  # sympy only where the engine model is built: start-up time (README "Start-up")
 
-    from .jourdain import Body, MultibodyModel, PointForce
+    from .jourdain import Body, MultibodyModel, PointForce, unilateral_tyre
     z, gam, beta, phi = sp.symbols("z gamma beta phi")
     zd, gd, bd, pd = sp.symbols("zd gammad betad phid")
     P = sp.symbols(" ".join(PARAMETER_NAMES) + " l_0")
     s = dict(zip(PARAMETER_NAMES + ("l_0",), P))
-    u_f, u_r = sp.symbols("U_f U_r")
+    u_f, u_r, ud_f, ud_r = sp.symbols("U_f U_r Ud_f Ud_r")
     arm_dir = sp.Matrix([-sp.cos(gam), sp.sin(gam)])
     joint = sp.Matrix([0, s["b"] + z - s["a"]])
     sprung_pos = sp.Matrix([0, s["b"] + z])
@@ -288,7 +303,7 @@ def engine_model() -> MultibodyModel:
         Body("front_tyre", s["m_ft"], s["theta_ft"], (s["d2"], s["b"] + z - s["n"]), beta),
         Body("rear_tyre", s["m_rt"], s["theta_rt"], tuple(rear_pos), phi),
     ]
-    model_partial = MultibodyModel([z, gam, beta, phi], [zd, gd, bd, pd], bodies, [], P, (u_f, u_r))
+    model_partial = MultibodyModel([z, gam, beta, phi], [zd, gd, bd, pd], bodies, [], P)
 
     # Spring-damper between D (sprung mass) and E (arm), along u = r_DE / |r_DE|.
     r_D = sprung_pos + sp.Matrix([-s["f"], s["h"]])
@@ -304,8 +319,8 @@ def engine_model() -> MultibodyModel:
     # Tyres: forces at the contact point r_s below each centre, on the tyre as a material point.
     r_sf = s["b"] + z - s["n"] - u_f
     r_sr = rear_pos[1] - u_r
-    F_zf = s["c_zf"] * sp.Max(0, s["r0_f"] - r_sf)
-    F_zr = s["c_zr"] * sp.Max(0, s["r0_r"] - r_sr)
+    F_zf = unilateral_tyre(s["c_zf"], s["d_zf"], s["r0_f"] - r_sf, ud_f - model_partial.rate(s["b"] + z - s["n"]))
+    F_zr = unilateral_tyre(s["c_zr"], s["d_zr"], s["r0_r"] - r_sr, ud_r - model_partial.rate(rear_pos[1]))
     s_f = -r_sf * beta
     s_r = (rear_pos[0] + s["d"]) - r_sr * phi
     sd_f = -r_sf * bd  # contact-point velocity, as the paper: the rate of r_s is left out
@@ -316,4 +331,5 @@ def engine_model() -> MultibodyModel:
         PointForce("front_tyre", (F_xf, F_zf), (0, -r_sf)),
         PointForce("rear_tyre", (F_xr, F_zr), (0, -r_sr)),
     ]
-    return MultibodyModel([z, gam, beta, phi], [zd, gd, bd, pd], bodies, spring + tyres, P, (u_f, u_r), gravity=s["g"])
+    inputs = (u_f, u_r, ud_f, ud_r)
+    return MultibodyModel([z, gam, beta, phi], [zd, gd, bd, pd], bodies, spring + tyres, P, inputs, gravity=s["g"])

@@ -58,7 +58,19 @@ _SPEC = {
     "d2": (0.300, "m", "front wheel centre ahead of the sprung-mass centre", "positive"),
     "e": (0.280, "m", "arm joint B_c to the lower spring mount E", "positive"),
     "g": (9.81, "m/s^2", "gravitational acceleration", "nonnegative"),
+    # Both models; 0 is the paper's tyre, which has no damping (MODEL.md §12).
+    "d_zf": (0.0, "N s/m", "front tyre vertical damping (it only pushes)", "nonnegative"),
+    "d_zr": (0.0, "N s/m", "rear tyre vertical damping (it only pushes)", "nonnegative"),
+    # The pitch model only (PITCH_ONLY): the chassis pitches and the user is a body of its own.
+    "k_s": (0.30, "m", "radius of gyration of the sprung mass in pitch, Theta_S = m_s k_s^2", "positive"),
+    "k_u": (0.30, "m", "radius of gyration of the user in pitch, Theta_u = m_u k_u^2", "positive"),
+    "user_x": (0.0, "m", "the user's centre of mass (the seat point) ahead of the sprung-mass centre S", "finite"),
+    "user_z": (0.0, "m", "the user's centre of mass (the seat point) above the sprung-mass centre S", "finite"),
+    "m_u": (0.0, "kg", "the user's mass, seated on the sprung mass (the scenario's user mass adds to it)",
+            "nonnegative"),
 }
+# The parameters that only the pitch model reads (MODEL.md §12); the paper model refuses them.
+PITCH_ONLY: tuple[str, ...] = ("k_s", "k_u", "user_x", "user_z", "m_u")
 
 MAGNITUDE: dict[str, float] = {"kg": 1_000.0, "kg m^2": 100.0, "N/m": 1e8, "N s/m": 1e6, "m": 5.0, "m/s^2": 100.0}
 
@@ -66,6 +78,12 @@ PARAMETER_NAMES: tuple[str, ...] = tuple(_SPEC)
 PARAMETER_INFO: dict[str, tuple[str, str]] = {k: (v[1], v[2]) for k, v in _SPEC.items()}
 PARAMETER_RULES: dict[str, str] = {k: v[3] for k, v in _SPEC.items()}  # "positive", "nonnegative" or "finite"
 INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
+MODELS: dict[str, str] = {
+    "paper": "the paper's NL2D-EWC (MODEL.md §2-5): the sprung mass heaves, the user's mass is added to it",
+    "pitch": "the pitching chair (MODEL.md §12): the sprung mass heaves and pitches, the user is a body seated on it",
+}
+MODEL_PARAMETERS: dict[str, tuple[str, ...]] = {
+    "paper": tuple(k for k in PARAMETER_NAMES if k not in PITCH_ONLY), "pitch": PARAMETER_NAMES}
 L0 = len(PARAMETER_NAMES)  # index of l_0 in the vector that the equations read
 
 
@@ -113,6 +131,13 @@ class Parameters:
     d2: float = _SPEC["d2"][0]
     e: float = _SPEC["e"][0]
     g: float = _SPEC["g"][0]
+    d_zf: float = _SPEC["d_zf"][0]
+    d_zr: float = _SPEC["d_zr"][0]
+    k_s: float = _SPEC["k_s"][0]
+    k_u: float = _SPEC["k_u"][0]
+    user_x: float = _SPEC["user_x"][0]
+    user_z: float = _SPEC["user_z"][0]
+    m_u: float = _SPEC["m_u"][0]
 
     def __post_init__(self):
         for name in PARAMETER_NAMES:

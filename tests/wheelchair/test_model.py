@@ -16,6 +16,7 @@ def random_parameter_sets(n, spread=0.3):
     vectors = []
     while len(vectors) < n:
         values = {k: getattr(base, k) * RNG.uniform(1 - spread, 1 + spread) for k in PARAMETER_NAMES}
+        values |= {"d_zf": RNG.uniform(0, 500), "d_zr": RNG.uniform(0, 500)}  # the paper's tyres have none
         try:
             vectors.append(model.vector(Parameters(**values)))
         except ParameterError:
@@ -35,7 +36,8 @@ def random_states():
     comp_f, comp_r = RNG.uniform(-0.02, 0.03, n), RNG.uniform(-0.02, 0.03, n)
     u_f = p[INDEX["b"]] + z - p[INDEX["n"]] - (p[INDEX["r0_f"]] - comp_f)
     u_r = p[INDEX["b"]] + z - p[INDEX["a"]] + p[INDEX["d"]] * np.sin(gam) - (p[INDEX["r0_r"]] - comp_r)
-    return dict(y=np.array([z, gam, beta, phi]), v=np.array([zd, gd, bd, pd]), u=np.array([u_f, u_r]), p=p,
+    ud_f, ud_r = RNG.uniform(-1, 1, n), RNG.uniform(-1, 1, n)  # the road's rates, read by the tyre dampers
+    return dict(y=np.array([z, gam, beta, phi]), v=np.array([zd, gd, bd, pd]), u=np.array([u_f, u_r, ud_f, ud_r]), p=p,
                 compression=np.array([comp_f, comp_r]))
 
 
@@ -66,7 +68,7 @@ def test_engine_and_closed_form_agree(random_states):
     M_e, q_e, acc_e = engine_evaluations(s)
     M_c = closed_form_M(s["y"][1], s["p"])
     np.testing.assert_allclose(M_e, M_c, rtol=1e-10, atol=0)
-    args = (*s["y"], *s["v"], *s["u"], s["p"])
+    args = (*s["y"], *s["v"], *s["u"][:2], s["p"], *s["u"][2:])
     q_c, acc_c = np.array(model.forcing(*args)), np.array(model.accelerations(*args))
     for j in range(4):
         # relative per state; the atol (1e-12 of the component's largest value) only guards near-zero entries
@@ -115,7 +117,7 @@ def test_tyres_never_pull_and_spins_are_restoring(random_states):
     s = random_states
     y, v, u, p = s["y"], s["v"], s["u"], s["p"]
     eng = model.engine_model()
-    q = model.forcing(*y, *v, *u, p)
+    q = model.forcing(*y, *v, *u[:2], p, *u[2:])
     lifted = s["compression"] < 0
     for i in range(200):
         dy = np.zeros(4)
@@ -126,9 +128,16 @@ def test_tyres_never_pull_and_spins_are_restoring(random_states):
             dq = (eng.forcing(y[:, i] + dy, v[:, i], u[:, i], p[:, i])[coordinate]
                   - eng.forcing(y[:, i] - dy, v[:, i], u[:, i], p[:, i])[coordinate]) / (2 * h)
             assert dq < 0
-    F_zf, F_zr, _, _ = model.response(*y, *v, *u, p)[2]
+    F_zf, F_zr, _, _ = model.response(*y, *v, *u[:2], p, *u[2:])[2]
     assert np.all(F_zf[lifted[0]] == 0) and np.all(F_zr[lifted[1]] == 0)
-    assert np.all(F_zf[~lifted[0]] > 0) and np.all(F_zr[~lifted[1]] > 0)
+    assert np.all(F_zf >= 0) and np.all(F_zr >= 0)
+    # in contact, the spring and the damper on the compression (an opening tyre may unload to 0, never below)
+    rate_f, rate_r = u[2] - v[0], u[3] - v[0] - p[INDEX["d"]] * np.cos(y[1]) * v[1]
+    for F, c, d, comp, rate, off in ((F_zf, "c_zf", "d_zf", s["compression"][0], rate_f, lifted[0]),
+                                     (F_zr, "c_zr", "d_zr", s["compression"][1], rate_r, lifted[1])):
+        expected = np.maximum(0.0, p[INDEX[c]] * comp + p[INDEX[d]] * rate)
+        np.testing.assert_allclose(F[~off], expected[~off], rtol=1e-9, atol=1e-9)
+        assert 0.5 < np.mean(F[~off] > 0) < 1  # the dampers do unload some tyres
     assert np.all(np.isfinite(q))
 
 
@@ -156,7 +165,7 @@ def test_kinetic_part_of_mechanical_energy_matches_engine(random_states):
     eng = model.engine_model()
     for i in range(100):
         y, v, u, p = s["y"][:, i], s["v"][:, i], s["u"][:, i], s["p"][:, i]
-        kinetic = model.mechanical_energy(y, v, *u, p) - model.mechanical_energy(y, np.zeros(4), *u, p)
+        kinetic = model.mechanical_energy(y, v, *u[:2], p) - model.mechanical_energy(y, np.zeros(4), *u[:2], p)
         assert kinetic == pytest.approx(eng.kinetic_energy(y, v, p), rel=1e-12)
 
 

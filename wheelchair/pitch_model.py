@@ -1,0 +1,118 @@
+"""The pitching chair (MODEL.md §12) at run time: its parameter vector and its static equilibrium.
+
+The equations are `pitch_generated.py`, generated from the declaration in pitch.py; they
+read the vector of `vector`: model.vector's (PARAMETER_NAMES, then l_0), then x_f0 and x_r0,
+the tyre centres' x at the run's start equilibrium, from which the slips are measured.
+
+`equilibria` is the one static solver of this model, for both simulators: Newton's method on
+the z, theta and gamma equations at rest (every velocity, spin and slip zero), vectorised over
+rows, with the exact road heights under the tyres at t = 0 from the excitation itself.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from . import model
+from . import pitch_generated as equations
+from .parameters import INDEX, L0, ParameterError, Parameters
+
+X_F0, X_R0 = L0 + 1, L0 + 2  # the start equilibrium's tyre centres' x in the vector
+N_VECTOR = L0 + 3
+MASSES = ("m_s", "m_c", "m_ft", "m_rt", "m_u")
+_MAX_STEP = np.array([0.01, 0.02, 0.02])  # m, rad, rad: a Newton step is cut to keep the chair on its wheels
+
+
+def total_mass(p) -> np.ndarray:
+    """Every body's mass, the user's included (p a vector or (N_VECTOR, n) rows)."""
+    return sum(p[INDEX[name]] for name in MASSES)
+
+
+def vector(params: Parameters, start=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """The vector the generated equations read, with the slips measured from `start` (z, theta, gamma)."""
+    return with_start(np.append(model.vector(params), [0.0, 0.0]), start)
+
+
+def with_start(p: np.ndarray, start) -> np.ndarray:
+    """p with x_f0, x_r0 those of the pose `start` = (z, theta, gamma) (vectors or (N_VECTOR, n) rows)."""
+    p = np.array(p, dtype=float)
+    _, x_f, x_r, _, _ = equations.kinematics(*start, p)
+    p[X_F0], p[X_R0] = x_f, x_r
+    return p
+
+
+def level_ground(wheelbase):
+    """The inputs (U_f, U_r) of level ground."""
+    zero = 0.0 * np.asarray(wheelbase, dtype=float)
+    return zero, zero
+
+
+def _residual(x: np.ndarray, P: np.ndarray, inputs: Callable) -> np.ndarray:
+    """(q_z, q_theta, q_gamma) / weight at rest at the poses x (3, n), slips zero there."""
+    z, theta, gamma = x
+    P = with_start(P, x)
+    wheelbase = equations.kinematics(z, theta, gamma, P)[0]
+    u_f, u_r = inputs(wheelbase)
+    zero = 0.0 * z
+    q = equations.response(z, theta, gamma, zero, zero, zero, zero, zero, zero, zero, u_f, u_r, zero, zero, P)[0]
+    return np.array(q[:3]) / (total_mass(P) * np.maximum(P[INDEX["g"]], 1.0))
+
+
+def equilibria(P: np.ndarray, inputs: Callable = level_ground, max_iterations: int = 60, tol: float = 1e-12
+               ) -> np.ndarray:
+    """(3, n): the rest pose (z, theta, gamma) of each row of P (N_VECTOR, n); NaN where Newton failed.
+
+    `inputs(wheelbase)` gives the road heights (U_f, U_r) under the tyres at t = 0 (arrays); the
+    rear one depends on the pose through the wheelbase FT_x - RT_x.
+    """
+    P = np.asarray(P, dtype=float).reshape(N_VECTOR, -1)
+    n = P.shape[1]
+    gamma_c = np.arcsin(np.clip((P[INDEX["r0_r"]] - (P[INDEX["b"]] - P[INDEX["a"]])) / P[INDEX["d"]], -1, 1))
+    weight = total_mass(P) * P[INDEX["g"]]
+    u_f0 = inputs(P[INDEX["d2"]] + P[INDEX["d"]] * np.cos(gamma_c))[0]
+    x = np.array([u_f0 - weight / (P[INDEX["c_zf"]] + P[INDEX["c_zr"]]), np.zeros(n), gamma_c])
+    h = 1e-7
+    for _ in range(max_iterations):
+        r = _residual(x, P, inputs)
+        if np.all(np.abs(r) < tol):
+            break
+        J = np.empty((n, 3, 3))
+        for k in range(3):
+            dx = np.zeros((3, 1))
+            dx[k] = h
+            J[:, :, k] = ((_residual(x + dx, P, inputs) - _residual(x - dx, P, inputs)) / (2 * h)).T
+        with np.errstate(all="ignore"):
+            step = np.linalg.solve(J, -r.T[:, :, None])[:, :, 0].T
+            cut = np.max(np.abs(step) / _MAX_STEP[:, None], axis=0)
+        x = x + np.where(np.isfinite(step), step, 0.0) / np.maximum(cut, 1.0)
+    r = _residual(x, P, inputs)
+    return np.where(np.all(np.abs(r) < 1e-9, axis=0), x, np.nan)
+
+
+class Equilibrium:
+    """A static rest state of the pitch model: coordinates, tyre loads and spring deformation."""
+
+    def __init__(self, z: float, theta: float, gamma: float, p: np.ndarray, u_f: float, u_r: float):
+        self.z, self.theta, self.gamma, self.phi = z, theta, gamma, 0.0
+        p = with_start(p, (z, theta, gamma))
+        _, _, (F_zf, F_zr, _, _), length, _, _ = equations.response(
+            z, theta, gamma, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, u_f, u_r, 0.0, 0.0, p)
+        self.F_zf, self.F_zr = float(F_zf), float(F_zr)
+        self.length = float(length)
+        self.spring_deformation = float(length - p[L0])
+
+    def as_dict(self) -> dict[str, float]:
+        return {"z": self.z, "theta": self.theta, "gamma": self.gamma, "phi": self.phi, "F_zf": self.F_zf,
+                "F_zr": self.F_zr, "spring_deformation": self.spring_deformation}
+
+
+def equilibrium(params: Parameters, inputs: Callable = level_ground) -> Equilibrium:
+    """The static equilibrium of one design (MODEL.md §12); ParameterError if there is none."""
+    p = vector(params)
+    pose = equilibria(p[:, None], inputs)[:, 0]
+    if not np.all(np.isfinite(pose)):
+        raise ParameterError("m_s", "no static equilibrium found for these parameters (pitch model)")
+    z, theta, gamma = (float(v) for v in pose)
+    u_f, u_r = inputs(np.array([equations.kinematics(z, theta, gamma, p)[0]]))
+    return Equilibrium(z, theta, gamma, p, float(u_f[0]), float(u_r[0]))
