@@ -29,6 +29,11 @@ INPUTS = ("U_f", "U_r", "Ud_f", "Ud_r")
 VECTOR_NAMES = PARAMETER_NAMES + ("l_0", "x_f0", "x_r0")  # the pitch model's parameter vector
 
 
+def vector_symbols() -> tuple[sp.Symbol, ...]:
+    """The parameter symbols, in the order of the vector the equations read."""
+    return sp.symbols(" ".join(VECTOR_NAMES))
+
+
 def rotate(angle, body_fixed) -> sp.Matrix:
     """R(theta)(x, z) = (x cos + z sin, -x sin + z cos): a vector fixed in a body turned by `angle`."""
     x, z = body_fixed
@@ -53,7 +58,7 @@ def declaration() -> Declaration:
     y = sp.symbols(" ".join(COORDINATES))
     v = sp.symbols(" ".join(SPEEDS))
     z, theta, gam, beta, phi = y
-    P = sp.symbols(" ".join(VECTOR_NAMES))
+    P = vector_symbols()
     s = dict(zip(VECTOR_NAMES, P))
     u_f, u_r, ud_f, ud_r = sp.symbols(" ".join(INPUTS))
 
