@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .parameters import USER_MASS
+from .parameters import MODELS, USER_MASS
 
 SCENARIOS: dict[str, str] = {
     "random": "random road of an ISO 8608 spectrum driven at constant speed (paper Tab. 6: Phi_0 = 5e-6, 8 km/h)",
@@ -60,6 +60,8 @@ METRICS: dict[str, Metric] = {
     "travel_peak": Metric("m", "largest spring deflection |(|r_DE| - L0)| about the static length"),
     "sag": Metric("m", "static spring deformation L0 - l_0 on level ground"),
     "peak_acc": Metric("m/s^2", "largest |z''| of the sprung mass"),
+    "pitch_acc_rms": Metric("rad/s^2", "RMS pitch acceleration of the sprung mass (0 in the paper model)"),
+    "pitch_peak": Metric("rad", "largest |theta - theta0|, the pitch about its static value (0 in the paper model)"),
 }
 
 # name: (unit, lower bound, upper bound) of the paper's Tab. 5.
@@ -124,6 +126,7 @@ SIMULATION: dict[str, dict[str, Any]] = {
     "start": dict(default="equilibrium", description="initial state: "
                   + "; ".join(f"{k}: {v}" for k, v in START_OPTIONS.items())),
     "weighted": dict(default=True, description="also compute f1w, the ISO 2631-1 W_k-weighted f1"),
+    "model": dict(default="paper", description="the chair's model: " + "; ".join(f"{k}: {v}" for k, v in MODELS.items())),
 }
 
 STUDY: dict[str, dict[str, Any]] = {

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from . import model
+from . import model, pitch_model
 from .fields import METRICS as METRICS  # the catalogue, declared with the requests' fields
 from .fields import Metric as Metric
 from .model import Parameters
@@ -34,10 +34,14 @@ class StaticState:
     F_zr: Any
     length: Any  # L0, the spring's static length |r_DE|
     sag: Any  # L0 - l_0
+    theta: Any = 0.0  # theta0, the static pitch (the pitch model's)
 
 
-def static_state(params: Parameters) -> StaticState:
-    """Static equilibrium on level ground (U_f = U_r = 0), as the run's start of MODEL.md §5."""
+def static_state(params: Parameters, model_name: str = "paper") -> StaticState:
+    """Static equilibrium on level ground (U_f = U_r = 0), as the run's start of MODEL.md §5 (§12 for `pitch`)."""
+    if model_name == "pitch":
+        rest = pitch_model.equilibrium(params)
+        return StaticState(rest.F_zf, rest.F_zr, rest.length, rest.spring_deformation, rest.theta)
     eq = model.equilibrium(params)
     p = model.vector(params)
     length = float(model.spring_length(eq.gamma, p)[0])
@@ -83,6 +87,8 @@ class RunStatistics:
     peak_acc: Any
     travel_peak: Any
     weighted: WeightedStatistics | None
+    ms_pitch_acc: Any = 0.0  # the pitch model's; 0 for the paper's
+    pitch_peak: Any = 0.0  # max |theta - theta0|
 
 
 def metrics(stats: RunStatistics, static: StaticState) -> dict[str, Any]:
@@ -100,6 +106,8 @@ def metrics(stats: RunStatistics, static: StaticState) -> dict[str, Any]:
         "travel_peak": stats.travel_peak,
         "sag": static.sag,
         "peak_acc": stats.peak_acc,
+        "pitch_acc_rms": np.sqrt(stats.ms_pitch_acc),
+        "pitch_peak": stats.pitch_peak,
     }
     if stats.weighted is not None:
         out |= weighted_metrics(stats.weighted)

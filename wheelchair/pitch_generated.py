@@ -2,6 +2,7 @@
 
 Regenerate with `python -m wheelchair.codegen` after a change to the declaration or the generator.
 """
+# ruff: noqa: E741  (the paper's symbol l)
 import numpy as np
 
 

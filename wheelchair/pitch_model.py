@@ -37,7 +37,8 @@ def vector(params: Parameters, start=(0.0, 0.0, 0.0)) -> np.ndarray:
 def with_start(p: np.ndarray, start) -> np.ndarray:
     """p with x_f0, x_r0 those of the pose `start` = (z, theta, gamma) (vectors or (N_VECTOR, n) rows)."""
     p = np.array(p, dtype=float)
-    _, x_f, x_r, _, _ = equations.kinematics(*start, p)
+    z, theta, gamma = start
+    _, x_f, x_r, _, _ = equations.kinematics(z, theta, gamma, p)
     p[X_F0], p[X_R0] = x_f, x_r
     return p
 
@@ -48,12 +49,18 @@ def level_ground(wheelbase):
     return zero, zero
 
 
+def _heights(inputs: Callable, wheelbase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """inputs(wheelbase) as arrays of the wheelbase's shape (a road's front height is one number)."""
+    u_f, u_r = inputs(wheelbase)
+    return np.broadcast_to(np.asarray(u_f, dtype=float), wheelbase.shape), np.broadcast_to(u_r, wheelbase.shape)
+
+
 def _residual(x: np.ndarray, P: np.ndarray, inputs: Callable) -> np.ndarray:
     """(q_z, q_theta, q_gamma) / weight at rest at the poses x (3, n), slips zero there."""
     z, theta, gamma = x
     P = with_start(P, x)
     wheelbase = equations.kinematics(z, theta, gamma, P)[0]
-    u_f, u_r = inputs(wheelbase)
+    u_f, u_r = _heights(inputs, wheelbase)
     zero = 0.0 * z
     q = equations.response(z, theta, gamma, zero, zero, zero, zero, zero, zero, zero, u_f, u_r, zero, zero, P)[0]
     return np.array(q[:3]) / (total_mass(P) * np.maximum(P[INDEX["g"]], 1.0))
@@ -70,8 +77,11 @@ def equilibria(P: np.ndarray, inputs: Callable = level_ground, max_iterations: i
     n = P.shape[1]
     gamma_c = np.arcsin(np.clip((P[INDEX["r0_r"]] - (P[INDEX["b"]] - P[INDEX["a"]])) / P[INDEX["d"]], -1, 1))
     weight = total_mass(P) * P[INDEX["g"]]
-    u_f0 = inputs(P[INDEX["d2"]] + P[INDEX["d"]] * np.cos(gamma_c))[0]
-    x = np.array([u_f0 - weight / (P[INDEX["c_zf"]] + P[INDEX["c_zr"]]), np.zeros(n), gamma_c])
+    # From the design pose laid on the road, both tyres on it: heave with the rear's height (the rear centre
+    # hangs from the arm's joint under S) and pitch the front to its own, both less the static sag (from a
+    # pose with a tyre off the road Newton may find an equilibrium on one tyre).
+    u_f0, u_r0 = _heights(inputs, P[INDEX["d2"]] + P[INDEX["d"]] * np.cos(gamma_c))
+    x = np.array([u_r0 - weight / (P[INDEX["c_zf"]] + P[INDEX["c_zr"]]), (u_r0 - u_f0) / P[INDEX["d2"]], gamma_c])
     h = 1e-7
     for _ in range(max_iterations):
         r = _residual(x, P, inputs)
@@ -83,7 +93,7 @@ def equilibria(P: np.ndarray, inputs: Callable = level_ground, max_iterations: i
             dx[k] = h
             J[:, :, k] = ((_residual(x + dx, P, inputs) - _residual(x - dx, P, inputs)) / (2 * h)).T
         with np.errstate(all="ignore"):
-            step = np.linalg.solve(J, -r.T[:, :, None])[:, :, 0].T
+            step = (np.linalg.pinv(J) @ -r.T[:, :, None])[:, :, 0].T  # pinv: a tyre off the road may leave J singular
             cut = np.max(np.abs(step) / _MAX_STEP[:, None], axis=0)
         x = x + np.where(np.isfinite(step), step, 0.0) / np.maximum(cut, 1.0)
     r = _residual(x, P, inputs)
@@ -114,5 +124,5 @@ def equilibrium(params: Parameters, inputs: Callable = level_ground) -> Equilibr
     if not np.all(np.isfinite(pose)):
         raise ParameterError("m_s", "no static equilibrium found for these parameters (pitch model)")
     z, theta, gamma = (float(v) for v in pose)
-    u_f, u_r = inputs(np.array([equations.kinematics(z, theta, gamma, p)[0]]))
+    u_f, u_r = _heights(inputs, np.array([equations.kinematics(z, theta, gamma, p)[0]]))
     return Equilibrium(z, theta, gamma, p, float(u_f[0]), float(u_r[0]))

@@ -1,7 +1,8 @@
 """Excitations (MODEL.md §6): actuator inputs in time and road profiles in distance.
 
 Every excitation answers `inputs(t, wheelbase) -> (U_f, U_r)`, the heights under
-the front and rear tyres. Actuator inputs (the paper's test rig) ignore the
+the front and rear tyres, and `rates(t, wheelbase, wheelbase_rate) -> (U_f', U_r')`, their
+rates (the tyre dampers of MODEL.md §12 read them). Actuator inputs (the paper's test rig) ignore the
 wheelbase. On a road the front contact is at s_f = v t and the rear follows at
 s_r = s_f - wheelbase, wheelbase = d2 + d cos(gamma), so the rear input depends on
 the arm angle (the paper's time delay, exactly).
@@ -24,6 +25,13 @@ def _sum_of_sines(s, omega, phase, amplitude):
     return total
 
 
+def _sum_of_cosines(s, omega, phase, amplitude):
+    total = 0.0
+    for i in range(len(omega)):
+        total += amplitude[i] * np.cos(omega[i] * s - phase[i])
+    return total
+
+
 @cache
 def _compiled_sum_of_sines():
     """`_sum_of_sines` compiled by numba (cached on disk), on first use: numba only where it runs (start-up time)."""
@@ -32,14 +40,30 @@ def _compiled_sum_of_sines():
     return numba.njit(cache=True)(_sum_of_sines)
 
 
+@cache
+def _compiled_sum_of_cosines():
+    """`_sum_of_cosines` compiled by numba, as `_compiled_sum_of_sines`."""
+    import numba
+
+    return numba.njit(cache=True)(_sum_of_cosines)
+
+
 class Excitation(Protocol):
     def inputs(self, t, wheelbase) -> tuple: ...
+
+    def rates(self, t, wheelbase, wheelbase_rate) -> tuple: ...
 
 
 def cubic_step(x, x0, h0, x1, h1):
     """STEP(x, x0, h0, x1, h1) of ADAMS and RecurDyn: a cubic from h0 to h1, clamped outside [x0, x1]."""
     delta = np.clip((np.asarray(x, dtype=float) - x0) / (x1 - x0), 0.0, 1.0)
     return h0 + (h1 - h0) * delta**2 * (3.0 - 2.0 * delta)
+
+
+def cubic_step_rate(x, x0, h0, x1, h1):
+    """d STEP / dx: 6 (h1 - h0) delta (1 - delta) / (x1 - x0) inside [x0, x1], 0 outside."""
+    delta = np.clip((np.asarray(x, dtype=float) - x0) / (x1 - x0), 0.0, 1.0)
+    return 6.0 * (h1 - h0) * delta * (1.0 - delta) / (x1 - x0)
 
 
 def pulse(t, t0, height=0.02, rise=0.1, hold=0.3):
@@ -49,25 +73,44 @@ def pulse(t, t0, height=0.02, rise=0.1, hold=0.3):
     return up - down
 
 
+def pulse_rate(t, t0, height=0.02, rise=0.1, hold=0.3):
+    """d pulse / dt."""
+    up = cubic_step_rate(t, t0, 0.0, t0 + rise, height)
+    down = cubic_step_rate(t, t0 + rise + hold, 0.0, t0 + 2 * rise + hold, height)
+    return up - down
+
+
+def _zero(t):
+    return 0.0 * np.asarray(t, dtype=float)
+
+
 @dataclass(frozen=True)
 class ActuatorInputs:
     """Heights imposed directly in time under each tyre (the test rig of Fig. 5b)."""
 
-    front: Callable = lambda t: 0.0 * np.asarray(t, dtype=float)
-    rear: Callable = lambda t: 0.0 * np.asarray(t, dtype=float)
+    front: Callable = _zero
+    rear: Callable = _zero
+    front_rate: Callable = _zero  # d front / dt
+    rear_rate: Callable = _zero
 
     def inputs(self, t, wheelbase=None):
         return self.front(t), self.rear(t)
 
+    def rates(self, t, wheelbase=None, wheelbase_rate=None):
+        return self.front_rate(t), self.rear_rate(t)
+
 
 def step_inputs(t_step=1.5, rise=0.01, height=0.05) -> ActuatorInputs:
     """The paper's step case: the rear actuator rises 5 cm in 10 ms at t = 1.5 s."""
-    return ActuatorInputs(rear=lambda t: cubic_step(t, t_step, 0.0, t_step + rise, height))
+    return ActuatorInputs(rear=lambda t: cubic_step(t, t_step, 0.0, t_step + rise, height),
+                          rear_rate=lambda t: cubic_step_rate(t, t_step, 0.0, t_step + rise, height))
 
 
 def bump_inputs(t_front=0.25, t_rear=0.75, height=0.02) -> ActuatorInputs:
     """The paper's bump case: a 2 cm pulse under the front at 0.25 s and under the rear at 0.75 s."""
-    return ActuatorInputs(front=lambda t: pulse(t, t_front, height), rear=lambda t: pulse(t, t_rear, height))
+    return ActuatorInputs(front=lambda t: pulse(t, t_front, height), rear=lambda t: pulse(t, t_rear, height),
+                          front_rate=lambda t: pulse_rate(t, t_front, height),
+                          rear_rate=lambda t: pulse_rate(t, t_rear, height))
 
 
 @dataclass(frozen=True)
@@ -116,6 +159,13 @@ class RandomRoad:
             return _compiled_sum_of_sines()(float(s), self.omega, self.phase, self.amplitude)
         return np.sin(np.multiply.outer(s, self.omega) - self.phase) @ self.amplitude
 
+    def slope(self, s):
+        """dU/ds = sum_i A_i Omega_i cos(Omega_i s - psi_i)."""
+        s = np.asarray(s, dtype=float)
+        if s.ndim == 0:
+            return _compiled_sum_of_cosines()(float(s), self.omega, self.phase, self.amplitude * self.omega)
+        return np.cos(np.multiply.outer(s, self.omega) - self.phase) @ (self.amplitude * self.omega)
+
 
 @dataclass(frozen=True)
 class RoadBump:
@@ -129,6 +179,11 @@ class RoadBump:
         x = (np.asarray(s, dtype=float) - self.start) / self.length
         inside = (x >= 0.0) & (x <= 1.0)
         return np.where(inside, 0.5 * self.peak * (1.0 - np.cos(2.0 * np.pi * x)), 0.0)
+
+    def slope(self, s):
+        x = (np.asarray(s, dtype=float) - self.start) / self.length
+        inside = (x >= 0.0) & (x <= 1.0)
+        return np.where(inside, np.pi * self.peak / self.length * np.sin(2.0 * np.pi * x), 0.0)
 
 
 @dataclass(frozen=True)
@@ -144,6 +199,9 @@ class RoadCurb:
     def height(self, s):
         return cubic_step(s, self.start, 0.0, self.start + self.ramp, -self.drop)
 
+    def slope(self, s):
+        return cubic_step_rate(s, self.start, 0.0, self.start + self.ramp, -self.drop)
+
 
 @dataclass(frozen=True)
 class RoadExcitation:
@@ -155,3 +213,9 @@ class RoadExcitation:
     def inputs(self, t, wheelbase):
         s_front = self.speed * np.asarray(t, dtype=float)
         return self.profile.height(s_front), self.profile.height(s_front - wheelbase)
+
+    def rates(self, t, wheelbase, wheelbase_rate):
+        """dU/dt under each tyre: the slope there times the contact's speed (the rear's less the wheelbase's rate)."""
+        s_front = self.speed * np.asarray(t, dtype=float)
+        return (self.profile.slope(s_front) * self.speed,
+                self.profile.slope(s_front - wheelbase) * (self.speed - np.asarray(wheelbase_rate, dtype=float)))

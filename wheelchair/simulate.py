@@ -21,15 +21,18 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from . import model
+from . import model, pitch_model
 from .fields import SIMULATION, START_OPTIONS
 from .metrics import RunStatistics, StaticState, WeightedStatistics, comfort_note, metrics, static_state
 from .model import L0, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
+from .parameters import INDEX, MODEL_PARAMETERS, MODELS
 from .objectives import comfort_label, wk_filter
 from .request import Request, refuse
 from .scenarios import Scenario
+from . import pitch_generated
 
 STATE_NAMES = ("z", "gamma", "beta", "phi", "zd", "gammad", "betad", "phid")
+PITCH_STATE_NAMES = ("z", "theta", "gamma", "beta", "phi", "zd", "thetad", "gammad", "betad", "phid")
 # Scales of the integrated squares: acceleration m/s^2, tyre load N, deformation m.
 _SCALE_ACC, _SCALE_LOAD, _SCALE_DEFL = 1.0, 1000.0, 0.01
 
@@ -51,6 +54,7 @@ class SimulationResult:
     scenario: Scenario | None = None
     stats: dict = field(default_factory=dict)
     metrics: dict[str, float] = field(default_factory=dict)
+    model_name: str = "paper"
 
     @property
     def peak_acceleration(self) -> float:
@@ -60,6 +64,7 @@ class SimulationResult:
         """JSON-ready figures: objectives, every metric, comfort label, equilibrium, peak acceleration, lift-off."""
         f1w = self.objectives.get("f1w")
         return {
+            "model": self.model_name,
             "objectives": dict(self.objectives),
             "metrics": dict(self.metrics),
             "comfort": comfort_label(f1w) if f1w is not None else None,
@@ -80,15 +85,87 @@ class SimulationResult:
         return {k: v[::step].tolist() for k, v in self.histories_.items()}
 
 
-def initial_state(params: Parameters, excitation, start: str = "equilibrium"):
+def initial_state(params: Parameters, excitation, start: str = "equilibrium", model_name: str = "paper"):
     """(x0, equilibrium or None) for a start of START_OPTIONS."""
     if start not in START_OPTIONS:
         raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
+    if model_name == "pitch":
+        return pitch_initial_state(params, excitation, start)
     if start == "zero":
         return np.zeros(8), None
     p = model.vector(params)
     eq = model.equilibrium(params, lambda gam: excitation.inputs(0.0, model.wheelbase(gam, p)), start == "rest")
     return np.array([eq.z, eq.gamma, 0, eq.phi, 0, 0, 0, 0], dtype=float), eq.as_dict()
+
+
+def pitch_initial_state(params: Parameters, excitation, start: str = "equilibrium"):
+    """(x0, equilibrium or None) of the pitch model; its slips vanish at rest, so "rest" is "equilibrium"."""
+    if start == "zero":
+        return np.zeros(10), None
+    eq = pitch_model.equilibrium(params, lambda wheelbase: excitation.inputs(0.0, wheelbase))
+    return np.array([eq.z, eq.theta, eq.gamma] + [0.0] * 7), eq.as_dict()
+
+
+def _damped(p) -> bool:
+    """Whether a tyre has a damper, which reads the road's rates (else they are not computed: time)."""
+    return bool(p[INDEX["d_zf"]] > 0 or p[INDEX["d_zr"]] > 0)
+
+
+def _pitch_inputs(t, x, excitation, p, damped: bool, kinematics=None, wheelbase_rate=None):
+    """(U_f, U_r, U_f', U_r') at time t in state x of the pitch model (the rates only with tyre dampers)."""
+    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+
+    kinematics = kinematics or compiled.pitch_kinematics
+    wheelbase = kinematics(x[0], x[1], x[2], p)[0]
+    u_f, u_r = excitation.inputs(t, wheelbase)
+    if not damped:
+        return u_f, u_r, 0.0 * u_f, 0.0 * u_r
+    rate = (wheelbase_rate or compiled.pitch_wheelbase_rate)(x[0], x[1], x[2], x[5], x[6], x[7], p)
+    ud_f, ud_r = excitation.rates(t, wheelbase, rate)
+    return u_f, u_r, ud_f, ud_r
+
+
+def _pitch_rhs(excitation, p, static: StaticState):
+    """The pitch model's motion and its integrated squares: those of `_rhs`, then theta''."""
+    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+
+    damped = _damped(p)
+
+    def rhs(t, x):
+        u = _pitch_inputs(t, x, excitation, p, damped)
+        _, acc, (F_zf, F_zr, _, _), length, _, seat = compiled.pitch_response(*x[:10], *u, p)
+        return [*x[5:10], *acc, (seat / _SCALE_ACC) ** 2, (F_zf / _SCALE_LOAD) ** 2,
+                (F_zr / _SCALE_LOAD) ** 2, ((length - p[L0]) / _SCALE_DEFL) ** 2,
+                ((F_zf - static.F_zf) / _SCALE_LOAD) ** 2, ((F_zr - static.F_zr) / _SCALE_LOAD) ** 2,
+                ((length - static.length) / _SCALE_DEFL) ** 2, (acc[1] / _SCALE_ACC) ** 2]
+    return rhs
+
+
+def _pitch_events(excitation, p):
+    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+
+    def gaps(t, x):
+        u_f, u_r, _, _ = _pitch_inputs(t, x, excitation, p, False)
+        return compiled.pitch_tyre_gaps(x[0], x[1], x[2], u_f, u_r, p)
+
+    def front(t, x):
+        return gaps(t, x)[0]
+
+    def rear(t, x):
+        return gaps(t, x)[1]
+    return [front, rear]
+
+
+def pitch_histories(t, states, excitation, p) -> dict[str, np.ndarray]:
+    """Every output channel of the pitch model, recomputed from the states (10 x n) at times t."""
+    u = _pitch_inputs(t, states, excitation, p, _damped(p), pitch_generated.kinematics, pitch_generated.wheelbase_rate)
+    u = [np.broadcast_to(v, t.shape) for v in u]
+    _, acc, (F_zf, F_zr, F_xf, F_xr), length, tension, seat = pitch_generated.response(*states, *u, p)
+    out = {"t": t} | dict(zip(PITCH_STATE_NAMES, states))
+    out |= {"zdd": seat, "thetadd": acc[1], "gammadd": acc[2], "F_zf": F_zf, "F_zr": F_zr, "F_xf": F_xf,
+            "F_xr": F_xr, "spring_length": length, "spring_deformation": length - p[L0], "spring_force": tension,
+            "U_f": u[0], "U_r": u[1]}
+    return out
 
 
 def _contacts(x, t, excitation, p):
@@ -98,13 +175,25 @@ def _contacts(x, t, excitation, p):
     return p[model.R0_F] - r_sf, p[model.R0_R] - r_sr
 
 
+def _paper_inputs(t, x, excitation, p, damped: bool):
+    """(U_f, U_r, U_f', U_r') at time t in state x of the paper model (the rates only with tyre dampers)."""
+    wheelbase = model.wheelbase(x[1], p)
+    u_f, u_r = excitation.inputs(t, wheelbase)
+    if not damped:
+        return u_f, u_r, 0.0, 0.0
+    ud_f, ud_r = excitation.rates(t, wheelbase, -p[model.D] * np.sin(x[1]) * x[5])
+    return u_f, u_r, ud_f, ud_r
+
+
 def _rhs(excitation, p, static: StaticState):
     """The motion and the seven integrated squares of RunStatistics (scaled to order one)."""
     from . import compiled  # numba only where it runs: start-up time (README "Start-up")
 
+    damped = _damped(p)
+
     def rhs(t, x):
-        u_f, u_r = excitation.inputs(t, model.wheelbase(x[1], p))
-        _, acc, (F_zf, F_zr, _, _), length, _ = compiled.response(*x[:8], u_f, u_r, p)
+        u_f, u_r, ud_f, ud_r = _paper_inputs(t, x, excitation, p, damped)
+        _, acc, (F_zf, F_zr, _, _), length, _ = compiled.response(*x[:8], u_f, u_r, p, ud_f, ud_r)
         return [*x[4:8], *acc, (acc[0] / _SCALE_ACC) ** 2, (F_zf / _SCALE_LOAD) ** 2,
                 (F_zr / _SCALE_LOAD) ** 2, ((length - p[L0]) / _SCALE_DEFL) ** 2,
                 ((F_zf - static.F_zf) / _SCALE_LOAD) ** 2, ((F_zr - static.F_zr) / _SCALE_LOAD) ** 2,
@@ -137,9 +226,8 @@ def _lift_off_intervals(in_contact_at_start: bool, crossings, directions, durati
 
 def derived_histories(t, states, excitation, p) -> dict[str, np.ndarray]:
     """Every output channel, recomputed from the states (8 x n) at times t."""
-    u_f, u_r = excitation.inputs(t, model.wheelbase(states[1], p))
-    u_f, u_r = np.broadcast_to(u_f, t.shape), np.broadcast_to(u_r, t.shape)
-    _, acc, (F_zf, F_zr, F_xf, F_xr), length, tension = model.response(*states, u_f, u_r, p)  # type: ignore[call-arg]  # 8 state rows; mypy cannot count them (python/mypy#14648)
+    u_f, u_r, ud_f, ud_r = (np.broadcast_to(u, t.shape) for u in _paper_inputs(t, states, excitation, p, _damped(p)))
+    _, acc, (F_zf, F_zr, F_xf, F_xr), length, tension = model.response(*states, u_f, u_r, p, ud_f, ud_r)  # type: ignore[call-arg]  # 8 state rows; mypy cannot count them (python/mypy#14648)
     out = {"t": t} | dict(zip(STATE_NAMES, states))
     out |= {"zdd": acc[0], "gammadd": acc[1], "F_zf": F_zf, "F_zr": F_zr, "F_xf": F_xf, "F_xr": F_xr,
             "spring_length": length, "spring_deformation": length - p[L0], "spring_force": tension,
@@ -149,35 +237,41 @@ def derived_histories(t, states, excitation, p) -> dict[str, np.ndarray]:
 
 def simulate(params: Parameters, excitation, duration: float, *, start: str = "equilibrium",
              initial=None, rtol: float = 1e-9, atol: float = 1e-10, method: str = "DOP853",
-             sample_rate: float = 1000.0, weighted: bool = True, scenario: Scenario | None = None) -> SimulationResult:
-    """Simulate one design over `duration` seconds; `initial` (8 values) overrides `start`."""
+             sample_rate: float = 1000.0, weighted: bool = True, scenario: Scenario | None = None,
+             model_name: str = "paper") -> SimulationResult:
+    """Simulate one design of `model_name` (MODELS) over `duration` seconds; `initial` (the model's
+    8 or 10 state values) overrides `start`."""
     from scipy.integrate import solve_ivp  # here, not at the top: start-up time (README "Start-up")
 
-    p = model.vector(params)
-    x0, eq = initial_state(params, excitation, start) if initial is None else (np.asarray(initial, float), None)
-    static = static_state(params)
-    events = _events(excitation, p)
-    sol = solve_ivp(_rhs(excitation, p, static), (0.0, duration), np.concatenate([x0, np.zeros(7)]),
+    pitch = model_name == "pitch"
+    x0, eq = (initial_state(params, excitation, start, model_name) if initial is None
+              else (np.asarray(initial, float), None))
+    n = len(x0)
+    p = pitch_model.vector(params, x0[:3]) if pitch else model.vector(params)
+    static = static_state(params, model_name)
+    events = _pitch_events(excitation, p) if pitch else _events(excitation, p)
+    rhs = _pitch_rhs(excitation, p, static) if pitch else _rhs(excitation, p, static)
+    sol = solve_ivp(rhs, (0.0, duration), np.concatenate([x0, np.zeros(8 if pitch else 7)]),
                     method=method, rtol=rtol, atol=atol, dense_output=True, events=events)
     if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
         raise SimulationError(f"integration failed at t = {sol.t[-1]:.4g} s: {sol.message}")
     t = np.linspace(0.0, duration, int(round(duration * sample_rate)) + 1)
-    hist = derived_histories(t, sol.sol(t)[:8], excitation, p)
-    contact0 = _contacts(x0, 0.0, excitation, p)
+    hist = (pitch_histories if pitch else derived_histories)(t, sol.sol(t)[:n], excitation, p)
+    contact0 = [event(0.0, x0) for event in events]
     lift_off = {
         name: _lift_off_intervals(contact0[i] > 0, sol.t_events[i], np.sign(_event_slopes(sol, i, events[i])), duration)
         for i, name in enumerate(("front", "rear"))
     }
-    values = metrics(_run_statistics(sol.y[8:, -1] / duration, hist, lift_off, static, duration, sample_rate,
+    values = metrics(_run_statistics(sol.y[n:, -1] / duration, hist, lift_off, static, duration, sample_rate,
                                      weighted), static)
     objectives: dict[str, float] = {name: values[name] for name in ("f1", "f2", "f3", "f1w") if name in values}
     stats = {"method": method, "rtol": rtol, "atol": atol, "nfev": int(sol.nfev), "steps": int(len(sol.t) - 1)}
-    return SimulationResult(params, duration, hist, objectives, eq, lift_off, scenario, stats, values)
+    return SimulationResult(params, duration, hist, objectives, eq, lift_off, scenario, stats, values, model_name)
 
 
 def _run_statistics(mean_squares, hist, lift_off, static: StaticState, duration, sample_rate, weighted):
     """RunStatistics of an accurate run: integrated squares, exact lift-off times, peaks of the samples."""
-    acc, front, rear, deformation, front_dyn, rear_dyn, travel = (float(m) for m in mean_squares)
+    acc, front, rear, deformation, front_dyn, rear_dyn, travel, *pitch = (float(m) for m in mean_squares)
     off = {name: sum(b - a for a, b in spans) / duration for name, spans in lift_off.items()}
     dt = 1.0 / sample_rate
     return RunStatistics(
@@ -187,7 +281,9 @@ def _run_statistics(mean_squares, hist, lift_off, static: StaticState, duration,
         liftoff_f=off["front"], liftoff_r=off["rear"],
         peak_acc=float(np.max(np.abs(hist["zdd"]))),
         travel_peak=float(np.max(np.abs(hist["spring_length"] - static.length))),
-        weighted=WeightedStatistics.of_samples(wk_filter(hist["zdd"], dt), dt) if weighted else None)
+        weighted=WeightedStatistics.of_samples(wk_filter(hist["zdd"], dt), dt) if weighted else None,
+        ms_pitch_acc=pitch[0] * _SCALE_ACC**2 if pitch else 0.0,
+        pitch_peak=float(np.max(np.abs(hist["theta"] - static.theta))) if pitch else 0.0)
 
 
 def _event_slopes(sol, i, event, h=1e-7):
@@ -200,35 +296,43 @@ def chair_parameters(scenario: Scenario, overrides: dict[str, float] | None = No
     return Parameters(m_s=scenario.default_mass()).replace(**(overrides or {}))
 
 
+def user_on_board(params: Parameters, mass: float, model_name: str = "paper") -> Parameters:
+    """The chair carrying a user of `mass` kg: added to m_s in the paper model, to the seated body m_u in the pitch model."""
+    if mass <= 0:
+        return params
+    name = "m_u" if model_name == "pitch" else "m_s"
+    return params.replace(**{name: getattr(params, name) + mass})
+
+
 def scenario_parameters(scenario: Scenario, overrides: dict[str, float] | None = None,
-                        user_mass: bool = False) -> Parameters:
+                        user_mass: bool = False, model_name: str = "paper") -> Parameters:
     """The chair of `chair_parameters` with the scenario's user_mass_kg on board, plus the paper's 80 kg on request."""
-    params = chair_parameters(scenario, overrides)
-    if scenario.user_mass_kg > 0:
-        params = params.replace(m_s=params.m_s + scenario.user_mass_kg)
-    return params.with_user() if user_mass else params
+    params = user_on_board(chair_parameters(scenario, overrides), scenario.user_mass_kg, model_name)
+    return user_on_board(params, USER_MASS, model_name) if user_mass else params
 
 
 def simulate_design(scenario: Scenario, overrides: dict[str, float] | None = None, user_mass: bool = False,
-                    start: str = "equilibrium", weighted: bool = True, **integrator) -> SimulationResult:
-    """Simulate a design (parameter overrides by name) on a named scenario."""
-    params = scenario_parameters(scenario, overrides, user_mass)
+                    start: str = "equilibrium", weighted: bool = True, model_name: str = "paper",
+                    **integrator) -> SimulationResult:
+    """Simulate a design (parameter overrides by name) of `model_name` on a named scenario."""
+    params = scenario_parameters(scenario, overrides, user_mass, model_name)
     return simulate(params, scenario.excitation(), scenario.run_time, start=start, weighted=weighted,
-                    scenario=scenario, **integrator)
+                    scenario=scenario, model_name=model_name, **integrator)
 
 
 ONE_USER = (f"adds the paper's {USER_MASS:g} kg user: give it or the scenario's user_mass_kg, not both")
 
 
-def no_equilibrium(params: Parameters, scenario: Scenario, start: str = "equilibrium") -> str | None:
+def no_equilibrium(params: Parameters, scenario: Scenario, start: str = "equilibrium", model_name: str = "paper"
+                   ) -> str | None:
     """Why a run of `params` on `scenario` cannot start (no static equilibrium), or None if it can.
 
     The same equilibria as `simulate` needs: the start's (on the road at t = 0) and the level-ground
     reference of the dynamic metrics.
     """
     try:
-        initial_state(params, scenario.excitation(), start)
-        static_state(params)
+        initial_state(params, scenario.excitation(), start, model_name)
+        static_state(params, model_name)
     except ParameterError as err:  # model.equilibrium: the solver found no rest state
         return " ".join(err.reason.split())  # scipy's message has line breaks
     except ValueError:  # brentq in model.design_spring_length: no heave carries the nominal chair
@@ -240,6 +344,18 @@ def no_equilibrium(params: Parameters, scenario: Scenario, start: str = "equilib
 START_NAMES = tuple(START_OPTIONS)
 StartOption = Literal[START_NAMES]  # type: ignore[valid-type]
 ParameterName = Literal[PARAMETER_NAMES]  # type: ignore[valid-type]
+MODEL_NAMES = tuple(MODELS)
+ModelName = Literal[MODEL_NAMES]  # type: ignore[valid-type]
+
+
+def lacking(model_name: str, names) -> str | None:
+    """The first of `names` that the model `model_name` does not read, or None."""
+    return next((name for name in names if name not in MODEL_PARAMETERS[model_name]), None)
+
+
+def lacks_message(model_name: str, name: str) -> str:
+    return (f"the {model_name} model has no parameter {name}; it is one of the pitch model's "
+            "(MODEL.md §12): choose model pitch")
 
 
 class SimulationRequest(Request):
@@ -251,6 +367,14 @@ class SimulationRequest(Request):
     user_mass: bool = Field(**SIMULATION["user_mass"])
     start: StartOption = Field(**SIMULATION["start"])
     weighted: bool = Field(**SIMULATION["weighted"])
+    model: ModelName = Field(**SIMULATION["model"])
+
+    @model_validator(mode="after")
+    def _the_models_parameters(self) -> "SimulationRequest":
+        name = lacking(self.model, self.overrides)
+        if name is not None:
+            refuse(("overrides", name), lacks_message(self.model, name), self.overrides[name])
+        return self
 
     @model_validator(mode="after")
     def _one_user(self) -> "SimulationRequest":
@@ -266,7 +390,7 @@ class SimulationRequest(Request):
             params = self.parameters()
         except ParameterError as err:
             refuse(("overrides", err.name), err.reason, self.overrides.get(err.name))
-        reason = no_equilibrium(params, self.scenario, self.start)
+        reason = no_equilibrium(params, self.scenario, self.start, self.model)
         if reason is not None:
             names = sorted(self.overrides)  # the chair without them stands: they are the cause together
             changed = ", ".join(f"{name} = {self.overrides[name]:g}" for name in names) or "the paper's values"
@@ -277,9 +401,9 @@ class SimulationRequest(Request):
 
     def parameters(self) -> Parameters:
         """The parameter set this request simulates."""
-        return scenario_parameters(self.scenario, self.overrides, self.user_mass)
+        return scenario_parameters(self.scenario, self.overrides, self.user_mass, self.model)
 
     def run(self, **integrator) -> SimulationResult:
         """Simulate the request; `integrator` goes to `simulate` (rtol, atol, method, sample_rate)."""
         return simulate_design(self.scenario, self.overrides, self.user_mass, start=self.start,
-                               weighted=self.weighted, **integrator)
+                               weighted=self.weighted, model_name=self.model, **integrator)

@@ -5,13 +5,15 @@ import math
 
 import pytest
 
-from wheelchair.parameters import PARAMETER_INFO, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
+from wheelchair.parameters import MODEL_PARAMETERS, MODELS, PARAMETER_INFO, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
 
 # MODEL.md §4, typed in from the page (f = 0.137 m and c_xr = 200 000 N/m are its readings of Tab. 1-2).
 MODEL_MD = dict(
     m_s=50, m_c=2, m_rt=8, m_ft=4, theta_c=0.6, theta_rt=0.5, theta_ft=0.5, K_s=10_000, N_s=2_150,
     c_xr=200_000, d_xr=1_500, c_zr=98_700, c_xf=200_000, d_xf=1_500, c_zf=98_700,
     l=0.210, d=0.266, a=0.383, b=0.574, n=0.489, r0_r=0.173, r0_f=0.085, h=0.087, f=0.137, d2=0.3, e=0.28, g=9.81,
+    # MODEL.md §12: tyre damping (both models, the paper's tyres have none), the pitch model's k_s, k_u and seat
+    d_zf=0, d_zr=0, k_s=0.30, k_u=0.30, user_x=0, user_z=0, m_u=0,
 )
 
 
@@ -24,6 +26,11 @@ def test_defaults_are_model_md():
     assert list(P.array()) == [MODEL_MD[k] for k in PARAMETER_NAMES]
     assert P.as_dict() == {k: float(v) for k, v in MODEL_MD.items()}
     assert set(PARAMETER_INFO) == set(PARAMETER_NAMES)
+
+
+def test_the_paper_model_lacks_the_pitch_parameters():
+    assert set(MODEL_PARAMETERS["pitch"]) == set(PARAMETER_NAMES) and set(MODELS) == {"paper", "pitch"}
+    assert set(PARAMETER_NAMES) - set(MODEL_PARAMETERS["paper"]) == {"k_s", "k_u", "user_x", "user_z", "m_u"}
 
 
 def test_user_adds_eighty_kilograms():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from wheelchair.road import (ROAD_CLASSES, ActuatorInputs, RandomRoad, RoadBump, RoadExcitation, bump_inputs,
+from wheelchair.road import (ROAD_CLASSES, ActuatorInputs, RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs,
                              cubic_step, pulse, step_inputs)
 
 LENGTH, SPACING = 10_000.0, 0.06  # m: 160 periods of the longest wave, Nyquist 52 rad/m > Omega_max = 32.83
@@ -141,3 +141,23 @@ def test_rear_input_follows_the_front_by_the_wheelbase(paper_road):
     # the delay follows the momentary wheelbase (an array of them, one per time)
     wb = np.full_like(t, 0.5)
     np.testing.assert_allclose(road.inputs(t, wb)[1], paper_road.height(speed * t - 0.5), rtol=1e-14)
+
+
+@pytest.mark.parametrize("excitation", [
+    RoadExcitation(RandomRoad(seed=3), 2.2), RoadExcitation(RoadBump(0.5, 0.4, 0.03), 1.5),
+    RoadExcitation(RoadCurb(0.5, 0.05, 0.02), 1.1), step_inputs(t_step=0.2, rise=0.1), bump_inputs(0.1, 0.3)])
+def test_rates_are_the_inputs_derivatives(excitation):
+    """U' (read by the tyre dampers) against central differences of U along a motion whose wheelbase changes."""
+    t = np.linspace(0.05, 0.95, 181)
+
+    def wheelbase(t):
+        return 0.5 + 0.01 * np.sin(7 * t)
+    h = 1e-6
+    ahead, behind = excitation.inputs(t + h, wheelbase(t + h)), excitation.inputs(t - h, wheelbase(t - h))
+    rates = excitation.rates(t, wheelbase(t), 0.07 * np.cos(7 * t))
+    for k in range(2):
+        numeric = (np.asarray(ahead[k]) - np.asarray(behind[k])) / (2 * h)
+        np.testing.assert_allclose(np.broadcast_to(rates[k], t.shape), numeric, rtol=1e-5, atol=1e-5)
+    assert np.abs(np.asarray(rates[0]) + np.asarray(rates[1])).max() > 0  # something moves
+    scalar = excitation.rates(0.3, wheelbase(0.3), 0.07 * np.cos(2.1))  # the accurate simulator's call
+    assert float(scalar[1]) == pytest.approx(float(np.asarray(excitation.rates(np.array([0.3]), wheelbase(0.3), 0.07 * np.cos(2.1))[1]).ravel()[0]), rel=1e-12)
