@@ -160,7 +160,7 @@ def pitch_histories(t, states, excitation, p) -> dict[str, np.ndarray]:
     """Every output channel of the pitch model, recomputed from the states (10 x n) at times t."""
     u = _pitch_inputs(t, states, excitation, p, _damped(p), pitch_generated.kinematics, pitch_generated.wheelbase_rate)
     u = [np.broadcast_to(v, t.shape) for v in u]
-    _, acc, (F_zf, F_zr, F_xf, F_xr), length, tension, seat = pitch_generated.response(*states, *u, p)
+    _, acc, (F_zf, F_zr, F_xf, F_xr), length, tension, seat = pitch_generated.response(*states, *u, p)  # type: ignore[call-arg]  # 10 state rows (python/mypy#14648)
     out = {"t": t} | dict(zip(PITCH_STATE_NAMES, states))
     out |= {"zdd": seat, "thetadd": acc[1], "gammadd": acc[2], "F_zf": F_zf, "F_zr": F_zr, "F_xf": F_xf,
             "F_xr": F_xr, "spring_length": length, "spring_deformation": length - p[L0], "spring_force": tension,
