@@ -160,7 +160,7 @@ def test_accelerations_in_histories_are_the_equations_of_motion(runs, kind):
     eng = model.engine_model()
     for i in range(0, len(h["t"]), 25):
         y, v = [s[i] for s in states[:4]], [s[i] for s in states[4:]]
-        acc = eng.accelerations(y, v, [h["U_f"][i], h["U_r"][i]], p)
+        acc = eng.accelerations(y, v, [h["U_f"][i], h["U_r"][i], 0.0, 0.0], p)  # no tyre dampers: no rates
         assert acc[0] == pytest.approx(h["zdd"][i], rel=1e-9, abs=1e-9)
         assert acc[1] == pytest.approx(h["gammadd"][i], rel=1e-9, abs=1e-9)
     slope = np.gradient(h["zd"], h["t"])
