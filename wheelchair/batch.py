@@ -7,7 +7,7 @@ roads, load cases and durations in one call (`simulate_rows`). `CaseEvaluator`
 is the front end a study uses (every metric of metrics.METRICS, every scenario of
 every design in one call per RK4 step); `BatchEvaluator` is its one-scenario form.
 
-Choices, by measurement (`python -m wheelchair bench`, README "Performance"):
+Choices, by measurement (`make bench`, docs/performance.md):
 - a **fixed-step classical Runge-Kutta (RK4)** integrator. An adaptive one buys
   nothing here: the chair's fastest mode (the rear tyre's spin on its slip
   spring, ~110 rad/s) sets the step everywhere, lift-off kinks are mild for the
@@ -70,9 +70,9 @@ from .parameters import PARAMETER_NAMES
 from .road import ActuatorInputs, RoadExcitation
 from .simulate import START_OPTIONS
 
-DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (README)
+DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (docs/performance.md)
 TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input values
-LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (README)
+LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (docs/performance.md)
 N_PARAMS = len(PARAMETER_NAMES) + 1  # model.vector: the parameters, then l_0
 STATE = ("z", "gamma", "phi", "zd", "gammad", "phid")
 # Running integrals of each row; `_integrands` gives their integrands in this order. "dF" is a tyre

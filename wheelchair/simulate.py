@@ -113,7 +113,7 @@ def _damped(p) -> bool:
 
 def _pitch_inputs(t, x, excitation, p, damped: bool, kinematics=None, wheelbase_rate=None):
     """(U_f, U_r, U_f', U_r') at time t in state x of the pitch model (the rates only with tyre dampers)."""
-    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+    from . import compiled  # numba only where it runs: start-up time (docs/performance.md "Start-up")
 
     kinematics = kinematics or compiled.pitch_kinematics
     wheelbase = kinematics(x[0], x[1], x[2], p)[0]
@@ -127,7 +127,7 @@ def _pitch_inputs(t, x, excitation, p, damped: bool, kinematics=None, wheelbase_
 
 def _pitch_rhs(excitation, p, static: StaticState):
     """The pitch model's motion and its integrated squares: those of `_rhs`, then theta''."""
-    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+    from . import compiled  # numba only where it runs: start-up time (docs/performance.md "Start-up")
 
     damped = _damped(p)
 
@@ -142,7 +142,7 @@ def _pitch_rhs(excitation, p, static: StaticState):
 
 
 def _pitch_events(excitation, p):
-    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+    from . import compiled  # numba only where it runs: start-up time (docs/performance.md "Start-up")
 
     def gaps(t, x):
         u_f, u_r, _, _ = _pitch_inputs(t, x, excitation, p, False)
@@ -187,7 +187,7 @@ def _paper_inputs(t, x, excitation, p, damped: bool):
 
 def _rhs(excitation, p, static: StaticState):
     """The motion and the seven integrated squares of RunStatistics (scaled to order one)."""
-    from . import compiled  # numba only where it runs: start-up time (README "Start-up")
+    from . import compiled  # numba only where it runs: start-up time (docs/performance.md "Start-up")
 
     damped = _damped(p)
 
@@ -241,7 +241,7 @@ def simulate(params: Parameters, excitation, duration: float, *, start: str = "e
              model_name: str = "paper") -> SimulationResult:
     """Simulate one design of `model_name` (MODELS) over `duration` seconds; `initial` (the model's
     8 or 10 state values) overrides `start`."""
-    from scipy.integrate import solve_ivp  # here, not at the top: start-up time (README "Start-up")
+    from scipy.integrate import solve_ivp  # here, not at the top: start-up time (docs/performance.md "Start-up")
 
     pitch = model_name == "pitch"
     x0, eq = (initial_state(params, excitation, start, model_name) if initial is None
