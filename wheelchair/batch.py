@@ -62,7 +62,7 @@ from numba.core import types as nb_types
 from numba.core.errors import RequireLiteralValue
 from numba.extending import intrinsic
 
-from . import compiled, model
+from . import compiled, model, pitch_generated, pitch_model
 from .metrics import METRICS, WEIGHTED, RunStatistics, StaticState, WeightedStatistics, metrics
 from .model import L0, Parameters
 from .objectives import _wk_sos  # the W_k filter of weighted_rms, for a sample interval
@@ -75,21 +75,26 @@ TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input v
 LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (docs/performance.md)
 N_PARAMS = len(PARAMETER_NAMES) + 1  # model.vector: the parameters, then l_0
 STATE = ("z", "gamma", "phi", "zd", "gammad", "phid")
+# The pitch model (MODEL.md §12, `pitch_generated`): its front spin beta is coupled to the pitch by the slip.
+N_PARAMS_PITCH = pitch_model.N_VECTOR
+PITCH_STATE = ("z", "theta", "gamma", "beta", "phi", "zd", "thetad", "gammad", "betad", "phid")
 # Running integrals of each row; `_integrands` gives their integrands in this order. "dF" is a tyre
 # load less its static load on level ground, "travel" the spring length less its static length
 # (MODEL.md §11). A new metric that is a time average is one more name here and one more value there.
-INTEGRALS = ("zdd^2", "F_zf^2", "F_zr^2", "deformation^2", "dF_zf^2", "dF_zr^2", "travel^2")
+INTEGRALS = ("zdd^2", "F_zf^2", "F_zr^2", "deformation^2", "dF_zf^2", "dF_zr^2", "travel^2", "thetadd^2")
 # What each row gathers from its samples every dt / 2 (`_take_sample`), in this order: the fractions
-# of the run with each tyre off the road, two peaks, and the mean square, mean fourth power and
-# peak of the W_k-weighted acceleration.
-SAMPLE_STATISTICS = ("liftoff_f", "liftoff_r", "peak_acc", "travel_peak", "aw_ms", "aw_m4", "aw_peak")
+# of the run with each tyre off the road, three peaks (z'', travel, pitch), and the mean square, mean
+# fourth power and peak of the W_k-weighted acceleration (the last three: NaN without a filter).
+SAMPLE_STATISTICS = ("liftoff_f", "liftoff_r", "peak_acc", "travel_peak", "pitch_peak", "aw_ms", "aw_m4", "aw_peak")
 STATISTICS = INTEGRALS + SAMPLE_STATISTICS  # the columns of RowResult.stats
-_OFF_FRONT, _OFF_REAR, _PEAK_ACC, _TRAVEL_PEAK, _AW_SUM2, _AW_SUM4, _AW_PEAK = range(len(SAMPLE_STATISTICS))
+(_OFF_FRONT, _OFF_REAR, _PEAK_ACC, _TRAVEL_PEAK, _PITCH_PEAK, _AW_SUM2, _AW_SUM4,
+ _AW_PEAK) = range(len(SAMPLE_STATISTICS))
 # The static state of each row on level ground, the reference of the dynamic metrics (`static_references`).
-REFERENCES = ("F0_zf", "F0_zr", "L0")
-_F0_F, _F0_R, _L_STATIC = range(len(REFERENCES))
-_N_SAMPLED = 4  # channels of a sample: z'', the front and rear tyre gaps r0 - r_s, the travel
+REFERENCES = ("F0_zf", "F0_zr", "L0", "theta0")
+_F0_F, _F0_R, _L_STATIC, _THETA_STATIC = range(len(REFERENCES))
+_N_SAMPLED = 5  # channels of a sample: z'' (of the seat), the front and rear tyre gaps r0 - r_s, the travel, the pitch
 N_STATE, N_INTEGRALS, N_REFERENCES = len(STATE), len(INTEGRALS), len(REFERENCES)
+N_STATE_PITCH = len(PITCH_STATE)
 N_SAMPLE_STATISTICS = len(SAMPLE_STATISTICS)
 MAX_SECTIONS = 6  # second-order sections of the sample filter (W_k has 4)
 _FILTER_STATES = 2 * MAX_SECTIONS  # a literal for _block_array
@@ -172,31 +177,38 @@ def _taylor(name: str, odd: bool, terms: int):
     return numba.njit(inline="always", fastmath=FASTMATH)(namespace[name])
 
 
-def _lane_params():
+def _lane_params(n_params: int):
     """(P_block, j) -> the tuple of lane j's parameters: a tuple, not an array view, keeps the loop vectorisable."""
-    source = "def lane_params(P, j):\n    return (" + ", ".join(f"P[{i}, j]" for i in range(N_PARAMS)) + ",)\n"
+    source = "def lane_params(P, j):\n    return (" + ", ".join(f"P[{i}, j]" for i in range(n_params)) + ",)\n"
     namespace: dict = {}
     exec(source, namespace)  # noqa: S102 - generated: one load per parameter
     return numba.njit(inline="always")(namespace["lane_params"])
 
 
-def _lane_model() -> dict:
-    """model.py's closed form compiled for the lanes: inlined, numpy's cos and sin replaced by `_taylor`."""
-    lane_np: Any = types.ModuleType("lane_np")
-    lane_np.cos, lane_np.sin = _taylor("cos", False, 13), _taylor("sin", True, 12)
-    lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
-    namespace = dict(vars(model)) | {"np": lane_np}
-    for name in compiled._CLOSED_FORM + ("relaxed_rear_spin",):
-        source = getattr(model, name)
+_LANE_NP: Any = types.ModuleType("lane_np")
+_LANE_NP.cos, _LANE_NP.sin = _taylor("cos", False, 13), _taylor("sin", True, 12)
+_LANE_NP.sqrt, _LANE_NP.maximum = np.sqrt, np.maximum
+
+
+def _lane_model(module, names) -> dict:
+    """A model's closed form (model.py, pitch_generated.py) compiled for the lanes: inlined, numpy's cos and
+    sin replaced by `_taylor`."""
+    namespace = dict(vars(module)) | {"np": _LANE_NP}
+    for name in names:
+        source = getattr(module, name)
         python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
         namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
     return namespace
 
 
-_lane = _lane_model()
+_lane = _lane_model(model, compiled._CLOSED_FORM + ("relaxed_rear_spin",))
 _response, _wheelbase, _relaxed_rear_spin = _lane["response"], _lane["wheelbase"], _lane["relaxed_rear_spin"]
 _loaded_radii, _sin = _lane["loaded_radii"], _lane["np"].sin
-_params_of = _lane_params()
+_params_of = _lane_params(N_PARAMS)
+_pitch = _lane_model(pitch_generated, compiled.PITCH_FUNCTIONS)
+_pitch_response, _pitch_kinematics = _pitch["response"], _pitch["kinematics"]
+_pitch_wheelbase_rate, _pitch_tyre_gaps = _pitch["wheelbase_rate"], _pitch["tyre_gaps"]
+_pitch_params_of = _lane_params(N_PARAMS_PITCH)
 
 
 @intrinsic
@@ -232,10 +244,35 @@ def _lookup(values, offset, last, x0, inv_dx, x):
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _integrands(zdd, F_zf, F_zr, deformation, F_zf_dynamic, F_zr_dynamic, travel):
+def _slope(values, offset, last, x0, inv_dx, x):
+    """The slope of `_lookup`'s interpolation at x (of its segment; 0 where x is clamped)."""
+    pos = (x - x0) * inv_dx
+    inside = (pos > 0.0) & (pos < last)
+    pos = pos if pos > 0.0 else 0.0
+    pos = pos if pos < last else last
+    i = np.int64(pos)
+    slope = (values[offset + i + 1] - values[offset + i]) * inv_dx
+    return slope if inside else 0.0
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _inputs(T, j, values, t, wheelbase, wheelbase_rate):
+    """(U_f, U_r, U_f', U_r') of lane j at time t: its table read at the front contact and a wheelbase behind."""
+    offset_f, offset_r = np.int64(T[_OFF_F, j]), np.int64(T[_OFF_R, j])
+    last, x0, inv_dx, speed, follow = T[_LAST, j], T[_X0, j], T[_INV_DX, j], T[_SPEED, j], T[_FOLLOW, j]
+    x_f = speed * t
+    x_r = x_f - follow * wheelbase
+    u_f, u_r = _lookup(values, offset_f, last, x0, inv_dx, x_f), _lookup(values, offset_r, last, x0, inv_dx, x_r)
+    ud_f = _slope(values, offset_f, last, x0, inv_dx, x_f) * speed
+    ud_r = _slope(values, offset_r, last, x0, inv_dx, x_r) * (speed - follow * wheelbase_rate)
+    return u_f, u_r, ud_f, ud_r
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _integrands(zdd, F_zf, F_zr, deformation, F_zf_dynamic, F_zr_dynamic, travel, thetadd):
     """The integrands of INTEGRALS, in that order."""
     return (zdd * zdd, F_zf * F_zf, F_zr * F_zr, deformation * deformation,
-            F_zf_dynamic * F_zf_dynamic, F_zr_dynamic * F_zr_dynamic, travel * travel)
+            F_zf_dynamic * F_zf_dynamic, F_zr_dynamic * F_zr_dynamic, travel * travel, thetadd * thetadd)
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -247,21 +284,44 @@ def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
     for j in range(LANES):
         p = _params_of(P, j)
         z, gam, phi, zd, gd, pd = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j], Y[5, j]
-        x_f = T[_SPEED, j] * t
-        x_r = x_f - T[_FOLLOW, j] * _wheelbase(gam, p)
-        u_f = _lookup(values, np.int64(T[_OFF_F, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_f)
-        u_r = _lookup(values, np.int64(T[_OFF_R, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_r)
-        _, (zdd, gdd, _, pdd), (F_zf, F_zr, _, _), length, _ = _response(z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r, p)
-        r_sf, r_sr = _loaded_radii(z, _sin(gam), u_f, u_r, p)
+        sg = _sin(gam)
+        u_f, u_r, ud_f, ud_r = _inputs(T, j, values, t, _wheelbase(gam, p), -p[model.D] * sg * gd)
+        _, (zdd, gdd, _, pdd), (F_zf, F_zr, _, _), length, _ = _response(z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r,
+                                                                          p, ud_f, ud_r)
+        r_sf, r_sr = _loaded_radii(z, sg, u_f, u_r, p)
         travel = length - R[_L_STATIC, j]
         k = (zd, gd, pd, zdd, gdd, pdd)
-        g = _integrands(zdd, F_zf, F_zr, length - p[L0], F_zf - R[_F0_F, j], F_zr - R[_F0_R, j], travel)
+        g = _integrands(zdd, F_zf, F_zr, length - p[L0], F_zf - R[_F0_F, j], F_zr - R[_F0_R, j], travel, 0.0)
         for i in range(N_STATE):
             KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
             Y[i, j] = S[i, j] + h * k[i]
         for i in range(N_INTEGRALS):
             KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
-        A[0, j], A[1, j], A[2, j], A[3, j] = zdd, p[model.R0_F] - r_sf, p[model.R0_R] - r_sr, travel
+        A[0, j], A[1, j], A[2, j], A[3, j], A[4, j] = zdd, p[model.R0_F] - r_sf, p[model.R0_R] - r_sr, travel, 0.0
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
+    """`_stage` for the pitch model: its ten states, z'' of the seat, theta'' integrated, theta sampled."""
+    w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
+    for j in range(LANES):
+        p = _pitch_params_of(P, j)
+        z, th, gam, beta, phi = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j]
+        zd, thd, gd, bd, pd = Y[5, j], Y[6, j], Y[7, j], Y[8, j], Y[9, j]
+        wheelbase = _pitch_kinematics(z, th, gam, p)[0]
+        u_f, u_r, ud_f, ud_r = _inputs(T, j, values, t, wheelbase, _pitch_wheelbase_rate(z, th, gam, zd, thd, gd, p))
+        _, acc, (F_zf, F_zr, _, _), length, _, seat = _pitch_response(z, th, gam, beta, phi, zd, thd, gd, bd, pd,
+                                                                       u_f, u_r, ud_f, ud_r, p)
+        gap_f, gap_r = _pitch_tyre_gaps(z, th, gam, u_f, u_r, p)
+        travel = length - R[_L_STATIC, j]
+        k = (zd, thd, gd, bd, pd, acc[0], acc[1], acc[2], acc[3], acc[4])
+        g = _integrands(seat, F_zf, F_zr, length - p[L0], F_zf - R[_F0_F, j], F_zr - R[_F0_R, j], travel, acc[1])
+        for i in range(N_STATE_PITCH):
+            KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
+            Y[i, j] = S[i, j] + h * k[i]
+        for i in range(N_INTEGRALS):
+            KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
+        A[0, j], A[1, j], A[2, j], A[3, j], A[4, j] = seat, gap_f, gap_r, travel, th - R[_THETA_STATIC, j]
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -298,9 +358,10 @@ def _take_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
     interval = h if index > 0 else 0.0
     for j in range(LANES):
         on = live[0, j] > 0.0
-        acc, travel = abs(X[0, j]), abs(X[3, j])
+        acc, travel, pitch = abs(X[0, j]), abs(X[3, j]), abs(X[4, j])
         W[_PEAK_ACC, j] = acc if on & (acc > W[_PEAK_ACC, j]) else W[_PEAK_ACC, j]
         W[_TRAVEL_PEAK, j] = travel if on & (travel > W[_TRAVEL_PEAK, j]) else W[_TRAVEL_PEAK, j]
+        W[_PITCH_PEAK, j] = pitch if on & (pitch > W[_PITCH_PEAK, j]) else W[_PITCH_PEAK, j]
         for i in range(2):
             off = interval * _time_below_zero(gaps[i, j], X[1 + i, j])
             W[_OFF_FRONT + i, j] += off if on else 0.0
@@ -315,12 +376,23 @@ def _take_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
             W[_AW_PEAK, j] = abs(x) if on & (abs(x) > W[_AW_PEAK, j]) else W[_AW_PEAK, j]
 
 
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _inside(pitch, S, j):
+    """Whether lane j's state is in the physical range (|z| < 1 m, angles < 1.5 rad) and finite."""
+    if pitch:
+        rates = (abs(S[5, j]) < np.inf) & (abs(S[6, j]) < np.inf) & (abs(S[7, j]) < np.inf) & (abs(S[8, j]) < np.inf)
+        angles = (abs(S[1, j]) < 1.5) & (abs(S[2, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[4, j]) < np.inf)
+        return (abs(S[0, j]) < 1.0) & angles & rates & (abs(S[9, j]) < np.inf)
+    return (abs(S[0, j]) < 1.0) & (abs(S[1, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[5, j]) < np.inf)
+
+
 @numba.njit(error_model="numpy", fastmath=FASTMATH, cache=True)
-def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
-    """RK4 for the rows first .. first + LANES - 1 (the last block repeats its last row in the spare lanes)."""
-    n = P.shape[0]
-    Pb, T, Rb = _block_array(N_PARAMS), _block_array(7), _block_array(N_REFERENCES)
-    S, Y, KS = _block_array(N_STATE), _block_array(N_STATE), _block_array(N_STATE)
+def _block(pitch, first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+    """RK4 for the rows first .. first + LANES - 1 (the last block repeats its last row in the spare lanes),
+    of the paper model or, with `pitch`, of the pitch model."""
+    n, n_params, n_state = P.shape[0], P.shape[1], X0.shape[1]
+    Pb, T, Rb = _block_array(N_PARAMS_PITCH), _block_array(7), _block_array(N_REFERENCES)
+    S, Y, KS = _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH)
     KG, Q = _block_array(N_INTEGRALS), _block_array(N_INTEGRALS)
     Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_SAMPLE_STATISTICS), _block_array(1)
     acc, mid, gaps = _block_array(_N_SAMPLED), _block_array(_N_SAMPLED), _block_array(2)
@@ -328,14 +400,14 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
     longest = 0
     for j in range(LANES):
         r = min(first + j, n - 1)
-        for i in range(N_PARAMS):
+        for i in range(n_params):
             Pb[i, j] = P[r, i]
         for i in range(7):
             T[i, j] = info[row_table[r], i]
         for i in range(N_REFERENCES):
             Rb[i, j] = R[r, i]
         finite = True
-        for i in range(N_STATE):
+        for i in range(n_state):
             finite = finite and np.isfinite(X0[r, i])
             S[i, j] = X0[r, i] if np.isfinite(X0[r, i]) else 0.0
             Y[i, j] = S[i, j]
@@ -355,7 +427,10 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
         for j in range(LANES):
             live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
-            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            if pitch:
+                _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            else:
+                _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
             if stage == 0:  # the channels at t_k
                 _take_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
             elif stage == 1:
@@ -370,11 +445,11 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
         for j in range(LANES):
             for i in range(N_INTEGRALS):
                 Q[i, j] += dt / 6.0 * KG[i, j] if live[0, j] > 0.0 else 0.0
-            for i in range(N_STATE):
+            for i in range(n_state):
                 S[i, j] += dt / 6.0 * KS[i, j]
-            inside = (abs(S[0, j]) < 1.0) & (abs(S[1, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[5, j]) < np.inf)
+            inside = _inside(pitch, S, j)
             good[0, j] = good[0, j] if inside or live[0, j] == 0.0 else 0.0
-            for i in range(N_STATE):  # a diverged lane restarts from rest, so no NaN reaches a table index
+            for i in range(n_state):  # a diverged lane restarts from rest, so no NaN reaches a table index
                 S[i, j] = S[i, j] if inside else 0.0
                 Y[i, j] = S[i, j]
     for j in range(LANES):
@@ -392,9 +467,9 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
 
 
 @numba.njit(parallel=True, error_model="numpy", fastmath=FASTMATH, cache=True)
-def _integrate_rows(P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+def _integrate_rows(pitch, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
     for b in numba.prange((P.shape[0] + LANES - 1) // LANES):
-        _block(b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
+        _block(pitch, b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
 
 
 @dataclass
@@ -434,13 +509,14 @@ class RowResult:
             ms_deformation=column["deformation^2"], ms_front_dynamic=column["dF_zf^2"],
             ms_rear_dynamic=column["dF_zr^2"], ms_travel=column["travel^2"], liftoff_f=column["liftoff_f"],
             liftoff_r=column["liftoff_r"], peak_acc=column["peak_acc"], travel_peak=column["travel_peak"],
-            weighted=weighted)
+            weighted=weighted, ms_pitch_acc=column["thetadd^2"], pitch_peak=column["pitch_peak"])
 
 
 def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_steps, dt: float = DEFAULT_DT,
-                  sos: np.ndarray | None = None, samples: bool = False, references: np.ndarray | None = None
-                  ) -> RowResult:
-    """Run the kernel on rows: parameter vectors P (n, N_PARAMS), start states X0 (n, 6, STATE order),
+                  sos: np.ndarray | None = None, samples: bool = False, references: np.ndarray | None = None,
+                  model_name: str = "paper") -> RowResult:
+    """Run the kernel on rows: parameter vectors P (n, N_PARAMS), start states X0 (n, 6, STATE order)
+    (of the pitch model: P (n, N_PARAMS_PITCH), pitch_model.vector's, and X0 (n, 10, PITCH_STATE order)),
     the index of each row's table in `tables` and its number of RK4 steps of dt (scalars apply to all).
     `sos`: second-order sections (scipy's layout) for the filtered z'', designed for a sample interval dt / 2.
     `references` (n, N_REFERENCES): each row's static state on level ground (`static_references`, the default).
@@ -449,21 +525,24 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
     lanes finish together; results come back in the caller's order.
     """
     P = np.ascontiguousarray(P, dtype=float)
-    n = len(P)
-    if P.shape != (n, N_PARAMS) or np.shape(X0) != (n, N_STATE):
-        raise ValueError(f"P must be (n, {N_PARAMS}) and X0 (n, {N_STATE}), got {P.shape} and {np.shape(X0)}")
+    n, pitch = len(P), model_name == "pitch"
+    n_params, n_state = (N_PARAMS_PITCH, N_STATE_PITCH) if pitch else (N_PARAMS, N_STATE)
+    if P.shape != (n, n_params) or np.shape(X0) != (n, n_state):
+        raise ValueError(f"P must be (n, {n_params}) and X0 (n, {n_state}), got {P.shape} and {np.shape(X0)}")
     table, n_steps = np.broadcast_to(table, n).astype(np.int64), np.broadcast_to(n_steps, n).astype(np.int64)
     if n and not (0 <= table.min() and table.max() < len(tables.info) and n_steps.min() >= 1):
         raise ValueError("every row needs a table of the set and at least one step")
     sos = np.zeros((0, 6)) if sos is None else np.ascontiguousarray(sos, dtype=float)
     if sos.ndim != 2 or sos.shape[1] != 6 or len(sos) > MAX_SECTIONS or not np.all(sos[:, 3] == 1.0):
         raise ValueError(f"sos must be at most {MAX_SECTIONS} second-order sections with a0 = 1")
-    R = static_references(P) if references is None else np.ascontiguousarray(references, dtype=float)
+    if references is None:
+        references = pitch_references(P) if pitch else static_references(P)
+    R = np.ascontiguousarray(references, dtype=float)
     order = np.argsort(-n_steps, kind="stable")
     trace = np.zeros((2 * int(n_steps.max(initial=0)) if samples else 0, -(-n // LANES) * LANES))
     stats, ok = np.empty((n, len(STATISTICS))), np.zeros(n, dtype=np.bool_)
     if n:
-        _integrate_rows(P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
+        _integrate_rows(pitch, P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
                         n_steps[order], tables.values, tables.info, float(dt), sos, stats, ok, trace)
     back = np.argsort(order)
     stats, ok = stats[back], ok[back]
@@ -566,7 +645,34 @@ def static_references(P: np.ndarray) -> np.ndarray:
     p, cg, sg = P.T, np.cos(gam), np.sin(gam)
     F_zf, F_zr, _, _ = model.tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
     length, _ = model.spring_geometry(cg, sg, p)
-    return np.stack([F_zf, F_zr, length], axis=1)
+    return np.stack([F_zf, F_zr, length, 0.0 * length], axis=1)
+
+
+def pitch_references(P: np.ndarray) -> np.ndarray:
+    """`static_references` of pitch-model rows P (n, N_PARAMS_PITCH): the tyres' static loads, the spring's
+    static length and the static pitch, from pitch_model.equilibria (the accurate simulator's solver)."""
+    P = np.asarray(P, dtype=float).T
+    z, theta, gamma = pitch_model.equilibria(P)
+    zero = 0.0 * z
+    _, _, (F_zf, F_zr, _, _), length, _, _ = pitch_generated.response(
+        z, theta, gamma, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero,
+        pitch_model.with_start(P, (z, theta, gamma)))
+    return np.stack([F_zf, F_zr, length, theta], axis=1)
+
+
+def pitch_start(P: np.ndarray, excitations, row_case, start: str = "equilibrium") -> tuple[np.ndarray, np.ndarray]:
+    """(P, X0) of pitch-model rows P (n, N_PARAMS_PITCH): each row at rest on its case's excitation at t = 0
+    (the pose of pitch_model.equilibria, NaN where there is none; y = 0 for the start "zero"), and its
+    slips measured from there. `row_case`: the index of each row's excitation."""
+    P = np.array(P, dtype=float)
+    X0 = np.zeros((len(P), N_STATE_PITCH))
+    row_case = np.broadcast_to(row_case, len(P))
+    for c, excitation in enumerate(excitations):
+        mine = np.flatnonzero(row_case == c)
+        if start != "zero" and len(mine):
+            X0[mine, :3] = pitch_model.equilibria(P[mine].T, pitch_model.at_start(excitation)).T
+    P.T[:] = pitch_model.with_start(P.T, np.nan_to_num(X0[:, :3]).T)
+    return P, X0
 
 
 @dataclass(frozen=True)
@@ -578,15 +684,22 @@ class _CaseGroup:
     inputs: list[InputTable]  # one per case, as `tables` packs them
     tables: TableSet
     n_steps: np.ndarray
+    excitations: list  # one per case (the pitch model's equilibria read the road itself)
 
-    def run(self, P: np.ndarray, start: str, weighted: bool) -> tuple[dict[str, Any], np.ndarray]:
-        """Every metric of rows P (len(cases), n_designs, N_PARAMS), flat, and which rows ran to the end."""
-        rows, case = P.reshape(-1, N_PARAMS), np.repeat(np.arange(len(self.cases)), P.shape[1])
-        R = static_references(rows)
-        run = simulate_rows(self.tables, rows, start_states(rows, self.tables, start, case), case,
-                            self.n_steps[case], self.dt, sos=_wk_sos(self.dt / 2) if weighted else None,
-                            references=R)
-        static = StaticState(R[:, _F0_F], R[:, _F0_R], R[:, _L_STATIC], R[:, _L_STATIC] - rows[:, L0])
+    def run(self, P: np.ndarray, start: str, weighted: bool, model_name: str = "paper"
+            ) -> tuple[dict[str, Any], np.ndarray]:
+        """Every metric of rows P (len(cases), n_designs, N_PARAMS or N_PARAMS_PITCH), flat, and which rows
+        ran to the end."""
+        rows, case = P.reshape(-1, P.shape[2]), np.repeat(np.arange(len(self.cases)), P.shape[1])
+        if model_name == "pitch":
+            R = pitch_references(rows)
+            rows, X0 = pitch_start(rows, self.excitations, case, start)
+        else:
+            R, X0 = static_references(rows), start_states(rows, self.tables, start, case)
+        run = simulate_rows(self.tables, rows, X0, case, self.n_steps[case], self.dt,
+                            sos=_wk_sos(self.dt / 2) if weighted else None, references=R, model_name=model_name)
+        static = StaticState(R[:, _F0_F], R[:, _F0_R], R[:, _L_STATIC], R[:, _L_STATIC] - rows[:, L0],
+                             R[:, _THETA_STATIC])
         values = metrics(run.statistics(self.n_steps[case] * self.dt), static)
         return {name: v for name, v in values.items() if weighted or name not in WEIGHTED}, run.ok
 
@@ -595,15 +708,18 @@ class CaseEvaluator:
     """Every metric (metrics.METRICS) of many designs in several cases, each an excitation and a
     duration: their input tables are built once, and every design in every case of the same RK4
     step is one row of a single kernel call. With `weighted` False, f1w, vdv and crest are left
-    out (NaN), ~10 % faster."""
+    out (NaN), ~10 % faster. `model_name`: the paper model's rows (model.vector) or the pitch model's
+    (pitch_model.vector)."""
 
     def __init__(self, cases, dt=DEFAULT_DT, start: str = "equilibrium", max_wheelbase: float = 1.0,
-                 weighted: bool = True):
+                 weighted: bool = True, model_name: str = "paper"):
         """`dt`: the RK4 step, s, one for every case or one per case (Scenario.time_step).
         `max_wheelbase` (m) bounds d2 + d of every design: the roads are tabulated that far behind the start."""
         if start not in START_OPTIONS:
             raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
         self.start, self.weighted, self.n_cases = start, bool(weighted), len(cases)
+        self.model_name = model_name
+        self.n_params = N_PARAMS_PITCH if model_name == "pitch" else N_PARAMS
         steps = np.broadcast_to(np.asarray(dt, dtype=float), (len(cases),))
         self.groups = []
         for step in dict.fromkeys(steps.tolist()):  # in the order of the cases
@@ -611,7 +727,7 @@ class CaseEvaluator:
             durations = np.array([float(cases[c][1]) for c in mine])
             inputs = [InputTable.build(cases[c][0], cases[c][1], max_wheelbase) for c in mine]
             self.groups.append(_CaseGroup(mine, step, inputs, TableSet.pack(inputs),
-                                          np.round(durations / step).astype(np.int64)))
+                                          np.round(durations / step).astype(np.int64), [cases[c][0] for c in mine]))
 
     def weighted_too(self) -> "CaseEvaluator":
         """The same cases, their tables shared, with f1w, vdv and crest too."""
@@ -626,12 +742,12 @@ class CaseEvaluator:
     def run(self, P: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """evaluate_cases, and which rows ran to the end (n_cases, n_designs)."""
         P = np.asarray(P, dtype=float)
-        if P.ndim != 3 or P.shape[0] != self.n_cases or P.shape[2] != N_PARAMS:
-            raise ValueError(f"P must be ({self.n_cases}, n, {N_PARAMS}), got {P.shape}")
+        if P.ndim != 3 or P.shape[0] != self.n_cases or P.shape[2] != self.n_params:
+            raise ValueError(f"P must be ({self.n_cases}, n, {self.n_params}), got {P.shape}")
         out = {name: np.full(P.shape[:2], np.nan) for name in METRICS}
         ok = np.zeros(P.shape[:2], dtype=bool)
         for group in self.groups:
-            values, good = group.run(P[group.cases], self.start, self.weighted)
+            values, good = group.run(P[group.cases], self.start, self.weighted, self.model_name)
             for name, v in values.items():
                 out[name][group.cases] = np.reshape(v, (len(group.cases), -1))
             ok[group.cases] = good.reshape(len(group.cases), -1)
@@ -653,16 +769,20 @@ class BatchEvaluator:
     """Simulates whole populations on one precomputed excitation: CaseEvaluator with one case."""
 
     def __init__(self, excitation, duration: float, dt: float = DEFAULT_DT, start: str = "equilibrium",
-                 max_wheelbase: float = 1.0):
-        self.cases = CaseEvaluator([(excitation, duration)], dt, start, max_wheelbase, weighted=False)
+                 max_wheelbase: float = 1.0, model_name: str = "paper"):
+        self.cases = CaseEvaluator([(excitation, duration)], dt, start, max_wheelbase, weighted=False,
+                                   model_name=model_name)
+        self.model_name = model_name
         self.duration, self.dt, self.start = float(duration), float(dt), start
         self.n_steps = int(self.cases.groups[0].n_steps[0])
         self.table, self.tables = self.cases.groups[0].inputs[0], self.cases.groups[0].tables
 
     def evaluate(self, designs: list[Parameters] | np.ndarray, weighted: bool = False) -> BatchResult:
-        """Every metric for each design (Parameters or rows of model.vector); f1w, vdv and crest if `weighted`."""
+        """Every metric for each design (Parameters or rows of model.vector, of pitch_model.vector for the pitch
+        model); f1w, vdv and crest if `weighted`."""
         if not isinstance(designs, np.ndarray):
-            designs = np.array([model.vector(d) for d in designs])
+            vector = pitch_model.vector if self.model_name == "pitch" else model.vector
+            designs = np.array([vector(d) for d in designs])
         cases = self.cases.weighted_too() if weighted else self.cases
         values, ok = cases.run(np.asarray(designs, dtype=float)[None])
         return BatchResult({name: v[0] for name, v in values.items()}, ~ok[0])

@@ -75,12 +75,25 @@ DESIGN_VARIABLES: dict[str, tuple[str, float, float]] = {
     "c_zf": ("N/m", 90_000.0, 100_000.0),
     "c_zr": ("N/m", 90_000.0, 100_000.0),
 }
+# More design variables, not in the default set: tyre damping (both models) and the pitch model's inertias and
+# seat (MODEL.md §12), with suggested bounds: 50-300 N s/m spans small solid to pneumatic tyres; k from a
+# compact to a long chassis; the seat within a hand's width of S and up to a seat height above it.
+EXTRA_VARIABLES: dict[str, tuple[str, float, float]] = {
+    "d_zf": ("N s/m", 50.0, 300.0),
+    "d_zr": ("N s/m", 50.0, 300.0),
+    "k_s": ("m", 0.2, 0.4),
+    "k_u": ("m", 0.2, 0.4),
+    "user_x": ("m", -0.15, 0.15),
+    "user_z": ("m", 0.0, 0.3),
+}
 # The widest bounds a user may ask for: a physical chair, and a model that stays valid
 # (a softer spring or tyre than this sags the chair beyond the geometry of MODEL.md §2).
 PHYSICAL_LIMITS: dict[str, tuple[float, float]] = {
     "m_s": (5.0, 300.0), "m_c": (0.1, 20.0), "m_ft": (0.1, 20.0), "m_rt": (0.1, 40.0),
     "K_s": (1_000.0, 200_000.0), "N_s": (0.0, 20_000.0),
     "c_zf": (10_000.0, 1_000_000.0), "c_zr": (10_000.0, 1_000_000.0),
+    "d_zf": (0.0, 5_000.0), "d_zr": (0.0, 5_000.0), "k_s": (0.05, 1.0), "k_u": (0.05, 1.0),
+    "user_x": (-0.5, 0.5), "user_z": (-0.3, 1.0),
 }
 TERMINATIONS = ("n_gen", "tolerance")
 MAX_SCENARIOS, MAX_CONSTRAINTS = 20, 10
@@ -145,6 +158,7 @@ STUDY: dict[str, dict[str, Any]] = {
                       f"it without a duration runs the paper's {PAPER_DURATION:g} s"),
     "user_mass": dict(default=False, description=f"the paper's shorthand: the user's {USER_MASS:g} kg on board in "
                       "every scenario"),
+    "model": dict(default="paper", description="the chair's model: " + "; ".join(f"{k}: {v}" for k, v in MODELS.items())),
     "pop_size": dict(default=250, ge=4, le=5000, description="population size (the default is the paper's)"),
     "n_gen": dict(default=400, ge=1, le=10_000, description="generations, the cap with termination=tolerance (the "
                   "default is the paper's)"),

@@ -49,6 +49,11 @@ def level_ground(wheelbase):
     return zero, zero
 
 
+def at_start(excitation) -> Callable:
+    """The inputs function of `equilibria` for an excitation: its heights under the tyres at t = 0."""
+    return lambda wheelbase: excitation.inputs(0.0, wheelbase)
+
+
 def _heights(inputs: Callable, wheelbase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """inputs(wheelbase) as arrays of the wheelbase's shape (a road's front height is one number)."""
     u_f, u_r = inputs(wheelbase)

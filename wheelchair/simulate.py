@@ -102,7 +102,7 @@ def pitch_initial_state(params: Parameters, excitation, start: str = "equilibriu
     """(x0, equilibrium or None) of the pitch model; its slips vanish at rest, so "rest" is "equilibrium"."""
     if start == "zero":
         return np.zeros(10), None
-    eq = pitch_model.equilibrium(params, lambda wheelbase: excitation.inputs(0.0, wheelbase))
+    eq = pitch_model.equilibrium(params, pitch_model.at_start(excitation))
     return np.array([eq.z, eq.theta, eq.gamma] + [0.0] * 7), eq.as_dict()
 
 
