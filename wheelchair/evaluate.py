@@ -21,8 +21,8 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from . import model
-from .fields import METRICS, ROAD_CLASSES
-from .metrics import aggregate
+from .fields import ROAD_CLASSES
+from .metrics import METRICS, aggregate
 from .parameters import INDEX, ParameterError, Parameters
 from .request import Request, refuse
 from .scenarios import RoadClass, Scenario

@@ -1,10 +1,13 @@
 """Excitations of MODEL.md §6: the random road's statistics, the cubic STEP, the paper's inputs, the wheelbase delay."""
 
+import tracemalloc
+
 import numpy as np
 import pytest
 from scipy import signal
 
-from wheelchair.road import (ROAD_CLASSES, ActuatorInputs, RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs,
+from wheelchair.road import (ROAD_CHUNK_TERMS, ROAD_CLASSES, ActuatorInputs, RandomRoad, RoadBump, RoadCurb,
+                             RoadExcitation, bump_inputs,
                              cubic_step, pulse, step_inputs)
 
 LENGTH, SPACING = 10_000.0, 0.06  # m: 160 periods of the longest wave, Nyquist 52 rad/m > Omega_max = 32.83
@@ -161,3 +164,26 @@ def test_rates_are_the_inputs_derivatives(excitation):
     assert np.abs(np.asarray(rates[0]) + np.asarray(rates[1])).max() > 0  # something moves
     scalar = excitation.rates(0.3, wheelbase(0.3), 0.07 * np.cos(2.1))  # the accurate simulator's call
     assert float(scalar[1]) == pytest.approx(float(np.asarray(excitation.rates(np.array([0.3]), wheelbase(0.3), 0.07 * np.cos(2.1))[1]).ravel()[0]), rel=1e-12)
+
+
+def test_a_long_road_table_is_built_in_bounded_memory():
+    """Issue 22: 2000 sines over 2e6 points took 30 GiB in one array; in slices of ROAD_CHUNK_TERMS it takes
+    one slice's memory, and its heights are those of the one product (to rounding)."""
+    road = RandomRoad(n_sines=2000, seed=5)
+    rows = ROAD_CHUNK_TERMS // road.n_sines
+    s = np.arange(2 * rows + 123) * 5e-4  # two slices and a bit: 1.3 GiB in one array
+    tracemalloc.start()
+    heights = road.height(s)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 1.5 * ROAD_CHUNK_TERMS * 8, f"{peak / 2**20:.0f} MiB for a table of {s.size} points"
+    for part in (slice(0, 50), slice(rows - 25, rows + 25), slice(-50, None)):  # the slices' joints included
+        whole = np.sin(np.multiply.outer(s[part], road.omega) - road.phase) @ road.amplitude
+        np.testing.assert_allclose(heights[part], whole, rtol=0, atol=1e-15)
+
+
+def test_a_table_within_one_slice_is_the_one_product_bit_for_bit():
+    """The presets' road tables are within ROAD_CHUNK_TERMS: the same product as before, so the pinned fronts stay."""
+    road = RandomRoad(n_sines=200)
+    s = np.arange(-1.1, 12.5, 5e-4)  # the paper's table: 5 s at 8 km/h
+    assert np.array_equal(road.height(s), np.sin(np.multiply.outer(s, road.omega) - road.phase) @ road.amplitude)
