@@ -33,7 +33,7 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.indicators.hv import HV
 from pymoo.problems import get_problem
 
-from wheelchair import batch, model
+from wheelchair import batch, model, pitch_model
 from wheelchair.batch import BatchEvaluator
 from wheelchair.optimise import ScaledProblem, optimise
 from wheelchair.parameters import Parameters
@@ -119,6 +119,26 @@ def throughput(pop_size: int = 250, threads: int | None = None, weighted: bool =
         numba.set_num_threads(before)
     return {"wall": {k: np.array(v) for k, v in wall.items()}, "cpu": {k: np.array(v) for k, v in cpu.items()},
             "design_seconds": pop_size * duration, "stages": pop_size * kernels["new"].n_steps * 4}
+
+
+def models_throughput(pop_size: int = 250, pairs: int = 5) -> dict[str, np.ndarray]:
+    """Wall seconds per design-second of the SIMD kernel on the paper model and on the pitch model (MODEL.md §12),
+    the same designs on the paper road with every metric: REPEATS runs, each the median of `pairs` evaluations
+    alternating the two models, so that both see the same machine."""
+    P, excitation, duration = _paper_population(pop_size)
+    rows = {"paper": P, "pitch": np.array([pitch_model.vector(Parameters.from_array(p)) for p in P])}
+    kernels = {name: BatchEvaluator(excitation, duration, model_name=name) for name in rows}
+    for name, evaluator in kernels.items():
+        evaluator.evaluate(rows[name][:2], weighted=True)  # compile, or load from the cache
+    out: dict[str, list[float]] = {name: [] for name in kernels}
+    for _ in range(REPEATS):
+        runs: dict[str, list[float]] = {name: [] for name in kernels}
+        for _ in range(pairs):
+            for name, evaluator in kernels.items():
+                runs[name].append(_timed(evaluator, rows[name], True)[0] / (pop_size * duration))
+        for name, times in runs.items():
+            out[name].append(float(np.median(times)))
+    return {name: np.array(v) for name, v in out.items()}
 
 
 def compile_times() -> tuple[float, float]:
@@ -254,6 +274,10 @@ def kernel(n_designs: int = 50, pop_size: int = 250) -> None:
     threads = numba.get_num_threads()
     print_throughput(f"{threads} threads, population {pop_size}", throughput(pop_size))
     print_throughput(f"{threads} threads, population {pop_size}, with f1w", throughput(pop_size, weighted=True))
+    m = models_throughput(pop_size)
+    print(f"{threads} threads, population {pop_size}, every metric: microseconds per design-second, median [min-max] "
+          f"of {REPEATS} runs: paper model {_spread(m['paper'], 1e6, 1)}, pitch model {_spread(m['pitch'], 1e6, 1)}, "
+          f"ratio pitch / paper {_spread(m['pitch'] / m['paper'], digits=2)}")
     a = accuracy(n_designs)
     print(f"accurate simulator (solve_ivp DOP853, rtol 1e-9): {a['accurate_rate']:10.2f} designs/s")
     for name in ("new", "old"):

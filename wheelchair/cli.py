@@ -13,21 +13,21 @@ from __future__ import annotations
 
 import argparse
 
-from .fields import (DESIGN_VARIABLES, PRESET_NAMES, ROAD_CLASSES, SCENARIO, SCENARIOS, SIMULATION,
+from .fields import (DESIGN_VARIABLES, EXTRA_VARIABLES, PRESET_NAMES, ROAD_CLASSES, SCENARIO, SCENARIOS, SIMULATION,
                      START_OPTIONS, STUDY, TERMINATIONS)
-from .parameters import PARAMETER_NAMES
+from .parameters import MODELS, PARAMETER_NAMES
 
 # Where each field of a request comes from on the command line. A refused field is reported
 # as `FLAG: MESSAGE`, the message being the request's own (the API's 422 says the same).
 SCENARIO_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0", "speed_kmh": "--speed-kmh",
                   "duration": "--duration", "road_seed": "--road-seed", "n_sines": "--n-sines",
                   "curb_start": "--curb-start", "curb_height": "--curb-height", "user_mass_kg": "--user-mass-kg"}
-SIMULATE_FLAGS = {"user_mass": "--user-mass", "start": "--start"}  # and --set NAME=VALUE for overrides
+SIMULATE_FLAGS = {"user_mass": "--user-mass", "start": "--start", "model": "--model"}  # and --set NAME=VALUE
 STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "constraints": "--constraint",
                "pop_size": "--pop-size", "n_gen": "--generations", "seed": "--seed",
                "crossover_prob": "--crossover-prob", "crossover_eta": "--crossover-eta",
                "mutation_prob": "--mutation-prob", "mutation_eta": "--mutation-eta", "termination": "--termination",
-               "ftol": "--ftol"}
+               "ftol": "--ftol", "model": "--model"}
 ROAD_KINDS = ("random", "road_bump")  # the kinds the road flags may be given with
 MAX_ROAD_SEEDS = 100  # simulate --road-seeds: one accurate run per seed
 
@@ -97,6 +97,7 @@ def _add_simulate(sub) -> None:
                    help=f"override a parameter (SI units); names: {' '.join(PARAMETER_NAMES)}")
     add_road_flags(p)
     p.add_argument("--start", metavar=_choices(START_OPTIONS), help=_help(SIMULATION, "start"))
+    p.add_argument("--model", metavar=_choices(MODELS), help=_help(SIMULATION, "model"))
     p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance of the integrator (default 1e-9)")
     p.add_argument("--road-seeds", metavar="0-9", type=_seed_list,
                    help="simulate once per road seed (e.g. 0-9 or 0,3,7) and report each metric's mean, standard "
@@ -137,7 +138,8 @@ def _add_optimise(sub) -> None:
                    "flags change it, a scenario flag in each of its scenarios")
     p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(SCENARIO, "kind"))
     p.add_argument("--variables", type=_comma_list,
-                   help=f"comma-separated design variables (default all: {','.join(DESIGN_VARIABLES)})")
+                   help=f"comma-separated design variables (default: {','.join(DESIGN_VARIABLES)}; also "
+                   f"{','.join(EXTRA_VARIABLES)})")
     p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
                    help="bounds of a design variable (default: the paper's Tab. 5)")
     p.add_argument("--objectives", type=_comma_list, metavar="f1w:mean,f2d:max,...",
@@ -147,9 +149,10 @@ def _add_optimise(sub) -> None:
                    help="a constraint, repeatable; the flags replace the preset's or the file's constraints. "
                    + _help(STUDY, "constraints", False))
     for name, flag in STUDY_FLAGS.items():
-        if name not in ("user_mass", "objectives", "constraints", "termination"):
+        if name not in ("user_mass", "objectives", "constraints", "termination", "model"):
             p.add_argument(flag, help=_help(STUDY, name))
     p.add_argument("--termination", metavar=_choices(TERMINATIONS), help=_help(STUDY, "termination"))
+    p.add_argument("--model", metavar=_choices(MODELS), help=_help(STUDY, "model"))
     add_road_flags(p)
     p.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint here after every generation")
     p.add_argument("--resume", metavar="FILE", help="continue the run saved in this checkpoint")

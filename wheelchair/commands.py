@@ -19,6 +19,7 @@ from .parameters import ParameterError
 from .presets import PRESETS
 from .scenarios import SCENARIOS, Scenario
 from .simulate import SimulationError, SimulationRequest
+from .fields import EXTRA_VARIABLES
 from .study import DESIGN_VARIABLES, StudySpec, run_study
 
 
@@ -160,7 +161,8 @@ def _readable_spread(report: dict) -> str:
 def _readable(s: dict) -> str:
     o, eq = s["objectives"], s["equilibrium"]
     lines = [
-        f"scenario     {s['scenario']['kind']} ({s['scenario']['run_time']:g} s), m_s = {s['parameters']['m_s']:g} kg",
+        f"scenario     {s['scenario']['kind']} ({s['scenario']['run_time']:g} s), m_s = {s['parameters']['m_s']:g} kg"
+        + (f", user {s['parameters']['m_u']:g} kg (model pitch)" if s.get("model") == "pitch" else ""),
         f"f1 comfort   {o['f1']:.4f} m/s^2 RMS   (ISO 2631 W_k weighted {o.get('f1w', float('nan')):.4f} m/s^2: "
         f"{s['comfort']})",
         f"f2 holding   {o['f2']:.3f} N",
@@ -168,7 +170,8 @@ def _readable(s: dict) -> str:
         f"peak |z''|   {s['peak_acceleration']:.3f} m/s^2",
     ]
     if eq:
-        lines.append(f"equilibrium  z = {eq['z']:.6f} m, gamma = {eq['gamma']:.6f} rad, "
+        pitch = f"theta = {eq['theta']:.6f} rad, " if "theta" in eq else ""
+        lines.append(f"equilibrium  z = {eq['z']:.6f} m, {pitch}gamma = {eq['gamma']:.6f} rad, "
                      f"F_zf = {eq['F_zf']:.2f} N, F_zr = {eq['F_zr']:.2f} N")
     for tyre, spans in s["lift_off"].items():
         text = ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in spans) or "none"
@@ -222,7 +225,8 @@ def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
             parser.error(f"--bounds {name}: not among --variables")
     data = _with_scenario_flags(base | given, scenario_given)
     if args.variables is not None or bounds:
-        default = {name: (lb, ub) for name, (_, lb, ub) in DESIGN_VARIABLES.items()} | (base_variables or {})
+        every = DESIGN_VARIABLES | EXTRA_VARIABLES
+        default = {name: (lb, ub) for name, (_, lb, ub) in every.items()} | (base_variables or {})
         data["variables"] = {name: bounds.get(name, default.get(name)) for name in names}
 
     def flag_of(loc):

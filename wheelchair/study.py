@@ -19,14 +19,14 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 import numpy as np
 from pydantic import AfterValidator, Field, ValidationError, field_validator, model_serializer, model_validator
 
-from . import model
-from .fields import DESIGN_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, STUDY, TERMINATIONS
+from . import model, pitch_model
+from .fields import DESIGN_VARIABLES, EXTRA_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, STUDY, TERMINATIONS
 from .metrics import AGGREGATES, METRICS, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
 from .parameters import INDEX, USER_MASS, Parameters
 from .request import Request, error, refuse, relocate
 from .scenarios import PAPER_DURATION, Scenario
-from .simulate import chair_parameters
+from .simulate import ModelName, chair_parameters, lacking, lacks_message
 
 # The kernel (numba), the optimiser and the decision support (pymoo) are imported where a study runs,
 # so that the declarations below load without them: start-up time (docs/performance.md "Start-up").
@@ -37,7 +37,8 @@ __all__ = ["DESIGN_VARIABLES", "MAX_CONSTRAINTS", "MAX_SCENARIOS", "OBJECTIVES",
            "Objective", "StudySpec", "StudyResult", "run_study"]
 
 
-VARIABLE_NAMES, METRIC_NAMES, OPERATORS = tuple(DESIGN_VARIABLES), tuple(METRICS), ("<=", ">=")
+VARIABLE_NAMES = tuple(DESIGN_VARIABLES) + tuple(EXTRA_VARIABLES)
+METRIC_NAMES, OPERATORS = tuple(METRICS), ("<=", ">=")
 VariableName = Literal[VARIABLE_NAMES]  # type: ignore[valid-type]
 MetricName = Literal[METRIC_NAMES]  # type: ignore[valid-type]
 Aggregate = Literal[AGGREGATES]  # type: ignore[valid-type]
@@ -188,6 +189,7 @@ class StudySpec(Request):
     mutation_eta: float | None = Field(**STUDY["mutation_eta"])
     termination: Termination = Field(**STUDY["termination"])
     ftol: float = Field(**STUDY["ftol"])
+    model: ModelName = Field(**STUDY["model"])
 
     @model_validator(mode="before")
     @classmethod
@@ -228,6 +230,13 @@ class StudySpec(Request):
                        scenario.name)
             seen.setdefault(scenario.name or "", i)
         return scenarios
+
+    @model_validator(mode="after")
+    def _the_models_variables(self) -> "StudySpec":
+        name = lacking(self.model, self.variables)
+        if name is not None:
+            refuse(("variables", name), lacks_message(self.model, name), list(self.variables[name]))
+        return self
 
     @model_validator(mode="after")
     def _constraints_name_scenarios(self) -> "StudySpec":
@@ -297,11 +306,18 @@ class StudySpec(Request):
         return cls.model_validate(d)
 
 
-def case_evaluator(cases, time_steps, max_wheelbase: float, weighted: bool = True):
+def kernel_time_step(scenario: Scenario, model_name: str = "paper") -> float:
+    """The kernel's RK4 step for a scenario in a model: the scenario's, halved for the pitch model's sharp
+    edges. At 2.5 ms the pitch model's pitch_acc_rms on a 5 cm curb came out 0.7 % off the accurate
+    simulator, its peak_acc on the rig's step 0.6 %; at 1.25 ms every metric is within 0.2 %."""
+    return scenario.time_step / 2 if model_name == "pitch" and scenario.kind != "random" else scenario.time_step
+
+
+def case_evaluator(cases, time_steps, max_wheelbase: float, weighted: bool = True, model_name: str = "paper"):
     """The kernel's evaluator of every case at once (imported here: start-up time, docs/performance.md "Start-up")."""
     from .batch import CaseEvaluator
 
-    return CaseEvaluator(cases, time_steps, max_wheelbase=max_wheelbase, weighted=weighted)
+    return CaseEvaluator(cases, time_steps, max_wheelbase=max_wheelbase, weighted=weighted, model_name=model_name)
 
 
 def objective_values(spec: StudySpec, metrics: dict[str, np.ndarray]) -> np.ndarray:
@@ -334,13 +350,17 @@ class StudyProblem:
     def __init__(self, spec: StudySpec):
         self.spec = spec
         chairs = [chair_parameters(s) for s in spec.scenarios]
-        self.bases = np.stack([model.vector(chair) for chair in chairs])  # l_0 is geometry: one value for all
+        vector = pitch_model.vector if spec.model == "pitch" else model.vector
+        self.bases = np.stack([vector(chair) for chair in chairs])  # l_0 is geometry: one value for all
         self.masses = spec.user_masses
+        self.user = INDEX["m_u" if spec.model == "pitch" else "m_s"]  # the paper's user adds to m_s
         self.columns = [INDEX[name] for name in spec.names]
         self.cases = [(s.excitation(), s.run_time) for s in spec.scenarios]
         self.max_wheelbase = max(chair.d2 + chair.d for chair in chairs)
         needed = {o.metric for o in spec.objectives} | {c.metric for c in spec.constraints}
-        self.evaluator = case_evaluator(self.cases, [s.time_step for s in spec.scenarios], self.max_wheelbase, weighted=bool(needed & set(WEIGHTED)))
+        steps = [kernel_time_step(s, spec.model) for s in spec.scenarios]
+        self.evaluator = case_evaluator(self.cases, steps, self.max_wheelbase,
+                                        weighted=bool(needed & set(WEIGHTED)), model_name=spec.model)
 
     def parameter_rows(self, X: np.ndarray) -> np.ndarray:
         """(n_cases, n_designs, n_vector): each design in each scenario, its user's mass on top of the design's m_s."""
@@ -349,7 +369,7 @@ class StudyProblem:
         P[:, :, self.columns] = X
         for c, mass in enumerate(self.masses):
             if mass > 0:
-                P[c, :, INDEX["m_s"]] += mass
+                P[c, :, self.user] += mass
         return P
 
     def nominal_rows(self) -> np.ndarray:
@@ -360,7 +380,7 @@ class StudyProblem:
         """
         P = self.bases[:, None, :].copy()
         for c, mass in enumerate(self.masses):
-            P[c, :, INDEX["m_s"]] += mass
+            P[c, :, self.user] += mass
         return P
 
     def parameter_vectors(self, X: np.ndarray) -> np.ndarray:
@@ -435,7 +455,7 @@ class StudyResult:
         """JSON-ready: X (physical), F, G, feasibility, metrics per scenario, level-diagram norms, compromise, Tab. 8."""
         X, F, names, objectives = self.run.X, self.run.F, self.spec.names, self.spec.objective_names
         G, feasible = (self.G if self.G is not None else np.empty((len(X), 0))), self.feasible
-        out = {"variables": names, "objectives": objectives, "aggregates": [o.aggregate for o in self.spec.objectives],
+        out = {"model": self.spec.model, "variables": names, "objectives": objectives, "aggregates": [o.aggregate for o in self.spec.objectives],
                "scenarios": self.scenarios(), "constraints": [c.model_dump(mode="json") for c in self.spec.constraints],
                "X": X.tolist(), "F": F.tolist(), "G": G.tolist(), "G_scenario": self.worst_scenarios(),
                "feasible": feasible.tolist(),

@@ -32,7 +32,15 @@ def test_defaults(client):
     assert "B" in body["scenarios"]["road_classes"]
     assert {k["kind"] for k in body["scenarios"]["kinds"]} >= {"random", "step", "bump"}
     assert body["study"]["pop_size"] == 250
-    for part in ("parameters", "design-variables", "objectives", "scenarios", "presets"):
+    models = {m["name"]: m for m in body["models"]}
+    assert list(models) == ["paper", "pitch"]  # the default first
+    assert {p["name"] for p in models["pitch"]["parameters"]} == set(PARAMETER_INFO)
+    assert {p["name"] for p in models["paper"]["parameters"]} == set(PARAMETER_INFO) - {"k_s", "k_u", "user_x",
+                                                                                         "user_z", "m_u"}
+    assert all(p["unit"] for m in models.values() for p in m["parameters"])
+    assert {v["name"] for v in models["pitch"]["design_variables"]} >= {"k_s", "k_u", "user_x", "user_z", "d_zf"}
+    assert "k_s" not in {v["name"] for v in models["paper"]["design_variables"]}
+    for part in ("parameters", "models", "design-variables", "objectives", "scenarios", "presets"):
         assert client.get(f"{API}/defaults/{part}").status_code == 200
 
 

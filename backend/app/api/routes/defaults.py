@@ -5,7 +5,9 @@ from typing import Any
 from fastapi import APIRouter
 
 from wheelchair.metrics import METRICS
+from wheelchair.fields import EXTRA_VARIABLES
 from wheelchair.model import PARAMETER_INFO, Parameters
+from wheelchair.parameters import MODEL_PARAMETERS, MODELS
 from wheelchair.presets import PRESETS
 from wheelchair.scenarios import ROAD_CLASSES, SCENARIOS, Scenario
 from wheelchair.simulate import START_OPTIONS
@@ -24,9 +26,25 @@ def read_parameters() -> list[dict[str, Any]]:
     ]
 
 
+@router.get("/models")
+def read_models() -> list[dict[str, Any]]:
+    """The chair's models (a simulation's or a study's `model`; the first is the default): each with its
+    parameters (name, unit, description, default; `--set` or `overrides`) and the design variables it offers
+    (unit and suggested bounds: the default set, then tyre damping and, in the pitch model, k_s, k_u and the seat)."""
+    nominal = Parameters()
+    every = DESIGN_VARIABLES | EXTRA_VARIABLES
+    return [{"name": name, "description": description,
+             "parameters": [{"name": p, "unit": PARAMETER_INFO[p][0], "description": PARAMETER_INFO[p][1],
+                             "default": getattr(nominal, p)} for p in MODEL_PARAMETERS[name]],
+             "design_variables": [{"name": v, "unit": unit, "lb": lb, "ub": ub, "default_set": v in DESIGN_VARIABLES}
+                                  for v, (unit, lb, ub) in every.items() if v in MODEL_PARAMETERS[name]]}
+            for name, description in MODELS.items()]
+
+
 @router.get("/design-variables")
 def read_design_variables() -> list[dict[str, Any]]:
-    """Design variables with units and default bounds."""
+    """Design variables with units and default bounds: the default set (the paper's Tab. 5); /models lists every
+    variable a model offers."""
     return [{"name": name, "unit": unit, "lb": lb, "ub": ub} for name, (unit, lb, ub) in DESIGN_VARIABLES.items()]
 
 
@@ -64,6 +82,7 @@ def read_defaults() -> dict[str, Any]:
     """Everything above in one response, plus the default study settings."""
     return {
         "parameters": read_parameters(),
+        "models": read_models(),
         "design_variables": read_design_variables(),
         "objectives": read_objectives(),
         "scenarios": read_scenarios(),
