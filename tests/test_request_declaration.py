@@ -36,7 +36,7 @@ from backend.app.jobs.optimisation import Optimisation
 from backend.app.main import create_app
 from wheelchair import cli, commands
 from wheelchair.metrics import METRICS
-from wheelchair.parameters import PARAMETER_RULES, Parameters
+from wheelchair.parameters import PARAMETER_RULES, PITCH_ONLY, Parameters
 from wheelchair.presets import ENGINEERING, PAPER
 from wheelchair.scenarios import PAPER_DURATION, Scenario
 from wheelchair.simulate import SimulationRequest
@@ -56,13 +56,14 @@ STUDY_SCENARIO_FLAGS = {("scenarios", 0, name): flag for name, flag in SCENARIO_
 ON_PRESET = ["--preset=paper"]
 PAPER_SCENARIO = PAPER.scenarios[0].model_dump(mode="json")
 CLI_FLAGS = {
-    "simulate": SCENARIO_FLAGS | {("overrides",): "--set", ("user_mass",): "--user-mass", ("start",): "--start"},
+    "simulate": SCENARIO_FLAGS | {("overrides",): "--set", ("user_mass",): "--user-mass", ("start",): "--start",
+                                  ("model",): "--model"},
     "optimise": SCENARIO_FLAGS | STUDY_SCENARIO_FLAGS | {
         ("variables",): "--variables/--bounds", ("objectives",): "--objectives", ("constraints",): "--constraint",
         ("user_mass",): "--user-mass", ("pop_size",): "--pop-size", ("n_gen",): "--generations", ("seed",): "--seed",
         ("crossover_prob",): "--crossover-prob", ("crossover_eta",): "--crossover-eta",
         ("mutation_prob",): "--mutation-prob", ("mutation_eta",): "--mutation-eta",
-        ("termination",): "--termination", ("ftol",): "--ftol"},
+        ("termination",): "--termination", ("ftol",): "--ftol", ("model",): "--model"},
 }
 # Fields the command line has no flag for: the shape of the road bump (the CLI drives it with its
 # defaults), a scenario's name (a study file names its scenarios), the list of scenarios itself
@@ -270,7 +271,8 @@ def _variable_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
     for name, (low, high) in PHYSICAL_LIMITS.items():
         for bounds, ok in [((low, high), True), ((_down(low, float), high), False), ((low, _up(high, float)), False),
                            ((high, low), False), ((low, low), False), (("abc", high), False)]:
-            cases.append(({name: list(bounds)}, _bounds_argv({name: bounds}), ok))
+            # the default model (paper) refuses the pitch model's variables, each at its name
+            cases.append(({name: list(bounds)}, _bounds_argv({name: bounds}), ok and name not in PITCH_ONLY))
     cases += [({"wheels": [1.0, 2.0]}, _bounds_argv({"wheels": (1.0, 2.0)}), False), ({}, _bounds_argv({}), False)]
     return cases + [({"K_s": [1e4, math.inf]}, _bounds_argv({"K_s": (1e4, math.inf)}), False),
                     ({"K_s": 1e4}, None, False), (None, None, False)]
@@ -286,7 +288,8 @@ def _override_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
         elif rule == "nonnegative":
             values += [(0.0, None), (_down(0.0, float), False)]
         for value, ok in values:
-            cases.append(({name: value}, [f"--set={name}={_text(value)}"], ok))
+            # the default model (paper) refuses the pitch model's parameters, each at its name
+            cases.append(({name: value}, [f"--set={name}={_text(value)}"], False if name in PITCH_ONLY else ok))
         cases.append(({name: None}, None, False))
     return cases + [({"spring": 1.0}, ["--set=spring=1.0"], False), ("K_s", None, False), (None, None, False)]
 

@@ -64,7 +64,7 @@ from numba.core.errors import RequireLiteralValue
 from numba.extending import intrinsic
 
 from . import compiled, model, pitch_generated, pitch_model
-from .metrics import MEAN_SQUARES, METRICS, SAMPLED, WEIGHTED, Instant, StaticState, Statistics, metrics
+from .metrics import MEAN_SQUARES, METRICS, SAMPLED, WEIGHTED, Instant, StaticState, Statistics, mean_squares, metrics
 from .model import L0, Parameters
 from .objectives import _wk_sos  # the W_k filter of weighted_rms, for a sample interval
 from .parameters import PARAMETER_NAMES
@@ -76,24 +76,18 @@ TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input v
 LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (docs/performance.md)
 N_PARAMS = len(PARAMETER_NAMES) + 1  # model.vector: the parameters, then l_0
 STATE = ("z", "gamma", "phi", "zd", "gammad", "phid")
-# The pitch model (MODEL.md §12, `pitch_generated`): its front spin beta is coupled to the pitch by the slip.
-N_PARAMS_PITCH = pitch_model.N_VECTOR
-PITCH_STATE = ("z", "theta", "gamma", "beta", "phi", "zd", "thetad", "gammad", "betad", "phid")
-# Running integrals of each row: the mean squares of metrics.MEAN_SQUARES, in that order (every one in both
-# models: theta'' is 0 in the paper model's lanes).
-INTEGRALS = tuple(m.name for m in MEAN_SQUARES)
+# Running integrals of each row: the mean squares of metrics.MEAN_SQUARES, in that order.
+INTEGRALS = tuple(m.name for m in mean_squares("paper"))
 # What each row gathers from its samples every dt / 2 (`_take_sample`), in this order: metrics.SAMPLED
 # but the time the weighted samples span, which is the row's run time.
-SAMPLE_STATISTICS = SAMPLED[:-1]
+SAMPLE_STATISTICS = tuple(s for s in SAMPLED[:-1] if s != "pitch_peak")
 STATISTICS = INTEGRALS + SAMPLE_STATISTICS  # the columns of RowResult.stats
-(_OFF_FRONT, _OFF_REAR, _PEAK_ACC, _TRAVEL_PEAK, _PITCH_PEAK, _AW_SUM2, _AW_SUM4,
- _AW_PEAK) = range(len(SAMPLE_STATISTICS))
+_OFF_FRONT, _OFF_REAR, _PEAK_ACC, _TRAVEL_PEAK, _AW_SUM2, _AW_SUM4, _AW_PEAK = range(len(SAMPLE_STATISTICS))
 # The static state of each row on level ground, the reference of the dynamic metrics (`static_references`).
-REFERENCES = ("F0_zf", "F0_zr", "L0", "theta0")
-_F0_F, _F0_R, _L_STATIC, _THETA_STATIC = range(len(REFERENCES))
-_N_SAMPLED = 5  # channels of a sample: z'' (of the seat), the front and rear tyre gaps r0 - r_s, the travel, the pitch
+REFERENCES = ("F0_zf", "F0_zr", "L0")
+_F0_F, _F0_R, _L_STATIC = range(len(REFERENCES))
+_N_SAMPLED = 4  # channels of a sample: z'', the front and rear tyre gaps r0 - r_s, the travel
 N_STATE, N_INTEGRALS, N_REFERENCES = len(STATE), len(INTEGRALS), len(REFERENCES)
-N_STATE_PITCH = len(PITCH_STATE)
 N_SAMPLE_STATISTICS = len(SAMPLE_STATISTICS)
 MAX_SECTIONS = 6  # second-order sections of the sample filter (W_k has 4)
 _FILTER_STATES = 2 * MAX_SECTIONS  # a literal for _block_array
@@ -176,7 +170,7 @@ def _taylor(name: str, odd: bool, terms: int):
     return numba.njit(inline="always", fastmath=FASTMATH)(namespace[name])
 
 
-def _lane_params(n_params: int):
+def _lane_params(n_params: int = N_PARAMS):
     """(P_block, j) -> the tuple of lane j's parameters: a tuple, not an array view, keeps the loop vectorisable."""
     source = "def lane_params(P, j):\n    return (" + ", ".join(f"P[{i}, j]" for i in range(n_params)) + ",)\n"
     namespace: dict = {}
@@ -184,30 +178,23 @@ def _lane_params(n_params: int):
     return numba.njit(inline="always")(namespace["lane_params"])
 
 
-_LANE_NP: Any = types.ModuleType("lane_np")
-_LANE_NP.cos, _LANE_NP.sin = _taylor("cos", False, 13), _taylor("sin", True, 12)
-_LANE_NP.sqrt, _LANE_NP.maximum = np.sqrt, np.maximum
-
-
-def _lane_model(module, names) -> dict:
-    """A model's closed form (model.py, pitch_generated.py) compiled for the lanes: inlined, numpy's cos and
-    sin replaced by `_taylor`."""
-    namespace = dict(vars(module)) | {"np": _LANE_NP}
-    for name in names:
-        source = getattr(module, name)
+def _lane_model() -> dict:
+    """model.py's closed form compiled for the lanes: inlined, numpy's cos and sin replaced by `_taylor`."""
+    lane_np: Any = types.ModuleType("lane_np")
+    lane_np.cos, lane_np.sin = _taylor("cos", False, 13), _taylor("sin", True, 12)
+    lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
+    namespace = dict(vars(model)) | {"np": lane_np}
+    for name in compiled._CLOSED_FORM + ("relaxed_rear_spin",):
+        source = getattr(model, name)
         python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
         namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
     return namespace
 
 
-_lane = _lane_model(model, compiled._CLOSED_FORM + ("relaxed_rear_spin",))
+_lane = _lane_model()
 _response, _wheelbase, _relaxed_rear_spin = _lane["response"], _lane["wheelbase"], _lane["relaxed_rear_spin"]
 _loaded_radii, _sin = _lane["loaded_radii"], _lane["np"].sin
-_params_of = _lane_params(N_PARAMS)
-_pitch = _lane_model(pitch_generated, compiled.PITCH_FUNCTIONS)
-_pitch_response, _pitch_kinematics = _pitch["response"], _pitch["kinematics"]
-_pitch_wheelbase_rate, _pitch_tyre_gaps = _pitch["wheelbase_rate"], _pitch["tyre_gaps"]
-_pitch_params_of = _lane_params(N_PARAMS_PITCH)
+_params_of = _lane_params()
 
 
 @intrinsic
@@ -242,31 +229,6 @@ def _lookup(values, offset, last, x0, inv_dx, x):
     return (1.0 - w) * values[offset + i] + w * values[offset + i + 1]
 
 
-@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _slope(values, offset, last, x0, inv_dx, x):
-    """The slope of `_lookup`'s interpolation at x (of its segment; 0 where x is clamped)."""
-    pos = (x - x0) * inv_dx
-    inside = (pos > 0.0) & (pos < last)
-    pos = pos if pos > 0.0 else 0.0
-    pos = pos if pos < last else last
-    i = np.int64(pos)
-    slope = (values[offset + i + 1] - values[offset + i]) * inv_dx
-    return slope if inside else 0.0
-
-
-@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _inputs(T, j, values, t, wheelbase, wheelbase_rate):
-    """(U_f, U_r, U_f', U_r') of lane j at time t: its table read at the front contact and a wheelbase behind."""
-    offset_f, offset_r = np.int64(T[_OFF_F, j]), np.int64(T[_OFF_R, j])
-    last, x0, inv_dx, speed, follow = T[_LAST, j], T[_X0, j], T[_INV_DX, j], T[_SPEED, j], T[_FOLLOW, j]
-    x_f = speed * t
-    x_r = x_f - follow * wheelbase
-    u_f, u_r = _lookup(values, offset_f, last, x0, inv_dx, x_f), _lookup(values, offset_r, last, x0, inv_dx, x_r)
-    ud_f = _slope(values, offset_f, last, x0, inv_dx, x_f) * speed
-    ud_r = _slope(values, offset_r, last, x0, inv_dx, x_r) * (speed - follow * wheelbase_rate)
-    return u_f, u_r, ud_f, ud_r
-
-
 def _squares_of(squares: Sequence) -> Any:
     """(Instant) -> the tuple of the squared quantities of `squares` (metrics.MeanSquare), inlined in the lanes."""
     namespace = {f"quantity_{i}": numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(m.quantity)
@@ -277,7 +239,7 @@ def _squares_of(squares: Sequence) -> Any:
     return numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(namespace["integrands"])
 
 
-_integrands = _squares_of(MEAN_SQUARES)
+_integrands = _squares_of(mean_squares("paper"))
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -289,11 +251,12 @@ def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
     for j in range(LANES):
         p = _params_of(P, j)
         z, gam, phi, zd, gd, pd = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j], Y[5, j]
-        sg = _sin(gam)
-        u_f, u_r, ud_f, ud_r = _inputs(T, j, values, t, _wheelbase(gam, p), -p[model.D] * sg * gd)
-        _, (zdd, gdd, _, pdd), (F_zf, F_zr, _, _), length, _ = _response(z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r,
-                                                                          p, ud_f, ud_r)
-        r_sf, r_sr = _loaded_radii(z, sg, u_f, u_r, p)
+        x_f = T[_SPEED, j] * t
+        x_r = x_f - T[_FOLLOW, j] * _wheelbase(gam, p)
+        u_f = _lookup(values, np.int64(T[_OFF_F, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_f)
+        u_r = _lookup(values, np.int64(T[_OFF_R, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_r)
+        _, (zdd, gdd, _, pdd), (F_zf, F_zr, _, _), length, _ = _response(z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r, p)
+        r_sf, r_sr = _loaded_radii(z, _sin(gam), u_f, u_r, p)
         travel = length - R[_L_STATIC, j]
         k = (zd, gd, pd, zdd, gdd, pdd)
         g = _integrands(Instant(zdd, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j], 0.0))
@@ -302,31 +265,7 @@ def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
             Y[i, j] = S[i, j] + h * k[i]
         for i in range(N_INTEGRALS):
             KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
-        A[0, j], A[1, j], A[2, j], A[3, j], A[4, j] = zdd, p[model.R0_F] - r_sf, p[model.R0_R] - r_sr, travel, 0.0
-
-
-@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
-    """`_stage` for the pitch model: its ten states, z'' of the seat, theta'' integrated, theta sampled."""
-    w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
-    for j in range(LANES):
-        p = _pitch_params_of(P, j)
-        z, th, gam, beta, phi = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j]
-        zd, thd, gd, bd, pd = Y[5, j], Y[6, j], Y[7, j], Y[8, j], Y[9, j]
-        wheelbase = _pitch_kinematics(z, th, gam, p)[0]
-        u_f, u_r, ud_f, ud_r = _inputs(T, j, values, t, wheelbase, _pitch_wheelbase_rate(z, th, gam, zd, thd, gd, p))
-        _, acc, (F_zf, F_zr, _, _), length, _, seat = _pitch_response(z, th, gam, beta, phi, zd, thd, gd, bd, pd,
-                                                                       u_f, u_r, ud_f, ud_r, p)
-        gap_f, gap_r = _pitch_tyre_gaps(z, th, gam, u_f, u_r, p)
-        travel = length - R[_L_STATIC, j]
-        k = (zd, thd, gd, bd, pd, acc[0], acc[1], acc[2], acc[3], acc[4])
-        g = _integrands(Instant(seat, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j], acc[1]))
-        for i in range(N_STATE_PITCH):
-            KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
-            Y[i, j] = S[i, j] + h * k[i]
-        for i in range(N_INTEGRALS):
-            KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
-        A[0, j], A[1, j], A[2, j], A[3, j], A[4, j] = seat, gap_f, gap_r, travel, th - R[_THETA_STATIC, j]
+        A[0, j], A[1, j], A[2, j], A[3, j] = zdd, p[model.R0_F] - r_sf, p[model.R0_R] - r_sr, travel
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -363,10 +302,9 @@ def _take_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
     interval = h if index > 0 else 0.0
     for j in range(LANES):
         on = live[0, j] > 0.0
-        acc, travel, pitch = abs(X[0, j]), abs(X[3, j]), abs(X[4, j])
+        acc, travel = abs(X[0, j]), abs(X[3, j])
         W[_PEAK_ACC, j] = acc if on & (acc > W[_PEAK_ACC, j]) else W[_PEAK_ACC, j]
         W[_TRAVEL_PEAK, j] = travel if on & (travel > W[_TRAVEL_PEAK, j]) else W[_TRAVEL_PEAK, j]
-        W[_PITCH_PEAK, j] = pitch if on & (pitch > W[_PITCH_PEAK, j]) else W[_PITCH_PEAK, j]
         for i in range(2):
             off = interval * _time_below_zero(gaps[i, j], X[1 + i, j])
             W[_OFF_FRONT + i, j] += off if on else 0.0
@@ -381,23 +319,12 @@ def _take_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
             W[_AW_PEAK, j] = abs(x) if on & (abs(x) > W[_AW_PEAK, j]) else W[_AW_PEAK, j]
 
 
-@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _inside(pitch, S, j):
-    """Whether lane j's state is in the physical range (|z| < 1 m, angles < 1.5 rad) and finite."""
-    if pitch:
-        rates = (abs(S[5, j]) < np.inf) & (abs(S[6, j]) < np.inf) & (abs(S[7, j]) < np.inf) & (abs(S[8, j]) < np.inf)
-        angles = (abs(S[1, j]) < 1.5) & (abs(S[2, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[4, j]) < np.inf)
-        return (abs(S[0, j]) < 1.0) & angles & rates & (abs(S[9, j]) < np.inf)
-    return (abs(S[0, j]) < 1.0) & (abs(S[1, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[5, j]) < np.inf)
-
-
 @numba.njit(error_model="numpy", fastmath=FASTMATH, cache=True)
-def _block(pitch, first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
-    """RK4 for the rows first .. first + LANES - 1 (the last block repeats its last row in the spare lanes),
-    of the paper model or, with `pitch`, of the pitch model."""
-    n, n_params, n_state = P.shape[0], P.shape[1], X0.shape[1]
-    Pb, T, Rb = _block_array(N_PARAMS_PITCH), _block_array(7), _block_array(N_REFERENCES)
-    S, Y, KS = _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH)
+def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+    """RK4 for the rows first .. first + LANES - 1 (the last block repeats its last row in the spare lanes)."""
+    n = P.shape[0]
+    Pb, T, Rb = _block_array(N_PARAMS), _block_array(7), _block_array(N_REFERENCES)
+    S, Y, KS = _block_array(N_STATE), _block_array(N_STATE), _block_array(N_STATE)
     KG, Q = _block_array(N_INTEGRALS), _block_array(N_INTEGRALS)
     Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_SAMPLE_STATISTICS), _block_array(1)
     acc, mid, gaps = _block_array(_N_SAMPLED), _block_array(_N_SAMPLED), _block_array(2)
@@ -405,14 +332,14 @@ def _block(pitch, first, P, R, X0, row_table, n_steps, values, info, dt, sos, st
     longest = 0
     for j in range(LANES):
         r = min(first + j, n - 1)
-        for i in range(n_params):
+        for i in range(N_PARAMS):
             Pb[i, j] = P[r, i]
         for i in range(7):
             T[i, j] = info[row_table[r], i]
         for i in range(N_REFERENCES):
             Rb[i, j] = R[r, i]
         finite = True
-        for i in range(n_state):
+        for i in range(N_STATE):
             finite = finite and np.isfinite(X0[r, i])
             S[i, j] = X0[r, i] if np.isfinite(X0[r, i]) else 0.0
             Y[i, j] = S[i, j]
@@ -432,10 +359,7 @@ def _block(pitch, first, P, R, X0, row_table, n_steps, values, info, dt, sos, st
         for j in range(LANES):
             live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
-            if pitch:
-                _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
-            else:
-                _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
             if stage == 0:  # the channels at t_k
                 _take_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
             elif stage == 1:
@@ -450,11 +374,11 @@ def _block(pitch, first, P, R, X0, row_table, n_steps, values, info, dt, sos, st
         for j in range(LANES):
             for i in range(N_INTEGRALS):
                 Q[i, j] += dt / 6.0 * KG[i, j] if live[0, j] > 0.0 else 0.0
-            for i in range(n_state):
+            for i in range(N_STATE):
                 S[i, j] += dt / 6.0 * KS[i, j]
-            inside = _inside(pitch, S, j)
+            inside = (abs(S[0, j]) < 1.0) & (abs(S[1, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[5, j]) < np.inf)
             good[0, j] = good[0, j] if inside or live[0, j] == 0.0 else 0.0
-            for i in range(n_state):  # a diverged lane restarts from rest, so no NaN reaches a table index
+            for i in range(N_STATE):  # a diverged lane restarts from rest, so no NaN reaches a table index
                 S[i, j] = S[i, j] if inside else 0.0
                 Y[i, j] = S[i, j]
     for j in range(LANES):
@@ -472,9 +396,216 @@ def _block(pitch, first, P, R, X0, row_table, n_steps, values, info, dt, sos, st
 
 
 @numba.njit(parallel=True, error_model="numpy", fastmath=FASTMATH, cache=True)
-def _integrate_rows(pitch, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+def _integrate_rows(P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
     for b in numba.prange((P.shape[0] + LANES - 1) // LANES):
-        _block(pitch, b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
+        _block(b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
+
+
+# --------------------------------------------------------------------------- the pitch model's kernel
+# The pitch model (MODEL.md §12, pitch_generated.py) in the same SIMD design, in functions of its own: the
+# paper model's compiled kernel stays exactly as it was, and so do its numbers, bit for bit (one block for
+# both models behind a switch moved them by 1e-15: LLVM's fused multiply-adds depend on the code around).
+# Its front spin beta is coupled to the pitch through the slip, so all ten states stay; its tyre dampers
+# read the road's rates (the tables' slopes).
+N_PARAMS_PITCH = pitch_model.N_VECTOR
+PITCH_STATE = ("z", "theta", "gamma", "beta", "phi", "zd", "thetad", "gammad", "betad", "phid")
+PITCH_INTEGRALS = tuple(m.name for m in MEAN_SQUARES)
+PITCH_SAMPLE_STATISTICS = SAMPLED[:-1]
+PITCH_STATISTICS = PITCH_INTEGRALS + PITCH_SAMPLE_STATISTICS  # the columns of a pitch RowResult's stats
+(_P_OFF_FRONT, _P_OFF_REAR, _P_PEAK_ACC, _P_TRAVEL_PEAK, _P_PITCH_PEAK, _P_AW_SUM2, _P_AW_SUM4,
+ _P_AW_PEAK) = range(len(PITCH_SAMPLE_STATISTICS))
+PITCH_REFERENCES = REFERENCES + ("theta0",)
+_THETA_STATIC = len(REFERENCES)
+_N_SAMPLED_PITCH = 5  # channels of a sample: the seat's z'', the tyre gaps, the travel, theta - theta0
+N_STATE_PITCH, N_PITCH_INTEGRALS, N_PITCH_REFERENCES = len(PITCH_STATE), len(PITCH_INTEGRALS), len(PITCH_REFERENCES)
+N_PITCH_SAMPLE_STATISTICS = len(PITCH_SAMPLE_STATISTICS)
+
+
+def _pitch_lane_model() -> dict:
+    """pitch_generated's equations compiled for the lanes, as `_lane_model` does model.py's."""
+    namespace = dict(vars(pitch_generated)) | {"np": _lane["np"]}
+    for name in compiled.PITCH_FUNCTIONS:
+        source = getattr(pitch_generated, name)
+        python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
+        namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
+    return namespace
+
+
+_pitch = _pitch_lane_model()
+_pitch_response, _pitch_kinematics = _pitch["response"], _pitch["kinematics"]
+_pitch_wheelbase_rate, _pitch_tyre_gaps = _pitch["wheelbase_rate"], _pitch["tyre_gaps"]
+_pitch_params_of = _lane_params(N_PARAMS_PITCH)
+_pitch_integrands = _squares_of(MEAN_SQUARES)
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _slope(values, offset, last, x0, inv_dx, x):
+    """The slope of `_lookup`'s interpolation at x (of its segment; 0 where x is clamped)."""
+    pos = (x - x0) * inv_dx
+    inside = (pos > 0.0) & (pos < last)
+    pos = pos if pos > 0.0 else 0.0
+    pos = pos if pos < last else last
+    i = np.int64(pos)
+    slope = (values[offset + i + 1] - values[offset + i]) * inv_dx
+    return slope if inside else 0.0
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _inputs(T, j, values, t, wheelbase, wheelbase_rate):
+    """(U_f, U_r, U_f', U_r') of lane j at time t: its table read at the front contact and a wheelbase behind."""
+    offset_f, offset_r = np.int64(T[_OFF_F, j]), np.int64(T[_OFF_R, j])
+    last, x0, inv_dx, speed, follow = T[_LAST, j], T[_X0, j], T[_INV_DX, j], T[_SPEED, j], T[_FOLLOW, j]
+    x_f = speed * t
+    x_r = x_f - follow * wheelbase
+    u_f, u_r = _lookup(values, offset_f, last, x0, inv_dx, x_f), _lookup(values, offset_r, last, x0, inv_dx, x_r)
+    ud_f = _slope(values, offset_f, last, x0, inv_dx, x_f) * speed
+    ud_r = _slope(values, offset_r, last, x0, inv_dx, x_r) * (speed - follow * wheelbase_rate)
+    return u_f, u_r, ud_f, ud_r
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
+    """`_stage` for the pitch model: its ten states, z'' of the seat, theta'' integrated, theta sampled."""
+    w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
+    for j in range(LANES):
+        p = _pitch_params_of(P, j)
+        z, th, gam, beta, phi = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j]
+        zd, thd, gd, bd, pd = Y[5, j], Y[6, j], Y[7, j], Y[8, j], Y[9, j]
+        wheelbase = _pitch_kinematics(z, th, gam, p)[0]
+        u_f, u_r, ud_f, ud_r = _inputs(T, j, values, t, wheelbase, _pitch_wheelbase_rate(z, th, gam, zd, thd, gd, p))
+        _, acc, (F_zf, F_zr, _, _), length, _, seat = _pitch_response(z, th, gam, beta, phi, zd, thd, gd, bd, pd,
+                                                                       u_f, u_r, ud_f, ud_r, p)
+        gap_f, gap_r = _pitch_tyre_gaps(z, th, gam, u_f, u_r, p)
+        travel = length - R[_L_STATIC, j]
+        k = (zd, thd, gd, bd, pd, acc[0], acc[1], acc[2], acc[3], acc[4])
+        g = _pitch_integrands(Instant(seat, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j], acc[1]))
+        for i in range(N_STATE_PITCH):
+            KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
+            Y[i, j] = S[i, j] + h * k[i]
+        for i in range(N_PITCH_INTEGRALS):
+            KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
+        A[0, j], A[1, j], A[2, j], A[3, j], A[4, j] = seat, gap_f, gap_r, travel, th - R[_THETA_STATIC, j]
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _take_pitch_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
+    """`_take_sample` of the pitch model, with its pitch peak: one sample of the SAMPLED channels X per lane
+    (every dt / 2), into the sample statistics W of
+    the lanes that are live: the peaks, the time off the road since the lane's previous sample
+    (the tyre gaps linearly interpolated, so each lift-off and landing is timed to O(h^2)), and with
+    a filter the W_k-weighted acceleration's sums. `gaps` holds the previous sample's tyre gaps."""
+    if samples.shape[0] > 0:
+        for j in range(LANES):
+            samples[index, first + j] = X[0, j]
+    interval = h if index > 0 else 0.0
+    for j in range(LANES):
+        on = live[0, j] > 0.0
+        acc, travel, pitch = abs(X[0, j]), abs(X[3, j]), abs(X[4, j])
+        W[_P_PEAK_ACC, j] = acc if on & (acc > W[_P_PEAK_ACC, j]) else W[_P_PEAK_ACC, j]
+        W[_P_TRAVEL_PEAK, j] = travel if on & (travel > W[_P_TRAVEL_PEAK, j]) else W[_P_TRAVEL_PEAK, j]
+        W[_P_PITCH_PEAK, j] = pitch if on & (pitch > W[_P_PITCH_PEAK, j]) else W[_P_PITCH_PEAK, j]
+        for i in range(2):
+            off = interval * _time_below_zero(gaps[i, j], X[1 + i, j])
+            W[_P_OFF_FRONT + i, j] += off if on else 0.0
+            gaps[i, j] = X[1 + i, j] if on else gaps[i, j]
+        aw[0, j] = X[0, j]
+    if sos.shape[0] > 0:
+        _filter(sos, Z, aw)
+        for j in range(LANES):
+            on, x = live[0, j] > 0.0, aw[0, j]
+            W[_P_AW_SUM2, j] += x * x if on else 0.0
+            W[_P_AW_SUM4, j] += x * x * x * x if on else 0.0
+            W[_P_AW_PEAK, j] = abs(x) if on & (abs(x) > W[_P_AW_PEAK, j]) else W[_P_AW_PEAK, j]
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _inside_pitch(S, j):
+    """Whether lane j's state is in the physical range (|z| < 1 m, angles < 1.5 rad) and finite."""
+    rates = (abs(S[5, j]) < np.inf) & (abs(S[6, j]) < np.inf) & (abs(S[7, j]) < np.inf) & (abs(S[8, j]) < np.inf)
+    angles = (abs(S[1, j]) < 1.5) & (abs(S[2, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[4, j]) < np.inf)
+    return (abs(S[0, j]) < 1.0) & angles & rates & (abs(S[9, j]) < np.inf)
+
+
+@numba.njit(error_model="numpy", fastmath=FASTMATH, cache=True)
+def _pitch_block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+    """`_block` of the pitch model: RK4 for the rows first .. first + LANES - 1."""
+    n, n_params, n_state = P.shape[0], N_PARAMS_PITCH, N_STATE_PITCH
+    Pb, T, Rb = _block_array(N_PARAMS_PITCH), _block_array(7), _block_array(N_PITCH_REFERENCES)
+    S, Y, KS = _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH)
+    KG, Q = _block_array(N_PITCH_INTEGRALS), _block_array(N_PITCH_INTEGRALS)
+    Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_PITCH_SAMPLE_STATISTICS), _block_array(1)
+    acc, mid, gaps = _block_array(_N_SAMPLED_PITCH), _block_array(_N_SAMPLED_PITCH), _block_array(2)
+    steps, good, live = _block_array(1), _block_array(1), _block_array(1)
+    longest = 0
+    for j in range(LANES):
+        r = min(first + j, n - 1)
+        for i in range(n_params):
+            Pb[i, j] = P[r, i]
+        for i in range(7):
+            T[i, j] = info[row_table[r], i]
+        for i in range(N_PITCH_REFERENCES):
+            Rb[i, j] = R[r, i]
+        finite = True
+        for i in range(n_state):
+            finite = finite and np.isfinite(X0[r, i])
+            S[i, j] = X0[r, i] if np.isfinite(X0[r, i]) else 0.0
+            Y[i, j] = S[i, j]
+        for i in range(N_PITCH_INTEGRALS):
+            Q[i, j] = 0.0
+        for i in range(_FILTER_STATES):
+            Z[i, j] = 0.0
+        for i in range(N_PITCH_SAMPLE_STATISTICS):
+            W[i, j] = 0.0
+        gaps[0, j], gaps[1, j] = 0.0, 0.0
+        good[0, j] = 1.0 if finite else 0.0
+        steps[0, j] = n_steps[r]
+        longest = max(longest, n_steps[r])
+    h = 0.5 * dt
+    for k in range(longest):
+        t = k * dt
+        for j in range(LANES):
+            live[0, j] = 1.0 if k < steps[0, j] else 0.0
+        for stage in range(4):
+            _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            if stage == 0:  # the channels at t_k
+                _take_pitch_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
+            elif stage == 1:
+                for i in range(_N_SAMPLED_PITCH):
+                    for j in range(LANES):
+                        mid[i, j] = acc[i, j]
+            elif stage == 2:  # at t_k + dt / 2: the mean of the two midpoint stages, O(dt^3)
+                for i in range(_N_SAMPLED_PITCH):
+                    for j in range(LANES):
+                        mid[i, j] = 0.5 * (mid[i, j] + acc[i, j])
+                _take_pitch_sample(2 * k + 1, first, mid, gaps, live, h, sos, Z, W, aw, samples)
+        for j in range(LANES):
+            for i in range(N_PITCH_INTEGRALS):
+                Q[i, j] += dt / 6.0 * KG[i, j] if live[0, j] > 0.0 else 0.0
+            for i in range(n_state):
+                S[i, j] += dt / 6.0 * KS[i, j]
+            inside = _inside_pitch(S, j)
+            good[0, j] = good[0, j] if inside or live[0, j] == 0.0 else 0.0
+            for i in range(n_state):  # a diverged lane restarts from rest, so no NaN reaches a table index
+                S[i, j] = S[i, j] if inside else 0.0
+                Y[i, j] = S[i, j]
+    for j in range(LANES):
+        r = first + j
+        if r < n:
+            ok[r] = good[0, j] > 0.0
+            run_time, n_samples = steps[0, j] * dt, 2.0 * steps[0, j]
+            for i in range(N_PITCH_INTEGRALS):
+                stats[r, i] = Q[i, j] / run_time
+            for i in range(2):  # the last half step, after the last sample: as that sample
+                W[_P_OFF_FRONT + i, j] += h if gaps[i, j] < 0.0 else 0.0
+            for i in range(N_PITCH_SAMPLE_STATISTICS):
+                scale = 1.0 / run_time if i <= _P_OFF_REAR else 1.0 / n_samples if i in (_P_AW_SUM2, _P_AW_SUM4) else 1.0
+                stats[r, N_PITCH_INTEGRALS + i] = W[i, j] * scale
+
+
+@numba.njit(parallel=True, error_model="numpy", fastmath=FASTMATH, cache=True)
+def _integrate_pitch_rows(P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+    for b in numba.prange((P.shape[0] + LANES - 1) // LANES):
+        _pitch_block(b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
 
 
 @dataclass
@@ -505,16 +636,20 @@ class RowResult:
         """(n, 1): the mean square of the filtered z''."""
         return self.stats[:, [STATISTICS.index("aw_ms")]]
 
+    columns: tuple[str, ...] = STATISTICS  # the columns of `stats` (PITCH_STATISTICS for the pitch model)
+
     def statistics(self, duration) -> Statistics:
-        """The rows' statistics as metrics.metrics takes them (arrays); `duration` (s) of each row."""
-        return dict(zip(STATISTICS, self.stats.T)) | {"aw_duration": np.asarray(duration, float)}
+        """The rows' statistics as metrics.metrics takes them (arrays); `duration` (s) of each row. Those the
+        paper model does not gather (theta''^2, the pitch peak) are 0."""
+        zero = {name: np.zeros(len(self.stats)) for name in PITCH_STATISTICS if name not in self.columns}
+        return zero | dict(zip(self.columns, self.stats.T)) | {"aw_duration": np.asarray(duration, float)}
 
 
 def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_steps, dt: float = DEFAULT_DT,
                   sos: np.ndarray | None = None, samples: bool = False, references: np.ndarray | None = None,
                   model_name: str = "paper") -> RowResult:
-    """Run the kernel on rows: parameter vectors P (n, N_PARAMS), start states X0 (n, 6, STATE order)
-    (of the pitch model: P (n, N_PARAMS_PITCH), pitch_model.vector's, and X0 (n, 10, PITCH_STATE order)),
+    """Run the kernel on rows: parameter vectors P (n, N_PARAMS), start states X0 (n, 6, STATE order),
+    (of the pitch model: P (n, N_PARAMS_PITCH) of pitch_model.vector, X0 (n, 10, PITCH_STATE order)),
     the index of each row's table in `tables` and its number of RK4 steps of dt (scalars apply to all).
     `sos`: second-order sections (scipy's layout) for the filtered z'', designed for a sample interval dt / 2.
     `references` (n, N_REFERENCES): each row's static state on level ground (`static_references`, the default).
@@ -538,16 +673,18 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
     R = np.ascontiguousarray(references, dtype=float)
     order = np.argsort(-n_steps, kind="stable")
     trace = np.zeros((2 * int(n_steps.max(initial=0)) if samples else 0, -(-n // LANES) * LANES))
-    stats, ok = np.empty((n, len(STATISTICS))), np.zeros(n, dtype=np.bool_)
+    columns = PITCH_STATISTICS if pitch else STATISTICS
+    stats, ok = np.empty((n, len(columns))), np.zeros(n, dtype=np.bool_)
     if n:
-        _integrate_rows(pitch, P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
-                        n_steps[order], tables.values, tables.info, float(dt), sos, stats, ok, trace)
+        integrate = _integrate_pitch_rows if pitch else _integrate_rows
+        integrate(P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
+                  n_steps[order], tables.values, tables.info, float(dt), sos, stats, ok, trace)
     back = np.argsort(order)
     stats, ok = stats[back], ok[back]
     stats[~ok] = np.nan
     if len(sos) == 0:
-        stats[:, STATISTICS.index("aw_ms"):] = np.nan
-    return RowResult(stats, ok, trace[:, :n][:, back] if samples else None)
+        stats[:, columns.index("aw_ms"):] = np.nan
+    return RowResult(stats, ok, trace[:, :n][:, back] if samples else None, columns)
 
 
 def warm_up() -> float:
@@ -643,7 +780,7 @@ def static_references(P: np.ndarray) -> np.ndarray:
     p, cg, sg = P.T, np.cos(gam), np.sin(gam)
     F_zf, F_zr, _, _ = model.tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
     length, _ = model.spring_geometry(cg, sg, p)
-    return np.stack([F_zf, F_zr, length, 0.0 * length], axis=1)
+    return np.stack([F_zf, F_zr, length], axis=1)
 
 
 def pitch_references(P: np.ndarray) -> np.ndarray:
@@ -696,8 +833,8 @@ class _CaseGroup:
             R, X0 = static_references(rows), start_states(rows, self.tables, start, case)
         run = simulate_rows(self.tables, rows, X0, case, self.n_steps[case], self.dt,
                             sos=_wk_sos(self.dt / 2) if weighted else None, references=R, model_name=model_name)
-        static = StaticState(R[:, _F0_F], R[:, _F0_R], R[:, _L_STATIC], R[:, _L_STATIC] - rows[:, L0],
-                             R[:, _THETA_STATIC])
+        theta = R[:, _THETA_STATIC] if model_name == "pitch" else 0.0
+        static = StaticState(R[:, _F0_F], R[:, _F0_R], R[:, _L_STATIC], R[:, _L_STATIC] - rows[:, L0], theta)
         values = metrics(run.statistics(self.n_steps[case] * self.dt), static)
         return {name: v for name, v in values.items() if weighted or name not in WEIGHTED}, run.ok
 

@@ -75,8 +75,9 @@ def positive(x):
 def tyre_load(stiffness, damping, compression, compression_rate):
     """F_z = max(0, c delta + d delta') while delta > 0, else 0 (MODEL.md §12): a tyre only pushes.
 
-    With d = 0 this is c max(0, delta) to the bit, the paper's tyre."""
-    return np.maximum(0.0, stiffness * compression + damping * compression_rate * positive(compression))
+    Written so that with d = 0 it is c max(0, delta) to the bit (the paper's tyre), fused multiply-adds or not."""
+    spring = stiffness * np.maximum(0.0, compression)
+    return np.maximum(0.0, spring + damping * compression_rate * positive(compression))
 
 
 def tyre_forces(z, cg, sg, beta, phi, gd, bd, pd, u_f, u_r, p, zd=0.0, ud_f=0.0, ud_r=0.0):
