@@ -267,8 +267,9 @@ def _variable_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
     for name, (low, high) in PHYSICAL_LIMITS.items():
         for bounds, ok in [((low, high), True), ((_down(low, float), high), False), ((low, _up(high, float)), False),
                            ((high, low), False), ((low, low), False), (("abc", high), False)]:
-            # the default model (paper) refuses the pitch model's variables, each at its name
-            cases.append(({name: list(bounds)}, _bounds_argv({name: bounds}), ok and name not in PITCH_ONLY))
+            # the default model (paper) refuses the pitch model's variables and tyre damping, each at its name
+            refused = name in PITCH_ONLY or name in ("d_zf", "d_zr")
+            cases.append(({name: list(bounds)}, _bounds_argv({name: bounds}), ok and not refused))
     cases += [({"wheels": [1.0, 2.0]}, _bounds_argv({"wheels": (1.0, 2.0)}), False), ({}, _bounds_argv({}), False)]
     return cases + [({"K_s": [1e4, math.inf]}, _bounds_argv({"K_s": (1e4, math.inf)}), False),
                     ({"K_s": 1e4}, None, False), (None, None, False)]

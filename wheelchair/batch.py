@@ -178,13 +178,25 @@ def _lane_params(n_params: int = N_PARAMS):
     return numba.njit(inline="always")(namespace["lane_params"])
 
 
+def _undamped_tyre(stiffness, damping, compression, compression_rate):
+    """The paper's tyre, c max(0, delta), as model.tyre_load of d = 0, in the paper model's lanes.
+
+    With model.tyre_load itself the kernel's numbers moved by up to 2e-13 (LLVM fuses multiply-adds
+    by the code around them), so the paper model's kernel keeps the paper's tyre, bit for bit, and
+    refuses tyre dampers (`CaseEvaluator`): its studies with tyre damping run the pitch model.
+    """
+    return stiffness * np.maximum(0.0, compression)
+
+
 def _lane_model() -> dict:
-    """model.py's closed form compiled for the lanes: inlined, numpy's cos and sin replaced by `_taylor`."""
+    """model.py's closed form compiled for the lanes: inlined, numpy's cos and sin replaced by `_taylor`,
+    the tyre the paper's (`_undamped_tyre`)."""
     lane_np: Any = types.ModuleType("lane_np")
     lane_np.cos, lane_np.sin = _taylor("cos", False, 13), _taylor("sin", True, 12)
     lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
-    namespace = dict(vars(model)) | {"np": lane_np}
-    for name in compiled._CLOSED_FORM + ("relaxed_rear_spin",):
+    tyre = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(_undamped_tyre)
+    namespace = dict(vars(model)) | {"np": lane_np, "tyre_load": tyre}
+    for name in tuple(n for n in compiled._CLOSED_FORM if n != "tyre_load") + ("relaxed_rear_spin",):
         source = getattr(model, name)
         python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
         namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
@@ -399,6 +411,10 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
 def _integrate_rows(P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
     for b in numba.prange((P.shape[0] + LANES - 1) // LANES):
         _block(b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
+
+
+PAPER_KERNEL_UNDAMPED = ("the batched kernel runs the paper model with the paper's undamped tyres (d_zf = d_zr = 0): "
+                         "choose model pitch for a study with tyre damping (simulate runs either model with it)")
 
 
 # --------------------------------------------------------------------------- the pitch model's kernel
@@ -879,6 +895,8 @@ class CaseEvaluator:
         P = np.asarray(P, dtype=float)
         if P.ndim != 3 or P.shape[0] != self.n_cases or P.shape[2] != self.n_params:
             raise ValueError(f"P must be ({self.n_cases}, n, {self.n_params}), got {P.shape}")
+        if self.model_name == "paper" and np.any(P[:, :, [model.D_ZF, model.D_ZR]] != 0.0):
+            raise ValueError(PAPER_KERNEL_UNDAMPED)
         out = {name: np.full(P.shape[:2], np.nan) for name in METRICS}
         ok = np.zeros(P.shape[:2], dtype=bool)
         for group in self.groups:

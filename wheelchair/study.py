@@ -206,6 +206,10 @@ class StudySpec(Request):
         name = lacking(self.model, self.variables)
         if name is not None:
             refuse(("variables", name), lacks_message(self.model, name), list(self.variables[name]))
+        damper = next((n for n in ("d_zf", "d_zr") if n in self.variables), None)
+        if self.model == "paper" and damper is not None:  # the kernel keeps the paper's tyres (batch._undamped_tyre)
+            refuse(("variables", damper), "a study of the paper model runs the paper's undamped tyres: choose model "
+                   "pitch to vary tyre damping", list(self.variables[damper]))
         return self
 
     @model_validator(mode="after")
