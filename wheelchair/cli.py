@@ -6,30 +6,55 @@ requests as the API (Scenario, SimulationRequest, StudySpec), so a refused value
 gets the same message here as in the API's 422: `FLAG: MESSAGE`.
 
 This module is the parser; `commands` builds the requests and runs them. The parser's help
-comes from the fields' declarations in `fields` (plain data), so `--help` and a parse error
-load neither numpy nor pydantic (README "Start-up").
+comes from the fields' declarations in `fields` (plain data) and from the scenario kinds' JSON
+schema (scenario_schema.json, generated from scenarios.py), so `--help` and a parse error load
+neither numpy nor pydantic (README "Start-up").
 """
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+from pathlib import Path
 
-from .fields import (DESIGN_VARIABLES, METRICS, PRESET_NAMES, ROAD_CLASSES, SCENARIO, SCENARIOS, SIMULATION,
-                     START_OPTIONS, STUDY, TERMINATIONS)
+from .fields import DESIGN_VARIABLES, METRICS, PRESET_NAMES, SIMULATION, START_OPTIONS, STUDY, TERMINATIONS
 from .parameters import PARAMETER_NAMES
+
+# The scenario kinds' schema as scenarios.write_schema() wrote it (tests/wheelchair/test_scenarios.py
+# checks that it is today's): each field with its description, default, bounds and flag.
+SCENARIO_SCHEMA = json.loads(Path(__file__).with_name("scenario_schema.json").read_text())
+
+
+def scenario_kinds(schema: dict) -> dict[str, dict]:
+    """kind -> its schema (properties, description), in the order the kinds were declared."""
+    definitions = [schema["$defs"][choice["$ref"].rsplit("/", 1)[1]] for choice in schema["oneOf"]]
+    return {d["properties"]["kind"]["const"]: d for d in definitions}
+
+
+def scenario_fields(schema: dict) -> dict[str, tuple[dict, list[str]]]:
+    """field -> (its schema in the first kind that has it, the kinds that have it)."""
+    fields: dict[str, tuple[dict, list[str]]] = {}
+    for kind, definition in scenario_kinds(schema).items():
+        for name, prop in definition["properties"].items():
+            fields.setdefault(name, (prop, []))[1].append(kind)
+    return fields
+
+
+def scenario_flags(schema: dict) -> dict[str, str]:
+    """field -> its flag: the `flag` of its metadata, else --NAME (null: none, e.g. a scenario's name)."""
+    flags = {name: prop.get("flag", "--" + name.replace("_", "-")) for name, (prop, _) in scenario_fields(schema).items()}
+    return {name: flag for name, flag in flags.items() if flag}
+
 
 # Where each field of a request comes from on the command line. A refused field is reported
 # as `FLAG: MESSAGE`, the message being the request's own (the API's 422 says the same).
-SCENARIO_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0", "speed_kmh": "--speed-kmh",
-                  "duration": "--duration", "road_seed": "--road-seed", "n_sines": "--n-sines",
-                  "curb_start": "--curb-start", "curb_height": "--curb-height", "user_mass_kg": "--user-mass-kg"}
+SCENARIO_FLAGS = scenario_flags(SCENARIO_SCHEMA)
 SIMULATE_FLAGS = {"user_mass": "--user-mass", "start": "--start"}  # and --set NAME=VALUE for overrides
 STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "constraints": "--constraint",
                "pop_size": "--pop-size", "n_gen": "--generations", "seed": "--seed",
                "crossover_prob": "--crossover-prob", "crossover_eta": "--crossover-eta",
                "mutation_prob": "--mutation-prob", "mutation_eta": "--mutation-eta", "termination": "--termination",
                "ftol": "--ftol"}
-ROAD_KINDS = ("random", "road_bump")  # the kinds the road flags may be given with
 MAX_ROAD_SEEDS = 100  # simulate --road-seeds: one accurate run per seed
 BENCH_PARTS = ("kernel", "startup", "study")  # bench --only
 
@@ -39,7 +64,8 @@ def _dest(flag: str) -> str:
 
 
 def _help(table: dict[str, dict], name: str, default: bool = True) -> str:
-    """A flag's help: the field's description in its declaration (a table of `fields`), and its default."""
+    """A flag's help: the field's description in its declaration (a table of `fields`, or a scenario field's
+    schema), and its default."""
     field = table[name]
     text = field["description"]
     value = field.get("default")
@@ -77,27 +103,47 @@ def _assignment(text: str) -> tuple[str, int | float | str]:
     return name, _value(value)  # the request checks the name and the number
 
 
-def add_road_flags(parser: argparse.ArgumentParser) -> None:
-    """The flags of a scenario's road, and --user-mass: shared by `simulate` and `optimise`."""
-    parser.add_argument("--road-class", metavar=_choices(ROAD_CLASSES), help=_help(SCENARIO, "road_class"))
-    parser.add_argument("--phi0", help=_help(SCENARIO, "phi0"))
-    parser.add_argument("--speed-kmh", help=_help(SCENARIO, "speed_kmh"))
-    parser.add_argument("--duration", help=_help(SCENARIO, "duration"))
-    parser.add_argument("--road-seed", help=_help(SCENARIO, "road_seed"))
-    parser.add_argument("--n-sines", help=_help(SCENARIO, "n_sines"))
-    parser.add_argument("--curb-start", help=_help(SCENARIO, "curb_start"))
-    parser.add_argument("--curb-height", help=_help(SCENARIO, "curb_height"))
-    parser.add_argument("--user-mass-kg", metavar="KG", help=_help(SCENARIO, "user_mass_kg"))
+def _kind_help(schema: dict) -> str:
+    kinds = scenario_kinds(schema)
+    return ("the load case: " + "; ".join(f"{k}: {d['description']}" for k, d in kinds.items())
+            + f" (default {next(iter(kinds))})").replace("%", "%%")
+
+
+def _field_help(prop: dict, kinds: list[str], every_kind: bool) -> str:
+    """A scenario flag's help: the kinds that read it (unless all do), its description, its default."""
+    text = _help({"field": prop}, "field")
+    return text if every_kind else f"{', '.join(kinds)}: {text}"
+
+
+def _choices_of(prop: dict) -> list[str] | None:
+    for branch in prop.get("anyOf", [prop]):
+        if "enum" in branch:
+            return branch["enum"]
+    return None
+
+
+def add_scenario_flags(parser: argparse.ArgumentParser, schema: dict) -> None:
+    """A flag per field of the scenario kinds (their schema), and --user-mass: shared by `simulate` and `optimise`."""
+    every_kind = len(scenario_kinds(schema))
+    flags = scenario_flags(schema)
+    for name, (prop, kinds) in scenario_fields(schema).items():
+        if name not in flags:
+            continue
+        if name == "kind":
+            parser.add_argument(flags[name], metavar=_choices(scenario_kinds(schema)), help=_kind_help(schema))
+            continue
+        choices = _choices_of(prop)
+        parser.add_argument(flags[name], metavar=_choices(choices) if choices else None,
+                            help=_field_help(prop, kinds, len(kinds) == every_kind))
     parser.add_argument("--user-mass", action="store_true", default=None,
                         help=_help(SIMULATION, "user_mass", False))
 
 
-def _add_simulate(sub) -> None:
+def _add_simulate(sub, schema: dict) -> None:
     p = sub.add_parser("simulate", help="simulate one design on a scenario")
-    p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(SCENARIO, "kind"))
     p.add_argument("--set", dest="overrides", action="append", type=_assignment, default=[], metavar="NAME=VALUE",
                    help=f"override a parameter (SI units); names: {' '.join(PARAMETER_NAMES)}")
-    add_road_flags(p)
+    add_scenario_flags(p, schema)
     p.add_argument("--start", metavar=_choices(START_OPTIONS), help=_help(SIMULATION, "start"))
     p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance of the integrator (default 1e-9)")
     p.add_argument("--road-seeds", metavar="0-9", type=_seed_list,
@@ -131,13 +177,12 @@ def _bound(text: str) -> tuple[str, tuple[int | float | str, int | float | str]]
     return name, (_value(low), _value(high))  # the study checks the numbers
 
 
-def _add_optimise(sub) -> None:
+def _add_optimise(sub, schema: dict) -> None:
     p = sub.add_parser("optimise", help="NSGA-II over the suspension design variables")
     p.add_argument("--preset", choices=PRESET_NAMES, help="start from a ready study (README 'Studies and presets'); "
                    "the other flags change it, a scenario flag in each of its scenarios")
     p.add_argument("--spec", metavar="STUDY.json", help="start from a study file, the API's request body; the other "
                    "flags change it, a scenario flag in each of its scenarios")
-    p.add_argument("--scenario", metavar=_choices(SCENARIOS), help=_help(SCENARIO, "kind"))
     p.add_argument("--variables", type=_comma_list,
                    help=f"comma-separated design variables (default all: {','.join(DESIGN_VARIABLES)})")
     p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
@@ -151,7 +196,7 @@ def _add_optimise(sub) -> None:
         if name not in ("user_mass", "objectives", "constraints", "termination"):
             p.add_argument(flag, help=_help(STUDY, name))
     p.add_argument("--termination", metavar=_choices(TERMINATIONS), help=_help(STUDY, "termination"))
-    add_road_flags(p)
+    add_scenario_flags(p, schema)
     p.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint here after every generation")
     p.add_argument("--resume", metavar="FILE", help="continue the run saved in this checkpoint")
     p.add_argument("--out", metavar="FRONT.json", help="write the front (X, F, norms, compromise) as JSON")
@@ -171,11 +216,12 @@ def _add_bench(sub) -> None:
     p.set_defaults(parser=p)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(schema: dict = SCENARIO_SCHEMA) -> argparse.ArgumentParser:
+    """The parser, its scenario flags from `schema` (scenarios.scenario_schema() for kinds declared since)."""
     parser = argparse.ArgumentParser(prog="python -m wheelchair", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    _add_simulate(sub)
-    _add_optimise(sub)
+    _add_simulate(sub, schema)
+    _add_optimise(sub, schema)
     _add_bench(sub)
     return parser
 

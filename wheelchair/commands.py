@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from .cli import BENCH_PARTS, MAX_ROAD_SEEDS, ROAD_KINDS, SCENARIO_FLAGS, SIMULATE_FLAGS, STUDY_FLAGS, _dest, _value
+from .cli import BENCH_PARTS, MAX_ROAD_SEEDS, SIMULATE_FLAGS, STUDY_FLAGS, _dest, _value, scenario_flags
 from .metrics import METRICS
 from .parameters import ParameterError
 from .presets import PRESETS
-from .scenarios import SCENARIOS, Scenario
+from .scenarios import KINDS, Scenario, scenario_schema
 from .simulate import SimulationError, SimulationRequest
 from .study import DESIGN_VARIABLES, StudySpec, run_study
 
@@ -32,12 +32,17 @@ def _dotted(loc: tuple) -> str:
     return ".".join(map(str, loc))
 
 
+def _scenario_flags() -> dict[str, str]:
+    """field -> flag of every declared kind's fields (the parser's, unless a kind was declared since)."""
+    return scenario_flags(scenario_schema())
+
+
 def _flag_of(loc: tuple, flags: dict[str, str]) -> str:
     """The flag of a field, a scenario field included (`scenario.x`, or `scenarios.i.x` of a study)."""
     if loc[0] == "scenario" and len(loc) > 1:
-        return SCENARIO_FLAGS.get(loc[1], _dotted(loc))
+        return _scenario_flags().get(loc[1], _dotted(loc))
     if loc[0] == "scenarios" and len(loc) > 2:
-        return SCENARIO_FLAGS.get(loc[2], _dotted(loc))
+        return _scenario_flags().get(loc[2], _dotted(loc))
     return flags.get(loc[0], _dotted(loc))
 
 
@@ -51,14 +56,18 @@ def build(parser: argparse.ArgumentParser, model, data: dict, flag_of):
 
 
 def scenario_fields(args) -> dict:
-    return _given(args, SCENARIO_FLAGS)
+    return _given(args, {name: flag for name, flag in _scenario_flags().items() if hasattr(args, _dest(flag))})
 
 
-def check_road_flags(parser: argparse.ArgumentParser, args, scenario: Scenario) -> None:
-    """A usage rule of the command line: a road flag with a scenario that has no random road does nothing."""
-    if scenario.kind not in ROAD_KINDS and (args.road_class is not None or args.phi0 is not None):
-        flag = "--road-class" if args.road_class is not None else "--phi0"
-        parser.error(f"{flag}: applies to road scenarios only, not {scenario.kind!r}")
+def check_scenario_flags(parser: argparse.ArgumentParser, args, scenarios: list[Scenario]) -> None:
+    """A usage rule of the command line: a scenario flag must be a field of a scenario's kind (a field of
+    another kind is dropped, as stored scenarios of the flat shape need), else it would do nothing."""
+    for name in scenario_fields(args):
+        if not any(name in type(s).model_fields for s in scenarios):
+            kinds = sorted({s.kind for s in scenarios})
+            owners = [kind for kind, cls in KINDS.items() if name in cls.model_fields]
+            parser.error(f"{_scenario_flags()[name]}: applies to {' and '.join(owners)} scenarios only, "
+                         f"not {' or '.join(map(repr, kinds))}")
 
 
 def simulation_from_args(parser: argparse.ArgumentParser, args) -> SimulationRequest:
@@ -71,7 +80,7 @@ def simulation_from_args(parser: argparse.ArgumentParser, args) -> SimulationReq
         return _flag_of(loc, SIMULATE_FLAGS)
 
     request = build(parser, SimulationRequest, data, flag_of)
-    check_road_flags(parser, args, request.scenario)
+    check_scenario_flags(parser, args, [request.scenario])
     return request
 
 
@@ -99,7 +108,7 @@ def run_simulate(parser, args) -> int:
     summary = result.summary()
     if args.plot:
         from .plotting import plot_histories
-        plot_histories({"design": result}, args.plot, f"{scenario.kind}: {SCENARIOS[scenario.kind]}")
+        plot_histories({"design": result}, args.plot, f"{scenario.kind}: {scenario.description()}")
     print(json.dumps(summary, indent=2) if args.json else _readable(summary))
     return 0
 
@@ -137,7 +146,7 @@ def run_road_seeds(parser, args, request: SimulationRequest) -> int:
         result = _simulate_once(parser, seeded, args.rtol)
         if result is None:
             return 1
-        runs.append({"road_seed": seeded.scenario.road_seed, "metrics": result.metrics})
+        runs.append({"road_seed": seeded.scenario.model_dump()["road_seed"], "metrics": result.metrics})
     names = [name for name in METRICS if all(name in r["metrics"] for r in runs)]
     report = {"scenario": request.scenario.as_dict(), "parameters": request.parameters().as_dict(),
               "road_seeds": [r["road_seed"] for r in runs],
@@ -236,8 +245,7 @@ def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
         return f"{source} {_dotted(loc)}"
 
     spec = build(parser, StudySpec, data, flag_of)
-    for scenario in spec.scenarios:
-        check_road_flags(parser, args, scenario)
+    check_scenario_flags(parser, args, spec.scenarios)
     return spec
 
 

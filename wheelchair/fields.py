@@ -1,8 +1,9 @@
 """The requests' fields as plain data: each field's default, bounds and description, and the names they cite.
 
-The request models (`scenarios.Scenario`, `simulate.SimulationRequest`, `study.StudySpec`) declare a
-field as its type and `Field(**TABLE[name])` of the tables below, adding only what needs their own
-code (a default factory, a validator); the command line builds its flags' help from the same entries.
+The request models (`simulate.SimulationRequest`, `study.StudySpec`) declare a field as its type and
+`Field(**TABLE[name])` of the tables below, adding only what needs their own code (a default factory,
+a validator); the command line builds its flags' help from the same entries. A scenario's fields are
+its kind's class (scenarios.py), which the command line reads from the generated scenario_schema.json.
 This module imports neither numpy nor pydantic (0.3 s to import together on the 2-core machine), so
 `python -m wheelchair optimise --help` needs only the standard library (README "Start-up").
 """
@@ -13,19 +14,9 @@ from typing import Any
 
 from .parameters import USER_MASS
 
-SCENARIOS: dict[str, str] = {
-    "random": "random road of an ISO 8608 spectrum driven at constant speed (paper Tab. 6: Phi_0 = 5e-6, 8 km/h)",
-    "step": "rear actuator steps up 5 cm in 10 ms at t = 1.5 s (paper's quarter-car case, m_s = 50 kg)",
-    "bump": "2 cm actuator pulse under the front at 0.25 s and the rear at 0.75 s (paper's bump case, m_s = 130 kg)",
-    "road_bump": "a cosine bump on a flat road driven at constant speed",
-    "curb": "rolling off a kerb of curb_height at constant speed; the rear tyre follows by the wheelbase (MODEL.md §11)",
-}
-# Run length (s) when `duration` is unset; a random road runs one period of its sum of sines instead.
-DEFAULT_DURATION = {"step": 3.0, "bump": 2.0, "road_bump": 3.0, "curb": 3.0}
 PAPER_DURATION = 5.0  # s: the paper's study (and, before issue 10, every random road without a duration)
 PAPER_PHI0 = 5e-6  # m^2/(rad/m), the paper's Tab. 6 (between ISO classes B and C)
 MAX_DURATION = 600.0  # s, a given duration or a road's period
-BUMP_REAR_DELAY = 0.5  # s between the bump case's pulse under the front and under the rear (the paper's)
 # ISO 8608 class means of Phi_0 at Omega_0 = 1 rad/m, m^2/(rad/m) (MODEL.md §6).
 ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCDEFGH")}
 
@@ -84,37 +75,8 @@ TERMINATIONS = ("n_gen", "tolerance")
 MAX_SCENARIOS, MAX_CONSTRAINTS = 20, 10
 PRESET_NAMES = ("paper", "engineering")  # presets.PRESETS, in this order
 
-# Field name -> the keyword arguments of its pydantic `Field` (default, bounds, description).
-SCENARIO: dict[str, dict[str, Any]] = {
-    "name": dict(default=None, min_length=1, max_length=60, description="the scenario's name in a study's results "
-                 "(unset: made from its kind and load, e.g. 'road, 80 kg'; names are unique within a study)"),
-    "kind": dict(default="random", description="the load case: " + "; ".join(f"{k}: {v}" for k, v in SCENARIOS.items())),
-    "road_class": dict(default=None, description="random road: ISO 8608 class A..H, by its mean Phi_0 (give this or "
-                       "phi0, not both)"),
-    "phi0": dict(default=None, gt=0, le=1, description="random road: roughness Phi_0 at 1 rad/m, m^2/(rad/m) "
-                 f"(unset, and no road_class: the paper's {PAPER_PHI0:g})"),
-    "speed_kmh": dict(default=8.0, gt=0, le=60, description="driving speed on a road (random, road_bump, curb), km/h"),
-    "duration": dict(default=None, gt=0, le=MAX_DURATION, description="run length, s (unset: a random road runs one "
-                     "period of its sum of sines, 2 pi / (dOmega v), 17.165 s for the paper's road at 8 km/h; "
-                     "otherwise " + ", ".join(f"{k} {v:g}" for k, v in DEFAULT_DURATION.items()) + ")"),
-    "road_seed": dict(default=0, ge=0, le=2**32 - 1, description="random road: seed of the random phases"),
-    "n_sines": dict(default=200, ge=2, le=5000, description="random road: number of sines"),
-    "bump_start": dict(default=1.0, ge=0, le=1000, description="road_bump: start of the bump along the road, m"),
-    "bump_length": dict(default=0.5, gt=0, le=100, description="road_bump: length of the bump, m"),
-    "bump_height": dict(default=0.02, ge=-0.5, le=0.5, description="road_bump: bump height, m (< 0: a dip)"),
-    "step_time": dict(default=1.5, ge=0, le=MAX_DURATION, description="step: when the rear actuator steps, s"),
-    "step_height": dict(default=0.05, ge=-0.2, le=0.2,
-                        description="step: height of the rear actuator's step, m (< 0: a step down)"),
-    "pulse_time": dict(default=0.25, ge=0, le=MAX_DURATION, description="bump: when the pulse passes under the "
-                       f"front, s (the rear follows {BUMP_REAR_DELAY:g} s later)"),
-    "pulse_height": dict(default=0.02, ge=-0.2, le=0.2, description="bump: height of the actuator pulse, m"),
-    "curb_start": dict(default=1.0, ge=0, le=1000, description="curb: distance to the kerb's edge, m"),
-    "curb_height": dict(default=0.05, gt=0, le=0.3, description="curb: height of the kerb the chair rolls off, m "
-                        "(e.g. 0.05, 0.10, 0.15)"),
-    "user_mass_kg": dict(default=0.0, ge=0, le=250, description="the user's mass on board, kg, on top of the chair's "
-                         "sprung mass (0: an empty chair)"),
-}
-
+# Field name -> the keyword arguments of its pydantic `Field` (default, bounds, description); a scenario's
+# fields are its kind's class (scenarios.py) and reach the command line through scenario_schema.json.
 SIMULATION: dict[str, dict[str, Any]] = {
     "scenario": dict(description="the load case"),
     "overrides": dict(description="parameter name -> value (SI units) replacing the paper's; the scenario's m_s "

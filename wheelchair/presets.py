@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from .fields import PRESET_NAMES
 from .parameters import USER_MASS
-from .scenarios import PAPER_DURATION, Scenario
+from .scenarios import PAPER_DURATION, RandomRoadScenario
 from .study import Constraint, Objective, StudySpec
 
 # The spring's deflection about its static length, m, that a design may use on the road
@@ -25,7 +25,7 @@ LIFTOFF_LIMIT = 0.02  # fraction of the run a tyre may spend off the road
 
 PAPER = StudySpec(
     objectives=[Objective(metric="f1"), Objective(metric="f2"), Objective(metric="f3")],
-    scenarios=[Scenario(kind="random", duration=PAPER_DURATION)],
+    scenarios=[RandomRoadScenario(duration=PAPER_DURATION)],
     user_mass=False, pop_size=250, n_gen=400, seed=1)
 
 ENGINEERING = StudySpec(
@@ -34,7 +34,7 @@ ENGINEERING = StudySpec(
     constraints=[Constraint(metric="liftoff_f", aggregate="max", op="<=", limit=LIFTOFF_LIMIT),
                  Constraint(metric="liftoff_r", aggregate="max", op="<=", limit=LIFTOFF_LIMIT),
                  Constraint(metric="travel_peak", aggregate="max", op="<=", limit=RATTLE_SPACE)],
-    scenarios=[Scenario(kind="random"), Scenario(kind="random", user_mass_kg=USER_MASS)],
+    scenarios=[RandomRoadScenario(), RandomRoadScenario(user_mass_kg=USER_MASS)],
     pop_size=250, n_gen=400, seed=1)
 
 PRESETS: dict[str, StudySpec] = dict(zip(PRESET_NAMES, (PAPER, ENGINEERING), strict=True))  # the CLI reads the names

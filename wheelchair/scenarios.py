@@ -1,35 +1,72 @@
-"""Named load cases: the paper's step, bump and random road, a bump on the road and a curb descent.
+"""Named load cases, one class per kind: the paper's random road, step and bump, a bump on the road, a curb descent.
 
-A `Scenario` is a request (request.py): plain, validated data that a user names on the command
-line or in a request body; its `excitation()` builds the input functions the simulators read.
+A kind is a subclass of `Scenario` with a `kind` literal; declaring the class is all it takes: it owns
+its fields (defaults, bounds, description, and in `json_schema_extra` the label, unit and CLI flag
+that the dashboard's form and the command line are built from), its run time, its time step, its
+paper mass, its label and its excitation. `AnyScenario` is the union of the declared kinds,
+discriminated on `kind` (a body without one is a random road), as the requests' field type;
+`Scenario(kind=..., ...)` and `Scenario.model_validate(...)` build the kind's class.
 A scenario carries its own load: `user_mass_kg` on top of the chair's sprung mass.
+
+`scenario_schema()` is the union's JSON schema; `python -m wheelchair.scenarios` writes it to
+SCHEMA_FILE, which `cli` reads for `--help` without pydantic (README "Start-up").
 """
 from __future__ import annotations
 
-from typing import Any, Literal
+import json
+from pathlib import Path
+from typing import Annotated, Any, ClassVar, Literal, Union
 
-from pydantic import Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+from pydantic.json_schema import JsonDict
+from pydantic_core import InitErrorDetails, PydanticCustomError, core_schema
 
-from .fields import (BUMP_REAR_DELAY, DEFAULT_DURATION, MAX_DURATION, PAPER_DURATION, PAPER_PHI0, ROAD_CLASSES, SCENARIO,
-                     SCENARIOS)
+from .fields import MAX_DURATION, PAPER_DURATION, PAPER_PHI0, ROAD_CLASSES
 from .request import Request, error, refuse
 from .road import RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs, step_inputs
+
+__all__ = ["PAPER_DURATION", "ROAD_CLASSES", "AnyScenario", "BumpScenario", "CurbScenario", "KINDS", "RandomRoadScenario",
+           "RoadBumpScenario", "Scenario", "StepScenario", "scenario_schema"]
 
 # The batched kernel's RK4 step, s (batch.py; README "Performance"): 5 ms on a random road, where every
 # metric is within 0.2 % of the accurate simulator; half of it on a sharp edge (step, bump, curb), where
 # 5 ms gives peaks and VDV only within 0.7 % and 2.5 ms within 0.2 %.
 ROAD_TIME_STEP, SHOCK_TIME_STEP = 5e-3, 2.5e-3
-PAPER_MASS = {"random": 50.0, "step": 50.0, "bump": 130.0, "road_bump": 50.0, "curb": 50.0}
+BUMP_REAR_DELAY = 0.5  # s between the bump case's pulse under the front and under the rear (the paper's)
 CURB_RAMP = 0.005  # m over which the kerb's edge falls (RoadCurb): a tyre at walking speed leaves the road
+DEFAULT_KIND = "random"  # a scenario body without a kind
+SCHEMA_FILE = Path(__file__).with_name("scenario_schema.json")
+
+KINDS: dict[str, type[Scenario]] = {}  # kind -> its class, in the order declared
 
 
-# Literal types of the names above (a name, not a call, inside Literal[] keeps mypy's alias: Any).
-SCENARIO_KINDS, ROAD_CLASS_NAMES = tuple(SCENARIOS), tuple(ROAD_CLASSES)
-ScenarioKind = Literal[SCENARIO_KINDS]  # type: ignore[valid-type]
-RoadClass = Literal[ROAD_CLASS_NAMES]  # type: ignore[valid-type]
+def described(default: Any, label: str, description: str, unit: str = "", flag: str | None = "", **rules: Any) -> Any:
+    """A field with its form label and unit and its CLI flag ("": --NAME; None: no flag) in the schema."""
+    extra: JsonDict = {"label": label, "unit": unit}
+    if flag != "":
+        extra["flag"] = flag
+    return Field(default, description=description, json_schema_extra=extra, **rules)
 
 
-def _without_derived_run_time(data: Any) -> Any:
+def _kind_extras(schema: JsonDict, cls: Any) -> None:
+    """A kind's schema also gives its label, paper mass and default duration (the form shows them)."""
+    schema.update(label=getattr(cls, "label_text", None), paper_mass=cls.paper_mass, default_duration=cls.default_duration)
+
+
+# ---- the union of the kinds ------------------------------------------------------------------------------
+
+_ADAPTERS: list[TypeAdapter] = []  # the TypeAdapter of AnyScenario, once built
+
+def _own_fields(cls: type[Scenario], data: Any) -> Any:
+    """The stored shape before issue 17 was every kind's fields in one object: another kind's field is dropped
+    (that shape ignored it), an unknown one stays and is refused. Goes once stored studies are migrated."""
+    if not isinstance(data, dict):
+        return data
+    others = {name for kind in KINDS.values() for name in kind.model_fields} - set(cls.model_fields)
+    return {k: v for k, v in data.items() if k not in others}
+
+
+def _without_derived_run_time(cls: type[Scenario], data: Any) -> Any:
     """A scenario as `as_dict` writes it reads back: its run_time, if it is the one the other fields give, is dropped.
 
     A random road written before issue 10 without a duration ran for PAPER_DURATION; that record
@@ -40,72 +77,227 @@ def _without_derived_run_time(data: Any) -> Any:
         return data
     rest = {k: v for k, v in data.items() if k != "run_time"}
     try:
-        derived = Scenario.model_validate(rest).run_time
+        derived = cls.model_validate(rest).run_time
     except ValidationError:
         return rest  # refused for its own fields
     if data["run_time"] == derived:
         return rest
-    if rest.get("duration") is None and rest.get("kind", "random") == "random" and data["run_time"] == PAPER_DURATION:
+    if rest.get("duration") is None and cls is RandomRoadScenario and data["run_time"] == PAPER_DURATION:
         return rest | {"duration": PAPER_DURATION}
     return data
 
 
-class Scenario(Request):
-    """A load case. Roads: `road_class` (ISO 8608 mean) or `phi0`, else the paper's Phi_0."""
+def _kind_choices() -> str:
+    """pydantic's message for a Literal, over the declared kinds."""
+    names = [repr(kind) for kind in KINDS]
+    return "Input should be " + (" or ".join([", ".join(names[:-1]), names[-1]]) if len(names) > 1 else names[0])
 
-    # Defaults, bounds and descriptions: fields.SCENARIO (the command line's help reads them too).
-    name: str | None = Field(**SCENARIO["name"])
-    kind: ScenarioKind = Field(**SCENARIO["kind"])
-    road_class: RoadClass | None = Field(**SCENARIO["road_class"])
-    phi0: float | None = Field(**SCENARIO["phi0"])
-    speed_kmh: float = Field(**SCENARIO["speed_kmh"])
-    duration: float | None = Field(**SCENARIO["duration"])
-    road_seed: int = Field(**SCENARIO["road_seed"])
-    n_sines: int = Field(**SCENARIO["n_sines"])
-    bump_start: float = Field(**SCENARIO["bump_start"])
-    bump_length: float = Field(**SCENARIO["bump_length"])
-    bump_height: float = Field(**SCENARIO["bump_height"])
-    step_time: float = Field(**SCENARIO["step_time"])
-    step_height: float = Field(**SCENARIO["step_height"])
-    pulse_time: float = Field(**SCENARIO["pulse_time"])
-    pulse_height: float = Field(**SCENARIO["pulse_height"])
-    curb_start: float = Field(**SCENARIO["curb_start"])
-    curb_height: float = Field(**SCENARIO["curb_height"])
-    user_mass_kg: float = Field(**SCENARIO["user_mass_kg"])
+
+def _without_tag(err: ValidationError, tag: str) -> ValidationError:
+    """The union's errors at the kind's own fields: without the kind that pydantic puts first in each loc."""
+    details = [InitErrorDetails(type=PydanticCustomError(e["type"], e["msg"]), input=e.get("input"),
+                                loc=tuple(e["loc"][1:] if e["loc"][:1] == (tag,) else e["loc"])) for e in err.errors()]
+    return ValidationError.from_exception_data("request", details)
+
+
+def _read_any(data: Any, handler: core_schema.ValidatorFunctionWrapHandler) -> Any:
+    """A body without a kind is a random road; an unknown kind is refused at `kind`."""
+    if isinstance(data, Scenario):
+        return handler(data)
+    if not isinstance(data, dict):
+        raise error("expected an object of the scenario's fields")
+    kind = data.get("kind", DEFAULT_KIND)
+    if not (isinstance(kind, str) and kind in KINDS):
+        refuse(("kind",), _kind_choices(), kind, "literal_error")
+    try:
+        return handler(data | {"kind": kind})
+    except ValidationError as err:
+        raise _without_tag(err, kind) from None
+
+
+def _subclasses(cls: type[BaseModel]) -> list[type[BaseModel]]:
+    return [c for sub in cls.__subclasses__() for c in (sub, *_subclasses(sub))]
+
+
+def _rebuild_requests() -> None:
+    """Every request model built before a kind was declared takes the new union (the kinds of this module are
+    declared before any request exists; a kind declared elsewhere, e.g. in a test, after)."""
+    _ADAPTERS.clear()
+    for model in _subclasses(BaseModel):
+        if not issubclass(model, Scenario) and getattr(model, "__pydantic_complete__", False) and _has_scenarios(model):
+            model.model_rebuild(force=True)
+
+
+def _has_scenarios(model: type[BaseModel]) -> bool:
+    return any(isinstance(m, _DeclaredKinds) for field in model.model_fields.values()
+               for m in [*field.metadata, *_metadata(field.annotation)])
+
+
+def _metadata(annotation: Any) -> list[Any]:
+    """The Annotated metadata inside a field's type (list[AnyScenario] included)."""
+    found = list(getattr(annotation, "__metadata__", ()))
+    for arg in getattr(annotation, "__args__", ()):
+        found += _metadata(arg)
+    return found
+
+
+class _DeclaredKinds:
+    """The schema of `AnyScenario`: the union of KINDS as it stands when a request model is built."""
+
+    def __get_pydantic_core_schema__(self, source: Any, handler: Any) -> core_schema.CoreSchema:
+        union: Any = Annotated[Union[tuple(KINDS.values())], Field(discriminator="kind")]  # type: ignore[valid-type]
+        return core_schema.no_info_wrap_validator_function(_read_any, handler.generate_schema(union))
+
+
+
+class Scenario(Request):
+    """The base of every kind: a load case with its name, run length and the user's mass on board."""
+
+    model_config = ConfigDict(json_schema_extra=_kind_extras)
+
+    label_text: ClassVar[str]  # the kind in a scenario's label and in the form's choice of kind
+    paper_mass: ClassVar[float] = 50.0  # kg, the sprung mass the paper uses for this case
+    default_duration: ClassVar[float | None] = 3.0  # s when `duration` is unset (None: the kind derives it)
+    time_step: ClassVar[float] = SHOCK_TIME_STEP  # the batched kernel's RK4 step for this kind, s
+
+    kind: str
+    name: str | None = described(None, "Name (optional)", "the scenario's name in a study's results (unset: made from "
+                                 "its kind and load, e.g. 'paper road, 80 kg'; names are unique within a study)",
+                                 flag=None, min_length=1, max_length=60)
+    duration: float | None = described(None, "Duration", "run length, s (unset: the kind's default; a random road "
+                                       "runs one period of its sum of sines, 17.165 s for the paper's road at 8 km/h)",
+                                       "s", gt=0, le=MAX_DURATION)
+    user_mass_kg: float = described(0.0, "User's mass on board", "the user's mass on board, kg, on top of the chair's "
+                                    "sprung mass (0: an empty chair)", "kg", ge=0, le=250)
+
+    def __new__(cls, *args: Any, **data: Any) -> Scenario:
+        """`Scenario(kind=..., ...)` is the kind's class (an unknown kind is refused as `model_validate` would)."""
+        if cls is Scenario:
+            chosen = KINDS.get(data.get("kind", DEFAULT_KIND))
+            return chosen.__new__(chosen) if chosen else Scenario.model_validate(data)
+        return super().__new__(cls)
+
+    @classmethod
+    def __pydantic_init_subclass__(cls, **kwargs: Any) -> None:
+        """A subclass whose `kind` has a default is a kind: it joins the union (requests built before rebuild)."""
+        super().__pydantic_init_subclass__(**kwargs)
+        kind = cls.model_fields["kind"].default
+        if isinstance(kind, str):
+            KINDS[kind] = cls
+            _rebuild_requests()
+
+    @classmethod
+    def model_validate(cls, obj: Any, *args: Any, **kwargs: Any) -> Any:
+        """On `Scenario`, the kind's class that `obj["kind"]` names; on a kind, that kind."""
+        if cls is Scenario:
+            return _adapter().validate_python(obj, *args, **kwargs)
+        return super().model_validate(obj, *args, **kwargs)
 
     @model_validator(mode="before")
     @classmethod
-    def _read_run_time(cls, data: Any) -> Any:
+    def _read_record(cls, data: Any) -> Any:
         if not isinstance(data, (dict, Scenario)):  # one message in python and JSON modes
             raise error("expected an object of the scenario's fields")
-        return _without_derived_run_time(data)
+        return _without_derived_run_time(cls, _own_fields(cls, data))
+
+    @property
+    def run_time(self) -> float:
+        """The length of the run, s: `duration`, else the kind's default."""
+        return float(self.duration) if self.duration is not None else self.default_run_time()
+
+    def default_run_time(self) -> float:
+        assert self.default_duration is not None, f"{type(self).__name__} derives its run time"
+        return self.default_duration
+
+    def default_mass(self) -> float:
+        """The sprung mass the paper uses for this case, kg."""
+        return self.paper_mass
+
+    @classmethod
+    def description(cls) -> str:
+        """The kind, as users read it (the class's docstring)."""
+        return " ".join((cls.__doc__ or "").split())
+
+    def title(self) -> str:
+        """The kind in a scenario's label, e.g. 'curb 10 cm'."""
+        return self.label_text
+
+    def label(self, user_mass_kg: float | None = None) -> str:
+        """The name a study gives an unnamed scenario: its kind and load, e.g. 'paper road, 80 kg' or 'curb 10 cm'.
+
+        `user_mass_kg` is the mass on board if the study adds to the scenario's own (StudySpec.user_mass).
+        """
+        mass = self.user_mass_kg if user_mass_kg is None else user_mass_kg
+        return f"{self.title()}, {mass:g} kg" if mass > 0 else self.title()
+
+    def excitation(self) -> Any:
+        """The input functions U_f, U_r of this case (see road.py)."""
+        raise NotImplementedError
+
+    def as_dict(self) -> dict:
+        """The JSON of the scenario with its run time (which reads back, see _without_derived_run_time)."""
+        return self.model_dump(mode="json") | {"run_time": self.run_time}
+
+
+class OnTheRoad(Scenario):
+    """A chair driven along a road profile at constant speed (not a kind itself)."""
+
+    speed_kmh: float = described(8.0, "Speed", "driving speed on the road, km/h", "km/h", gt=0, le=60)
+
+    @property
+    def speed(self) -> float:
+        """Driving speed, m/s."""
+        return self.speed_kmh / 3.6
+
+    def road(self) -> Any:
+        raise NotImplementedError
+
+    def excitation(self) -> RoadExcitation:
+        return RoadExcitation(self.road(), self.speed)
+
+
+ROAD_CLASS_NAMES = tuple(ROAD_CLASSES)
+# A name, not a call, inside Literal[] keeps mypy's alias: Any.
+RoadClass = Literal[ROAD_CLASS_NAMES]  # type: ignore[valid-type]
+ROAD_CLASS_CHOICES = {c: f"class {c}, Φ0 = {phi0:g} m²/(rad/m)" for c, phi0 in ROAD_CLASSES.items()}
+
+
+class RandomRoadScenario(OnTheRoad):
+    """random road of an ISO 8608 spectrum driven at constant speed (paper Tab. 6: Phi_0 = 5e-6, 8 km/h): an ISO
+    class, or a Phi_0, else the paper's"""
+
+    label_text: ClassVar[str] = "random road"
+    default_duration: ClassVar[float | None] = None  # one period of the road
+    time_step: ClassVar[float] = ROAD_TIME_STEP
+
+    kind: Literal["random"] = described("random", "Excitation", "the load case", flag="--scenario")
+    road_class: RoadClass | None = Field(None, description="ISO 8608 class A..H, by its mean Phi_0 (give this or "
+                                         "phi0, not both)", json_schema_extra={
+                                             "label": "Road roughness (ISO 8608)", "unit": "", "flag": "--road-class",
+                                             "unset": f"paper, Φ0 = {PAPER_PHI0:g} m²/(rad/m)",
+                                             "choices": dict(ROAD_CLASS_CHOICES)})
+    phi0: float | None = described(None, "Φ0 at 1 rad/m, instead of a class", "roughness Phi_0 at 1 rad/m, "
+                                   f"m^2/(rad/m) (unset, and no road_class: the paper's {PAPER_PHI0:g})",
+                                   "m²/(rad/m)", gt=0, le=1)
+    road_seed: int = described(0, "Road seed", "seed of the random phases", ge=0, le=2**32 - 1)
+    n_sines: int = described(200, "Sines in the road", "number of sines", ge=2, le=5000)
 
     @model_validator(mode="after")
-    def _one_road_roughness(self) -> "Scenario":
+    def _one_road_roughness(self) -> RandomRoadScenario:
         if self.road_class is not None and self.phi0 is not None:
             refuse(("phi0",), "give either road_class or phi0, not both", self.phi0)
         return self
 
     @model_validator(mode="after")
-    def _one_period_within_bounds(self) -> "Scenario":
+    def _one_period_within_bounds(self) -> RandomRoadScenario:
         if self.duration is None and self.run_time > MAX_DURATION:
             refuse(("duration",), f"one period of this road lasts {self.run_time:.4g} s, more than {MAX_DURATION:g} s: "
                    "give a duration", None)
         return self
 
-    @property
-    def run_time(self) -> float:
-        """The length of the run, s: `duration`, else one road period (random) or the kind's default."""
-        if self.duration is not None:
-            return float(self.duration)
-        if self.kind == "random":
-            return self.road_period() * 3.6 / self.speed_kmh  # not / speed, which underflows to 0 for tiny speeds
-        return DEFAULT_DURATION[self.kind]
-
-    @property
-    def time_step(self) -> float:
-        """The batched kernel's RK4 step for this scenario, s (ROAD_TIME_STEP or SHOCK_TIME_STEP)."""
-        return ROAD_TIME_STEP if self.kind == "random" else SHOCK_TIME_STEP
+    def default_run_time(self) -> float:
+        """One road period at the speed (not / speed, which underflows to 0 for tiny speeds)."""
+        return self.road_period() * 3.6 / self.speed_kmh
 
     def road_period(self) -> float:
         """One period of a random road's sum of sines, 2 pi / dOmega, m (MODEL.md §11): the beats between its
@@ -113,47 +305,99 @@ class Scenario(Request):
         return RandomRoad(n_sines=self.n_sines).period()
 
     @property
-    def speed(self) -> float:
-        """Driving speed, m/s."""
-        return self.speed_kmh / 3.6
-
-    @property
     def road_phi0(self) -> float:
         if self.road_class is not None:
             return ROAD_CLASSES[self.road_class]
         return PAPER_PHI0 if self.phi0 is None else float(self.phi0)
 
-    def default_mass(self) -> float:
-        """The sprung mass the paper uses for this case, kg."""
-        return PAPER_MASS[self.kind]
+    def road(self) -> RandomRoad:
+        return RandomRoad(phi0=self.road_phi0, n_sines=self.n_sines, seed=self.road_seed)
 
-    def road(self) -> RandomRoad | RoadBump | RoadCurb | None:
-        if self.kind == "random":
-            return RandomRoad(phi0=self.road_phi0, n_sines=self.n_sines, seed=self.road_seed)
-        if self.kind == "road_bump":
-            return RoadBump(self.bump_start, self.bump_length, self.bump_height)
-        if self.kind == "curb":
-            return RoadCurb(self.curb_start, self.curb_height, CURB_RAMP)
-        return None
+    def title(self) -> str:
+        """The road by its roughness: 'paper road', 'class C road', 'road of Φ0 = 2e-05'."""
+        if self.road_class is not None:
+            return f"class {self.road_class} road"
+        return "paper road" if self.phi0 is None else f"road of Φ0 = {self.phi0:g}"
 
-    def excitation(self):
-        """The input functions U_f, U_r of this case (see road.py)."""
-        if self.kind == "step":
-            return step_inputs(t_step=self.step_time, height=self.step_height)
-        if self.kind == "bump":
-            return bump_inputs(t_front=self.pulse_time, t_rear=self.pulse_time + BUMP_REAR_DELAY, height=self.pulse_height)
-        return RoadExcitation(self.road(), self.speed)
 
-    def label(self, user_mass_kg: float | None = None) -> str:
-        """The name a study gives an unnamed scenario: its kind and load, e.g. 'road, 80 kg' or 'curb 10 cm'.
+class StepScenario(Scenario):
+    """rear actuator steps up 5 cm in 10 ms at t = 1.5 s (paper's quarter-car case, m_s = 50 kg)"""
 
-        `user_mass_kg` is the mass on board if the study adds to the scenario's own (StudySpec.user_mass).
-        """
-        mass = self.user_mass_kg if user_mass_kg is None else user_mass_kg
-        kind = {"random": "road", "road_bump": "road bump", "curb": f"curb {100 * self.curb_height:g} cm"}
-        text = kind.get(self.kind, self.kind)
-        return f"{text}, {mass:g} kg" if mass > 0 else text
+    label_text: ClassVar[str] = "step"
 
-    def as_dict(self) -> dict:
-        """The JSON of the scenario with its run time (which reads back, see _without_derived_run_time)."""
-        return self.model_dump(mode="json") | {"run_time": self.run_time}
+    kind: Literal["step"] = described("step", "Excitation", "the load case", flag="--scenario")
+    step_time: float = described(1.5, "Step at", "when the rear actuator steps, s", "s", ge=0, le=MAX_DURATION)
+    step_height: float = described(0.05, "Step height", "height of the rear actuator's step, m (< 0: a step down)", "m",
+                                   ge=-0.2, le=0.2)
+
+    def excitation(self) -> Any:
+        return step_inputs(t_step=self.step_time, height=self.step_height)
+
+
+class BumpScenario(Scenario):
+    """2 cm actuator pulse under the front at 0.25 s and the rear at 0.75 s (paper's bump case, m_s = 130 kg)"""
+
+    label_text: ClassVar[str] = "bump"
+    paper_mass: ClassVar[float] = 130.0
+    default_duration: ClassVar[float | None] = 2.0
+
+    kind: Literal["bump"] = described("bump", "Excitation", "the load case", flag="--scenario")
+    pulse_time: float = described(0.25, "Pulse under the front at", "when the pulse passes under the front, s (the "
+                                  f"rear follows {BUMP_REAR_DELAY:g} s later)", "s", ge=0, le=MAX_DURATION)
+    pulse_height: float = described(0.02, "Pulse height", "height of the actuator pulse, m", "m", ge=-0.2, le=0.2)
+
+    def excitation(self) -> Any:
+        return bump_inputs(t_front=self.pulse_time, t_rear=self.pulse_time + BUMP_REAR_DELAY, height=self.pulse_height)
+
+
+class RoadBumpScenario(OnTheRoad):
+    """a cosine bump on a flat road driven at constant speed"""
+
+    label_text: ClassVar[str] = "road bump"
+
+    kind: Literal["road_bump"] = described("road_bump", "Excitation", "the load case", flag="--scenario")
+    bump_start: float = described(1.0, "Bump starts at", "start of the bump along the road, m", "m", ge=0, le=1000)
+    bump_length: float = described(0.5, "Bump length", "length of the bump, m", "m", gt=0, le=100)
+    bump_height: float = described(0.02, "Bump height", "bump height, m (< 0: a dip)", "m", ge=-0.5, le=0.5)
+
+    def road(self) -> RoadBump:
+        return RoadBump(self.bump_start, self.bump_length, self.bump_height)
+
+
+class CurbScenario(OnTheRoad):
+    """rolling off a curb of curb_height at constant speed; the rear tyre follows by the wheelbase (MODEL.md §11)"""
+
+    label_text: ClassVar[str] = "curb"
+
+    kind: Literal["curb"] = described("curb", "Excitation", "the load case", flag="--scenario")
+    curb_start: float = described(1.0, "Curb edge at", "distance to the curb's edge, m", "m", ge=0, le=1000)
+    curb_height: float = described(0.05, "Curb height", "height of the curb the chair rolls off, m (e.g. 0.05, 0.10, "
+                                   "0.15)", "m", gt=0, le=0.3)
+
+    def road(self) -> RoadCurb:
+        return RoadCurb(self.curb_start, self.curb_height, CURB_RAMP)
+
+    def title(self) -> str:
+        return f"curb {100 * self.curb_height:g} cm"
+
+
+AnyScenario = Annotated[Scenario, _DeclaredKinds()]
+
+
+def _adapter() -> TypeAdapter:
+    if not _ADAPTERS:
+        _ADAPTERS.append(TypeAdapter(AnyScenario))
+    return _ADAPTERS[0]
+
+
+def scenario_schema() -> dict[str, Any]:
+    """The JSON schema of AnyScenario: each kind's fields, defaults, bounds, labels, units and flags."""
+    return _adapter().json_schema()
+
+
+def write_schema(path: Path = SCHEMA_FILE) -> None:
+    path.write_text(json.dumps(scenario_schema(), indent=1, ensure_ascii=False) + "\n")
+
+
+if __name__ == "__main__":
+    write_schema()

@@ -27,7 +27,7 @@ from .metrics import RunStatistics, StaticState, WeightedStatistics, comfort_not
 from .model import L0, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
 from .objectives import comfort_label, wk_filter
 from .request import Request, refuse
-from .scenarios import Scenario
+from .scenarios import AnyScenario, RandomRoadScenario, Scenario
 
 STATE_NAMES = ("z", "gamma", "beta", "phi", "zd", "gammad", "betad", "phid")
 # Scales of the integrated squares: acceleration m/s^2, tyre load N, deformation m.
@@ -246,7 +246,7 @@ class SimulationRequest(Request):
     """One design, the paper's chair for the scenario with some parameters overridden, on one scenario."""
 
     # Defaults, bounds and descriptions: fields.SIMULATION (the command line's help reads them too).
-    scenario: Scenario = Field(default_factory=Scenario, **SIMULATION["scenario"])
+    scenario: AnyScenario = Field(default_factory=RandomRoadScenario, **SIMULATION["scenario"])
     overrides: dict[ParameterName, float] = Field(default_factory=dict, **SIMULATION["overrides"])
     user_mass: bool = Field(**SIMULATION["user_mass"])
     start: StartOption = Field(**SIMULATION["start"])

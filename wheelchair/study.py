@@ -25,7 +25,7 @@ from .metrics import AGGREGATES, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
 from .parameters import INDEX, USER_MASS, Parameters
 from .request import Request, error, refuse, relocate
-from .scenarios import PAPER_DURATION, Scenario
+from .scenarios import PAPER_DURATION, AnyScenario, RandomRoadScenario, Scenario
 from .simulate import chair_parameters
 
 # The kernel (numba), the optimiser and the decision support (pymoo) are imported where a study runs,
@@ -161,7 +161,8 @@ class StudySpec(Request):
     variables: dict[VariableName, Bounds] = Field(default_factory=_default_variables, **STUDY["variables"])
     objectives: list[Objective] = Field(default_factory=lambda: list(PAPER_OBJECTIVES), **STUDY["objectives"])
     constraints: list[Constraint] = Field(default_factory=list, **STUDY["constraints"])
-    scenarios: list[Scenario] = Field(default_factory=lambda: [Scenario(duration=PAPER_DURATION)], **STUDY["scenarios"])
+    scenarios: list[AnyScenario] = Field(default_factory=lambda: [RandomRoadScenario(duration=PAPER_DURATION)],
+                                         **STUDY["scenarios"])
     user_mass: bool = Field(**STUDY["user_mass"])
     pop_size: int = Field(**STUDY["pop_size"])
     n_gen: int = Field(**STUDY["n_gen"])
@@ -208,7 +209,7 @@ class StudySpec(Request):
         seen: dict[str, int] = {}
         for i, scenario in enumerate(scenarios):
             if scenario.name is not None and scenario.name in seen:
-                refuse((i, "name"), f"scenario {seen[scenario.name]} has this name already: names must be unique",
+                refuse((i, "name"), f"scenario {seen[scenario.name] + 1} has this name already: names must be unique",
                        scenario.name)
             seen.setdefault(scenario.name or "", i)
         return scenarios

@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from wheelchair import batch
-from wheelchair.scenarios import Scenario
+from wheelchair.scenarios import RandomRoadScenario, StepScenario
 from wheelchair.simulate import SimulationRequest
 from wheelchair.study import StudyProblem, StudySpec
 
@@ -26,14 +26,14 @@ def warm_batch() -> None:
     if callable(warm):
         warm()
         return
-    spec = StudySpec(scenario=Scenario(kind="random", duration=0.1))
+    spec = StudySpec(scenario=RandomRoadScenario(duration=0.1))
     lower, upper = (np.array(bound) for bound in zip(*spec.variables.values()))
     StudyProblem(spec)(np.array([lower + 0.25 * (upper - lower), lower + 0.75 * (upper - lower)]))
 
 
 def warm_simulator() -> None:
     """The simulation's path: a 10 ms accurate run (right-hand side, road, equilibrium, metrics)."""
-    SimulationRequest(scenario=Scenario(kind="step", duration=0.01)).run()
+    SimulationRequest(scenario=StepScenario(duration=0.01)).run()
 
 
 def warm_up() -> float:

@@ -11,7 +11,7 @@ from fastapi.exceptions import RequestValidationError
 
 from backend.app.core.config import Settings
 from backend.app.schemas import OptimisationCreate, SimulationCreate
-from wheelchair.scenarios import Scenario
+from wheelchair.scenarios import RandomRoadScenario, Scenario
 from wheelchair.study import StudySpec
 
 
@@ -27,7 +27,8 @@ def _at_most(loc: tuple[str | int, ...], what: str, value: float, setting: str, 
 def check_scenario_limits(scenario: Scenario, settings: Settings, loc: tuple[str | int, ...] = ("scenario",)) -> None:
     """Run duration (the scenario's default, one road period, included) and road sines within the settings."""
     _at_most((*loc, "duration"), "run duration (s)", scenario.run_time, "MAX_RUN_DURATION", settings.MAX_RUN_DURATION)
-    _at_most((*loc, "n_sines"), "n_sines", scenario.n_sines, "MAX_SINES", settings.MAX_SINES)
+    if isinstance(scenario, RandomRoadScenario):
+        _at_most((*loc, "n_sines"), "n_sines", scenario.n_sines, "MAX_SINES", settings.MAX_SINES)
 
 
 def build_spec(body: OptimisationCreate, settings: Settings) -> StudySpec:

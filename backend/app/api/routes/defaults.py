@@ -7,7 +7,7 @@ from fastapi import APIRouter
 from wheelchair.metrics import METRICS
 from wheelchair.model import PARAMETER_INFO, Parameters
 from wheelchair.presets import PRESETS
-from wheelchair.scenarios import ROAD_CLASSES, SCENARIOS, Scenario
+from wheelchair.scenarios import KINDS, ROAD_CLASSES, RandomRoadScenario
 from wheelchair.simulate import START_OPTIONS
 from wheelchair.study import DESIGN_VARIABLES, OBJECTIVES, StudySpec
 
@@ -48,14 +48,12 @@ def read_presets() -> dict[str, Any]:
 
 @router.get("/scenarios")
 def read_scenarios() -> dict[str, Any]:
-    """Scenario kinds (paper mass, default duration), ISO 8608 road classes, start options, defaults."""
-    kinds = []
-    for kind, description in SCENARIOS.items():
-        scenario = Scenario(kind=kind)
-        kinds.append(
-            {"kind": kind, "description": description, "default_mass": scenario.default_mass(), "default_duration": scenario.run_time}
-        )
-    defaults = Scenario().model_dump()
+    """Scenario kinds (paper mass, default duration), ISO 8608 road classes, start options, defaults.
+
+    Each kind's fields, with their labels, units and bounds, are its schema in the OpenAPI document."""
+    kinds = [{"kind": kind, "description": cls.description(), "default_mass": cls.paper_mass,
+              "default_duration": cls.model_validate({}).run_time} for kind, cls in KINDS.items()]
+    defaults = RandomRoadScenario().model_dump()
     return {"kinds": kinds, "road_classes": ROAD_CLASSES, "start_options": START_OPTIONS, "defaults": defaults}
 
 
