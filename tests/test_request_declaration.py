@@ -29,6 +29,7 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 from pydantic import BaseModel, ValidationError
+from pydantic.fields import FieldInfo
 
 from backend.app import crud
 from backend.app.core.config import Settings
@@ -38,7 +39,7 @@ from wheelchair import cli, commands
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import PARAMETER_RULES, Parameters
 from wheelchair.presets import ENGINEERING, PAPER
-from wheelchair.scenarios import PAPER_DURATION, Scenario
+from wheelchair.scenarios import KINDS, PAPER_DURATION, Scenario
 from wheelchair.simulate import SimulationRequest
 from wheelchair.study import MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, Constraint, Objective, StudySpec
 
@@ -49,7 +50,9 @@ COMMANDS = {"simulate": (SimulationRequest, "simulations"), "optimise": (StudySp
 SCENARIO_FIELD_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0",
                         "speed_kmh": "--speed-kmh", "duration": "--duration", "road_seed": "--road-seed",
                         "n_sines": "--n-sines", "curb_start": "--curb-start", "curb_height": "--curb-height",
-                        "user_mass_kg": "--user-mass-kg"}
+                        "user_mass_kg": "--user-mass-kg", "step_time": "--step-time", "step_height": "--step-height",
+                        "pulse_time": "--pulse-time", "pulse_height": "--pulse-height", "bump_start": "--bump-start",
+                        "bump_length": "--bump-length", "bump_height": "--bump-height"}
 SCENARIO_FLAGS = {("scenario", name): flag for name, flag in SCENARIO_FIELD_FLAGS.items()}
 # A study's scenarios: the scenario flags on a preset set the field in each of its scenarios.
 STUDY_SCENARIO_FLAGS = {("scenarios", 0, name): flag for name, flag in SCENARIO_FIELD_FLAGS.items()}
@@ -64,12 +67,15 @@ CLI_FLAGS = {
         ("mutation_prob",): "--mutation-prob", ("mutation_eta",): "--mutation-eta",
         ("termination",): "--termination", ("ftol",): "--ftol"},
 }
-# Fields the command line has no flag for: the shape of the road bump (the CLI drives it with its
-# defaults), a scenario's name (a study file names its scenarios), the list of scenarios itself
-# (a preset or a study file gives it), and `weighted` (the CLI always reports the weighted f1).
-# They are walked through the science and the API only.
-NO_FLAG_FIELDS = ("bump_start", "bump_length", "bump_height", "name", "step_time", "step_height", "pulse_time",
-                  "pulse_height")
+# Fields the command line has no flag for: a scenario's name (a study file names its scenarios), the
+# list of scenarios itself (a preset or a study file gives it), and `weighted` (the CLI always reports
+# the weighted f1). They are walked through the science and the API only.
+NO_FLAG_FIELDS = ("name",)
+# A scenario field is walked in the first kind that has it (the body and the flags name that kind);
+# `kind` and the fields of every kind without one (a body without a kind is a random road).
+KIND_OF = {name: kind for kind, cls in reversed(KINDS.items()) for name in cls.model_fields}
+COMMON = set.intersection(*(set(cls.model_fields) for cls in KINDS.values()))
+ANY_KIND = FieldInfo.from_annotation(typing.Literal[tuple(KINDS)])  # the union's choice of kind
 NO_CLI_FLAG = {"simulate": [("scenario", name) for name in NO_FLAG_FIELDS] + [("weighted",)],
                "optimise": [("scenario", name) for name in NO_FLAG_FIELDS]
                + [("scenarios", 0, name) for name in NO_FLAG_FIELDS] + [("scenarios",)]}
@@ -96,6 +102,23 @@ def _is_model(annotation) -> bool:
     return isinstance(annotation, type) and issubclass(annotation, BaseModel)
 
 
+def _is_scenario(annotation) -> bool:
+    """Scenario, or AnyScenario (the union of the kinds, Annotated on Scenario) inside a list."""
+    return annotation is Scenario or typing.get_args(annotation)[:1] == (Scenario,)
+
+
+def _scenario_leaves(prefix) -> list[tuple[tuple, Any]]:
+    """Every kind's fields, each once (in the first kind that has it), and `kind` over every kind."""
+    fields = {name: field for cls in reversed(KINDS.values()) for name, field in cls.model_fields.items()}
+    return [((*prefix, name), ANY_KIND if name == "kind" else field) for name, field in fields.items()]
+
+
+def _kind_of(path) -> dict:
+    """The kind a scenario field is walked in, as a body gives it ({} for kind and the common fields)."""
+    name = path[-1]
+    return {} if name in COMMON else {"kind": KIND_OF[name]}
+
+
 def _leaves(model: type[BaseModel], prefix=()) -> list[tuple[tuple, Any]]:
     """(path, FieldInfo) of every field, nested request models walked into, a list of them in its first entry.
 
@@ -106,10 +129,12 @@ def _leaves(model: type[BaseModel], prefix=()) -> list[tuple[tuple, Any]]:
     for name, field in model.model_fields.items():
         inner = field.annotation
         (item,) = typing.get_args(inner) if typing.get_origin(inner) is list else (None,)
-        if _is_model(inner):
+        if inner is Scenario:
+            out += _scenario_leaves((*prefix, name))
+        elif _is_model(inner):
             out += _leaves(inner, (*prefix, name))
-        elif item is Scenario:
-            out += [((*prefix, name), field)] + _leaves(item, (*prefix, name, 0))
+        elif item is not None and _is_scenario(item):
+            out += [((*prefix, name), field)] + _scenario_leaves((*prefix, name, 0))
         else:
             out.append(((*prefix, name), field))
     return out
@@ -118,7 +143,7 @@ def _leaves(model: type[BaseModel], prefix=()) -> list[tuple[tuple, Any]]:
 def paths(command) -> list[tuple[tuple, Any]]:
     """Every field a command's request has, and for a study the single `scenario` of older requests."""
     model, _ = COMMANDS[command]
-    return _leaves(model) + (_leaves(Scenario, ("scenario",)) if command == "optimise" else [])
+    return _leaves(model) + (_scenario_leaves(("scenario",)) if command == "optimise" else [])
 
 
 def _constraints(field) -> dict[str, Any]:
@@ -183,11 +208,13 @@ def _leaf_values(field) -> list[tuple[Any, bool]]:
 def _with(path: tuple, value) -> dict:
     """The body with `value` at `path`; a study's scenario is the paper's with that one field changed."""
     if path[:2] == ("scenarios", 0):
-        return {"scenarios": [PAPER_SCENARIO | {path[2]: value}]}
+        return {"scenarios": [PAPER_SCENARIO | _kind_of(path) | {path[2]: value}]}
     body: dict = {}
     node = body
     for key in path[:-1]:
         node = node.setdefault(key, {})
+    if path[0] == "scenario":
+        node |= _kind_of(path)
     node[path[-1]] = value
     return body
 
@@ -202,7 +229,8 @@ def _leaf_argv(command, path, value) -> list[str] | None:
         return None
     if flag in BOOLEAN_FLAGS:
         return {True: [flag], False: []}.get(value) if isinstance(value, bool) else None
-    return (ON_PRESET if path[0] == "scenarios" else []) + [f"{flag}={_text(value)}"]
+    kind = [f"--scenario={_kind_of(path)['kind']}"] if path[0].startswith("scenario") and _kind_of(path) else []
+    return (ON_PRESET if path[0] == "scenarios" else []) + kind + [f"{flag}={_text(value)}"]
 
 
 def _objective_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
@@ -546,8 +574,9 @@ def test_the_openapi_request_bodies_are_the_declarations(api):
     schemas = doc["components"]["schemas"]
     keys = {"ge": "minimum", "gt": "exclusiveMinimum", "le": "maximum", "lt": "exclusiveMaximum",
             "min_length": "minItems", "max_length": "maxItems"}
-    for name, model in [("Scenario", Scenario), ("SimulationCreate", SimulationRequest),
-                        ("OptimisationCreate", StudySpec), ("Objective", Objective), ("Constraint", Constraint)]:
+    kinds = [(cls.__name__, cls) for cls in KINDS.values()]
+    for name, model in kinds + [("SimulationCreate", SimulationRequest),
+                                ("OptimisationCreate", StudySpec), ("Objective", Objective), ("Constraint", Constraint)]:
         for field_name, field in model.model_fields.items():
             prop = schemas[name]["properties"][field_name]
             assert prop["description"] == field.description, (name, field_name)

@@ -135,7 +135,7 @@ def test_optimise_writes_a_scenario_set_with_constraints(tmp_path):
     assert front["objectives"] == ["f1", "f2"] and front["aggregates"] == ["max", "mean"]
     assert front["constraints"] == [{"metric": "f3", "aggregate": "max", "op": "<=", "limit": 0.05}]
     assert len(front["G"]) == len(front["feasible"]) == len(front["F"]) and front["feasible_found"]
-    assert set(front["metrics"]) == {"road"} and "compromise in each scenario" in done.stdout
+    assert set(front["metrics"]) == {"paper road"} and "compromise in each scenario" in done.stdout
     assert "constraint f3:max<=0.05: G = " in done.stdout
 
 

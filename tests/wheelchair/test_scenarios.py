@@ -72,7 +72,9 @@ def test_the_users_mass_of_a_scenario_rides_on_the_sprung_mass():
     assert err.value.errors()[0]["loc"] == ("user_mass",)
 
 
-def test_scenario_labels():
-    assert Scenario().label() == "road" and Scenario(user_mass_kg=80).label() == "road, 80 kg"
+def test_scenario_labels_name_the_road_by_its_roughness():
+    assert Scenario().label() == "paper road" and Scenario(user_mass_kg=80).label() == "paper road, 80 kg"
+    assert Scenario(road_class="C").label() == "class C road" and Scenario(road_class="D").label(80.0) == "class D road, 80 kg"
+    assert Scenario(phi0=2e-5).label() == "road of Φ0 = 2e-05"
     assert Scenario(kind="curb", curb_height=0.15).label() == "curb 15 cm"
     assert Scenario(kind="road_bump").label(80.0) == "road bump, 80 kg" and Scenario(kind="step").label() == "step"

@@ -97,10 +97,19 @@ def test_objectives_and_constraints_read_their_text_forms():
 
 def test_scenario_names_are_their_own_or_made_from_kind_and_load():
     spec = StudySpec(scenarios=[{}, {"user_mass_kg": 95.5}, {"kind": "curb", "curb_height": 0.1}, {"road_seed": 3},
-                                {"name": "road #2", "road_seed": 4}])
-    assert spec.scenario_names == ["road", "road, 95.5 kg", "curb 10 cm", "road #3", "road #2"]
-    assert StudySpec(user_mass=True, scenarios=[{}, {"kind": "step"}]).scenario_names == ["road, 80 kg", "step, 80 kg"]
-    assert ENGINEERING.scenario_names == ["road", "road, 80 kg"]
+                                {"name": "paper road #2", "road_seed": 4}, {"road_class": "C"}, {"road_class": "D"}])
+    assert spec.scenario_names == ["paper road", "paper road, 95.5 kg", "curb 10 cm", "paper road #3", "paper road #2",
+                                   "class C road", "class D road"]
+    assert StudySpec(user_mass=True, scenarios=[{}, {"kind": "step"}]).scenario_names == ["paper road, 80 kg",
+                                                                                          "step, 80 kg"]
+    assert ENGINEERING.scenario_names == ["paper road", "paper road, 80 kg"]
+
+
+def test_a_repeated_name_is_refused_naming_the_first_scenario_as_the_form_counts():
+    with pytest.raises(ValidationError) as err:
+        StudySpec(scenarios=[{"name": "a"}, {"name": "b"}, {"name": "a"}])
+    assert err.value.errors()[0]["loc"] == ("scenarios", 2, "name")
+    assert err.value.errors()[0]["msg"] == "scenario 1 has this name already: names must be unique"
 
 
 def test_user_mass_rides_on_the_design_mass():
@@ -209,9 +218,9 @@ def test_constraints_are_honoured_by_the_feasible_designs():
     bound = run_study(StudySpec(**(base | {"constraints": [f"f3:max<={limit!r}", "f1:mean>=0.5"]})))
     front = bound.to_dict()
     assert front["feasible_found"] and len(front["F"]) > 0 and all(front["feasible"])
-    f3 = np.array(front["metrics"]["road"]["f3"])
+    f3 = np.array(front["metrics"]["paper road"]["f3"])
     assert np.all(f3 <= limit) and np.allclose(np.array(front["G"])[:, 0], f3 - limit, rtol=1e-12)
-    assert np.all(np.array(front["metrics"]["road"]["f1"]) >= 0.5)
+    assert np.all(np.array(front["metrics"]["paper road"]["f1"]) >= 0.5)
 
 
 def test_a_study_without_a_feasible_design_says_so():
@@ -263,10 +272,10 @@ def test_result_dict_and_csv_describe_the_front():
     assert front["variables"] == ["m_s", "K_s", "N_s"] and front["objectives"] == ["f1w", "f2"]
     assert front["aggregates"] == ["mean", "mean"] and front["constraints"] == [] and front["G"] == [[]] * n
     assert front["feasible"] == [True] * n and front["feasible_found"]
-    assert [s["name"] for s in front["scenarios"]] == ["road"] and front["scenarios"][0]["run_time"] == 1.0
-    assert set(front["metrics"]) == {"road"} and set(front["metrics"]["road"]) == set(METRICS)
-    assert front["metrics"]["road"]["f1w"] == [f[0] for f in front["F"]]  # the front's own values
-    assert front["metrics"]["road"]["f2"] == [f[1] for f in front["F"]]
+    assert [s["name"] for s in front["scenarios"]] == ["paper road"] and front["scenarios"][0]["run_time"] == 1.0
+    assert set(front["metrics"]) == {"paper road"} and set(front["metrics"]["paper road"]) == set(METRICS)
+    assert front["metrics"]["paper road"]["f1w"] == [f[0] for f in front["F"]]  # the front's own values
+    assert front["metrics"]["paper road"]["f2"] == [f[1] for f in front["F"]]
     assert set(front["norms"]) == {"1", "2", "inf", "f1wf2"} and all(len(v) == n for v in front["norms"].values())
     best = front["compromise"]["index"]
     assert front["norms"]["2"][best] == min(front["norms"]["2"])
@@ -284,11 +293,11 @@ def test_result_of_a_scenario_set_with_constraints():
     result = run_study(spec)
     front = result.to_dict()
     n = len(front["F"])
-    assert [s["name"] for s in front["scenarios"]] == ["road", "laden"]
+    assert [s["name"] for s in front["scenarios"]] == ["paper road", "laden"]
     assert [s["mass_on_board_kg"] for s in front["scenarios"]] == [0.0, 80.0]
     assert front["constraints"] == [{"metric": "f3", "aggregate": "max", "op": "<=", "limit": 0.05}]
-    per = {name: np.array(front["metrics"][name]["f1"]) for name in ("road", "laden")}
-    assert np.allclose([f[0] for f in front["F"]], np.maximum(per["road"], per["laden"]), rtol=1e-14)
+    per = {name: np.array(front["metrics"][name]["f1"]) for name in ("paper road", "laden")}
+    assert np.allclose([f[0] for f in front["F"]], np.maximum(per["paper road"], per["laden"]), rtol=1e-14)
     assert len(front["G"]) == n and all(len(g) == 1 for g in front["G"])
     header = result.to_csv().splitlines()[0]
     assert header == "m_s,K_s,N_s,f1,f2,G f3:max<=0.05,feasible"
