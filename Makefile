@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 
 LOCK_PYTHON := 3.11
 
-.PHONY: lock install lint test test-fast bench bench-service load run clean
+.PHONY: lock install schema lint test test-fast bench bench-service load run clean
 
 # Every dependency comes from requirements.lock (exact versions), so a fresh clone installs what CI tested.
 $(STAMP): pyproject.toml requirements.lock
@@ -21,6 +21,9 @@ lock: install  ## refresh both lock files from pyproject.toml (after changing a 
 	$(BIN)/uv pip compile -q pyproject.toml --extra service --python-version $(LOCK_PYTHON) -c requirements.lock -o requirements-service.lock
 
 install: $(STAMP)  ## create .venv and install the project with its test tools
+
+schema: install  ## rewrite wheelchair/scenario_schema.json (the CLI's scenario flags) after changing a scenario kind
+	$(BIN)/python -m wheelchair.scenarios
 
 lint: install  ## ruff and mypy (wheelchair/, backend/), configured in pyproject.toml
 	$(BIN)/ruff check .

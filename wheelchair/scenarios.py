@@ -40,11 +40,14 @@ SCHEMA_FILE = Path(__file__).with_name("scenario_schema.json")
 KINDS: dict[str, type[Scenario]] = {}  # kind -> its class, in the order declared
 
 
-def described(default: Any, label: str, description: str, unit: str = "", flag: str | None = "", **rules: Any) -> Any:
-    """A field with its form label and unit and its CLI flag ("": --NAME; None: no flag) in the schema."""
+def described(default: Any, label: str, description: str, unit: str = "", flag: str | None = "", help: str = "",
+              placeholder: str = "", **rules: Any) -> Any:
+    """A field with, in its schema, the form's label, unit, short help and placeholder and the CLI's flag
+    ("": --NAME; None: no flag)."""
     extra: JsonDict = {"label": label, "unit": unit}
     if flag != "":
         extra["flag"] = flag
+    extra |= {k: v for k, v in (("help", help), ("placeholder", placeholder)) if v}
     return Field(default, description=description, json_schema_extra=extra, **rules)
 
 
@@ -163,12 +166,12 @@ class Scenario(Request):
     kind: str
     name: str | None = described(None, "Name (optional)", "the scenario's name in a study's results (unset: made from "
                                  "its kind and load, e.g. 'paper road, 80 kg'; names are unique within a study)",
-                                 flag=None, min_length=1, max_length=60)
+                                 flag=None, placeholder="made from kind and load", min_length=1, max_length=60)
     duration: float | None = described(None, "Duration", "run length, s (unset: the kind's default; a random road "
                                        "runs one period of its sum of sines, 17.165 s for the paper's road at 8 km/h)",
                                        "s", gt=0, le=MAX_DURATION)
     user_mass_kg: float = described(0.0, "User's mass on board", "the user's mass on board, kg, on top of the chair's "
-                                    "sprung mass (0: an empty chair)", "kg", ge=0, le=250)
+                                    "sprung mass (0: an empty chair)", "kg", help="0: an empty chair", ge=0, le=250)
 
     def __new__(cls, *args: Any, **data: Any) -> Scenario:
         """`Scenario(kind=..., ...)` is the kind's class (an unknown kind is refused as `model_validate` would)."""
@@ -279,7 +282,8 @@ class RandomRoadScenario(OnTheRoad):
     phi0: float | None = described(None, "Φ0 at 1 rad/m, instead of a class", "roughness Phi_0 at 1 rad/m, "
                                    f"m^2/(rad/m) (unset, and no road_class: the paper's {PAPER_PHI0:g})",
                                    "m²/(rad/m)", gt=0, le=1)
-    road_seed: int = described(0, "Road seed", "seed of the random phases", ge=0, le=2**32 - 1)
+    road_seed: int = described(0, "Road seed", "seed of the random phases", help="seeds the random phases", ge=0,
+                               le=2**32 - 1)
     n_sines: int = described(200, "Sines in the road", "number of sines", ge=2, le=5000)
 
     @model_validator(mode="after")
@@ -328,7 +332,7 @@ class StepScenario(Scenario):
     kind: Literal["step"] = described("step", "Excitation", "the load case", flag="--scenario")
     step_time: float = described(1.5, "Step at", "when the rear actuator steps, s", "s", ge=0, le=MAX_DURATION)
     step_height: float = described(0.05, "Step height", "height of the rear actuator's step, m (< 0: a step down)", "m",
-                                   ge=-0.2, le=0.2)
+                                   help="< 0: a step down", ge=-0.2, le=0.2)
 
     def excitation(self) -> Any:
         return step_inputs(t_step=self.step_time, height=self.step_height)
@@ -343,7 +347,8 @@ class BumpScenario(Scenario):
 
     kind: Literal["bump"] = described("bump", "Excitation", "the load case", flag="--scenario")
     pulse_time: float = described(0.25, "Pulse under the front at", "when the pulse passes under the front, s (the "
-                                  f"rear follows {BUMP_REAR_DELAY:g} s later)", "s", ge=0, le=MAX_DURATION)
+                                  f"rear follows {BUMP_REAR_DELAY:g} s later)", "s",
+                                  help=f"the rear follows {BUMP_REAR_DELAY:g} s later", ge=0, le=MAX_DURATION)
     pulse_height: float = described(0.02, "Pulse height", "height of the actuator pulse, m", "m", ge=-0.2, le=0.2)
 
     def excitation(self) -> Any:
@@ -358,7 +363,8 @@ class RoadBumpScenario(OnTheRoad):
     kind: Literal["road_bump"] = described("road_bump", "Excitation", "the load case", flag="--scenario")
     bump_start: float = described(1.0, "Bump starts at", "start of the bump along the road, m", "m", ge=0, le=1000)
     bump_length: float = described(0.5, "Bump length", "length of the bump, m", "m", gt=0, le=100)
-    bump_height: float = described(0.02, "Bump height", "bump height, m (< 0: a dip)", "m", ge=-0.5, le=0.5)
+    bump_height: float = described(0.02, "Bump height", "bump height, m (< 0: a dip)", "m", help="< 0: a dip", ge=-0.5,
+                                   le=0.5)
 
     def road(self) -> RoadBump:
         return RoadBump(self.bump_start, self.bump_length, self.bump_height)
@@ -372,7 +378,7 @@ class CurbScenario(OnTheRoad):
     kind: Literal["curb"] = described("curb", "Excitation", "the load case", flag="--scenario")
     curb_start: float = described(1.0, "Curb edge at", "distance to the curb's edge, m", "m", ge=0, le=1000)
     curb_height: float = described(0.05, "Curb height", "height of the curb the chair rolls off, m (e.g. 0.05, 0.10, "
-                                   "0.15)", "m", gt=0, le=0.3)
+                                   "0.15)", "m", help="e.g. 0.05, 0.10, 0.15", gt=0, le=0.3)
 
     def road(self) -> RoadCurb:
         return RoadCurb(self.curb_start, self.curb_height, CURB_RAMP)

@@ -1,10 +1,9 @@
-// Form fields with inline validation, the mapping of FastAPI 422 errors to fields, and the scenario fieldset
-// shared by the study and simulation forms. Limits come from the API's OpenAPI schema, not from copies here.
+// Form fields with inline validation and the mapping of FastAPI 422 errors to fields (the scenario fieldset
+// is scenario-form.js). Limits come from the API's OpenAPI schema, not from copies here.
 
 import { getOpenApi } from "./api.js";
 import { h } from "./dom.js";
 import { fmt } from "./labels.js";
-import { GEOMETRY_USES, geometryFields } from "./scenario-geometry.js";
 
 const slug = (path) => path.replace(/[^\w-]/g, "-");
 export const inputId = (path) => `f-${slug(path)}`;
@@ -103,7 +102,11 @@ export function schemas() {
 
 /** {min, max, gt, lt, integer, minItems, maxItems} of a property (nullable anyOf branches unwrapped). */
 export function rulesOf(allSchemas, model, property) {
-  let prop = allSchemas[model]?.properties?.[property] ?? {};
+  return rulesOfProperty(allSchemas[model]?.properties?.[property] ?? {});
+}
+
+/** The rules of one property's schema (its non-null anyOf branch). */
+export function rulesOfProperty(prop) {
   if (prop.anyOf) prop = prop.anyOf.find((branch) => branch.type !== "null") ?? {};
   return {
     min: prop.minimum,
@@ -197,82 +200,4 @@ export function textField({ path, label, value, placeholder, maxlength }) {
   const input = h("input", { id, name: path, type: "text", value: value ?? "", placeholder, maxlength, "aria-describedby": errorId(path) });
   const el = h("div", { class: "field", dataset: { path } }, h("label", { for: id }, label), input, errorSlot(path));
   return { el, input };
-}
-
-// ---- the scenario -----------------------------------------------------------------------------------------
-
-const PAPER_ROAD = "";
-const CUSTOM_PHI0 = "phi0";
-
-/**
- * The load case: kind, random road (ISO class or Φ0), speed, duration, road seed, bump shape.
- * Fields that do not apply to the chosen kind are hidden and left out of the request.
- * Returns {el, read(errors) -> Scenario body}.
- */
-export function scenarioFieldset(defaults, allSchemas, initial = {}) {
-  const { kinds, road_classes: roadClasses, defaults: base } = defaults.scenarios;
-  const start = { ...base, ...initial };
-  const rules = (name) => rulesOf(allSchemas, "Scenario", name);
-  const byKind = Object.fromEntries(kinds.map((k) => [k.kind, k]));
-
-  const kind = selectField({
-    path: "scenario.kind", label: "Scenario",
-    options: kinds.map((k) => ({ value: k.kind, label: k.kind.replace("_", " ") })), value: start.kind,
-  });
-  const description = h("p", { class: "help span-2" });
-
-  const roadValue = start.road_class ?? (start.phi0 != null ? CUSTOM_PHI0 : PAPER_ROAD);
-  const road = selectField({
-    path: "scenario.road_class", label: "Road roughness (ISO 8608)", value: roadValue, wide: true,
-    options: [
-      { value: PAPER_ROAD, label: "paper, Φ0 = 5e-6 m²/(rad/m)" },
-      ...Object.entries(roadClasses).map(([c, phi0]) => ({ value: c, label: `class ${c}, Φ0 = ${fmt(phi0)} m²/(rad/m)` })),
-      { value: CUSTOM_PHI0, label: "custom Φ0…" },
-    ],
-  });
-  const numbers = {
-    phi0: numberField({ path: "scenario.phi0", label: "Φ0 at 1 rad/m", unit: "m²/(rad/m)", value: start.phi0, rules: rules("phi0"), required: true }),
-    speed_kmh: numberField({ path: "scenario.speed_kmh", label: "Speed", unit: "km/h", value: start.speed_kmh, rules: rules("speed_kmh"), required: true }),
-    duration: numberField({ path: "scenario.duration", label: "Duration", unit: "s", value: start.duration, rules: rules("duration") }),
-    road_seed: numberField({ path: "scenario.road_seed", label: "Road seed", value: start.road_seed, rules: rules("road_seed"), required: true, help: "seeds the random phases" }),
-    n_sines: numberField({ path: "scenario.n_sines", label: "Sines in the road", value: start.n_sines, rules: rules("n_sines"), required: true }),
-    bump_start: numberField({ path: "scenario.bump_start", label: "Bump starts at", unit: "m", value: start.bump_start, rules: rules("bump_start"), required: true }),
-    bump_length: numberField({ path: "scenario.bump_length", label: "Bump length", unit: "m", value: start.bump_length, rules: rules("bump_length"), required: true }),
-    bump_height: numberField({ path: "scenario.bump_height", label: "Bump height", unit: "m", value: start.bump_height, rules: rules("bump_height"), required: true }),
-    ...geometryFields(start, rules, numberField),
-  };
-  // Which fields each kind reads.
-  const ROAD = ["road_class", "phi0", "speed_kmh", "road_seed", "n_sines"];
-  const uses = { random: ROAD, road_bump: ["speed_kmh", "bump_start", "bump_length", "bump_height"], ...GEOMETRY_USES };
-  const visible = { road_class: road.el, ...Object.fromEntries(Object.entries(numbers).map(([k, f]) => [k, f.el])) };
-
-  function update() {
-    const chosen = kind.select.value;
-    const used = new Set([...(uses[chosen] ?? []), "duration"]);
-    for (const [name, el] of Object.entries(visible)) el.hidden = !used.has(name);
-    if (road.select.value !== CUSTOM_PHI0) numbers.phi0.el.hidden = true;
-    const info = byKind[chosen];
-    description.textContent = `${info.description} Default duration ${fmt(info.default_duration)} s, m_s = ${fmt(info.default_mass)} kg.`;
-    numbers.duration.input.placeholder = `default ${fmt(info.default_duration)}`;
-  }
-  kind.select.addEventListener("change", update);
-  road.select.addEventListener("change", update);
-  update();
-
-  const el = h("fieldset", { dataset: { path: "scenario" } },
-    h("legend", {}, "Scenario"),
-    h("div", { class: "fields" }, kind.el, description, road.el, ...Object.values(numbers).map((f) => f.el)),
-    errorSlot("scenario"));
-
-  function read(errors) {
-    const body = { kind: kind.select.value };
-    if (!road.el.hidden && road.select.value !== PAPER_ROAD && road.select.value !== CUSTOM_PHI0) body.road_class = road.select.value;
-    for (const [name, field] of Object.entries(numbers)) {
-      if (field.el.hidden) continue;
-      const value = field.read(errors);
-      if (value !== undefined) body[name] = value;
-    }
-    return body;
-  }
-  return { el, read };
 }

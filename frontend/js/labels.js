@@ -89,7 +89,7 @@ export function describeScenario(scenario) {
   if (scenario.kind === "random") {
     parts.push(scenario.road_class ? `ISO class ${scenario.road_class}` : `Φ₀ = ${fmt(scenario.phi0 ?? 5e-6)} m²/(rad/m)`);
   }
-  if (scenario.kind === "curb") parts.push(`${fmt(100 * (scenario.curb_height ?? 0.05))} cm kerb`);
+  if (scenario.kind === "curb") parts.push(`${fmt(100 * (scenario.curb_height ?? 0.05))} cm curb`);
   if (["random", "road_bump", "curb"].includes(scenario.kind)) parts.push(`${fmt(scenario.speed_kmh)} km/h`);
   if (scenario.duration) parts.push(`${fmt(scenario.duration)} s`);
   if (scenario.kind === "random") parts.push(`road seed ${scenario.road_seed}`);

@@ -1,24 +1,15 @@
-// The study form's scenario set, objectives with their aggregate, and constraints (issue 10's StudySpec):
-// each part is {el, read(errors) -> request value, set(value)}. Field paths are the request's own
-// (scenarios.1.speed_kmh, constraints.0.limit), so a 422's `loc` lands at its field. Limits come from
-// the OpenAPI schema (forms.rulesOf), the metrics and their units from /defaults.
+// The scenario fieldset of the study and simulation forms, built from the scenario kinds' schemas in the
+// API's OpenAPI document (wheelchair/scenarios.py: a class per kind, each field with its default, bounds,
+// label, unit and help), the study form's objectives with their aggregate, and its constraints.
+// Each part is {el, read(errors) -> request value, set(value)}. Field paths are the request's own
+// (scenarios.1.speed_kmh, constraints.0.limit), so a 422's `loc` lands at its field.
 
 import { h, replace } from "./dom.js";
-import { errorSlot, inputId, numberField, rulesOf, selectField, textField } from "./forms.js";
+import { errorSlot, inputId, numberField, rulesOf, rulesOfProperty, selectField, textField } from "./forms.js";
 import { escapeHtml, fmt, symbol } from "./labels.js";
 
-const PAPER_ROAD = "";
-const CUSTOM_PHI0 = "phi0";
 const AGGREGATES = [{ value: "mean", label: "mean over the scenarios" }, { value: "max", label: "max over the scenarios" }];
-
-// The fields each kind reads besides name, duration and the user's mass (the others are left out of the request).
-const USES = {
-  random: ["road_class", "phi0", "speed_kmh", "road_seed", "n_sines"],
-  road_bump: ["speed_kmh", "bump_start", "bump_length", "bump_height"],
-  curb: ["speed_kmh", "curb_height", "curb_start"],
-  step: ["step_time", "step_height"],
-  bump: ["pulse_time", "pulse_height"],
-};
+const UNSET = "";
 
 /** A list whose rows are rebuilt from their values on add and remove, so that row k always has path prefix.k. */
 function rowList({ prefix, build, initial, min = 0, max = Infinity, addLabel, emptyText }) {
@@ -44,95 +35,96 @@ function rowList({ prefix, build, initial, min = 0, max = Infinity, addLabel, em
   };
 }
 
-/** One scenario's fieldset; `start` is a Scenario body (or null for a new one: the API's defaults). */
-function scenarioRow(k, start, { defaults, allSchemas, remove }) {
-  const { kinds, road_classes: roadClasses, defaults: base } = defaults.scenarios;
-  const s = { ...base, ...(start ?? {}) };
-  const path = (name) => `scenarios.${k}.${name}`;
-  const rules = (name) => rulesOf(allSchemas, "Scenario", name);
-  const byKind = Object.fromEntries(kinds.map((x) => [x.kind, x]));
-  const kind = selectField({ path: path("kind"), label: "Excitation", value: s.kind,
-    options: kinds.map((x) => ({ value: x.kind, label: x.kind.replace("_", " ") })) });
-  const name = textField({ path: path("name"), label: "Name (optional)", value: s.name ?? "", maxlength: 60, placeholder: "made from kind and load" });
-  const road = selectField({
-    path: path("road_class"), label: "Road roughness (ISO 8608)", value: s.road_class ?? (s.phi0 != null ? CUSTOM_PHI0 : PAPER_ROAD),
-    options: [
-      { value: PAPER_ROAD, label: "paper, Φ0 = 5e-6 m²/(rad/m)" },
-      ...Object.entries(roadClasses).map(([c, phi0]) => ({ value: c, label: `class ${c}, Φ0 = ${fmt(phi0)}` })),
-      { value: CUSTOM_PHI0, label: "custom Φ0…" },
-    ],
+/** The scenario kinds of the OpenAPI document, in the order declared: {kind, label, description, schema}. */
+export function scenarioKinds(allSchemas) {
+  const union = allSchemas.SimulationCreate?.properties?.scenario ?? {};
+  return (union.oneOf ?? []).map(({ $ref }) => {
+    const schema = allSchemas[$ref.split("/").at(-1)];
+    return { kind: schema.properties.kind.const, label: schema.label ?? schema.properties.kind.const, description: schema.description, schema };
   });
-  const field = (key, label, unit, extra = {}) => numberField({ path: path(key), label, unit, value: s[key], rules: rules(key), required: true, ...extra });
-  const numbers = {
-    user_mass_kg: field("user_mass_kg", "User's mass on board", "kg", { help: "0: an empty chair" }),
-    speed_kmh: field("speed_kmh", "Speed", "km/h"),
-    duration: field("duration", "Duration", "s", { required: false }),
-    road_seed: field("road_seed", "Road seed", ""),
-    phi0: field("phi0", "Φ0 at 1 rad/m", "m²/(rad/m)"),
-    n_sines: field("n_sines", "Sines in the road", ""),
-    curb_height: field("curb_height", "Curb height", "m", { help: "e.g. 0.05, 0.10, 0.15" }),
-    curb_start: field("curb_start", "Curb edge at", "m"),
-    bump_start: field("bump_start", "Bump starts at", "m"),
-    bump_length: field("bump_length", "Bump length", "m"),
-    bump_height: field("bump_height", "Bump height", "m"),
-    step_time: field("step_time", "Step at", "s"),
-    step_height: field("step_height", "Step height", "m", { help: "< 0: a step down" }),
-    pulse_time: field("pulse_time", "Pulse under the front at", "s", { help: "the rear follows 0.5 s later" }),
-    pulse_height: field("pulse_height", "Pulse height", "m"),
-  };
-  const description = h("p", { class: "help span-2" });
-  const visible = { road_class: road.el, ...Object.fromEntries(Object.entries(numbers).map(([key, f]) => [key, f.el])) };
-  function update() {
-    const used = new Set([...(USES[kind.select.value] ?? []), "duration", "user_mass_kg"]);
-    for (const [key, el] of Object.entries(visible)) el.hidden = !used.has(key);
-    if (road.select.value !== CUSTOM_PHI0) numbers.phi0.el.hidden = true;
-    const info = byKind[kind.select.value];
-    const period = kind.select.value === "random" ? "one period of the road" : `${fmt(info.default_duration)} s`;
-    description.textContent = `${info.description} Default duration ${period}; the design's m_s plus the user's mass.`;
-    numbers.duration.input.placeholder = `default: ${period}`;
+}
+
+/** One input of a scenario field, from its schema: a choice (enum), a text or a number; {el, input, read(errors)}. */
+function kindField(path, prop, value) {
+  const branch = prop.anyOf?.find((b) => b.type !== "null") ?? prop;
+  const optional = !!prop.anyOf?.some((b) => b.type === "null");
+  const label = prop.label ?? prop.title;
+  if (branch.enum) {
+    const options = [...(optional ? [{ value: UNSET, label: prop.unset ?? "–" }] : []),
+      ...branch.enum.map((v) => ({ value: v, label: prop.choices?.[v] ?? v }))];
+    const field = selectField({ path, label, value: value ?? UNSET, options });
+    return { el: field.el, input: field.select, read: () => (field.select.value === UNSET ? undefined : field.select.value) };
   }
-  kind.select.addEventListener("change", update);
-  road.select.addEventListener("change", update);
-  update();
-  const legend = h("legend", {}, `Scenario ${k + 1}`);
-  const el = h("fieldset", { dataset: { path: `scenarios.${k}` }, class: "scenario" },
-    legend,
-    h("div", { class: "fields" }, kind.el, name.el, description, road.el, ...Object.values(numbers).map((f) => f.el)),
-    remove ? h("button", { type: "button", class: "link", "aria-label": `remove scenario ${k + 1}`, onclick: remove }, "Remove this scenario") : null,
-    errorSlot(`scenarios.${k}`));
+  if (branch.type === "string") {
+    const field = textField({ path, label, value, maxlength: branch.maxLength, placeholder: prop.placeholder });
+    return { ...field, read: () => field.input.value.trim() || undefined };
+  }
+  return numberField({ path, label, unit: prop.unit, value, rules: rulesOfProperty(prop), required: !optional, help: prop.help });
+}
+
+/**
+ * One scenario: its kind, and the fields of that kind's schema (rebuilt when the kind changes, keeping what
+ * was typed into a field of the same name). `prefix` is the request's path ("scenario", "scenarios.2");
+ * `start` a Scenario body (its kind's defaults fill the rest). Returns {el, read, snapshot, focus}.
+ */
+export function scenarioFieldset({ prefix, legend, kinds, start, remove, massNote }) {
+  const byKind = Object.fromEntries(kinds.map((k) => [k.kind, k]));
+  const typed = { ...(start ?? {}) }; // field -> value, kept across kinds
+  const kind = selectField({ path: `${prefix}.kind`, label: byKind[kinds[0].kind].schema.properties.kind.label ?? "Kind",
+    value: byKind[typed.kind] ? typed.kind : kinds[0].kind, options: kinds.map((k) => ({ value: k.kind, label: k.label })) });
+  const description = h("p", { class: "help span-2" });
+  const box = h("div", { class: "fields" });
+  let fields = {};
+  const keepTyped = () => { for (const [name, f] of Object.entries(fields)) typed[name] = f.input.value; };
+
+  function render() {
+    keepTyped();
+    const info = byKind[kind.select.value];
+    const properties = Object.entries(info.schema.properties).filter(([name]) => name !== "kind");
+    fields = Object.fromEntries(properties.map(([name, prop]) => [name, kindField(`${prefix}.${name}`, prop, name in typed ? typed[name] : prop.default)]));
+    const period = info.schema.default_duration == null ? "one period of the road" : `${fmt(info.schema.default_duration)} s`;
+    description.textContent = `${info.description}. Default duration ${period}; ${massNote(info.schema.paper_mass)}.`;
+    if (fields.duration) fields.duration.input.placeholder = `default: ${period}`;
+    const { name, ...rest } = fields;
+    replace(box, [kind.el, name?.el, description, ...Object.values(rest).map((f) => f.el)].filter(Boolean));
+  }
+  kind.select.addEventListener("change", render);
+  render();
+  const el = h("fieldset", { dataset: { path: prefix }, class: "scenario" },
+    h("legend", {}, legend), box,
+    remove ? h("button", { type: "button", class: "link", "aria-label": `remove ${legend.toLowerCase()}`, onclick: remove }, "Remove this scenario") : null,
+    errorSlot(prefix));
 
   function read(errors) {
     const body = { kind: kind.select.value };
-    const label = name.input.value.trim();
-    if (label) body.name = label;
-    if (!road.el.hidden && road.select.value !== PAPER_ROAD && road.select.value !== CUSTOM_PHI0) body.road_class = road.select.value;
-    for (const [key, f] of Object.entries(numbers)) {
-      if (f.el.hidden) continue;
-      const value = f.read(errors);
-      if (value !== undefined) body[key] = value;
+    for (const [name, field] of Object.entries(fields)) {
+      const value = field.read(errors);
+      if (value !== undefined) body[name] = value;
     }
     return body;
   }
   /** The row's values as they stand, valid or not (to rebuild it at another place). */
   function snapshot() {
-    const out = { kind: kind.select.value, name: name.input.value.trim() || null };
-    if (road.select.value !== PAPER_ROAD && road.select.value !== CUSTOM_PHI0) out.road_class = road.select.value;
-    for (const [key, f] of Object.entries(numbers)) {
-      const raw = f.input.value.trim();
-      out[key] = raw === "" ? (key === "duration" || key === "phi0" ? null : undefined) : Number(raw);
-    }
-    if (road.select.value !== CUSTOM_PHI0) out.phi0 = null;
-    return out;
+    keepTyped();
+    return { ...typed, kind: kind.select.value };
   }
   return { el, read, snapshot, focus: () => kind.select.focus() };
 }
 
-/** The scenario set: add and remove scenarios, each with its excitation, load, speed, duration and road seed. */
-export function scenarioSetFieldset(defaults, allSchemas, initial) {
+/** The simulation form's scenario (path "scenario"): the paper's chair of its kind. */
+export function simulationScenarioFieldset(allSchemas, initial = {}) {
+  return scenarioFieldset({ prefix: "scenario", legend: "Scenario", kinds: scenarioKinds(allSchemas), start: initial,
+    massNote: (mass) => `m_s = ${fmt(mass)} kg`, remove: null });
+}
+
+/** The scenario set: add and remove scenarios, each with its kind's fields. */
+export function scenarioSetFieldset(allSchemas, initial) {
   const max = rulesOf(allSchemas, "StudySpec", "scenarios").maxItems ?? rulesOf(allSchemas, "OptimisationCreate", "scenarios").maxItems ?? 20;
+  const kinds = scenarioKinds(allSchemas);
   const list = rowList({
     prefix: "scenarios", initial, min: 1, max, addLabel: "Add a scenario",
-    build: (k, value, { remove }) => scenarioRow(k, value, { defaults, allSchemas, remove }),
+    build: (k, value, { remove }) => scenarioFieldset({ prefix: `scenarios.${k}`, legend: `Scenario ${k + 1}`, kinds, start: value,
+      remove, massNote: () => "the design's m_s plus the user's mass" }),
   });
   const el = h("fieldset", { class: "scenarios-fieldset" },
     h("legend", {}, "Scenarios (every design is simulated in each)"),

@@ -1,4 +1,6 @@
-"""Scenarios of issue 10: one road period, the curb descent, the user's mass per scenario."""
+"""Scenarios of issue 10: one road period, the curb descent, the user's mass per scenario; a class per kind (17)."""
+import json
+
 import numpy as np
 import pytest
 from pydantic import ValidationError
@@ -6,7 +8,7 @@ from pydantic import ValidationError
 from wheelchair.batch import BatchEvaluator
 from wheelchair.parameters import USER_MASS
 from wheelchair.road import RoadCurb, RoadExcitation
-from wheelchair.scenarios import Scenario
+from wheelchair.scenarios import SCHEMA_FILE, CurbScenario, RandomRoadScenario, Scenario, StepScenario, scenario_schema
 from wheelchair.simulate import SimulationRequest, scenario_parameters, simulate_design
 
 
@@ -78,3 +80,35 @@ def test_scenario_labels_name_the_road_by_its_roughness():
     assert Scenario(phi0=2e-5).label() == "road of Φ0 = 2e-05"
     assert Scenario(kind="curb", curb_height=0.15).label() == "curb 15 cm"
     assert Scenario(kind="road_bump").label(80.0) == "road bump, 80 kg" and Scenario(kind="step").label() == "step"
+
+
+def test_the_command_line_reads_todays_scenario_schema():
+    """cli.py builds its scenario flags from this file (no pydantic at start-up): `make schema` writes it."""
+    assert json.loads(SCHEMA_FILE.read_text()) == scenario_schema(), "the kinds changed: run `make schema`"
+
+
+def test_a_scenario_is_its_kinds_class_and_owns_its_fields():
+    assert type(Scenario(kind="curb", curb_height=0.1)) is CurbScenario and type(Scenario()) is RandomRoadScenario
+    assert Scenario.model_validate({"kind": "step"}) == StepScenario() and isinstance(StepScenario(), Scenario)
+    assert set(CurbScenario.model_fields) == {"kind", "name", "duration", "user_mass_kg", "speed_kmh", "curb_start",
+                                              "curb_height"}
+    assert StepScenario().model_dump(mode="json") == {"kind": "step", "name": None, "duration": None, "user_mass_kg": 0.0,
+                                                      "step_time": 1.5, "step_height": 0.05}
+    assert (StepScenario.time_step, RandomRoadScenario.time_step) == (2.5e-3, 5e-3)
+    with pytest.raises(ValidationError) as err:
+        Scenario(kind="ramp")
+    assert err.value.errors()[0]["loc"] == ("kind",)
+    with pytest.raises(ValidationError) as err:
+        SimulationRequest(scenario={"kind": "curb", "curb_height": 0.5})  # at the field, not under the kind's tag
+    assert err.value.errors()[0]["loc"] == ("scenario", "curb_height")
+
+
+def test_the_flat_shape_stored_before_kinds_reads_as_its_kind():
+    """Before issue 17 a stored scenario held every kind's fields; another kind's field is dropped on reading."""
+    flat = {"kind": "step", "road_class": None, "phi0": None, "speed_kmh": 12, "duration": None, "road_seed": 0,
+            "n_sines": 200, "bump_start": 1.0, "bump_length": 0.5, "bump_height": 0.02, "step_time": 1.0,
+            "step_height": 0.05, "pulse_time": 0.25, "pulse_height": 0.02, "curb_start": 1.0, "curb_height": 0.05,
+            "user_mass_kg": 0.0, "run_time": 3.0}
+    assert Scenario.model_validate(flat) == StepScenario(step_time=1.0)
+    with pytest.raises(ValidationError):
+        Scenario.model_validate({"kind": "step", "no_such_field": 1})

@@ -25,7 +25,7 @@ export async function mount(root, _params, ctx) {
   const name = textField({ path: "name", label: "Name (optional)", maxlength: 200, placeholder: "e.g. class C road, 8 km/h",
     value: source ? `${source.name ?? `study ${source.id.slice(0, 8)}`} (2)`.slice(0, 200) : "" });
   name.el.classList.add("span-2");
-  const scenarios = scenarioSetFieldset(defaults, allSchemas, study.scenarios ?? [study.scenario ?? {}]);
+  const scenarios = scenarioSetFieldset(allSchemas, study.scenarios ?? [study.scenario ?? {}]);
   const variables = variablesFieldset(catalogue, study.variables);
   const objectives = objectivesSetFieldset(catalogue, study.objectives, rule("objectives"));
   const constraints = constraintsFieldset(catalogue, allSchemas, study.constraints ?? []);

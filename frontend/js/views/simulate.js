@@ -2,9 +2,10 @@
 
 import { ApiError, createSimulation, getSimulation, listSimulations } from "../api.js";
 import { h, replace, showBanner } from "../dom.js";
-import { FormErrors, checkboxField, numberField, scenarioFieldset, schemas, selectField } from "../forms.js";
+import { FormErrors, checkboxField, numberField, schemas, selectField } from "../forms.js";
 import { describeScenario, fmt, fmtTime, prettyUnit } from "../labels.js";
 import { COLORS, purge } from "../plots.js";
+import { simulationScenarioFieldset } from "../scenario-form.js";
 import { describeRun, drawRoadProfile, historiesCsvLink, overlayControls, overlayRuns, userMassText } from "../sim-tools.js";
 import { COORDINATE_FIGURES, RESPONSE_FIGURES, renderRuns, waitForSimulation } from "../simulations.js";
 
@@ -21,7 +22,7 @@ export async function mount(root, [id], ctx) {
   const request = existing?.request ?? {};
 
   const summary = h("div", { class: "form-summary", role: "alert", tabindex: "-1", hidden: true });
-  const scenario = scenarioFieldset(defaults, allSchemas, request.scenario ?? {});
+  const scenario = simulationScenarioFieldset(allSchemas, request.scenario ?? {});
   const overrides = defaults.parameters.map((p) => numberField({
     path: `overrides.${p.name}`, label: p.name, unit: prettyUnit(p.unit), value: request.overrides?.[p.name],
     placeholder: String(p.default), help: p.description,
