@@ -122,7 +122,7 @@ def _subclasses(cls: type[BaseModel]) -> list[type[BaseModel]]:
     return [c for sub in cls.__subclasses__() for c in (sub, *_subclasses(sub))]
 
 
-def _rebuild_requests() -> None:
+def rebuild_requests() -> None:
     """Every request model built before a kind was declared takes the new union (the kinds of this module are
     declared before any request exists; a kind declared elsewhere, e.g. in a test, after)."""
     _ADAPTERS.clear()
@@ -187,7 +187,7 @@ class Scenario(Request):
         kind = cls.model_fields["kind"].default
         if isinstance(kind, str):
             KINDS[kind] = cls
-            _rebuild_requests()
+            rebuild_requests()
 
     @classmethod
     def model_validate(cls, obj: Any, *args: Any, **kwargs: Any) -> Any:

@@ -57,8 +57,9 @@ def browser():
 
 
 @contextlib.contextmanager
-def running_dashboard(tmp: Path, **extra_env: str):
-    """API (serving frontend/) + worker on SQLite and the embedded broker in `tmp`; stopped on exit."""
+def running_dashboard(tmp: Path, python_path: tuple[Path, ...] = (), **extra_env: str):
+    """API (serving frontend/) + worker on SQLite and the embedded broker in `tmp`, `python_path` first on
+    their PYTHONPATH; stopped on exit."""
     env = {k: v for k, v in os.environ.items() if k not in {"REDIS_URL", "CELERY_BROKER_URL", "DATABASE_URL", "FRONTEND_DIR", "API_KEYS"}}
     env.update(
         DATABASE_URL=f"sqlite:///{tmp / 'wheelchair.db'}",
@@ -67,7 +68,7 @@ def running_dashboard(tmp: Path, **extra_env: str):
         FRONTEND_DIR=str(REPO / "frontend"),
         SSE_POLL_INTERVAL="0.1",
         CHECKPOINT_INTERVAL="0.1",  # the worker's writes (progress, live front): often, so live views move
-        PYTHONPATH=os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")])),
+        PYTHONPATH=os.pathsep.join(filter(None, [*map(str, python_path), str(REPO), os.environ.get("PYTHONPATH")])),
         PYTHONUNBUFFERED="1",
         **extra_env,
     )
@@ -84,6 +85,13 @@ def running_dashboard(tmp: Path, **extra_env: str):
 def dashboard(tmp_path_factory):
     """The service in open local mode (no API keys), for one test module."""
     with running_dashboard(tmp_path_factory.mktemp("dashboard")) as service:
+        yield service
+
+
+@pytest.fixture(scope="module")
+def ramp_dashboard(tmp_path_factory):
+    """The service with the scenario kind of tests/kinds/ramp.py declared in its processes (sitecustomize.py)."""
+    with running_dashboard(tmp_path_factory.mktemp("dashboard-kinds"), python_path=(REPO / "tests" / "kinds",)) as service:
         yield service
 
 

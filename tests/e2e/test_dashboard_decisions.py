@@ -216,7 +216,7 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     page.locator("#f-scenarios-0-name").fill("same")
     page.locator("#f-scenarios-1-name").fill("same")
     page.get_by_role("button", name="Start study").click()
-    expect(page.locator("#err-scenarios-1-name")).to_contain_text("names must be unique")
+    expect(page.locator("#err-scenarios-1-name")).to_have_text("scenario 1 has this name already: names must be unique")
     page.locator("#f-scenarios-1-name").fill("kerb, laden")
     page.get_by_role("button", name="Start study").click()
     page.wait_for_url("**/#/study/*")
