@@ -5,16 +5,15 @@ convention); a failed integration exits with status 1. The flags build the same
 requests as the API (Scenario, SimulationRequest, StudySpec), so a refused value
 gets the same message here as in the API's 422: `FLAG: MESSAGE`.
 
-This module is the parser; `commands` builds the requests and runs them. The parser's help
-comes from the fields' declarations in `fields` (plain data) and from the scenario kinds' JSON
-schema (scenario_schema.json, generated from scenarios.py), so `--help` and a parse error load
-neither numpy nor pydantic (README "Start-up").
+This module is the parser; `commands` builds the requests and runs them, and `__main__` calls
+one after the other. The parser's help comes from the fields' declarations in `fields` (plain
+data) and from the scenario kinds' JSON schema (scenario_schema.json, generated from scenarios.py),
+so `--help` and a parse error load neither numpy nor pydantic (docs/performance.md, "Start-up").
 """
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 from .fields import DESIGN_VARIABLES, METRICS, PRESET_NAMES, SIMULATION, START_OPTIONS, STUDY, TERMINATIONS
@@ -56,7 +55,6 @@ STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "constr
                "mutation_prob": "--mutation-prob", "mutation_eta": "--mutation-eta", "termination": "--termination",
                "ftol": "--ftol"}
 MAX_ROAD_SEEDS = 100  # simulate --road-seeds: one accurate run per seed
-BENCH_PARTS = ("kernel", "startup", "study")  # bench --only
 
 
 def _dest(flag: str) -> str:
@@ -205,35 +203,10 @@ def _add_optimise(sub, schema: dict) -> None:
     p.set_defaults(parser=p)
 
 
-def _add_bench(sub) -> None:
-    p = sub.add_parser("bench", help="speed and accuracy of the batched evaluator; the paper-scale study")
-    p.add_argument("--designs", type=int, default=50, help="random designs compared with the accurate simulator")
-    p.add_argument("--pop-size", type=int, default=250, help="population of the timed study (default 250)")
-    p.add_argument("--generations", type=int, default=400, help="generations of the timed study (default 400)")
-    p.add_argument("--only", action="append", choices=BENCH_PARTS, help="run only this part, repeatable (default "
-                   "all): kernel (throughput, accuracy, compile, bookkeeping), startup (the command line's start), "
-                   "study (paper-scale studies from the command line, both kernels, and the engineering preset)")
-    p.set_defaults(parser=p)
-
-
 def build_parser(schema: dict = SCENARIO_SCHEMA) -> argparse.ArgumentParser:
     """The parser, its scenario flags from `schema` (scenarios.scenario_schema() for kinds declared since)."""
     parser = argparse.ArgumentParser(prog="python -m wheelchair", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     _add_simulate(sub, schema)
     _add_optimise(sub, schema)
-    _add_bench(sub)
     return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    # The requests (pydantic, numpy) and what runs them only now, after --help and a parse error: start-up time.
-    from .commands import RUNS
-
-    return RUNS[args.command](args.parser, args)  # the sub-command's parser, so errors show its usage
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -115,10 +115,10 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
     wait_figure(page, "proj-f1-f2")
     i = front["compromise"]["index"]
     table = page.locator("[data-region='scenario-breakdown'] table")
-    expect(table.locator("thead th[scope='colgroup']")).to_have_text(["road", "laden"])
+    expect(table.locator("thead th[scope='colgroup']")).to_have_text(["paper road", "laden"])
     for metric in ("f1", "f2", "f3", "f1w", "vdv", "f2d", "liftoff_f", "travel_peak"):  # every metric of the catalogue
         row = table.locator(f"tr[data-metric='{metric}']")
-        for scenario in ("road", "laden"):
+        for scenario in ("paper road", "laden"):
             value = front["metrics"][scenario][metric][i]
             shown = float(row.locator(f"td[data-scenario='{scenario}']").inner_text().replace(",", ""))
             assert shown == pytest.approx(value, rel=1e-4, abs=1e-12)
