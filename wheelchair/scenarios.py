@@ -56,9 +56,10 @@ def _kind_extras(schema: JsonDict, cls: Any) -> None:
     schema.update(label=getattr(cls, "label_text", None), paper_mass=cls.paper_mass, default_duration=cls.default_duration)
 
 
-# ---- the union of the kinds ------------------------------------------------------------------------------
+# ---- the union of the kinds (before the classes: each kind joins it as it is declared) --------------------
 
 _ADAPTERS: list[TypeAdapter] = []  # the TypeAdapter of AnyScenario, once built
+
 
 def _own_fields(cls: type[Scenario], data: Any) -> Any:
     """The stored shape before issue 17 was every kind's fields in one object: another kind's field is dropped
@@ -152,6 +153,7 @@ class _DeclaredKinds:
         return core_schema.no_info_wrap_validator_function(_read_any, handler.generate_schema(union))
 
 
+# ---- the kinds -------------------------------------------------------------------------------------------
 
 class Scenario(Request):
     """The base of every kind: a load case with its name, run length and the user's mass on board."""
