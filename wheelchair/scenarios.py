@@ -9,7 +9,7 @@ discriminated on `kind` (a body without one is a random road), as the requests' 
 A scenario carries its own load: `user_mass_kg` on top of the chair's sprung mass.
 
 `scenario_schema()` is the union's JSON schema; `python -m wheelchair.scenarios` writes it to
-SCHEMA_FILE, which `cli` reads for `--help` without pydantic (README "Start-up").
+SCHEMA_FILE, which `cli` reads for `--help` without pydantic (docs/performance.md, "Start-up").
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ from .road import RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs, s
 __all__ = ["PAPER_DURATION", "ROAD_CLASSES", "AnyScenario", "BumpScenario", "CurbScenario", "KINDS", "RandomRoadScenario",
            "RoadBumpScenario", "Scenario", "StepScenario", "scenario_schema"]
 
-# The batched kernel's RK4 step, s (batch.py; README "Performance"): 5 ms on a random road, where every
+# The batched kernel's RK4 step, s (batch.py; docs/performance.md): 5 ms on a random road, where every
 # metric is within 0.2 % of the accurate simulator; half of it on a sharp edge (step, bump, curb), where
 # 5 ms gives peaks and VDV only within 0.7 % and 2.5 ms within 0.2 %.
 ROAD_TIME_STEP, SHOCK_TIME_STEP = 5e-3, 2.5e-3
