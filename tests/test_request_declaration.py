@@ -582,8 +582,9 @@ def test_the_openapi_request_bodies_are_the_declarations(api):
             assert prop["description"] == field.description, (name, field_name)
             number = next((b for b in prop.get("anyOf", [prop]) if b.get("type") in ("number", "integer")), {})
             text = next((b for b in prop.get("anyOf", [prop]) if b.get("type") == "string"), {})
+            array = next((b for b in prop.get("anyOf", [prop]) if b.get("type") == "array"), prop)
             for constraint, value in _constraints(field).items():
-                where = (text or prop) if constraint.endswith("length") else number
+                where = (text or array) if constraint.endswith("length") else number
                 key = "minProperties" if prop.get("type") == "object" and "min" in constraint else keys[constraint]
                 if text:
                     key = {"min_length": "minLength", "max_length": "maxLength"}[constraint]
