@@ -62,9 +62,12 @@ def _dest(flag: str) -> str:
 
 
 def _help(table: dict[str, dict], name: str, default: bool = True) -> str:
-    """A flag's help: the field's description in its declaration (a table of `fields`, or a scenario field's
-    schema), and its default."""
-    field = table[name]
+    """A flag's help: the field's description in its declaration (a table of `fields`), and its default."""
+    return _described(table[name], default)
+
+
+def _described(field: dict, default: bool = True) -> str:
+    """The help of a field's declaration or JSON schema: its description and its default."""
     text = field["description"]
     value = field.get("default")
     if default and value is not None:
@@ -109,7 +112,7 @@ def _kind_help(schema: dict) -> str:
 
 def _field_help(prop: dict, kinds: list[str], every_kind: bool) -> str:
     """A scenario flag's help: the kinds that read it (unless all do), its description, its default."""
-    text = _help({"field": prop}, "field")
+    text = _described(prop)
     return text if every_kind else f"{', '.join(kinds)}: {text}"
 
 
