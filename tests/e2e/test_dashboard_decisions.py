@@ -127,7 +127,7 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
     expect(runs).to_have_count(2, timeout=LONG)
     for k in range(2):
         expect(runs.nth(k).locator(".objectives-table thead th")).to_have_text(["objective", "nominal design", f"design #{i}"])
-    expect(page.locator("[data-region='simulation'] h4")).to_have_text(["Scenario 1: road", "Scenario 2: laden"])
+    expect(page.locator("[data-region='simulation'] h4")).to_have_text(["Scenario 1: paper road", "Scenario 2: laden"])
 
 
 def test_comparing_two_studies_overlays_their_fronts_with_common_hypervolumes(page, dashboard, constrained, infeasible):
