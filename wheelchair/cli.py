@@ -16,7 +16,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .fields import DESIGN_VARIABLES, METRICS, PRESET_NAMES, SIMULATION, START_OPTIONS, STUDY, TERMINATIONS
+from .fields import DESIGN_VARIABLES, PRESET_NAMES, SIMULATION, START_OPTIONS, STUDY, TERMINATIONS
 from .parameters import PARAMETER_NAMES
 
 # The scenario kinds' schema as scenarios.write_schema() wrote it (tests/wheelchair/test_scenarios.py
@@ -189,7 +189,8 @@ def _add_optimise(sub, schema: dict) -> None:
     p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
                    help="bounds of a design variable (default: the paper's Tab. 5)")
     p.add_argument("--objectives", type=_comma_list, metavar="f1w:mean,f2d:max,...",
-                   help=_help(STUDY, "objectives", False) + "; metrics: " + ", ".join(METRICS) + " (default f1,f2,f3)")
+                   help=_help(STUDY, "objectives", False) + " (default f1,f2,f3); `python -m wheelchair metrics` lists "
+                   "the metrics")
     p.add_argument("--constraint", action="append", metavar="liftoff_f:max<=0.02",
                    help="a constraint, repeatable; the flags replace the preset's or the file's constraints. "
                    + _help(STUDY, "constraints", False))
@@ -206,10 +207,18 @@ def _add_optimise(sub, schema: dict) -> None:
     p.set_defaults(parser=p)
 
 
+def _add_metrics(sub) -> None:
+    # The catalogue is metrics.TABLE, which needs numpy: this command lists it, not --help (start-up time).
+    p = sub.add_parser("metrics", help="list the metrics (objectives and constraints): name, unit, meaning")
+    p.add_argument("--json", action="store_true", help="print them as a JSON list, as GET /defaults/objectives")
+    p.set_defaults(parser=p)
+
+
 def build_parser(schema: dict = SCENARIO_SCHEMA) -> argparse.ArgumentParser:
     """The parser, its scenario flags from `schema` (scenarios.scenario_schema() for kinds declared since)."""
     parser = argparse.ArgumentParser(prog="python -m wheelchair", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     _add_simulate(sub, schema)
     _add_optimise(sub, schema)
+    _add_metrics(sub)
     return parser

@@ -20,13 +20,13 @@ from starlette.types import Message, Receive, Scope, Send
 
 from backend.app import crud
 from backend.app.api.convert import check_max_points, check_simulation
-from backend.app.api.deps import OwnerDep, SessionDep, SettingsDep
+from backend.app.api.deps import OwnerDep, SessionDep, SessionRoute, SettingsDep
 from backend.app.core.config import Settings
 from backend.app.jobs.registry import JobKind, JobRun, register
 from backend.app.jobs.routes import get_or_404
 from backend.app.models import Base, JobMixin
 from backend.app.schemas import SimulationCreate, SimulationPublic, SimulationsPublic
-from wheelchair.simulate import SimulationRequest
+from wheelchair.simulate import SimulationRequest, SimulationStopped
 
 logger = logging.getLogger(__name__)
 
@@ -139,8 +139,11 @@ def read_options(settings: SettingsDep, histories: bool = False, max_points: Max
 
 
 def run(sim: Simulation, job: JobRun) -> dict[str, Any]:
-    """Simulate the design; a cancel requested meanwhile ends it cancelled (with its result)."""
-    result = SimulationRequest.model_validate(sim.request).run()
+    """Simulate the design; a cancel or a delete stops it within about a second (cancelled, no result)."""
+    try:
+        result = SimulationRequest.model_validate(sim.request).run(should_stop=job.throttled_stop_check())
+    except SimulationStopped:
+        return {"summary": None, "histories": None, "stopped": True}
     return {
         "summary": result.summary(),
         "histories": result.histories(max_points=job.settings.SIMULATION_STORE_MAX_POINTS),
@@ -155,7 +158,7 @@ def store(_session: Session, sim: Simulation, outcome: dict[str, Any]) -> bool:
     return bool(outcome.get("stopped"))
 
 
-router = APIRouter()
+router = APIRouter(route_class=SessionRoute)
 
 
 @router.get("/{sim_id}/histories", response_model=dict[str, list[float | None]])
