@@ -397,7 +397,7 @@ def api(tmp_path_factory):
                         CELERY_BROKER_URL=None, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'broker.db'}",
                         FRONTEND_DIR=tmp / "no-frontend", MAX_POP_SIZE=wide, MAX_GENERATIONS=wide,
                         MAX_EVALUATIONS=wide, MAX_RUN_DURATION=wide, MAX_SINES=wide, MAX_SCENARIOS=wide, MAX_SIMULATED_SECONDS=wide,
-                        MAX_ACTIVE_STUDIES_PER_KEY=wide, MAX_ACTIVE_SIMULATIONS_PER_KEY=wide)
+                        MAX_ROAD_TERMS=wide, MAX_ACTIVE_STUDIES_PER_KEY=wide, MAX_ACTIVE_SIMULATIONS_PER_KEY=wide)
     with TestClient(create_app(settings)) as client:
         yield client
 

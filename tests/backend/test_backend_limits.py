@@ -7,7 +7,7 @@ from fastapi.testclient import TestClient
 
 from backend.app.main import create_app
 from backend.app.schemas import OptimisationCreate, SimulationCreate
-from wheelchair.scenarios import Scenario
+from wheelchair.scenarios import KINDS, Scenario
 
 API = "/api/v1"
 SMALL = {"pop_size": 12, "n_gen": 4, "variables": {"K_s": [10000, 20000]}}
@@ -110,11 +110,13 @@ def test_active_simulations_per_key_is_429(client):
 
 
 def _float_fields(model, prefix=()) -> list[tuple[str, ...]]:
-    """Paths of every float field of a request model, nested models included."""
+    """Paths of every float field of a request model, nested models included (a scenario: every kind's)."""
     paths = []
     for name, field in model.model_fields.items():
         annotation = str(field.annotation)
-        if isinstance(field.annotation, type) and hasattr(field.annotation, "model_fields"):
+        if field.annotation is Scenario:
+            paths += [(*prefix, name, kind_field) for kind_field in KIND_OF_FLOAT]
+        elif isinstance(field.annotation, type) and hasattr(field.annotation, "model_fields"):
             paths += _float_fields(field.annotation, (*prefix, name))
         elif "float" in annotation:
             paths.append((*prefix, name))
@@ -122,19 +124,23 @@ def _float_fields(model, prefix=()) -> list[tuple[str, ...]]:
 
 
 def _with(body: dict, path: tuple[str, ...], literal: str) -> str:
-    """The JSON of body with `path` set to a bare literal (NaN, Infinity, 1e999 are not JSON values)."""
+    """The JSON of body with `path` set to a bare literal (NaN, Infinity, 1e999 are not JSON values); a
+    scenario's field in a scenario of the first kind that has it."""
     marker = "__VALUE__"
     tree = json.loads(json.dumps(body))
     node = tree
     for key in path[:-1]:
         node = node.setdefault(key, {})
+    if path[0] == "scenario":
+        node["kind"] = KIND_OF_FLOAT[path[-1]]
     node[path[-1]] = marker
     return json.dumps(tree).replace(f'"{marker}"', literal)
 
 
+KIND_OF_FLOAT = {path[0]: kind for kind, cls in reversed(KINDS.items()) for path in _float_fields(cls)}
 FLOAT_CASES = [("optimisations", p) for p in _float_fields(OptimisationCreate)] + [
     ("simulations", p) for p in _float_fields(SimulationCreate)
-] + [("optimisations", ("scenario", *p)) for p in _float_fields(Scenario)]  # a study's scenario, as older bodies give it
+] + [("optimisations", ("scenario", name)) for name in KIND_OF_FLOAT]  # a study's scenario, as older bodies give it
 
 
 def test_float_field_list_is_complete():
