@@ -71,11 +71,8 @@ export function fmtDuration(seconds) {
 
 export const fmtTime = (iso) => (iso ? new Date(iso).toLocaleString("en-GB", { dateStyle: "short", timeStyle: "medium" }) : "–");
 
-/** A study's first scenario: `scenarios[0]` since scenario sets (issue 10), `scenario` in specs stored before. */
-export const specScenario = (spec) => spec.scenarios?.[0] ?? spec.scenario;
-
-/** The metric names of a study's objectives: {metric, aggregate} since issue 10, plain names before. */
-export const objectiveNames = (objectives) => (objectives ?? []).map((o) => o.metric ?? o);
+/** The metric names of a study's objectives ({metric, aggregate} each). */
+export const objectiveNames = (objectives) => objectives.map((o) => o.metric);
 
 /** A one-line description of a study's scenario. */
 export function describeScenario(scenario) {
@@ -93,7 +90,23 @@ export function describeScenario(scenario) {
 
 /** Every scenario of a study, one line: "random, …" for one, "2 scenarios: random, …; curb, …" for a set. */
 export function describeScenarios(spec) {
-  const list = spec.scenarios ?? (spec.scenario ? [spec.scenario] : []);
-  if (list.length <= 1) return list.length ? describeScenario(list[0]) : "–";
+  const list = spec.scenarios;
+  if (list.length === 1) return describeScenario(list[0]);
   return `${list.length} scenarios: ${list.map((s) => (s.name ? `${s.name} (${describeScenario(s)})` : describeScenario(s))).join("; ")}`;
+}
+
+/** A scenario in a few words for lists: "random C", "random C, 80 kg", "curb 5 cm", "step". */
+export function shortScenario(scenario) {
+  const parts = [scenario.name || scenario.kind];
+  if (!scenario.name && scenario.kind === "random") parts[0] += scenario.road_class ? ` ${scenario.road_class}` : "";
+  if (!scenario.name && scenario.kind === "curb") parts[0] += ` ${fmt(100 * (scenario.curb_height ?? 0.05))} cm`;
+  if (!scenario.name && scenario.user_mass_kg > 0) parts.push(`${fmt(scenario.user_mass_kg)} kg`);
+  return parts.join(", ");
+}
+
+/** A study's scenarios in a few words ("3 scenarios: random C; random C, 80 kg; curb 5 cm"). */
+export function shortScenarios(spec) {
+  const list = spec.scenarios ?? (spec.scenario ? [spec.scenario] : []);
+  if (list.length <= 1) return list.length ? shortScenario(list[0]) : "–";
+  return `${list.length} scenarios: ${list.map(shortScenario).join("; ")}`;
 }

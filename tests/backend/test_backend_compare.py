@@ -12,6 +12,7 @@ from backend.app.jobs import protocol
 from backend.app.jobs.optimisation import Optimisation
 from backend.app.jobs.optimisation.store import store_result
 from backend.app.main import create_app
+from wheelchair.front import Front
 from wheelchair.study import StudySpec, run_study
 
 API = "/api/v1/optimisations"
@@ -23,12 +24,13 @@ SPECS = {
     "three": BASE | {"objectives": ["f1", "f2", "f3"], "seed": 7},
     "weighted": BASE | {"objectives": ["f1w", "f3"]},  # nothing in common with "two"
     "max": BASE | {"objectives": ["f1", "f2:max"]},  # f2 by max is not f2 by mean: one in common with "two"
+    "infeasible": BASE | {"objectives": ["f1", "f2"], "constraints": ["f1:max<=0.01"]},  # no chair is that smooth
 }
 
 
 @pytest.fixture(scope="module")
 def results():
-    return {name: run_study(StudySpec.model_validate(body)).to_dict() for name, body in SPECS.items()}
+    return {name: Front.of_study(run_study(StudySpec.model_validate(body))).model_dump(mode="json") for name, body in SPECS.items()}
 
 
 @pytest.fixture
@@ -42,7 +44,7 @@ def api(db_url, make_settings, results):
                 spec = StudySpec.model_validate(SPECS[name])
                 job = crud.create_job(s, Optimisation, spec=spec.to_dict(), n_gen=spec.n_gen, name=f"study {name}")
                 protocol.claim(s, Optimisation, job.id, stale_after=60.0, max_attempts=5)
-                assert protocol.finish(s, Optimisation, job.id, dict(result), store_result, job.attempts)
+                assert protocol.finish(s, Optimisation, job.id, Front.model_validate(result), store_result, job.attempts)
                 ids[name] = job.id
             queued = crud.create_job(s, Optimisation, spec=StudySpec.model_validate(SPECS["two"]).to_dict(), n_gen=3)
             ids["queued"] = queued.id
@@ -76,6 +78,18 @@ def test_two_studies_on_their_common_objectives(api, results):
         assert study["hypervolume"] > 0
     assert three["compromise"]["index"] == results["three"]["compromise"]["index"]
     assert len(two["nominal"]["F"]) == 2 and two["scenarios"] == ["step", "step, 80 kg"]
+
+
+def test_a_study_without_a_feasible_design_has_no_hypervolume(api, results):
+    """Its least infeasible designs are drawn, but measure nothing and leave the reference point alone."""
+    client, ids = api
+    assert results["infeasible"]["feasible_found"] is False
+    body = client.get(f"{API}/compare", params={"ids": f"{ids['two']},{ids['infeasible']}"}).json()
+    two, infeasible = body["studies"]
+    assert infeasible["hypervolume"] is None and infeasible["feasible_found"] is False and infeasible["F"]
+    worst = np.array(results["two"]["F"])[:, :2].max(axis=0)
+    np.testing.assert_allclose(body["ref_point"], 1.1 * worst + 1e-9)
+    assert two["hypervolume"] == pytest.approx(_area(np.array(results["two"]["F"]), body["ref_point"]), rel=1e-12)
 
 
 def test_refusals(api):

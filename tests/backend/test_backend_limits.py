@@ -45,8 +45,8 @@ def _refused(response, loc: tuple, setting: str) -> None:
         ("optimisations", SMALL | {"pop_size": 101}, ("pop_size",), "MAX_POP_SIZE"),
         ("optimisations", SMALL | {"n_gen": 51}, ("n_gen",), "MAX_GENERATIONS"),
         ("optimisations", SMALL | {"pop_size": 50, "n_gen": 41}, ("n_gen",), "MAX_EVALUATIONS"),
-        ("optimisations", SMALL | {"scenario": {"duration": 10.5}}, ("scenarios", 0, "duration"), "MAX_RUN_DURATION"),
-        ("optimisations", SMALL | {"scenario": {"n_sines": 301, "duration": 5}}, ("scenarios", 0, "n_sines"),
+        ("optimisations", SMALL | {"scenarios": [{"duration": 10.5}]}, ("scenarios", 0, "duration"), "MAX_RUN_DURATION"),
+        ("optimisations", SMALL | {"scenarios": [{"n_sines": 301, "duration": 5}]}, ("scenarios", 0, "n_sines"),
          "MAX_SINES"),
         ("optimisations", SMALL | {"scenarios": [{"duration": 5}, {"kind": "curb", "duration": 10.5}]},
          ("scenarios", 1, "duration"), "MAX_RUN_DURATION"),
@@ -140,7 +140,7 @@ def _with(body: dict, path: tuple[str, ...], literal: str) -> str:
 KIND_OF_FLOAT = {path[0]: kind for kind, cls in reversed(KINDS.items()) for path in _float_fields(cls)}
 FLOAT_CASES = [("optimisations", p) for p in _float_fields(OptimisationCreate)] + [
     ("simulations", p) for p in _float_fields(SimulationCreate)
-] + [("optimisations", ("scenario", name)) for name in KIND_OF_FLOAT]  # a study's scenario, as older bodies give it
+]
 
 
 def test_float_field_list_is_complete():

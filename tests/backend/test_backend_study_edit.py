@@ -19,6 +19,8 @@ from backend.app.jobs import protocol
 from backend.app.jobs.optimisation import Optimisation
 from backend.app.jobs.optimisation.store import store_result
 from backend.app.main import create_app
+from wheelchair.front import Front
+from wheelchair.optimise import Cancel
 from wheelchair.study import StudySpec, run_study
 
 API = "/api/v1"
@@ -31,7 +33,7 @@ SPEC = StudySpec.model_validate({
 
 @pytest.fixture(scope="module")
 def result():
-    return run_study(SPEC).to_dict()
+    return Front.of_study(run_study(SPEC)).model_dump(mode="json")
 
 
 @pytest.fixture
@@ -47,7 +49,7 @@ def finished_study(client, result, name="Class C road, 8 km/h / laden?") -> str:
     with sessions() as s:
         job = crud.create_job(s, Optimisation, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name=name)
         protocol.claim(s, Optimisation, job.id, stale_after=60.0, max_attempts=5)
-        assert protocol.finish(s, Optimisation, job.id, dict(result), store_result, job.attempts)
+        assert protocol.finish(s, Optimisation, job.id, Front.model_validate(result), store_result, job.attempts)
     return job.id
 
 
@@ -112,14 +114,16 @@ def test_csv_export_describes_itself(client, result):
     header = list(rows[0])
     assert header[:6] == ["index", "K_s [N/m]", "N_s [N s/m]", "f1 [m/s^2]", "f2 [N]", "f3 [m]"], header
     assert "f1 @ empty [m/s^2]" in header and "norm_2 [-]" in header
-    assert [float(row["K_s [N/m]"]) for row in rows] == pytest.approx([x[0] for x in result["X"]])
+    *designs, nominal = rows
+    assert [float(row["K_s [N/m]"]) for row in designs] == [x[0] for x in result["X"]]  # to the bit
+    assert nominal["index"] == "nominal" and float(nominal["K_s [N/m]"]) == result["nominal"]["X"][0]
 
 
 @pytest.mark.parametrize("norm", ["2", "f1f2", "f2f3"])
 def test_the_compromise_column_uses_the_norm_asked_for(client, result, norm):
     job_id = finished_study(client, result)
     _, rows = _csv(client.get(f"{API}/optimisations/{job_id}/front.csv", params={"norm": norm}).text)
-    flagged = [int(row["index"]) for row in rows if row["compromise"] == "1"]
+    flagged = [int(row["index"]) for row in rows[:-1] if row["compromise"] == "1"]  # the last row: the nominal design
     assert flagged == [int(np.argmin(result["norms"][norm]))]
     body = client.get(f"{API}/optimisations/{job_id}/front.json", params={"norm": norm}).json()
     assert body["norm"] == norm and body["compromise"]["index"] == flagged[0]
@@ -165,7 +169,7 @@ def test_the_science_says_why_a_run_stopped():
     run = run_study(tolerant).run
     assert run.termination_reason == "ftol" and run.n_gen < 300
     calls = iter(range(100))
-    stopped = run_study(SPEC.model_copy(update={"n_gen": 50}), should_stop=lambda: next(calls) >= 2).run
+    stopped = run_study(SPEC.model_copy(update={"n_gen": 50}), stop=Cancel(lambda: next(calls) >= 2)).run
     assert stopped.termination_reason == "cancelled" and stopped.stopped
 
 
@@ -174,9 +178,9 @@ def test_a_running_study_exports_its_live_front(client, result):
     sessions = sessionmaker(bind=create_db_engine(client.db_url), expire_on_commit=False)
     with sessions() as s:
         job = crud.create_job(s, Optimisation, spec=SPEC.to_dict(), n_gen=SPEC.n_gen, name="live")
-        job.status, job.live_front = "running", {"X": result["X"][:2], "F": result["F"][:2]}
+        job.status, job.live_front = "running", {"X": result["X"][:2], "F": result["F"][:2], "feasible": [True, False]}
         s.commit()
     body = client.get(f"{API}/optimisations/{job.id}/front.json").json()
-    assert body["final"] is False and body["X"] == result["X"][:2] and body["compromise"] is None
+    assert body["final"] is False and body["X"] == result["X"][:2] and "compromise" not in body
     _, rows = _csv(client.get(f"{API}/optimisations/{job.id}/front.csv").text)
     assert len(rows) == 2 and {row["compromise"] for row in rows} == {"0"}

@@ -11,7 +11,7 @@ import pytest
 from playwright.sync_api import expect
 
 LONG = 90_000
-SMALL = {"variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenario": {"kind": "step", "duration": 0.6},
+SMALL = {"variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenarios": [{"kind": "step", "duration": 0.6}],
          "pop_size": 12, "n_gen": 3, "seed": 1}
 
 
@@ -80,7 +80,7 @@ def test_url_state_survives_a_reload_and_a_shared_link(page, browser, dashboard)
 def test_new_study_from_this_one_prefills_the_form(page, dashboard):
     body = SMALL | {"name": "e2e source", "objectives": ["f1", "f3"], "seed": 7, "pop_size": 10,
                     "variables": {"K_s": [11000, 19000], "c_zf": [91000, 99000]},
-                    "scenario": {"kind": "step", "duration": 0.5, "step_height": 0.07},
+                    "scenarios": [{"kind": "step", "duration": 0.5, "step_height": 0.07}],
                     "termination": "tolerance", "ftol": 0.2, "crossover_prob": 0.8}
     job = finished(dashboard, body)
     page.goto(f"{dashboard.url}/#/study/{job['id']}")
@@ -137,10 +137,11 @@ def test_exports_are_named_after_the_study_and_use_the_norm_on_screen(page, dash
     text = open(download.value.path()).read()
     assert "# compromise: minimum of the inf-norm" in text and text.startswith("# study: e2e export: road C")
     rows = list(csv.DictReader(line for line in io.StringIO(text) if not line.startswith("#")))
-    assert "K_s [N/m]" in rows[0]
+    *designs, nominal = rows  # the nominal design's row last
+    assert "K_s [N/m]" in rows[0] and nominal["index"] == "nominal" and nominal["compromise"] == "0"
     front = dashboard.http.get(f"/optimisations/{job['id']}/front").json()
-    chosen = min(range(len(rows)), key=lambda i: front["norms"]["inf"][i])
-    assert [int(r["compromise"]) for r in rows] == [int(i == chosen) for i in range(len(rows))]
+    chosen = min(range(len(designs)), key=lambda i: front["norms"]["inf"][i])
+    assert [int(r["compromise"]) for r in designs] == [int(i == chosen) for i in range(len(designs))]
 
 
 def test_waiting_message_cancel_confirmation_and_no_export_without_a_front(page, dashboard):

@@ -27,7 +27,8 @@ export async function mount(root, [id], ctx) {
     path: `overrides.${p.name}`, label: p.name, unit: prettyUnit(p.unit), value: request.overrides?.[p.name],
     placeholder: String(p.default), help: p.description,
   }));
-  const userMass = checkboxField({ path: "user_mass", label: "With the user's mass (added to m_s)", checked: request.user_mass });
+  // the user on board: the scenario fieldset's mass in kg (user_mass_kg, as a study's scenarios carry it) or the paper's 80 kg
+  const userMass = checkboxField({ path: "user_mass", label: "With the paper's 80 kg user (added to m_s; not with a mass above)", checked: request.user_mass });
   const start = selectField({
     path: "start", label: "Start from", value: request.start ?? "equilibrium",
     options: [{ value: "equilibrium", label: "static equilibrium" }, { value: "zero", label: "y = 0 (the paper's start)" }],
@@ -45,6 +46,9 @@ export async function mount(root, [id], ctx) {
   const status = h("p", { class: "status-line", "aria-live": "polite" });
   const results = h("div", { dataset: { region: "simulation" } });
   const tools = h("div", { class: "toolbar sim-tools" });
+  const recentEl = h("div");
+  const showRecent = () => replace(recentEl, recentList(recent.data));
+  showRecent();
   const roadEl = h("div", { class: "plot plot-history", dataset: { figure: "road-profile" } });
   roadEl.hidden = true;
   let plots = [roadEl];
@@ -64,8 +68,9 @@ export async function mount(root, [id], ctx) {
     }
     submit.disabled = true;
     try {
-      const sim = await createSimulation(body);
-      location.hash = `#/simulate/${sim.id}`; // this view again, waiting for the new simulation
+      const sim = await createSimulation({ ...body, reuse: true }); // an identical run of yours answers: no second run
+      if (sim.id === existing?.id) status.textContent = "This very simulation is the one shown: the same request is not run twice.";
+      location.hash = `#/simulate/${sim.id}`; // this view again, waiting for the (new or earlier) simulation
     } catch (error) {
       if (error instanceof ApiError && error.status === 422) {
         errors.fromApi(error);
@@ -83,7 +88,7 @@ export async function mount(root, [id], ctx) {
     h("section", { class: "panel", style: "margin-top: 1rem", "aria-labelledby": "sim-result-title" },
       h("h2", { id: "sim-result-title" }, existing ? `Simulation ${existing.id.slice(0, 8)}` : "Result"),
       status, tools, results, roadEl),
-    recentList(recent.data));
+    recentEl);
 
   if (id && !existing) status.textContent = `There is no simulation ${id}.`;
   if (!existing) return;
@@ -91,6 +96,8 @@ export async function mount(root, [id], ctx) {
   try {
     const sim = await waitForSimulation(existing, { isActive: () => ctx.active });
     if (!ctx.active) return;
+    recent.data = recent.data.map((s) => (s.id === sim.id ? { ...s, status: sim.status } : s)); // listed as it was at load
+    showRecent();
     const changed = Object.entries(sim.request.overrides).map(([k, v]) => `${k} = ${fmt(v)}`).join(", ") || "the paper's parameters";
     status.textContent = `${describeScenario(sim.request.scenario)} · ${changed} · ${userMassText(sim.request)} · finished ${fmtTime(sim.finished_at)}`;
     const main = { label: "this design", sim, color: COLORS.selected };
@@ -128,7 +135,7 @@ function recentList(sims) {
   return h("section", { class: "panel", "aria-labelledby": "recent-title" },
     h("h2", { id: "recent-title" }, "Recent simulations"),
     h("ul", { class: "recent-list" }, sims.map((s) => h("li", { dataset: { sim: s.id } },
-      h("a", { href: `#/simulate/${s.id}` }, s.id), ` ${s.status} · ${describeScenario(s.request.scenario)} · ${describeRun(s)}`,
+      h("a", { href: `#/simulate/${s.id}` }, s.id), " ", h("span", { dataset: { status: s.status } }, s.status), ` · ${describeScenario(s.request.scenario)} · ${describeRun(s)}`,
       ` · ${fmtTime(s.created_at)}`, origin(s.label)))));
 }
 

@@ -2,8 +2,9 @@
 
 Two studies' objectives are common when they are the same metric with the same aggregate (f1 by
 mean in one and by max in the other measure different things). Each study's hypervolume is
-computed by pymoo on its feasible designs (all of its designs when it found none), on the common
-objectives only, against one reference point shared by all the studies compared, so that the
+computed by pymoo on its feasible designs, on the common objectives only, against one reference
+point shared by all the studies compared (a study that found no feasible design has none: null,
+and its least infeasible designs do not move the reference point), so that the
 figures can be set against each other; the study's own hypervolume (Studies list) has a
 reference point of its own and cannot. This is a comparison, computed on read from the stored
 fronts: it is cheap (a few hundred points) and deterministic.
@@ -21,9 +22,10 @@ from pymoo.indicators.hv import HV
 from sqlalchemy.orm import Session
 
 from backend.app.api.deps import OwnerDep, SessionDep, SessionRoute
-from backend.app.jobs.optimisation.store import front_columns, list_solutions
+from backend.app.jobs.optimisation.store import stored_front
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.routes import get_or_404
+from wheelchair.front import Front
 
 MIN_STUDIES, MAX_STUDIES = 2, 4
 
@@ -41,7 +43,8 @@ class ComparedStudy(BaseModel):
     F: list[list[float | None]] = Field(description="the front on the common objectives, in their order")
     feasible: list[bool]
     feasible_found: bool
-    hypervolume: float = Field(description="of its feasible designs on the common objectives, against ref_point")
+    hypervolume: float | None = Field(description="of its feasible designs on the common objectives, against "
+                                      "ref_point; null when no design met its constraints (nothing to measure)")
     compromise: dict[str, Any] | None = Field(description="the study's own suggested compromise: index, x, f")
     nominal: dict[str, Any] | None = Field(None, description="the nominal design's F on the common objectives")
     scenarios: list[str] = Field(description="its scenarios' names")
@@ -53,7 +56,8 @@ class ComparisonPublic(BaseModel):
 
     objectives: list[dict[str, str]] = Field(description="the common objectives, {metric, aggregate} each")
     ref_point: list[float] = Field(description="the worst value of each common objective over every study's "
-                                   "designs used, moved outwards by 10 % (as a study's own reference point is)")
+                                   "feasible designs (all designs when no study has one), moved outwards by 10 % "
+                                   "(as a study's own reference point is)")
     studies: list[ComparedStudy]
 
 
@@ -67,24 +71,22 @@ def _ids(ids: str) -> list[str]:
     return found
 
 
-def _objectives(result: dict[str, Any]) -> list[tuple[str, str]]:
-    """(metric, aggregate) of each column of F; fronts stored before scenario sets are means."""
-    metrics = result.get("objectives") or []
-    aggregates = result.get("aggregates") or ["mean"] * len(metrics)
-    return list(zip(metrics, aggregates))
+def _objectives(front: Front) -> list[tuple[str, str]]:
+    """(metric, aggregate) of each column of F."""
+    return list(zip(front.objectives, front.aggregates))
 
 
-def _finished_front(session: Session, job: Optimisation) -> dict[str, Any]:
-    """The stored result with its front's columns, 409 when the study has no final front."""
+def _finished_front(session: Session, job: Optimisation) -> Front:
+    """The study's final front, 409 when it has none."""
     if job.result is None:
         raise HTTPException(status_code=409, detail=f"optimisation {job.id} has no final front yet ({job.status})")
-    columns = front_columns(list_solutions(session, job.id))
-    if not columns["F"]:
+    front: Front = stored_front(session, job)
+    if not front.F:
         raise HTTPException(status_code=409, detail=f"optimisation {job.id} has an empty front")
-    return job.result | columns
+    return front
 
 
-def _common(fronts: list[dict[str, Any]]) -> list[tuple[str, str]]:
+def _common(fronts: list[Front]) -> list[tuple[str, str]]:
     """The objectives every study has, in the first study's order; 422 at `ids` when fewer than two."""
     first, *rest = (_objectives(front) for front in fronts)
     common = [o for o in first if all(o in others for others in rest)]
@@ -97,10 +99,9 @@ def _common(fronts: list[dict[str, Any]]) -> list[tuple[str, str]]:
     return common
 
 
-def _used(front: dict[str, Any]) -> np.ndarray:
-    """The designs a study is judged by: its feasible ones, or all when it found none (least infeasible)."""
-    feasible = np.array(front.get("feasible") or [True] * len(front["F"]), dtype=bool)
-    return feasible if feasible.any() else np.ones_like(feasible)
+def _feasible(front: Front) -> np.ndarray:
+    """The designs a study is judged by: its feasible ones (every design of a front without constraints)."""
+    return np.array(front.feasible, dtype=bool)
 
 
 def compare(session: Session, owner: str, ids: list[str]) -> ComparisonPublic:
@@ -109,22 +110,21 @@ def compare(session: Session, owner: str, ids: list[str]) -> ComparisonPublic:
     fronts = [_finished_front(session, job) for job in jobs]
     common = _common(fronts)
     columns = [[_objectives(front).index(o) for o in common] for front in fronts]
-    Fs = [np.array(front["F"], dtype=float)[:, cols] for front, cols in zip(fronts, columns)]
-    used = [F[_used(front)] for F, front in zip(Fs, fronts)]
-    worst = np.max(np.vstack(used), axis=0)
+    Fs = [np.array(front.F, dtype=float)[:, cols] for front, cols in zip(fronts, columns)]
+    used = [F[_feasible(front)] for F, front in zip(Fs, fronts)]
+    worst = np.max(np.vstack([points for points in used if len(points)] or Fs), axis=0)
     ref_point = worst + 0.1 * np.abs(worst) + 1e-9
     studies = []
     for job, front, F, cols, points in zip(jobs, fronts, Fs, columns, used):
-        nominal = front.get("nominal")
+        nominal = front.nominal
         studies.append(ComparedStudy(
-            id=job.id, name=job.name, status=job.status, variables=front.get("variables") or [],
-            X=front["X"], F=F.tolist(), feasible=[bool(v) for v in (front.get("feasible") or [True] * len(F))],
-            feasible_found=bool(front.get("feasible_found", True)),
-            hypervolume=float(HV(ref_point=ref_point)(points)),
-            compromise=front.get("compromise"),
-            nominal=None if not nominal else {"F": [nominal["F"][j] for j in cols], "feasible": nominal.get("feasible")},
-            scenarios=[s.get("name", "") for s in front.get("scenarios") or []],
-            constraints=front.get("constraints") or [],
+            id=job.id, name=job.name, status=job.status, variables=front.variables,
+            X=front.X, F=F.tolist(), feasible=front.feasible, feasible_found=front.feasible_found,
+            hypervolume=float(HV(ref_point=ref_point)(points)) if len(points) else None,
+            compromise=None if front.compromise is None else front.compromise.model_dump(),
+            nominal=None if nominal is None else {"F": [nominal.F[j] for j in cols], "feasible": nominal.feasible},
+            scenarios=[s.name for s in front.scenarios],
+            constraints=[c.model_dump(mode="json") for c in front.constraints],
         ))
     return ComparisonPublic(objectives=[{"metric": m, "aggregate": a} for m, a in common],
                             ref_point=ref_point.tolist(), studies=studies)
