@@ -224,6 +224,12 @@ def running_service(tmp: Path, database_url: str, redis_url: str | None, **extra
         service.stop()
 
 
+@pytest.fixture(scope="session")
+def service_on():
+    """running_service itself, for a test module that brings its own database."""
+    return running_service
+
+
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
 def service(request, tmp_path_factory, redis_url):
     """API + real worker on Redis, once with SQLite and once with PostgreSQL."""

@@ -15,6 +15,7 @@ from pydantic import BaseModel
 from sqlalchemy.orm import Session, sessionmaker
 
 from backend.app.core.config import Settings
+from backend.app.core.errors import is_transient
 from backend.app.jobs import protocol
 from backend.app.models import JobMixin
 
@@ -32,9 +33,15 @@ class JobRun:
     settings: Settings
 
     def should_stop(self) -> bool:
-        """A cancel was requested, the job was deleted or the claim was lost."""
-        with self.sessions() as session:
-            return protocol.should_stop(session, self.table, self.job_id, self.attempt)
+        """A cancel was requested, the job was deleted or the claim was lost (a database that does not answer
+        now: not yet, and the runner asks again at its next check)."""
+        try:
+            with self.sessions() as session:
+                return protocol.should_stop(session, self.table, self.job_id, self.attempt)
+        except Exception as exc:
+            if not is_transient(exc):
+                raise
+            return False
 
     def throttled_stop_check(self, interval: float = STOP_CHECK_INTERVAL) -> Callable[[], bool]:
         """should_stop for a runner that asks often: it looks in the database at most every `interval` s."""

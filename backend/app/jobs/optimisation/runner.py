@@ -4,6 +4,7 @@ import logging
 import time
 from typing import Any
 
+from backend.app.core.retry import retrying
 from backend.app.jobs.optimisation.store import load_checkpoint, record_generations
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.protocol import ClaimLost
@@ -45,9 +46,12 @@ class OptimisationRun:
         """Store the queued generations (and the checkpoint and front, if any) in one transaction."""
         if not self.pending:
             return
-        with self.job.sessions() as session:
-            stored = record_generations(session, self.job.job_id, self.pending, attempt=self.job.attempt,
-                                        checkpoint=self.state, **front)
+
+        def write() -> bool:
+            with self.job.sessions() as session:
+                return record_generations(session, self.job.job_id, self.pending, attempt=self.job.attempt,
+                                          checkpoint=self.state, **front)
+        stored = retrying(write, f"progress of optimisation {self.job.job_id}")  # through a dropped connection
         self.pending, self.state = [], None
         if not stored:
             raise ClaimLost
@@ -63,8 +67,10 @@ class OptimisationRun:
 
 def run(study: Optimisation, job: JobRun) -> dict[str, Any]:
     """Run (or, after a lost worker, resume from its checkpoint) the study to its end; its result as a dict."""
-    with job.sessions() as session:
-        resume = load_checkpoint(session, job.job_id)
+    def read() -> bytes | None:
+        with job.sessions() as session:
+            return load_checkpoint(session, job.job_id)
+    resume = retrying(read, f"checkpoint of optimisation {job.job_id}")
     logger.info("optimisation %s attempt %d: %s", job.job_id, job.attempt, "resuming" if resume else "starting")
     batches = OptimisationRun(job)
     result = run_study(
