@@ -22,7 +22,7 @@ CONCURRENT = 200
 # the pool's checkout timeout is 30 s: a collapse shows as 500s after it; a healthy service answers 200 reads of
 # these sizes within a few seconds even on a loaded 2-core machine
 P99_BOUND = 12.0
-STUDY = {"variables": {"K_s": [10_000, 20_000]}, "scenario": {"kind": "step", "duration": 0.3}, "pop_size": 6, "n_gen": 2}
+STUDY = {"variables": {"K_s": [10_000, 20_000]}, "scenarios": [{"kind": "step", "duration": 0.3}], "pop_size": 6, "n_gen": 2}
 SIMULATION = {"scenario": {"kind": "step", "duration": 0.3}}
 
 

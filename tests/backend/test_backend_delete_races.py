@@ -16,7 +16,7 @@ from worker.job import run_job
 
 API = "/api/v1"
 ROUNDS, OPERATIONS = 5, 60
-STUDY = {"variables": {"K_s": [10_000, 20_000]}, "scenario": {"kind": "step", "duration": 0.3}, "pop_size": 6, "n_gen": 2}
+STUDY = {"variables": {"K_s": [10_000, 20_000]}, "scenarios": [{"kind": "step", "duration": 0.3}], "pop_size": 6, "n_gen": 2}
 ALLOWED = {200, 202, 204, 404, 409}
 
 

@@ -28,7 +28,7 @@ DONE = {"succeeded", "failed", "cancelled"}
 REQUIRE_SERVICES = os.environ.get("REQUIRE_SERVICES") == "1"  # CI: missing binaries are a failure, not a skip
 
 STUDY = {"variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]},
-         "scenario": {"kind": "random", "road_class": "B", "duration": 1.0}, "pop_size": 12, "n_gen": 80, "seed": 5}
+         "scenarios": [{"kind": "random", "road_class": "B", "duration": 1.0}], "pop_size": 12, "n_gen": 80, "seed": 5}
 
 
 class OwnPostgres:

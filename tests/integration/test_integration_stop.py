@@ -11,7 +11,7 @@ DONE = {"succeeded", "failed", "cancelled"}
 STOPPED_WITHIN = 10.0  # s from the cancel's answer to the job's end
 # about a minute of the accurate simulator on a loaded 2-core machine (1000 sines over 44 m: 89 million road terms)
 LONG_SIMULATION = {"scenario": {"kind": "random", "n_sines": 1000, "duration": 20.0}}
-LONG_STUDY = {"variables": {"K_s": [10000, 20000]}, "scenario": {"kind": "random", "duration": 5.0},
+LONG_STUDY = {"variables": {"K_s": [10000, 20000]}, "scenarios": [{"kind": "random", "duration": 5.0}],
               "pop_size": 100, "n_gen": 2000}
 QUICK = {"scenario": {"kind": "step", "duration": 0.2}}
 
