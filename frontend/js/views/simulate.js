@@ -2,7 +2,7 @@
 
 import { ApiError, createSimulation, getSimulation, listSimulations } from "../api.js";
 import { h, replace, showBanner } from "../dom.js";
-import { FormErrors, checkboxField, numberField, scenarioFieldset, schemas, selectField } from "../forms.js";
+import { FormErrors, checkboxField, numberField, rulesOf, scenarioFieldset, schemas, selectField } from "../forms.js";
 import { describeScenario, fmt, fmtTime, prettyUnit } from "../labels.js";
 import { COLORS, purge } from "../plots.js";
 import { describeRun, drawRoadProfile, historiesCsvLink, overlayControls, overlayRuns, userMassText } from "../sim-tools.js";
@@ -26,7 +26,12 @@ export async function mount(root, [id], ctx) {
     path: `overrides.${p.name}`, label: p.name, unit: prettyUnit(p.unit), value: request.overrides?.[p.name],
     placeholder: String(p.default), help: p.description,
   }));
-  const userMass = checkboxField({ path: "user_mass", label: "With the user's mass (added to m_s)", checked: request.user_mass });
+  // the user on board: a mass in kg (the scenario's user_mass_kg, as a study's scenarios carry it) or the paper's 80 kg
+  const userKg = numberField({
+    path: "scenario.user_mass_kg", label: "User's mass on board", unit: "kg", value: request.scenario?.user_mass_kg || undefined,
+    placeholder: "0: an empty chair", rules: rulesOf(allSchemas, "Scenario", "user_mass_kg"),
+  });
+  const userMass = checkboxField({ path: "user_mass", label: "With the paper's 80 kg user (added to m_s; not with a mass above)", checked: request.user_mass });
   const start = selectField({
     path: "start", label: "Start from", value: request.start ?? "equilibrium",
     options: [{ value: "equilibrium", label: "static equilibrium" }, { value: "zero", label: "y = 0 (the paper's start)" }],
@@ -35,7 +40,7 @@ export async function mount(root, [id], ctx) {
   const form = h("form", { class: "study-form", novalidate: true, "aria-label": "Simulation" },
     summary,
     scenario.el,
-    h("fieldset", {}, h("legend", {}, "Run"), h("div", { class: "fields" }, start.el), userMass.el),
+    h("fieldset", {}, h("legend", {}, "Run"), h("div", { class: "fields" }, start.el, userKg.el), userMass.el),
     h("fieldset", { class: "wide", dataset: { path: "overrides" } },
       h("legend", {}, "Parameters (empty = the paper's value, shown in grey; SI units)"),
       h("div", { class: "fields" }, overrides.map((f) => f.el))),
@@ -44,6 +49,9 @@ export async function mount(root, [id], ctx) {
   const status = h("p", { class: "status-line", "aria-live": "polite" });
   const results = h("div", { dataset: { region: "simulation" } });
   const tools = h("div", { class: "toolbar sim-tools" });
+  const recentEl = h("div");
+  const showRecent = () => replace(recentEl, recentList(recent.data));
+  showRecent();
   const roadEl = h("div", { class: "plot plot-history", dataset: { figure: "road-profile" } });
   roadEl.hidden = true;
   let plots = [roadEl];
@@ -53,6 +61,8 @@ export async function mount(root, [id], ctx) {
     event.preventDefault();
     errors.clear();
     const body = { scenario: scenario.read(errors), overrides: {}, user_mass: userMass.input.checked, start: start.select.value };
+    const kg = userKg.read(errors);
+    if (kg !== undefined) body.scenario.user_mass_kg = kg;
     overrides.forEach((field, k) => {
       const value = field.read(errors);
       if (value !== undefined) body.overrides[defaults.parameters[k].name] = value;
@@ -63,8 +73,9 @@ export async function mount(root, [id], ctx) {
     }
     submit.disabled = true;
     try {
-      const sim = await createSimulation(body);
-      location.hash = `#/simulate/${sim.id}`; // this view again, waiting for the new simulation
+      const sim = await createSimulation({ ...body, reuse: true }); // an identical run of yours answers: no second run
+      if (sim.id === existing?.id) status.textContent = "This very simulation is the one shown: the same request is not run twice.";
+      location.hash = `#/simulate/${sim.id}`; // this view again, waiting for the (new or earlier) simulation
     } catch (error) {
       if (error instanceof ApiError && error.status === 422) {
         errors.fromApi(error);
@@ -82,7 +93,7 @@ export async function mount(root, [id], ctx) {
     h("section", { class: "panel", style: "margin-top: 1rem", "aria-labelledby": "sim-result-title" },
       h("h2", { id: "sim-result-title" }, existing ? `Simulation ${existing.id.slice(0, 8)}` : "Result"),
       status, tools, results, roadEl),
-    recentList(recent.data));
+    recentEl);
 
   if (id && !existing) status.textContent = `There is no simulation ${id}.`;
   if (!existing) return;
@@ -90,6 +101,8 @@ export async function mount(root, [id], ctx) {
   try {
     const sim = await waitForSimulation(existing, { isActive: () => ctx.active });
     if (!ctx.active) return;
+    recent.data = recent.data.map((s) => (s.id === sim.id ? { ...s, status: sim.status } : s)); // listed as it was at load
+    showRecent();
     const changed = Object.entries(sim.request.overrides).map(([k, v]) => `${k} = ${fmt(v)}`).join(", ") || "the paper's parameters";
     status.textContent = `${describeScenario(sim.request.scenario)} · ${changed} · ${userMassText(sim.request)} · finished ${fmtTime(sim.finished_at)}`;
     const main = { label: "this design", sim, color: COLORS.selected };
@@ -127,7 +140,7 @@ function recentList(sims) {
   return h("section", { class: "panel", "aria-labelledby": "recent-title" },
     h("h2", { id: "recent-title" }, "Recent simulations"),
     h("ul", { class: "recent-list" }, sims.map((s) => h("li", { dataset: { sim: s.id } },
-      h("a", { href: `#/simulate/${s.id}` }, s.id), ` ${s.status} · ${describeScenario(s.request.scenario)} · ${describeRun(s)}`,
+      h("a", { href: `#/simulate/${s.id}` }, s.id), " ", h("span", { dataset: { status: s.status } }, s.status), ` · ${describeScenario(s.request.scenario)} · ${describeRun(s)}`,
       ` · ${fmtTime(s.created_at)}`, origin(s.label)))));
 }
 

@@ -3,7 +3,7 @@
 // Selection; every figure is then redrawn from (front, selection) with Plotly.react.
 
 import { h, replace } from "../dom.js";
-import { INFEASIBLE, feasibilityBar } from "../feasibility.js";
+import { INFEASIBLE, feasibilityBar, infeasibilityReport } from "../feasibility.js";
 import { NOMINAL } from "../nominal.js";
 import { front3d, levels, normLabel, parcoords, projection } from "../figures.js";
 import { inRanges } from "../front.js";
@@ -20,6 +20,7 @@ export class FrontPanel {
     this.figures = []; // {el, key, build(model, selection, compromise) -> {data, layout, height?}}
     this.notice = h("p", { class: "notice", hidden: true });
     this.feasibility = feasibilityBar(selection);
+    this.report = h("div");
     this.scatterGrid = h("div", { class: "grid-proj" });
     this.parcoordsEl = h("div", { class: "plot plot-parcoords", dataset: { figure: "parcoords" } });
     this.levelsEl = h("div", { class: "plot plot-levels", dataset: { figure: "levels" } });
@@ -30,6 +31,7 @@ export class FrontPanel {
       h("section", { class: "panel", "aria-labelledby": "front-title" },
         h("h2", { id: "front-title" }, "Pareto front"),
         this.notice,
+        this.report,
         this.feasibility.el,
         this.scatterGrid,
         legendNote()),
@@ -53,8 +55,9 @@ export class FrontPanel {
     const shape = `${model.objectives.join()}|${model.variables.join()}|${!!model.norms}`;
     this.model = model;
     this.feasibility.update(model);
+    replace(this.report, infeasibilityReport(model, this.catalogue));
     this.notice.hidden = model.final;
-    this.notice.textContent = model.final ? "" : `Live: the current non-dominated set (${model.n} designs); it is redrawn as generations complete.`;
+    this.notice.textContent = model.final ? "" : `Live: the current non-dominated set (${model.n} design${model.n === 1 ? "" : "s"}); it is redrawn as generations complete.`;
     if (shape !== this.shape) {
       this.shape = shape;
       this.build();
@@ -82,7 +85,9 @@ export class FrontPanel {
     this.parcoordsEl.style.minWidth = `${90 * (model.variables.length + model.objectives.length)}px`;
     figures.push({ el: this.parcoordsEl, key: "parcoords", build: (m, s, c) => parcoords(m, s, catalogue, { compromise: c }) });
     if (model.norms) {
-      const columns = window.innerWidth >= 1600 ? 6 : 4;
+      // panels of at least ~220 px: a phone gets one column (four of 80 px were unreadable)
+      const width = window.innerWidth;
+      const columns = width >= 1600 ? 6 : width >= 900 ? 4 : width >= 560 ? 2 : 1;
       figures.push({ el: this.levelsEl, key: "level-diagrams", build: (m, s, c) => levels(m, s, catalogue, { norm: s.norm, compromise: c, columns }) });
       replace(this.normSelect, model.normKeys.map((k) => h("option", { value: k, selected: k === this.selection.norm }, normLabel(k, model.objectives).text)));
       if (!model.normKeys.includes(this.selection.norm)) this.selection.norm = model.normKeys[0];
