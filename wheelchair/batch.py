@@ -38,6 +38,9 @@ Choices, by measurement (`make bench`, docs/performance.md):
 - a row whose state leaves a physical range (|z| > 1 m, |gamma| > 1.5 rad),
   turns non-finite, or starts from a non-finite state is flagged as diverged
   and gets NaN.
+- **the same bits whatever the split**: a row's result depends on that row alone, not on its
+  block, its lane, the batch, the thread count, the process or the CPU (`FASTMATH`; tests in
+  test_same_bits.py), so a study's evaluations can be spread over workers.
 
 numba caches the compiled kernel on disk (`cache=True`), keyed on this file
 only: after a change to model.py's closed form or to metrics.py's MEAN_SQUARES, touch this file. `warm_up()`
@@ -91,9 +94,13 @@ N_STATE, N_INTEGRALS, N_REFERENCES = len(STATE), len(INTEGRALS), len(REFERENCES)
 N_SAMPLE_STATISTICS = len(SAMPLE_STATISTICS)
 MAX_SECTIONS = 6  # second-order sections of the sample filter (W_k has 4)
 _FILTER_STATES = 2 * MAX_SECTIONS  # a literal for _block_array
-# FMA contraction only: it rounds less, not more. No 'nnan'/'ninf' (divergence is detected by NaN and inf),
-# and 'arcp' or 'reassoc' measured no faster.
-FASTMATH = {"contract"}
+# No fast-math, not even FMA contraction ('contract'): which a * b + c LLVM fuses depends on how it
+# optimised the code around it, and the kernel runs as two machine-code copies, `_block` compiled on its
+# own and its copy linked into `_integrate_rows` and optimised again; a process that compiled the kernel
+# runs the first, one that loaded it from numba's cache the second. With 'contract' the two differed at
+# 1e-14 (issue 21), and so did CPUs with and without FMA. IEEE arithmetic gives every copy, CPU target,
+# lane and thread the same bits, for 3 % more CPU time.
+FASTMATH = False
 # Columns of TableSet.info, one row per table.
 _OFF_F, _OFF_R, _LAST, _X0, _INV_DX, _SPEED, _FOLLOW = range(7)
 _RK4_WEIGHT = (1.0, 2.0, 2.0, 1.0)

@@ -19,6 +19,7 @@ length L0, and the time each tyre spends off the road.
 """
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -187,8 +188,8 @@ AGGREGATES = ("mean", "max")
 def aggregate(values, how: str, axis: int = 0) -> np.ndarray:
     """Mean or max over scenarios (axis 0 by default); NaN anywhere stays NaN."""
     values = np.asarray(values, dtype=float)
-    if how == "mean":
-        return np.mean(values, axis=axis)
+    if how == "mean":  # summed scenario by scenario: numpy's pairwise sum would add a lone design's otherwise
+        return functools.reduce(np.add, np.moveaxis(values, axis, 0)) / values.shape[axis]
     if how == "max":
         return np.max(values, axis=axis)
     raise ValueError(f"aggregate must be one of {', '.join(AGGREGATES)}, not {how!r}")
