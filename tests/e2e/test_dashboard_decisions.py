@@ -126,7 +126,7 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
     runs = page.locator("[data-region='simulation'] .scenario-run")
     expect(runs).to_have_count(2, timeout=LONG)
     for k in range(2):
-        expect(runs.nth(k).locator(".objectives-table thead th")).to_have_text(["objective", "nominal design", f"design #{i}"])
+        expect(runs.nth(k).locator(".objectives-table thead th")).to_have_text(["metric", "nominal design", f"design #{i}"])
     expect(page.locator("[data-region='simulation'] h4")).to_have_text(["Scenario 1: road", "Scenario 2: laden"])
 
 
@@ -157,7 +157,10 @@ def test_comparing_two_studies_overlays_their_fronts_with_common_hypervolumes(pa
     assert set(hollow["marker"]["symbol"]) == {"circle-open"}
     for study in api["studies"]:
         cell = page.locator(f".compare-hv tr[data-study='{study['id']}'] td").first
-        assert float(cell.get_attribute("data-hypervolume")) == pytest.approx(study["hypervolume"])
+        if study["hypervolume"] is None:  # the infeasible study: nothing met its constraints
+            expect(cell).to_have_text("none: no feasible design")
+        else:
+            assert float(cell.get_attribute("data-hypervolume")) == pytest.approx(study["hypervolume"])
     header = page.locator(".compare-compromises thead th")
     expect(header).to_have_count(3)
     compromise = front_a["compromise"]
