@@ -14,6 +14,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StringConstra
 
 from wheelchair.front import Front, LiveFront
 from wheelchair.request import error
+from wheelchair.evaluate import EvaluationRequest
 from wheelchair.simulate import SimulationRequest
 from wheelchair.study import StudySpec
 
@@ -52,6 +53,13 @@ class SimulationCreate(SimulationRequest):
     reuse: bool = Field(default=False, description="answer with the caller's simulation of the same request if one "
                         "is queued, running or succeeded (200, that simulation and its label) instead of running it "
                         "again (202, a new one): a simulation is deterministic")
+
+
+class EvaluationCreate(EvaluationRequest):
+    """Designs to evaluate on scenarios (wheelchair.evaluate.EvaluationRequest) with a label for lists."""
+
+    label: Label | None = Field(default=None, description="what is evaluated, for lists, e.g. 'study 3, compromise' "
+                                "(no control characters)")
 
 
 class OptimisationCreate(StudySpec):
@@ -175,6 +183,27 @@ class SimulationsPublic(BaseModel):
     """A page of simulations."""
 
     data: list[SimulationPublic]
+    count: int
+
+
+class EvaluationPublic(PublicModel):
+    """An evaluation's request, state and (when done) result: wheelchair.evaluate.Evaluation.to_dict."""
+
+    id: str
+    status: Status
+    error: str | None
+    label: str | None = None
+    request: dict[str, Any]
+    result: dict[str, Any] | None
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+
+
+class EvaluationsPublic(BaseModel):
+    """A page of evaluations."""
+
+    data: list[EvaluationPublic]
     count: int
 
 
