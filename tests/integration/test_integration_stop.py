@@ -19,7 +19,7 @@ QUICK = {"scenario": {"kind": "step", "duration": 0.2}}
 def _running(service, path: str, body: dict) -> str:
     job = service.http.post(f"/{path}/", json=body)
     assert job.status_code == 202, job.text
-    service.wait(f"/{path}/{job.json()['id']}", lambda b: b["status"] == "running", timeout=120)
+    service.wait(f"/{path}/{job.json()['id']}", lambda b: b["status"] == "running", timeout=300)  # a cold worker compiles first
     time.sleep(1.0)  # well inside its run
     return job.json()["id"]
 
