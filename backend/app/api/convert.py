@@ -11,9 +11,9 @@ from fastapi import HTTPException, status
 from fastapi.exceptions import RequestValidationError
 
 from backend.app.core.config import Settings
-from backend.app.schemas import OptimisationCreate, SimulationCreate
+from backend.app.schemas import EvaluationCreate, OptimisationCreate, SimulationCreate
 from wheelchair.batch import TABLE_STEP
-from wheelchair.scenarios import Scenario
+from wheelchair.scenarios import RandomRoadScenario, Scenario
 from wheelchair.study import StudySpec
 
 
@@ -28,7 +28,7 @@ def _at_most(loc: tuple[str | int, ...], what: str, value: float, setting: str, 
 
 def road_terms(scenario: Scenario) -> int:
     """A random road's sines x its points tabulated every TABLE_STEP over the distance driven (0 for other kinds)."""
-    if scenario.kind != "random":
+    if not isinstance(scenario, RandomRoadScenario):
         return 0
     return scenario.n_sines * math.ceil(scenario.speed * scenario.run_time / TABLE_STEP)
 
@@ -36,7 +36,8 @@ def road_terms(scenario: Scenario) -> int:
 def check_scenario_limits(scenario: Scenario, settings: Settings, loc: tuple[str | int, ...] = ("scenario",)) -> None:
     """Run duration (the scenario's default, one road period, included), road sines and road work within the settings."""
     _at_most((*loc, "duration"), "run duration (s)", scenario.run_time, "MAX_RUN_DURATION", settings.MAX_RUN_DURATION)
-    _at_most((*loc, "n_sines"), "n_sines", scenario.n_sines, "MAX_SINES", settings.MAX_SINES)
+    if isinstance(scenario, RandomRoadScenario):
+        _at_most((*loc, "n_sines"), "n_sines", scenario.n_sines, "MAX_SINES", settings.MAX_SINES)
     _at_most((*loc, "n_sines"), "road work (n_sines x the road's points every 0.5 mm over speed x duration)",
              road_terms(scenario), "MAX_ROAD_TERMS", settings.MAX_ROAD_TERMS)
 
@@ -80,3 +81,15 @@ def check_active_limit(active: int, setting: str, limit: int, what: str) -> None
             "wait for one to finish or cancel one",
             headers={"Retry-After": "10"},
         )
+
+
+def check_evaluation(body: EvaluationCreate, settings: Settings) -> dict[str, Any]:
+    """Check an evaluation against the limits; returns the request to store (its JSON)."""
+    where = "scenarios" if body.scenarios is not None else "matrix"
+    for i, scenario in enumerate(body.cases):
+        check_scenario_limits(scenario, settings, (where, i) if where == "scenarios" else (where,))
+    runs = len(body.designs) * (1 + 2 * len(body.sensitivity))
+    simulated = runs * sum(s.run_time for s in body.cases)
+    _at_most((where,), "simulated seconds (designs x (1 + 2 x sensitivity variables) x the scenarios' durations)",
+             round(simulated), "MAX_EVALUATION_SECONDS", settings.MAX_EVALUATION_SECONDS)
+    return body.model_dump(mode="json", exclude={"label"})
