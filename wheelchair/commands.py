@@ -288,7 +288,8 @@ def run_optimise(parser, args) -> int:
     if args.out:
         Path(args.out).write_text(json.dumps(record, indent=1))
     if args.csv:
-        Path(args.csv).write_text(front_csv(front, [f"spec: {json.dumps(spec.to_dict(), separators=(',', ':'))}"]))
+        about = [f"spec: {json.dumps(spec.to_dict(), separators=(',', ':'))}", f"model: {spec.model}"]
+        Path(args.csv).write_text(front_csv(front, about))
     print(json.dumps(record) if args.json else _front_summary(front))
     return 0
 

@@ -199,7 +199,7 @@ def front_csv(front: LiveFront, about: Sequence[str] = (), norm: str = "2") -> s
     The nominal row has index "nominal" and no norms (it is not a design of the front)."""
     final = front if isinstance(front, Front) else None
     out = io.StringIO()
-    out.writelines(f"# {line}".replace("\r", " ") + "\n" for line in [*about, f"model: {front.model}"])
+    out.writelines(f"# {line}".replace("\r", " ") + "\n" for line in about)
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(_header(front, final))
     compromise = final.compromise_index(norm) if final and final.norms else None

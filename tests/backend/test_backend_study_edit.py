@@ -109,7 +109,7 @@ def test_csv_export_describes_itself(client, result):
     settings = dict(line.split(": ", 1) for line in comments if not line.startswith("notes"))
     assert settings["study"] == "Class C road, 8 km/h / laden?" and settings["id"] == job_id
     assert json.loads(settings["spec"]) == SPEC.to_dict()
-    assert settings["stop_reason"] == "n_gen" and "2-norm" in settings["compromise"]
+    assert settings["stop_reason"] == "n_gen" and "2-norm" in settings["compromise"] and settings["model"] == "paper"
     assert [line for line in comments if line.startswith("notes")] == ["notes: first line", "notes: second line"]
     header = list(rows[0])
     assert header[:6] == ["index", "K_s [N/m]", "N_s [N s/m]", "f1 [m/s^2]", "f2 [N]", "f3 [m]"], header

@@ -28,8 +28,9 @@ def test_optimise_writes_the_front_as_json_and_csv(tmp_path):
     assert front["variables"] == ["m_s", "K_s"] and front["n_gen"] == 4
     assert all(12_000 <= x[1] <= 18_000 for x in front["X"])
     assert front["spec"]["variables"]["K_s"] == [12_000.0, 18_000.0]
-    spec_line, header, *rows = csv.read_text().splitlines()
+    spec_line, model_line, header, *rows = csv.read_text().splitlines()
     assert spec_line.startswith("# spec: {") and json.loads(spec_line[len("# spec: "):]) == front["spec"]
+    assert model_line == "# model: paper" and front["model"] == "paper"  # the file names the chair's model
     assert header.startswith("index,m_s [kg],K_s [N/m],f1 [m/s^2],f2 [N],f3 [m],feasible,f1 @ road [m/s^2],")
     assert header.endswith(",norm_1 [-],norm_2 [-],norm_inf [-],norm_f1f2 [-],norm_f2f3 [-],norm_f1f3 [-],compromise,best_for")
     assert len(rows) == len(front["F"]) + 1 and rows[-1].startswith(f"nominal,{front['nominal']['X'][0]!r},")

@@ -124,6 +124,7 @@ def export_optimisation_front_json(job_id: str, session: SessionDep, owner: Owne
 def about_lines(job: Optimisation, norm: str) -> list[str]:
     """The lines that open the CSV: what the study is and how it was run, so that the file describes itself."""
     lines = [f"study: {job.name or ''}", f"id: {job.id}", f"status: {job.status}",
+             f"model: {job.spec.get('model', 'paper')}",
              f"stop_reason: {job.stop_reason or ''}", f"compromise: minimum of the {norm}-norm of the normalised objectives",
              f"spec: {json.dumps(job.spec, separators=(',', ':'))}"]
     return lines + [f"notes: {line}" for line in (job.notes or "").splitlines()]
