@@ -25,7 +25,7 @@ from .fields import ROAD_CLASSES
 from .metrics import METRICS, aggregate
 from .parameters import INDEX, ParameterError, Parameters
 from .request import Request, refuse
-from .scenarios import RoadClass, Scenario
+from .scenarios import AnyScenario, CurbScenario, RandomRoadScenario, RoadClass, Scenario
 from .simulate import ParameterName, chair_parameters
 
 MAX_DESIGNS = 50
@@ -54,11 +54,11 @@ class RobustnessMatrix(Request):
         """The matrix as named scenarios (roads first, then curbs)."""
         roads = itertools.product(self.road_classes, self.speeds_kmh, self.user_masses_kg, self.road_seeds)
         curbs = itertools.product(self.curb_heights, self.speeds_kmh, self.user_masses_kg)
-        return ([Scenario(kind="random", road_class=c, speed_kmh=v, user_mass_kg=m, road_seed=seed,
-                          duration=self.duration, name=f"class {c}, {v:g} km/h, {m:g} kg, seed {seed}")
+        return ([RandomRoadScenario(road_class=c, speed_kmh=v, user_mass_kg=m, road_seed=seed, duration=self.duration,
+                                    name=f"class {c}, {v:g} km/h, {m:g} kg, seed {seed}")
                  for c, v, m, seed in roads]
-                + [Scenario(kind="curb", curb_height=h, speed_kmh=v, user_mass_kg=m,
-                            name=f"curb {100 * h:g} cm, {v:g} km/h, {m:g} kg") for h, v, m in curbs])
+                + [CurbScenario(curb_height=h, speed_kmh=v, user_mass_kg=m,
+                                name=f"curb {100 * h:g} cm, {v:g} km/h, {m:g} kg") for h, v, m in curbs])
 
 
 class EvaluationRequest(Request):
@@ -67,7 +67,7 @@ class EvaluationRequest(Request):
     designs: list[dict[ParameterName, float]] = Field(default=[{}], min_length=1, max_length=MAX_DESIGNS,
                                                       description="each design's parameter values by name (SI "
                                                       "units, as --set); {} is the paper's chair")
-    scenarios: list[Scenario] | None = Field(default=None, min_length=1, max_length=MAX_EVALUATION_SCENARIOS,
+    scenarios: list[AnyScenario] | None = Field(default=None, min_length=1, max_length=MAX_EVALUATION_SCENARIOS,
                                              description="the scenarios (give these or a matrix)")
     matrix: RobustnessMatrix | None = Field(default=None, description="a robustness matrix of scenarios")
     sensitivity: list[ParameterName] = Field(default=[], max_length=len(INDEX),

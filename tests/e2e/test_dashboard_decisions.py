@@ -115,10 +115,10 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
     wait_figure(page, "proj-f1-f2")
     i = front["compromise"]["index"]
     table = page.locator("[data-region='scenario-breakdown'] table")
-    expect(table.locator("thead th[scope='colgroup']")).to_have_text(["road", "laden"])
+    expect(table.locator("thead th[scope='colgroup']")).to_have_text(["paper road", "laden"])
     for metric in ("f1", "f2", "f3", "f1w", "vdv", "f2d", "liftoff_f", "travel_peak"):  # every metric of the catalogue
         row = table.locator(f"tr[data-metric='{metric}']")
-        for scenario in ("road", "laden"):
+        for scenario in ("paper road", "laden"):
             value = front["metrics"][scenario][metric][i]
             shown = float(row.locator(f"td[data-scenario='{scenario}']").inner_text().replace(",", ""))
             assert shown == pytest.approx(value, rel=1e-4, abs=1e-12)
@@ -127,7 +127,7 @@ def test_per_scenario_table_and_simulating_every_scenario(page, dashboard, const
     expect(runs).to_have_count(2, timeout=LONG)
     for k in range(2):
         expect(runs.nth(k).locator(".objectives-table thead th")).to_have_text(["metric", "nominal design", f"design #{i}"])
-    expect(page.locator("[data-region='simulation'] h4")).to_have_text(["Scenario 1: road", "Scenario 2: laden"])
+    expect(page.locator("[data-region='simulation'] h4")).to_have_text(["Scenario 1: paper road", "Scenario 2: laden"])
 
 
 def test_comparing_two_studies_overlays_their_fronts_with_common_hypervolumes(page, dashboard, constrained, infeasible):
@@ -219,7 +219,7 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     page.locator("#f-scenarios-0-name").fill("same")
     page.locator("#f-scenarios-1-name").fill("same")
     page.get_by_role("button", name="Start study").click()
-    expect(page.locator("#err-scenarios-1-name")).to_contain_text("names must be unique")
+    expect(page.locator("#err-scenarios-1-name")).to_have_text("scenario 1 has this name already: names must be unique")
     page.locator("#f-scenarios-1-name").fill("kerb, laden")
     page.get_by_role("button", name="Start study").click()
     page.wait_for_url("**/#/study/*")
