@@ -315,7 +315,8 @@ def startup(runs: int = STARTUP_RUNS) -> None:
     wheelchair = [sys.executable, "-m", "wheelchair"]
     commands = {"python -c pass": [sys.executable, "-c", "pass"],
                 "optimise --help": [*wheelchair, "optimise", "--help"],
-                "optimise --pop-size 4 --generations 1": [*wheelchair, "optimise", "--pop-size", "4", "--generations", "1"]}
+                "optimise --pop-size 4 --generations 1": [*wheelchair, "optimise", "--pop-size", "4", "--generations", "1",
+                                                          "--no-review"]}
     command_times(commands["optimise --pop-size 4 --generations 1"], 1)  # numba's cache filled, files in the page cache
     print(f"command line start, median [min-max] of {runs} fresh processes, {load()}")
     for label, argv in commands.items():

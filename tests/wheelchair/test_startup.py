@@ -24,7 +24,7 @@ except SystemExit as stop:
     assert not stop.code, f"exit {stop.code}"
 open(modules, "w").write(json.dumps(sorted(sys.modules)))
 """
-STUDY = ["optimise", "--pop-size", "4", "--generations", "1", "--variables", "K_s", "--duration", "1"]
+STUDY = ["optimise", "--pop-size", "4", "--generations", "1", "--variables", "K_s", "--duration", "1", "--no-review"]
 HEAVY_FOR_A_STUDY = ("sympy", "scipy.signal", "scipy.stats", "scipy.integrate", "scipy.optimize", "matplotlib",
                      "benchmarks", "wheelchair.jourdain", "wheelchair.plotting")
 
