@@ -31,7 +31,7 @@ def test_optimise_writes_the_front_as_json_and_csv(tmp_path):
     spec_line, model_line, header, *rows = csv.read_text().splitlines()
     assert spec_line.startswith("# spec: {") and json.loads(spec_line[len("# spec: "):]) == front["spec"]
     assert model_line == "# model: paper" and front["model"] == "paper"  # the file names the chair's model
-    assert header.startswith("index,m_s [kg],K_s [N/m],f1 [m/s^2],f2 [N],f3 [m],feasible,f1 @ road [m/s^2],")
+    assert header.startswith("index,m_s [kg],K_s [N/m],f1 [m/s^2],f2 [N],f3 [m],feasible,f1 @ paper road [m/s^2],")
     assert header.endswith(",norm_1 [-],norm_2 [-],norm_inf [-],norm_f1f2 [-],norm_f2f3 [-],norm_f1f3 [-],compromise,best_for")
     assert len(rows) == len(front["F"]) + 1 and rows[-1].startswith(f"nominal,{front['nominal']['X'][0]!r},")
     assert [float(v) for v in rows[0].split(",")[1:6]] == front["X"][0] + front["F"][0]  # to the bit
