@@ -33,6 +33,14 @@ class _Printer(PythonCodePrinter):
     def _print_Heaviside(self, expr):
         return f"positive({self._print(expr.args[0])})"
 
+    def _print_Pow(self, expr, rational=False):
+        """A square as a product: numba's x**2 is a call with a loop, which keeps the kernel's lanes scalar."""
+        base, exponent = expr.args
+        if exponent == 2:
+            text = self.parenthesize(base, 100)
+            return f"({text} * {text})"
+        return super()._print_Pow(expr, rational)
+
     def doprint(self, expr, assign_to=None):
         return super().doprint(expr, assign_to).replace("math.", "np.")
 

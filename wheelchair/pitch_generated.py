@@ -32,7 +32,7 @@ def kinematics(z, theta, gamma, p):
     wheelbase = k2 + k5
     x_f = k2
     x_r = -k5
-    length = np.sqrt((-a*k0 + e*np.sin(gamma) - f*k1 - h*k0)**2 + (-e*k4 + f*k0 - h*k1 - k3)**2)
+    length = np.sqrt(((-a*k0 + e*np.sin(gamma) - f*k1 - h*k0) * (-a*k0 + e*np.sin(gamma) - f*k1 - h*k0)) + ((-e*k4 + f*k0 - h*k1 - k3) * (-e*k4 + f*k0 - h*k1 - k3)))
     seat_height = b + k0*user_z - k1*user_x + z
     return (wheelbase, x_f, x_r, length, seat_height)
 
@@ -114,13 +114,13 @@ def response(z, theta, gamma, beta, phi, zd, thetad, gammad, betad, phid, U_f, U
     k8 = d*m_rt
     k9 = l*m_c
     k10 = k8 + k9
-    k11 = a**2
+    k11 = (a * a)
     k12 = g*m_c
     k13 = g*m_ft
     k14 = g*m_rt
     k15 = g*m_u
     k16 = d2*k0 + k2*n
-    k17 = thetad**2
+    k17 = (thetad * thetad)
     k18 = k17*m_ft
     k19 = k16*k18
     k20 = k0*user_x - k2*user_z
@@ -128,7 +128,7 @@ def response(z, theta, gamma, beta, phi, zd, thetad, gammad, betad, phid, U_f, U
     k22 = k20*k21
     k23 = a*k2
     k24 = k17*k23
-    k25 = gammad**2
+    k25 = (gammad * gammad)
     k26 = np.sin(gamma)
     k27 = k26*l
     k28 = k24 - k25*k27
@@ -152,7 +152,7 @@ def response(z, theta, gamma, beta, phi, zd, thetad, gammad, betad, phid, U_f, U
     k46 = h*k0
     k47 = f*k2
     k48 = -k1 - k45 - k46 + k47
-    k49 = np.sqrt(k44**2 + k48**2)
+    k49 = np.sqrt((k44 * k44) + (k48 * k48))
     k50 = 1/k49
     k51 = e*k26
     k52 = K_s*(k49 - l_0) + N_s*(gammad*k50*(k44*k45 + k48*k51) + k50*thetad*((1/2)*k44*(2*k1 + 2*k46 - 2*k47) + (1/2)*k48*(-2*k23 - 2*k41 - 2*k42)))
@@ -172,9 +172,9 @@ def response(z, theta, gamma, beta, phi, zd, thetad, gammad, betad, phid, U_f, U
     M_0_0 = m_c + m_ft + m_rt + m_s + m_u
     M_0_1 = k1*m_c + k1*m_rt - k3*m_u - k6*m_ft
     M_0_2 = k10*k7
-    M_1_1 = d2**2*m_ft + k11*m_c + k11*m_rt + k_s**2*m_s + k_u**2*m_u + m_ft*n**2 + m_u*user_x**2 + m_u*user_z**2
+    M_1_1 = (d2 * d2)*m_ft + k11*m_c + k11*m_rt + (k_s * k_s)*m_s + (k_u * k_u)*m_u + m_ft*(n * n) + m_u*(user_x * user_x) + m_u*(user_z * user_z)
     M_1_2 = -a*k10*np.sin(gamma - theta)
-    M_2_2 = d**2*m_rt + l**2*m_c + theta_c
+    M_2_2 = (d * d)*m_rt + (l * l)*m_c + theta_c
     M_3_3 = theta_ft
     M_4_4 = theta_rt
     q_0 = -g*m_s - k12 - k13 - k14 - k15 - k19 - k22 - k29 - k32 + k37 + k40 + k44*k50*k52 + k44*k50*k53
@@ -208,5 +208,5 @@ def response(z, theta, gamma, beta, phi, zd, thetad, gammad, betad, phid, U_f, U
     zdd = w_0 / D_0 - L_1_0 * thetadd - L_2_0 * gammadd
     s0 = np.cos(theta)
     s1 = np.sin(theta)
-    seat_acc = thetad**2*(-s0*user_z + s1*user_x) + thetadd*(-s0*user_x - s1*user_z) + zdd
+    seat_acc = (thetad * thetad)*(-s0*user_z + s1*user_x) + thetadd*(-s0*user_x - s1*user_z) + zdd
     return (q_0, q_1, q_2, q_3, q_4), (zdd, thetadd, gammadd, betadd, phidd), (F_zf, F_zr, F_xf, F_xr), length, tension, seat_acc
