@@ -49,7 +49,7 @@ SCENARIO_FIELD_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi
                         "n_sines": "--n-sines", "curb_start": "--curb-start", "curb_height": "--curb-height",
                         "user_mass_kg": "--user-mass-kg", "step_time": "--step-time", "step_height": "--step-height",
                         "pulse_time": "--pulse-time", "pulse_height": "--pulse-height", "bump_start": "--bump-start",
-                        "bump_length": "--bump-length", "bump_height": "--bump-height"}
+                        "bump_length": "--bump-length", "bump_height": "--bump-height", "band_hz": "--band-hz"}
 SCENARIO_FLAGS = {("scenario", name): flag for name, flag in SCENARIO_FIELD_FLAGS.items()}
 # A study's scenarios: the scenario flags on a preset set the field in each of its scenarios.
 STUDY_SCENARIO_FLAGS = {("scenarios", 0, name): flag for name, flag in SCENARIO_FIELD_FLAGS.items()}
@@ -197,6 +197,8 @@ def _leaf_values(field) -> list[tuple[Any, bool]]:
         c = _constraints(field)
         values = [("x" * c["min_length"], True), ("x" * (c["min_length"] - 1), False), ("x" * c["max_length"], True),
                   ("x" * (c["max_length"] + 1), False), (12, False)]
+    elif typing.get_origin(kind) is tuple:  # a band [low, high]: in order, two numbers
+        values = [([1.0, 2.0], True), ([2.0, 1.0], False), ([1.0], False), ("abc", False), (["a", "b"], False)]
     else:
         raise AssertionError(f"no values for {field.annotation}: teach the walk this type")
     return values + [(None, optional)]
@@ -217,6 +219,8 @@ def _with(path: tuple, value) -> dict:
 
 
 def _text(value) -> str:
+    if isinstance(value, list):  # a band as the CLI spells it, LOW,HIGH
+        return ",".join(map(_text, value))
     return repr(value) if isinstance(value, float) and math.isfinite(value) else str(value)
 
 

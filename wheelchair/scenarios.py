@@ -14,10 +14,11 @@ SCHEMA_FILE, which `cli` reads for `--help` without pydantic (docs/performance.m
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator, model_validator
 from pydantic.json_schema import JsonDict
 from pydantic_core import InitErrorDetails, PydanticCustomError, core_schema
 
@@ -34,6 +35,8 @@ __all__ = ["PAPER_DURATION", "ROAD_CLASSES", "AnyScenario", "BumpScenario", "Cur
 ROAD_TIME_STEP, SHOCK_TIME_STEP = 5e-3, 2.5e-3
 BUMP_REAR_DELAY = 0.5  # s between the bump case's pulse under the front and under the rear (the paper's)
 CURB_RAMP = 0.005  # m over which the kerb's edge falls (RoadCurb): a tyre at walking speed leaves the road
+PAPER_OMEGA = (RandomRoad.omega_min, RandomRoad.omega_max)  # rad/m, the paper's band (Tab. 6), whatever the speed
+MAX_BAND_HZ = 50.0  # Hz, a road's band at its speed: well above the chair's modes, a quarter of the 5 ms step's rate
 DEFAULT_KIND = "random"  # a scenario body without a kind
 SCHEMA_FILE = Path(__file__).with_name("scenario_schema.json")
 
@@ -287,6 +290,26 @@ class RandomRoadScenario(OnTheRoad):
     road_seed: int = described(0, "Road seed", "seed of the random phases", help="seeds the random phases", ge=0,
                                le=2**32 - 1)
     n_sines: int = described(200, "Sines in the road", "number of sines", ge=2, le=5000)
+    band_hz: tuple[float, float] | None = described(
+        None, "Band at the speed", "the road's band in Hz at the driving speed, [low, high] (CLI: LOW,HIGH): "
+        "Omega spans 2 pi f / v, so the band follows the speed and one period lasts (n_sines - 1) / (high - low) s "
+        f"(unset: the paper's Tab. 6, Omega {PAPER_OMEGA[0]:g}..{PAPER_OMEGA[1]:g} rad/m)", "Hz",
+        placeholder="e.g. 0.5,20")
+
+    @field_validator("band_hz", mode="before")
+    @classmethod
+    def _band_from_text(cls, value: Any) -> Any:
+        """'0.5,20' (a CLI flag or a form's text) reads as [0.5, 20], and '20' as [20] (one number short)."""
+        if isinstance(value, str):
+            return value.split(",")
+        return [value] if isinstance(value, (int, float)) else value
+
+    @field_validator("band_hz")
+    @classmethod
+    def _band_in_order(cls, band: tuple[float, float] | None) -> tuple[float, float] | None:
+        if band is not None and not 0 < band[0] < band[1] <= MAX_BAND_HZ:
+            raise ValueError(f"expected 0 < low < high <= {MAX_BAND_HZ:g} Hz, got {list(band)}")
+        return band
 
     @model_validator(mode="after")
     def _one_road_roughness(self) -> RandomRoadScenario:
@@ -308,7 +331,14 @@ class RandomRoadScenario(OnTheRoad):
     def road_period(self) -> float:
         """One period of a random road's sum of sines, 2 pi / dOmega, m (MODEL.md §11): the beats between its
         sines repeat over it (the profile itself only if omega_min is a multiple of dOmega)."""
-        return RandomRoad(n_sines=self.n_sines).period()
+        return RandomRoad(n_sines=self.n_sines, omega_min=self.omega_band[0], omega_max=self.omega_band[1]).period()
+
+    @property
+    def omega_band(self) -> tuple[float, float]:
+        """The road's spatial band, rad/m: 2 pi f / v of `band_hz` at the speed, else the paper's Tab. 6."""
+        if self.band_hz is None:
+            return PAPER_OMEGA
+        return 2.0 * math.pi * self.band_hz[0] / self.speed, 2.0 * math.pi * self.band_hz[1] / self.speed
 
     @property
     def road_phi0(self) -> float:
@@ -317,13 +347,17 @@ class RandomRoadScenario(OnTheRoad):
         return PAPER_PHI0 if self.phi0 is None else float(self.phi0)
 
     def road(self) -> RandomRoad:
-        return RandomRoad(phi0=self.road_phi0, n_sines=self.n_sines, seed=self.road_seed)
+        omega_min, omega_max = self.omega_band
+        return RandomRoad(phi0=self.road_phi0, n_sines=self.n_sines, omega_min=omega_min, omega_max=omega_max,
+                          seed=self.road_seed)
 
     def title(self) -> str:
         """The road by its roughness: 'paper road', 'class C road', 'road of Φ0 = 2e-05'."""
         if self.road_class is not None:
-            return f"class {self.road_class} road"
-        return "paper road" if self.phi0 is None else f"road of Φ0 = {self.phi0:g}"
+            road = f"class {self.road_class} road"
+        else:
+            road = "paper road" if self.phi0 is None else f"road of Φ0 = {self.phi0:g}"
+        return road if self.band_hz is None else f"{road} {self.band_hz[0]:g}-{self.band_hz[1]:g} Hz"
 
 
 class StepScenario(Scenario):

@@ -112,3 +112,22 @@ def test_the_flat_shape_stored_before_kinds_reads_as_its_kind():
     assert Scenario.model_validate(flat) == StepScenario(step_time=1.0)
     with pytest.raises(ValidationError):
         Scenario.model_validate({"kind": "step", "no_such_field": 1})
+
+
+def test_a_road_named_by_its_band_in_hz_follows_the_speed():
+    slow, fast = (Scenario(kind="random", road_class="C", band_hz="0.5,20", speed_kmh=v) for v in (4, 12))
+    for road in (slow, fast):  # Omega = 2 pi f / v at each speed: the same band in time
+        omega = road.road().omega
+        np.testing.assert_allclose(omega[[0, -1]] * road.speed / (2 * np.pi), [0.5, 20])
+    assert slow.run_time == fast.run_time == pytest.approx(199 / 19.5)  # one period, (N - 1) / (f_high - f_low)
+    assert slow.label() == "class C road 0.5-20 Hz"
+    paper = RandomRoadScenario()  # unset: the paper's Tab. 6 at any speed, bit for bit
+    assert (paper.road().omega_min, paper.road().omega_max) == (0.05, 32.83)
+    np.testing.assert_array_equal(paper.road().amplitude, RandomRoadScenario(band_hz=None).road().amplitude)
+
+
+@pytest.mark.parametrize("band", [[20, 0.5], [0, 20], [1, 80], "1"])
+def test_a_band_out_of_order_or_range_is_refused_at_its_field(band):
+    with pytest.raises(ValidationError) as info:
+        Scenario(kind="random", band_hz=band)
+    assert info.value.errors()[0]["loc"][0] == "band_hz"
