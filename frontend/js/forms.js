@@ -201,3 +201,17 @@ export function textField({ path, label, value, placeholder, maxlength }) {
   const el = h("div", { class: "field", dataset: { path } }, h("label", { for: id }, label), input, errorSlot(path));
   return { el, input };
 }
+
+/** The chair's model (/defaults models: "paper" or "pitch"), with each model's description as its help. */
+export function modelField(models, value) {
+  const field = selectField({
+    path: "model", label: "Model", value: value ?? models[0].name,
+    options: models.map((m) => ({ value: m.name, label: m.name })),
+  });
+  const help = h("p", { class: "help" });
+  const describe = () => { help.textContent = models.find((m) => m.name === field.select.value)?.description ?? ""; };
+  field.select.addEventListener("change", describe);
+  describe();
+  field.select.after(help);
+  return { ...field, model: () => models.find((m) => m.name === field.select.value) };
+}

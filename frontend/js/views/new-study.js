@@ -4,7 +4,7 @@
 import { ApiError, createOptimisation, getOptimisation } from "../api.js";
 import { h, showBanner } from "../dom.js";
 import {
-  FormErrors, checkboxField, errorId, errorSlot, inputId, numberField, parseNumber, rulesOf, schemas,
+  FormErrors, checkboxField, errorId, errorSlot, inputId, modelField, numberField, parseNumber, rulesOf, schemas,
   selectField, showInline, textField,
 } from "../forms.js";
 import { escapeHtml, fmt, symbol } from "../labels.js";
@@ -26,7 +26,11 @@ export async function mount(root, _params, ctx) {
     value: source ? `${source.name ?? `study ${source.id.slice(0, 8)}`} (2)`.slice(0, 200) : "" });
   name.el.classList.add("span-2");
   const scenarios = scenarioSetFieldset(allSchemas, study.scenarios);
-  const variables = variablesFieldset(catalogue, study.variables);
+  const model = modelField(defaults.models, study.model);
+  const variables = variablesFieldset(catalogue, everyVariable(defaults.models), study.variables);
+  const showModelsVariables = () => variables.offer(model.model().design_variables.map((v) => v.name));
+  model.select.addEventListener("change", showModelsVariables);
+  showModelsVariables();
   const objectives = objectivesSetFieldset(catalogue, study.objectives, rule("objectives"));
   const constraints = constraintsFieldset(catalogue, allSchemas, study.constraints);
 
@@ -60,7 +64,7 @@ export async function mount(root, _params, ctx) {
       constraints.el,
       h("fieldset", {},
         h("legend", {}, "Genetic algorithm (NSGA-II)"),
-        h("div", { class: "fields" }, name.el, ...Object.values(ga).map((f) => f.el), termination.el),
+        h("div", { class: "fields" }, name.el, model.el, ...Object.values(ga).map((f) => f.el), termination.el),
         userMass.el,
         h("details", {}, h("summary", {}, "Advanced settings"), h("div", { class: "fields" }, ...Object.values(advanced).map((f) => f.el))))),
     variables.el,
@@ -76,6 +80,7 @@ export async function mount(root, _params, ctx) {
       objectives: objectives.read(errors),
       constraints: constraints.read(errors),
       user_mass: userMass.input.checked,
+      model: model.select.value,
       termination: termination.select.value,
     };
     const label = name.input.value.trim();
@@ -111,6 +116,8 @@ export async function mount(root, _params, ctx) {
     variables.set(preset.variables);
     for (const [key, field] of Object.entries({ ...ga, ...advanced })) field.input.value = preset[key] ?? "";
     userMass.input.checked = !!preset.user_mass;
+    model.select.value = preset.model ?? defaults.models[0].name;
+    showModelsVariables();
     termination.select.value = preset.termination ?? "n_gen";
   }
 
@@ -130,9 +137,17 @@ export async function mount(root, _params, ctx) {
     form);
 }
 
-/** One row per design variable: use it or not, lower and upper bound in physical units. */
-function variablesFieldset(catalogue, defaults) {
-  const rows = Object.values(catalogue.variables).map((v) => {
+/** Every design variable of any model (/defaults models), each once: the paper's first, then the pitch model's. */
+function everyVariable(models) {
+  const seen = new Map();
+  for (const m of models) for (const v of m.design_variables) if (!seen.has(v.name)) seen.set(v.name, v);
+  return [...seen.values()];
+}
+
+/** One row per design variable: use it or not, lower and upper bound in physical units; `offer(names)` shows
+ * only the chosen model's rows (a hidden row is never sent). */
+function variablesFieldset(catalogue, allVariables, defaults) {
+  const rows = allVariables.map((v) => {
     const path = `variables.${v.name}`;
     const chosen = v.name in defaults;
     const [lb, ub] = defaults[v.name] ?? [v.lb, v.ub];
@@ -191,16 +206,20 @@ function variablesFieldset(catalogue, defaults) {
     }
   }
 
+  function offer(names) {
+    for (const row of rows) row.row.hidden = row.errorRow.hidden = !names.includes(row.name);
+  }
+
   function read(errors) {
     const out = {};
     for (const row of rows) {
-      if (!row.use.checked) continue;
+      if (!row.use.checked || row.row.hidden) continue;
       const { message, bounds } = row.check();
       if (message) errors.set(`variables.${row.name}`, message);
       else out[row.name] = bounds;
     }
-    if (!rows.some((r) => r.use.checked)) errors.set("variables", "choose at least one design variable");
+    if (!rows.some((r) => r.use.checked && !r.row.hidden)) errors.set("variables", "choose at least one design variable");
     return out;
   }
-  return { el, read, set };
+  return { el, read, set, offer };
 }

@@ -2,7 +2,7 @@
 
 import { ApiError, createSimulation, getSimulation, listSimulations } from "../api.js";
 import { h, replace, showBanner } from "../dom.js";
-import { FormErrors, checkboxField, numberField, schemas, selectField } from "../forms.js";
+import { FormErrors, checkboxField, modelField, numberField, schemas, selectField } from "../forms.js";
 import { describeScenario, fmt, fmtTime, prettyUnit } from "../labels.js";
 import { COLORS, purge } from "../plots.js";
 import { simulationScenarioFieldset } from "../scenario-form.js";
@@ -23,10 +23,16 @@ export async function mount(root, [id], ctx) {
 
   const summary = h("div", { class: "form-summary", role: "alert", tabindex: "-1", hidden: true });
   const scenario = simulationScenarioFieldset(allSchemas, request.scenario ?? {});
+  const model = modelField(defaults.models, request.model);
+  // every parameter has its field; those the chosen model lacks (the pitch model's seat and inertias) are hidden
   const overrides = defaults.parameters.map((p) => numberField({
     path: `overrides.${p.name}`, label: p.name, unit: prettyUnit(p.unit), value: request.overrides?.[p.name],
     placeholder: String(p.default), help: p.description,
   }));
+  const inModel = (k) => model.model().parameters.some((p) => p.name === defaults.parameters[k].name);
+  const showModelsParameters = () => overrides.forEach((field, k) => { field.el.hidden = !inModel(k); });
+  model.select.addEventListener("change", showModelsParameters);
+  showModelsParameters();
   // the user on board: the scenario fieldset's mass in kg (user_mass_kg, as a study's scenarios carry it) or the paper's 80 kg
   const userMass = checkboxField({ path: "user_mass", label: "With the paper's 80 kg user (added to m_s; not with a mass above)", checked: request.user_mass });
   const start = selectField({
@@ -37,7 +43,7 @@ export async function mount(root, [id], ctx) {
   const form = h("form", { class: "study-form", novalidate: true, "aria-label": "Simulation" },
     summary,
     scenario.el,
-    h("fieldset", {}, h("legend", {}, "Run"), h("div", { class: "fields" }, start.el), userMass.el),
+    h("fieldset", {}, h("legend", {}, "Run"), h("div", { class: "fields" }, model.el, start.el), userMass.el),
     h("fieldset", { class: "wide", dataset: { path: "overrides" } },
       h("legend", {}, "Parameters (empty = the paper's value, shown in grey; SI units)"),
       h("div", { class: "fields" }, overrides.map((f) => f.el))),
@@ -57,9 +63,9 @@ export async function mount(root, [id], ctx) {
   form.addEventListener("submit", async (event) => {
     event.preventDefault();
     errors.clear();
-    const body = { scenario: scenario.read(errors), overrides: {}, user_mass: userMass.input.checked, start: start.select.value };
+    const body = { scenario: scenario.read(errors), overrides: {}, user_mass: userMass.input.checked, start: start.select.value, model: model.select.value };
     overrides.forEach((field, k) => {
-      const value = field.read(errors);
+      const value = inModel(k) ? field.read(errors) : undefined;
       if (value !== undefined) body.overrides[defaults.parameters[k].name] = value;
     });
     if (errors.size) {

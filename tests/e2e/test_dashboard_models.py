@@ -1,0 +1,76 @@
+"""Issue 20's model selector in Chromium against a real API and worker: New study and Simulate offer the paper
+and pitch models; the pitch model's parameters and design variables appear, with their units, only when it is
+chosen; the choice reaches the request, and a 422 on a pitch parameter lands at its field.
+"""
+
+import re
+import time
+
+from playwright.sync_api import expect
+
+LONG = 120_000  # ms: a simulation, with the worker's first warm-up under load
+PITCH_PARAMETERS = {"k_s": "m", "k_u": "m", "user_x": "m", "user_z": "m", "d_zf": "N·s/m", "d_zr": "N·s/m"}
+
+
+def finished(dashboard, sim_id):
+    for _ in range(900):
+        state = dashboard.http.get(f"/simulations/{sim_id}").json()
+        if state["status"] in {"succeeded", "failed", "cancelled"}:
+            return state
+        time.sleep(0.2)
+    raise AssertionError(f"simulation {sim_id} still {state['status']}")
+
+
+def test_simulate_offers_the_pitch_models_parameters_and_sends_the_model(page, dashboard):
+    page.goto(f"{dashboard.url}/#/simulate")
+    model = page.locator("#f-model")
+    expect(model).to_have_value("paper")
+    expect(model.locator("option")).to_have_text(["paper", "pitch"])
+    expect(page.locator("[data-path='overrides.k_s']")).to_be_hidden()  # not a parameter of the paper's chair
+    expect(page.locator("[data-path='overrides.d_zf']")).to_be_visible()
+    model.select_option("pitch")
+    expect(page.locator("[data-path='model'] .help")).to_contain_text("pitch")
+    for name, unit in PITCH_PARAMETERS.items():
+        expect(page.locator(f"label[for='f-overrides-{name}']")).to_have_text(re.compile(rf"^{name}\s*\({re.escape(unit)}\)\s*$"))
+    page.fill("#f-overrides-k_s", "-1")
+    page.fill("#f-scenario-duration", "1")
+    page.get_by_role("button", name="Run simulation").click()
+    expect(page.locator("#err-overrides-k_s")).to_contain_text("must be > 0", timeout=LONG)  # the API's 422, at its field
+    expect(page.locator("#f-overrides-k_s")).to_have_attribute("aria-invalid", "true")
+    page.fill("#f-overrides-k_s", "0.3")
+    page.fill("#f-overrides-user_x", "0.05")
+    page.get_by_role("button", name="Run simulation").click()
+    page.wait_for_url(re.compile(r"#/simulate/\w+$"), timeout=LONG)
+    sim = finished(dashboard, page.url.rsplit("/", 1)[1])
+    assert sim["status"] == "succeeded", sim
+    assert sim["request"]["model"] == "pitch" and sim["request"]["overrides"] == {"k_s": 0.3, "user_x": 0.05}
+    page.reload()
+    expect(page.locator("#f-model")).to_have_value("pitch")  # the shown run's model, kept in the form
+    expect(page.locator("#f-overrides-k_s")).to_have_value("0.3")
+
+
+def test_new_study_offers_the_pitch_models_variables_and_shows_its_422(page, dashboard):
+    page.goto(f"{dashboard.url}/#/new")
+    page.locator("[data-preset='paper']").click()
+    expect(page.locator("#f-model")).to_have_value("paper")
+    k_s = page.locator("[data-path='variables.k_s']")
+    expect(k_s).to_be_hidden()
+    page.select_option("#f-model", "pitch")
+    expect(k_s).to_be_visible()
+    expect(page.locator("label[for='f-variables-user_x-use']")).to_contain_text("(m)")
+    page.check("#f-variables-k_s-use")
+    page.fill("#f-variables-k_s-lb", "0.2")
+    page.fill("#f-variables-k_s-ub", "40")  # beyond the physical limit of 1 m: the API refuses it
+    page.fill("#f-pop_size", "8")
+    page.fill("#f-n_gen", "1")
+    page.get_by_role("button", name="Start study").click()
+    expect(page.locator("#err-variables-k_s")).to_contain_text("physical limits", timeout=LONG)
+    expect(page.locator(".form-summary")).to_contain_text("k")
+    page.select_option("#f-model", "paper")  # the paper model's study no longer sends k_s
+    expect(k_s).to_be_hidden()
+    body = page.evaluate("""() => new Promise((resolve) => {
+      const original = window.fetch;
+      window.fetch = (url, init) => { if (init?.method === 'POST') resolve(JSON.parse(init.body)); return original(url, init); };
+      document.querySelector("form[aria-label='New study'] button[type=submit]").click();
+    })""")
+    assert body["model"] == "paper" and "k_s" not in body["variables"], body
