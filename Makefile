@@ -41,8 +41,8 @@ bench-service: install  ## submission latency and service overhead (docs/perform
 load: install  ## 50 clients for 60 s against its own API + 2 workers (docs/reliability.md)
 	$(BIN)/python scripts/load_test.py --spawn --workers 2
 
-run: install  ## API + one worker on http://127.0.0.1:8000 (SQLite and an embedded broker by default)
-	$(BIN)/python scripts/run.py
+run: install  ## API + one worker on http://127.0.0.1:8000 (SQLite and an embedded broker by default); EVALUATORS=N adds N evaluation workers
+	$(BIN)/python scripts/run.py --evaluators $(or $(EVALUATORS),0)
 
 clean:
 	rm -rf $(VENV) data *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -1,6 +1,7 @@
 # The service on PostgreSQL and Redis:
 #   docker compose up --build                 # API on http://127.0.0.1:8000/docs
 #   docker compose up --build --scale worker=4
+#   EVALUATION_CHUNKS=8 docker compose up --build --scale evaluator=8   # one study over 8 evaluators
 # `migrate` runs `alembic upgrade head` once; api and worker start after it succeeded.
 name: wheelchair
 
@@ -81,6 +82,10 @@ services:
     # Studies, one at a time per container; scale out with --scale worker=N.
     command: ["celery", "-A", "worker.celery_app", "worker", "-Q", "optimisations", "-n", "optimisations@%h",
               "--concurrency", "1", "--loglevel", "INFO"]
+    environment:
+      <<: *app-env
+      # each generation in this many chunks for the evaluators (0: evaluated here); at least --scale evaluator=N
+      EVALUATION_CHUNKS: ${EVALUATION_CHUNKS:-4}
     depends_on: &worker_depends
       migrate:
         condition: service_completed_successfully
@@ -94,6 +99,25 @@ services:
       start_period: 30s
     # A study in progress is checkpointed every CHECKPOINT_INTERVAL s; a stopped worker's task is
     # redelivered (Redis visibility timeout, see BROKER_VISIBILITY_TIMEOUT) and resumes.
+    stop_grace_period: 30s
+
+  evaluator:
+    <<: *app
+    # A study's evaluations, one chunk at a time per container and one thread each (issue 21):
+    # scale out with --scale evaluator=N, with EVALUATION_CHUNKS >= N. Evaluators take nothing else,
+    # so a study never waits behind work queued after it.
+    command: ["celery", "-A", "worker.celery_app", "worker", "-Q", "evaluations", "-n", "evaluations@%h",
+              "--concurrency", "1", "--loglevel", "INFO"]
+    environment:
+      <<: *app-env
+      NUMBA_NUM_THREADS: "1"
+    depends_on: *worker_depends
+    healthcheck:
+      test: ["CMD-SHELL", "celery -A worker.celery_app inspect ping -d evaluations@$$HOSTNAME --timeout 10"]
+      interval: 30s
+      timeout: 20s
+      retries: 3
+      start_period: 30s
     stop_grace_period: 30s
 
   worker-simulations:

@@ -38,8 +38,23 @@ def test_start_order(compose):
 
 
 def test_worker_is_scalable(compose):
-    worker = compose["services"]["worker"]
-    assert "container_name" not in worker and "ports" not in worker
+    for name in ("worker", "evaluator"):
+        service = compose["services"][name]
+        assert "container_name" not in service and "ports" not in service
+
+
+def test_evaluators_take_only_evaluations_and_the_studies_send_them_chunks(compose):
+    """`--scale evaluator=N`: one study's generations over N evaluators (issue 21)."""
+    from backend.app.core.config import Settings
+    from scripts.run import evaluator_commands
+
+    services = compose["services"]
+    native = evaluator_commands(Settings(_env_file=None), 1)["evaluator-1"]
+    command = services["evaluator"]["command"]
+    assert command[:command.index("-n")] == native[2:native.index("-n")]  # -Q evaluations, nothing else
+    assert services["evaluator"]["environment"]["NUMBA_NUM_THREADS"] == "1"
+    assert services["evaluator"]["environment"]["REDIS_URL"] == services["worker"]["environment"]["REDIS_URL"]
+    assert services["worker"]["environment"]["EVALUATION_CHUNKS"].startswith("${EVALUATION_CHUNKS:-")
 
 
 def test_app_services_use_postgres_and_redis(compose):

@@ -436,13 +436,17 @@ def front_result(spec: StudySpec, problem: StudyProblem, run: OptimisationResult
 
 
 def run_study(spec: StudySpec, progress=None, checkpoint=None, resume: bytes | None = None,
-              should_stop=None, checkpoint_interval: float = 0.0) -> StudyResult:
-    """Run (or resume) a study; the callbacks are those of optimise.optimise."""
+              should_stop=None, checkpoint_interval: float = 0.0, evaluate=None) -> StudyResult:
+    """Run (or resume) a study; the callbacks are those of optimise.optimise.
+
+    `evaluate(X)` -> (F, G) replaces the study's own StudyProblem(spec).evaluate: a service spreads each
+    generation over workers that way. A design's F and G do not depend on the batch it is evaluated in
+    (batch.py), so the front is the same bits however the population is split."""
     from .optimise import optimise
 
     problem = StudyProblem(spec)
     xl, xu = spec.bounds
-    run = optimise(problem.evaluate, xl, xu, len(spec.objectives), n_constr=len(spec.constraints),
+    run = optimise(evaluate or problem.evaluate, xl, xu, len(spec.objectives), n_constr=len(spec.constraints),
                    pop_size=spec.pop_size, n_gen=spec.n_gen, seed=spec.seed,
                    crossover_prob=spec.crossover_prob, crossover_eta=spec.crossover_eta,
                    mutation_prob=spec.mutation_prob, mutation_eta=spec.mutation_eta,

@@ -3,6 +3,7 @@
 from celery import Task
 
 from backend.app.jobs import KINDS, JobKind
+from backend.app.jobs.optimisation.evaluations import EVALUATE_TASK, evaluate_chunk
 from worker.celery_app import celery_app, settings
 from worker.job import run_job
 
@@ -18,3 +19,9 @@ def register_task(kind: JobKind) -> Task:
 
 
 TASKS: dict[str, Task] = {kind.name: register_task(kind) for kind in KINDS.values()}
+
+
+@celery_app.task(name=EVALUATE_TASK, acks_late=True, reject_on_worker_lost=True, ignore_result=False)
+def evaluate(spec: str, X: dict) -> dict:
+    """F and G of one chunk of a study's designs (the evaluation workers': `-Q evaluations`)."""
+    return evaluate_chunk(spec, X)

@@ -89,6 +89,26 @@ class Service:
              "--without-gossip", "--without-mingle", "--loglevel=INFO"],
         )
 
+    def start_evaluator(self, name: str) -> None:
+        """An evaluation worker (`-Q evaluations` only) of one process and one thread, as `make run EVALUATORS=N` starts it."""
+        queue = f"{self.env['QUEUE_PREFIX']}evaluations"
+        log = open(self.logs / f"{name}.log", "ab")
+        self.procs[name] = subprocess.Popen(
+            [sys.executable, "-m", "celery", "-A", "worker.celery_app", "worker", "--pool=prefork", "--concurrency=1",
+             "-Q", queue, "-n", f"{queue}-{name}-{uuid.uuid4().hex[:6]}@%h", "--without-gossip", "--without-mingle",
+             "--loglevel=INFO"],
+            cwd=REPO, env=self.env | {"NUMBA_NUM_THREADS": "1"}, stdout=log, stderr=subprocess.STDOUT)
+
+    def kill(self, name: str) -> None:
+        """SIGKILL a worker `name` whole: its main process and its pool children."""
+        proc = self.procs[name]
+        children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+        proc.send_signal(signal.SIGKILL)
+        for pid in children:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(int(pid), signal.SIGKILL)
+        proc.wait()
+
     def kill_worker(self) -> None:
         """SIGKILL the whole worker: its main process and its pool children (a vanished machine)."""
         children = self.worker_children()
@@ -246,4 +266,14 @@ def fault_service(tmp_path_factory, redis_url, pg_factory):
     """API + real worker on Redis and PostgreSQL, allowing 20 starts per job (for repeated kills)."""
     tmp = tmp_path_factory.mktemp("service-faults")
     with running_service(tmp, pg_factory(), redis_url, MAX_JOB_ATTEMPTS="20") as svc:
+        yield svc
+
+
+@pytest.fixture(scope="module")
+def evaluation_service(tmp_path_factory, redis_url):
+    """API + a study worker on Redis that sends each generation in 4 chunks to the evaluation workers a
+    test starts (Service.start_evaluator); a chunk unanswered for 8 s is evaluated by the study's worker."""
+    tmp = tmp_path_factory.mktemp("service-evaluations")
+    with running_service(tmp, f"sqlite:///{tmp / 'wheelchair.db'}", redis_url, EVALUATION_CHUNKS="4",
+                         EVALUATION_TIMEOUT="8") as svc:
         yield svc

@@ -113,6 +113,15 @@ class Settings(BaseSettings):
     API_PORT: int = 8000
     WORKER_CONCURRENCY: int = 1
 
+    # One study over many workers (issue 21, docs/performance.md): with EVALUATION_CHUNKS > 0 each
+    # generation's designs go out in that many chunks to the workers of the `evaluations` queue
+    # (`make run EVALUATORS=N`, compose's `--scale evaluator=N`); 0 evaluates them in the study's own
+    # worker. A chunk without an answer after EVALUATION_TIMEOUT s (its worker vanished) is evaluated there.
+    # Chunk results come back through the Redis of REDIS_URL, or without it a SQLite file.
+    EVALUATION_CHUNKS: int = 0
+    EVALUATION_TIMEOUT: float = 120.0
+    EMBEDDED_RESULT_URL: str = "db+sqlite:///./data/results.db"
+
     @property
     def cors_origins(self) -> list[str]:
         """CORS_ORIGINS as a list."""
@@ -124,6 +133,11 @@ class Settings(BaseSettings):
         """The Celery broker URL actually used."""
         return self.CELERY_BROKER_URL or self.REDIS_URL or self.EMBEDDED_BROKER_URL
 
+    @property
+    def result_url(self) -> str:
+        """Where the evaluation workers' chunk results go: the broker's Redis, else EMBEDDED_RESULT_URL."""
+        return self.broker_url if self.broker_url.startswith(("redis://", "rediss://")) else self.EMBEDDED_RESULT_URL
+
 
 @lru_cache
 def get_settings() -> Settings:
@@ -133,7 +147,7 @@ def get_settings() -> Settings:
 
 def sqlite_path(url: str) -> Path | None:
     """File path of a sqlite URL (sqlite:///rel or sqlite:////abs, optional sqla+), else None."""
-    for prefix in ("sqla+sqlite:///", "sqlite+pysqlite:///", "sqlite:///"):
+    for prefix in ("sqla+sqlite:///", "db+sqlite:///", "sqlite+pysqlite:///", "sqlite:///"):
         if url.startswith(prefix):
             path = url[len(prefix):].split("?", 1)[0]
             return None if path in ("", ":memory:") else Path(path)
@@ -142,7 +156,7 @@ def sqlite_path(url: str) -> Path | None:
 
 def ensure_sqlite_dirs(settings: Settings) -> None:
     """Create the parent directories of SQLite files named in the settings."""
-    for url in (settings.DATABASE_URL, settings.broker_url):
+    for url in (settings.DATABASE_URL, settings.broker_url, settings.result_url):
         path = sqlite_path(url)
         if path is not None:
             path.parent.mkdir(parents=True, exist_ok=True)

@@ -8,6 +8,7 @@ from kombu import Queue
 from backend.app.core import embedded_broker
 from backend.app.core.config import Settings, ensure_sqlite_dirs
 from backend.app.jobs import KINDS
+from backend.app.jobs.optimisation.evaluations import EVALUATE_TASK, evaluation_queue
 
 
 def celery_config(settings: Settings) -> dict[str, Any]:
@@ -37,7 +38,11 @@ def celery_config(settings: Settings) -> dict[str, Any]:
         "task_default_queue": queues[0],
         # a worker started without -Q consumes every kind's queue
         "task_queues": tuple(Queue(name) for name in queues),
-        "task_routes": {kind.task: {"queue": kind.queue_name(settings)} for kind in KINDS.values()},
+        "task_routes": {kind.task: {"queue": kind.queue_name(settings)} for kind in KINDS.values()}
+        | {EVALUATE_TASK: {"queue": evaluation_queue(settings)}},
+        # only EVALUATE_TASK keeps its result, read once by the study that sent it
+        "result_backend": settings.result_url,
+        "result_expires": 3600,
         "worker_hijack_root_logger": False,
         "worker_send_task_events": False,
         "enable_utc": True,

@@ -4,6 +4,9 @@ import logging
 import time
 from typing import Any
 
+from backend.app.core.config import Settings
+from celery import current_app
+from backend.app.jobs.optimisation.evaluations import ChunkedEvaluation
 from backend.app.jobs.optimisation.store import load_checkpoint, record_generations
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.protocol import ClaimLost
@@ -62,15 +65,24 @@ class OptimisationRun:
         return self.job.should_stop()
 
 
+def evaluator(spec: StudySpec, settings: Settings) -> ChunkedEvaluation | None:
+    """The evaluation workers' when EVALUATION_CHUNKS > 0, else None: run_study evaluates in this worker."""
+    if settings.EVALUATION_CHUNKS <= 0:
+        return None
+    return ChunkedEvaluation(current_app, settings, spec.model_dump_json())  # the worker's app
+
+
 def run(study: Optimisation, job: JobRun) -> Front:
     """Run (or, after a lost worker, resume from its checkpoint) the study to its end; its front."""
     with job.sessions() as session:
         resume = load_checkpoint(session, job.job_id)
     logger.info("optimisation %s attempt %d: %s", job.job_id, job.attempt, "resuming" if resume else "starting")
     batches = OptimisationRun(job)
+    spec = StudySpec.model_validate(study.spec)
     result = run_study(
-        StudySpec.model_validate(study.spec), progress=batches.progress, checkpoint=batches.checkpoint,
+        spec, progress=batches.progress, checkpoint=batches.checkpoint,
         resume=resume, should_stop=batches.should_stop, checkpoint_interval=job.settings.CHECKPOINT_INTERVAL,
+        evaluate=evaluator(spec, job.settings),
     )
     batches.flush()  # a stopped run's last generations, which have no checkpoint
     return Front.of_study(result)
