@@ -16,6 +16,12 @@
    rest of started -> finished (reading the spec, building the road tables, the front's
    metrics, storing the result), and the client's wait after finished_at (the polling interval). A tiny study through both paths first keeps numba compilation and road
    tabulation out of the timings.
+3. With `--evaluators 1,2`: the study over 1, then 2 evaluation workers of one thread each, each
+   generation in as many chunks (scripts/bench_evaluators.py): the per-generation overhead
+   (dispatch, transfer, gather), the speed-up against one worker, and the figure for N machines.
+
+    REDIS_URL=redis://127.0.0.1:6379/0 python scripts/bench_service.py --skip-submissions --skip-study \
+        --evaluators 1,2 --preset engineering --pop 250 --gen 20
 """
 
 import argparse
@@ -39,6 +45,7 @@ from wheelchair.presets import PRESETS  # noqa: E402
 from wheelchair.study import StudySpec, run_study  # noqa: E402
 
 import local_service  # noqa: E402  (scripts/, beside this file)
+from bench_evaluators import bench_evaluators  # noqa: E402
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -174,6 +181,16 @@ def bench_study(api: str, spec_body: dict, timeout: float, repeats: int) -> dict
             "best_direct_wall_s": min(p["direct"]["wall_s"] for p in pairs)}
 
 
+def study_body(args) -> dict:
+    """The study of --preset (default the paper's) at --pop x --gen, its scenarios --duration long if given."""
+    base = PRESETS[args.preset].to_dict() if args.preset else {}
+    body = base | {"name": "bench-study", "pop_size": args.pop, "n_gen": args.gen, "seed": 1}
+    if args.duration is not None:
+        scenarios = base.get("scenarios") or [{"kind": "random"}]
+        body["scenarios"] = [s | {"duration": args.duration} for s in scenarios]
+    return body
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--url", default="http://127.0.0.1:8000", help="service root (ignored with --spawn)")
@@ -191,6 +208,8 @@ def main() -> None:
     parser.add_argument("--skip-submissions", action="store_true")
     parser.add_argument("--timeout", type=float, default=7 * 24 * 3600)
     parser.add_argument("--json", type=Path, help="also write the figures here")
+    parser.add_argument("--evaluators", type=lambda text: [int(n) for n in text.split(",")], default=None,
+                        metavar="1,2", help="also the study over this many evaluation workers (the first is the reference)")
     args = parser.parse_args()
 
     procs: list[subprocess.Popen] = []
@@ -210,11 +229,7 @@ def main() -> None:
             print(f"  p50 {sub['p50_ms']:.1f} ms, p99 {sub['p99_ms']:.1f} ms, max {sub['max_ms']:.1f} ms, "
                   f"{sub['throughput_per_s']:.1f} submissions/s, {sub['errors']} errors", flush=True)
         if not args.skip_study:
-            base = PRESETS[args.preset].to_dict() if args.preset else {}
-            body = base | {"name": "bench-study", "pop_size": args.pop, "n_gen": args.gen, "seed": 1}
-            if args.duration is not None:
-                scenarios = base.get("scenarios") or [{"kind": "random"}]
-                body["scenarios"] = [s | {"duration": args.duration} for s in scenarios]
+            body = study_body(args)
             print(f"study {args.preset or 'paper'} {args.pop} x {args.gen}: {args.repeats} pairs through the API, then "
                   "directly (after a warm-up)", flush=True)
             warm_up(api, body)
@@ -227,6 +242,11 @@ def main() -> None:
                   f"{100 * (st['best_api_wall_s'] / st['best_direct_wall_s'] - 1):+.1f} % "
                   f"({100 * (st['best_service_s'] / st['best_direct_wall_s'] - 1):+.1f} % by the service's clock)",
                   flush=True)
+        if args.evaluators:
+            body = {k: v for k, v in study_body(args).items() if k != "name"}
+            print(f"study {args.preset or 'paper'} {args.pop} x {args.gen} over {args.evaluators} evaluation workers, "
+                  f"{args.repeats} rounds", flush=True)
+            figures["evaluators"] = bench_evaluators(StudySpec.from_dict(body), args.evaluators, args.repeats, tmp)
     finally:
         for proc in procs:
             proc.terminate()

@@ -29,7 +29,8 @@ logger = logging.getLogger(__name__)
 def send(session: Session, celery: Celery, settings: Settings, kind: JobKind, job_id: str) -> bool:
     """Send the job's task by name to its kind's queue; on a broker error leave it to the next sweep (False)."""
     try:
-        celery.send_task(kind.task, args=[job_id], task_id=job_id, queue=kind.queue_name(settings))
+        # a job's outcome is in the database: no result to wait for (nor a subscription to its result channel)
+        celery.send_task(kind.task, args=[job_id], task_id=job_id, queue=kind.queue_name(settings), ignore_result=True)
     except Exception as exc:  # the broker is down: the job stays queued in the database
         logger.warning("could not send %s %s (%s: %s); the recovery sweep will retry",
                        kind.task, job_id, type(exc).__name__, exc)

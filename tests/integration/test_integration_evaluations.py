@@ -43,21 +43,25 @@ def cli_front(tmp_path_factory):
     return json.loads((tmp / "front.json").read_text())
 
 
+def whole_log(svc, name: str) -> str:
+    return (svc.logs / f"{name}.log").read_text(errors="replace")
+
+
 def chunks(svc, name: str, state: str) -> int:
-    """How many chunks evaluation worker `name` has `state` ("received", "succeeded"), from its whole log."""
-    log = (svc.logs / f"{name}.log").read_text(errors="replace")
-    return sum(1 for line in log.splitlines() if "wheelchair.evaluate_chunk[" in line and f"] {state}" in line)
+    """How many chunks evaluation worker `name` has `state` ("received", "succeeded")."""
+    return sum(1 for line in whole_log(svc, name).splitlines()
+               if "wheelchair.evaluate_chunk[" in line and f"] {state}" in line)
 
 
 def start_evaluators(svc, n: int) -> list[str]:
-    """Evaluation workers up to n in all (started in order, kept running); waits until they are ready."""
+    """Evaluation workers up to n in all (started in order, kept running); waits until they have warmed up."""
     names = [name for name in svc.procs if name.startswith("evaluator-")]
     names += [f"evaluator-{i}" for i in range(len(names) + 1, n + 1)]
     for name in names:
         if name not in svc.procs:
             svc.start_evaluator(name)
     deadline = time.monotonic() + 300
-    while not all(" ready." in svc.log(name) for name in names):
+    while not all("kernels warm" in whole_log(svc, name) for name in names):  # its pool process is ready to evaluate
         assert time.monotonic() < deadline, {name: svc.log(name) for name in names}
         time.sleep(0.5)
     return names
@@ -84,7 +88,7 @@ def test_the_front_is_the_same_bits_for_1_2_and_4_evaluation_workers_and_the_cli
         served = {name: chunks(svc, name, "succeeded") - before[name] for name in names}
         assert sum(served.values()) == CHUNKS * STUDY["n_gen"], served  # every chunk by an evaluator, once
         assert n == 4 or all(served.values()), served  # with 2, both took chunks (with 4 one may stay idle)
-    assert "evaluated by the study's worker" not in svc.log("worker")
+    assert "evaluated by the study's worker" not in whole_log(svc, "worker")
 
 
 def test_an_evaluation_worker_killed_mid_chunk_loses_nothing(svc, cli_front):
@@ -103,4 +107,4 @@ def test_an_evaluation_worker_killed_mid_chunk_loses_nothing(svc, cli_front):
     assert done["n_eval"] == STUDY["pop_size"] * STUDY["n_gen"]  # no design counted twice
     front = svc.http.get(f"/optimisations/{job['id']}/front").json()
     assert same_front(front, cli_front)
-    assert "evaluated by the study's worker" in svc.log("worker")  # the lost chunk, after EVALUATION_TIMEOUT
+    assert "evaluated by the study's worker" in whole_log(svc, "worker")  # the lost chunk, after EVALUATION_TIMEOUT
