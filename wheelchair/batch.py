@@ -55,7 +55,7 @@ import math
 import time
 import types
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numba
@@ -595,6 +595,17 @@ class _CaseGroup:
         return {name: v for name, v in values.items() if weighted or name not in WEIGHTED}, run.ok
 
 
+def _shared_table(excitation, duration: float, max_wheelbase: float, built: dict) -> InputTable:
+    """InputTable.build, a road's heights computed once for all the cases that drive it as far, at any speed
+    (a road table is in distance: a robustness matrix runs each road at several speeds and loads)."""
+    if not isinstance(excitation, RoadExcitation):
+        return InputTable.build(excitation, duration, max_wheelbase)
+    key = (excitation.profile, round(excitation.speed * duration, 6))
+    if key not in built:
+        built[key] = InputTable.build(excitation, duration, max_wheelbase)
+    return replace(built[key], speed=excitation.speed)
+
+
 class CaseEvaluator:
     """Every metric (metrics.METRICS) of many designs in several cases, each an excitation and a
     duration: their input tables are built once, and every design in every case of the same RK4
@@ -609,11 +620,12 @@ class CaseEvaluator:
             raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
         self.start, self.weighted, self.n_cases = start, bool(weighted), len(cases)
         steps = np.broadcast_to(np.asarray(dt, dtype=float), (len(cases),))
-        self.groups = []
+        self.groups: list[_CaseGroup] = []
+        built: dict[tuple, InputTable] = {}
         for step in dict.fromkeys(steps.tolist()):  # in the order of the cases
             mine = np.flatnonzero(steps == step)
             durations = np.array([float(cases[c][1]) for c in mine])
-            inputs = [InputTable.build(cases[c][0], cases[c][1], max_wheelbase) for c in mine]
+            inputs = [_shared_table(cases[c][0], cases[c][1], max_wheelbase, built) for c in mine]
             self.groups.append(_CaseGroup(mine, step, inputs, TableSet.pack(inputs),
                                           np.round(durations / step).astype(np.int64)))
 
