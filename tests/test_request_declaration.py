@@ -28,14 +28,15 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 from pydantic import BaseModel, ValidationError
+from pydantic.fields import FieldInfo
 
 from backend.app.core.config import Settings
 from backend.app.main import create_app
 from wheelchair import cli, commands
 from wheelchair.metrics import METRICS
-from wheelchair.parameters import PARAMETER_RULES, Parameters
+from wheelchair.parameters import PARAMETER_RULES, PITCH_ONLY, Parameters
 from wheelchair.presets import ENGINEERING, PAPER
-from wheelchair.scenarios import PAPER_DURATION, Scenario
+from wheelchair.scenarios import KINDS, PAPER_DURATION, Scenario
 from wheelchair.simulate import SimulationRequest
 from wheelchair.study import MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, Constraint, Objective, StudySpec
 
@@ -46,27 +47,33 @@ COMMANDS = {"simulate": (SimulationRequest, "simulations"), "optimise": (StudySp
 SCENARIO_FIELD_FLAGS = {"kind": "--scenario", "road_class": "--road-class", "phi0": "--phi0",
                         "speed_kmh": "--speed-kmh", "duration": "--duration", "road_seed": "--road-seed",
                         "n_sines": "--n-sines", "curb_start": "--curb-start", "curb_height": "--curb-height",
-                        "user_mass_kg": "--user-mass-kg"}
+                        "user_mass_kg": "--user-mass-kg", "step_time": "--step-time", "step_height": "--step-height",
+                        "pulse_time": "--pulse-time", "pulse_height": "--pulse-height", "bump_start": "--bump-start",
+                        "bump_length": "--bump-length", "bump_height": "--bump-height"}
 SCENARIO_FLAGS = {("scenario", name): flag for name, flag in SCENARIO_FIELD_FLAGS.items()}
 # A study's scenarios: the scenario flags on a preset set the field in each of its scenarios.
 STUDY_SCENARIO_FLAGS = {("scenarios", 0, name): flag for name, flag in SCENARIO_FIELD_FLAGS.items()}
 ON_PRESET = ["--preset=paper"]
 PAPER_SCENARIO = PAPER.scenarios[0].model_dump(mode="json")
 CLI_FLAGS = {
-    "simulate": SCENARIO_FLAGS | {("overrides",): "--set", ("user_mass",): "--user-mass", ("start",): "--start"},
+    "simulate": SCENARIO_FLAGS | {("overrides",): "--set", ("user_mass",): "--user-mass", ("start",): "--start",
+                                  ("model",): "--model"},
     "optimise": STUDY_SCENARIO_FLAGS | {
         ("variables",): "--variables/--bounds", ("objectives",): "--objectives", ("constraints",): "--constraint",
         ("user_mass",): "--user-mass", ("pop_size",): "--pop-size", ("n_gen",): "--generations", ("seed",): "--seed",
         ("crossover_prob",): "--crossover-prob", ("crossover_eta",): "--crossover-eta",
         ("mutation_prob",): "--mutation-prob", ("mutation_eta",): "--mutation-eta",
-        ("termination",): "--termination", ("ftol",): "--ftol"},
+        ("termination",): "--termination", ("ftol",): "--ftol", ("model",): "--model"},
 }
-# Fields the command line has no flag for: the shape of the road bump (the CLI drives it with its
-# defaults), a scenario's name (a study file names its scenarios), the list of scenarios itself
-# (a preset or a study file gives it), and `weighted` (the CLI always reports the weighted f1).
-# They are walked through the science and the API only.
-NO_FLAG_FIELDS = ("bump_start", "bump_length", "bump_height", "name", "step_time", "step_height", "pulse_time",
-                  "pulse_height")
+# Fields the command line has no flag for: a scenario's name (a study file names its scenarios), the
+# list of scenarios itself (a preset or a study file gives it), and `weighted` (the CLI always reports
+# the weighted f1). They are walked through the science and the API only.
+NO_FLAG_FIELDS = ("name",)
+# A scenario field is walked in the first kind that has it (the body and the flags name that kind);
+# `kind` and the fields of every kind without one (a body without a kind is a random road).
+KIND_OF = {name: kind for kind, cls in reversed(KINDS.items()) for name in cls.model_fields}
+COMMON = set.intersection(*(set(cls.model_fields) for cls in KINDS.values()))
+ANY_KIND = FieldInfo.from_annotation(typing.Literal[tuple(KINDS)])  # the union's choice of kind
 NO_CLI_FLAG = {"simulate": [("scenario", name) for name in NO_FLAG_FIELDS] + [("weighted",)],
                "optimise": [("scenarios", 0, name) for name in NO_FLAG_FIELDS] + [("scenarios",)]}
 BOOLEAN_FLAGS = {"--user-mass"}  # store_true: the CLI spells True (flag given) and False (not given) only
@@ -92,6 +99,23 @@ def _is_model(annotation) -> bool:
     return isinstance(annotation, type) and issubclass(annotation, BaseModel)
 
 
+def _is_scenario(annotation) -> bool:
+    """Scenario, or AnyScenario (the union of the kinds, Annotated on Scenario) inside a list."""
+    return annotation is Scenario or typing.get_args(annotation)[:1] == (Scenario,)
+
+
+def _scenario_leaves(prefix) -> list[tuple[tuple, Any]]:
+    """Every kind's fields, each once (in the first kind that has it), and `kind` over every kind."""
+    fields = {name: field for cls in reversed(KINDS.values()) for name, field in cls.model_fields.items()}
+    return [((*prefix, name), ANY_KIND if name == "kind" else field) for name, field in fields.items()]
+
+
+def _kind_of(path) -> dict:
+    """The kind a scenario field is walked in, as a body gives it ({} for kind and the common fields)."""
+    name = path[-1]
+    return {} if name in COMMON else {"kind": KIND_OF[name]}
+
+
 def _leaves(model: type[BaseModel], prefix=()) -> list[tuple[tuple, Any]]:
     """(path, FieldInfo) of every field, nested request models walked into, a list of them in its first entry.
 
@@ -102,10 +126,12 @@ def _leaves(model: type[BaseModel], prefix=()) -> list[tuple[tuple, Any]]:
     for name, field in model.model_fields.items():
         inner = field.annotation
         (item,) = typing.get_args(inner) if typing.get_origin(inner) is list else (None,)
-        if _is_model(inner):
+        if inner is Scenario:
+            out += _scenario_leaves((*prefix, name))
+        elif _is_model(inner):
             out += _leaves(inner, (*prefix, name))
-        elif item is Scenario:
-            out += [((*prefix, name), field)] + _leaves(item, (*prefix, name, 0))
+        elif item is not None and _is_scenario(item):
+            out += [((*prefix, name), field)] + _scenario_leaves((*prefix, name, 0))
         else:
             out.append(((*prefix, name), field))
     return out
@@ -179,11 +205,13 @@ def _leaf_values(field) -> list[tuple[Any, bool]]:
 def _with(path: tuple, value) -> dict:
     """The body with `value` at `path`; a study's scenario is the paper's with that one field changed."""
     if path[:2] == ("scenarios", 0):
-        return {"scenarios": [PAPER_SCENARIO | {path[2]: value}]}
+        return {"scenarios": [PAPER_SCENARIO | _kind_of(path) | {path[2]: value}]}
     body: dict = {}
     node = body
     for key in path[:-1]:
         node = node.setdefault(key, {})
+    if path[0] == "scenario":
+        node |= _kind_of(path)
     node[path[-1]] = value
     return body
 
@@ -198,7 +226,8 @@ def _leaf_argv(command, path, value) -> list[str] | None:
         return None
     if flag in BOOLEAN_FLAGS:
         return {True: [flag], False: []}.get(value) if isinstance(value, bool) else None
-    return (ON_PRESET if path[0] == "scenarios" else []) + [f"{flag}={_text(value)}"]
+    kind = [f"--scenario={_kind_of(path)['kind']}"] if path[0].startswith("scenario") and _kind_of(path) else []
+    return (ON_PRESET if path[0] == "scenarios" else []) + kind + [f"{flag}={_text(value)}"]
 
 
 def _objective_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
@@ -266,7 +295,9 @@ def _variable_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
     for name, (low, high) in PHYSICAL_LIMITS.items():
         for bounds, ok in [((low, high), True), ((_down(low, float), high), False), ((low, _up(high, float)), False),
                            ((high, low), False), ((low, low), False), (("abc", high), False)]:
-            cases.append(({name: list(bounds)}, _bounds_argv({name: bounds}), ok))
+            # the default model (paper) refuses the pitch model's variables and tyre damping, each at its name
+            refused = name in PITCH_ONLY or name in ("d_zf", "d_zr")
+            cases.append(({name: list(bounds)}, _bounds_argv({name: bounds}), ok and not refused))
     cases += [({"wheels": [1.0, 2.0]}, _bounds_argv({"wheels": (1.0, 2.0)}), False), ({}, _bounds_argv({}), False)]
     return cases + [({"K_s": [1e4, math.inf]}, _bounds_argv({"K_s": (1e4, math.inf)}), False),
                     ({"K_s": 1e4}, None, False), (None, None, False)]
@@ -282,7 +313,8 @@ def _override_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
         elif rule == "nonnegative":
             values += [(0.0, None), (_down(0.0, float), False)]
         for value, ok in values:
-            cases.append(({name: value}, [f"--set={name}={_text(value)}"], ok))
+            # the default model (paper) refuses the pitch model's parameters, each at its name
+            cases.append(({name: value}, [f"--set={name}={_text(value)}"], False if name in PITCH_ONLY else ok))
         cases.append(({name: None}, None, False))
     return cases + [({"spring": 1.0}, ["--set=spring=1.0"], False), ("K_s", None, False), (None, None, False)]
 
@@ -365,7 +397,7 @@ def api(tmp_path_factory):
                         CELERY_BROKER_URL=None, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{tmp / 'broker.db'}",
                         FRONTEND_DIR=tmp / "no-frontend", MAX_POP_SIZE=wide, MAX_GENERATIONS=wide,
                         MAX_EVALUATIONS=wide, MAX_RUN_DURATION=wide, MAX_SINES=wide, MAX_SCENARIOS=wide, MAX_SIMULATED_SECONDS=wide,
-                        MAX_ACTIVE_STUDIES_PER_KEY=wide, MAX_ACTIVE_SIMULATIONS_PER_KEY=wide)
+                        MAX_ROAD_TERMS=wide, MAX_ACTIVE_STUDIES_PER_KEY=wide, MAX_ACTIVE_SIMULATIONS_PER_KEY=wide)
     with TestClient(create_app(settings)) as client:
         yield client
 
@@ -502,15 +534,17 @@ def test_the_openapi_request_bodies_are_the_declarations(api):
     schemas = doc["components"]["schemas"]
     keys = {"ge": "minimum", "gt": "exclusiveMinimum", "le": "maximum", "lt": "exclusiveMaximum",
             "min_length": "minItems", "max_length": "maxItems"}
-    for name, model in [("Scenario", Scenario), ("SimulationCreate", SimulationRequest),
-                        ("OptimisationCreate", StudySpec), ("Objective", Objective), ("Constraint", Constraint)]:
+    kinds = [(cls.__name__, cls) for cls in KINDS.values()]
+    for name, model in kinds + [("SimulationCreate", SimulationRequest),
+                                ("OptimisationCreate", StudySpec), ("Objective", Objective), ("Constraint", Constraint)]:
         for field_name, field in model.model_fields.items():
             prop = schemas[name]["properties"][field_name]
             assert prop["description"] == field.description, (name, field_name)
             number = next((b for b in prop.get("anyOf", [prop]) if b.get("type") in ("number", "integer")), {})
             text = next((b for b in prop.get("anyOf", [prop]) if b.get("type") == "string"), {})
+            array = next((b for b in prop.get("anyOf", [prop]) if b.get("type") == "array"), prop)
             for constraint, value in _constraints(field).items():
-                where = (text or prop) if constraint.endswith("length") else number
+                where = (text or array) if constraint.endswith("length") else number
                 key = "minProperties" if prop.get("type") == "object" and "min" in constraint else keys[constraint]
                 if text:
                     key = {"min_length": "minLength", "max_length": "maxLength"}[constraint]

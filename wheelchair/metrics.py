@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from . import model
+from . import model, pitch_model
 from .model import Parameters
 from .objectives import road_holding
 
@@ -37,7 +37,7 @@ class Instant(NamedTuple):
     """The quantities of one instant of a run that a mean square may read: floats (the accurate
     simulator's right-hand side, the kernel's lanes) or arrays (sampled histories)."""
 
-    zdd: Any  # z''_S, the sprung mass's vertical acceleration, m/s^2
+    zdd: Any  # z'' of the seat point, m/s^2: the sprung mass's (S's in the paper model, the user's in the pitch model)
     F_zf: Any  # the tyre loads, N
     F_zr: Any
     length: Any  # the spring's length |r_DE|, m
@@ -45,6 +45,7 @@ class Instant(NamedTuple):
     F0_zf: Any  # the static state on level ground (StaticState): the tyre loads
     F0_zr: Any
     L0: Any  # and the spring's length
+    thetadd: Any  # theta'', the sprung mass's pitch acceleration, rad/s^2 (0 in the paper model)
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,7 @@ class MeanSquare:
     name: str
     quantity: Callable[[Instant], Any]  # plain arithmetic: the kernel compiles it with numba
     scale: float  # its order of magnitude: the accurate simulator integrates (quantity / scale)^2
+    models: tuple[str, ...] = ("paper", "pitch")  # the models in which it is not always 0
 
 
 # "d" is a tyre load less its static load on level ground, "travel" the spring length less its
@@ -66,12 +68,22 @@ MEAN_SQUARES: tuple[MeanSquare, ...] = (
     MeanSquare("dF_zf^2", lambda now: now.F_zf - now.F0_zf, 1000.0),
     MeanSquare("dF_zr^2", lambda now: now.F_zr - now.F0_zr, 1000.0),
     MeanSquare("travel^2", lambda now: now.length - now.L0, 0.01),
+    MeanSquare("thetadd^2", lambda now: now.thetadd, 1.0, models=("pitch",)),
 )
+
+
+def mean_squares(model_name: str) -> tuple[MeanSquare, ...]:
+    """The mean squares the accurate simulator integrates for a model (the others are 0 there; the kernel
+    integrates all, so that one kernel serves both models)."""
+    return tuple(m for m in MEAN_SQUARES if model_name in m.models)
+
+
 # What each simulator gathers from its samples besides the mean squares: the fractions of the run
-# with each tyre off the road, the peaks of |z''| and of |L - L0|, and the W_k-weighted acceleration
-# a_w's mean square, mean fourth power, peak and the time its samples span (`weighted_statistics`).
-SAMPLED = ("liftoff_f", "liftoff_r", "peak_acc", "travel_peak", "aw_ms", "aw_m4", "aw_peak", "aw_duration")
-WEIGHTED_STATISTICS = SAMPLED[4:]
+# with each tyre off the road, the peaks of |z''|, of |L - L0| and of |theta - theta0|, and the W_k-weighted
+# acceleration a_w's mean square, mean fourth power, peak and the time its samples span (`weighted_statistics`).
+SAMPLED = ("liftoff_f", "liftoff_r", "peak_acc", "travel_peak", "pitch_peak", "aw_ms", "aw_m4", "aw_peak",
+           "aw_duration")
+WEIGHTED_STATISTICS = SAMPLED[5:]
 STATISTICS = tuple(m.name for m in MEAN_SQUARES) + SAMPLED
 Statistics = Mapping[str, Any]  # a run's (or many runs') statistics by the names of STATISTICS
 
@@ -84,10 +96,14 @@ class StaticState:
     F_zr: Any
     length: Any  # L0, the spring's static length |r_DE|
     sag: Any  # L0 - l_0
+    theta: Any = 0.0  # theta0, the static pitch (the pitch model's)
 
 
-def static_state(params: Parameters) -> StaticState:
-    """Static equilibrium on level ground (U_f = U_r = 0), as the run's start of MODEL.md §5."""
+def static_state(params: Parameters, model_name: str = "paper") -> StaticState:
+    """Static equilibrium on level ground (U_f = U_r = 0), as the run's start of MODEL.md §5 (§12 for `pitch`)."""
+    if model_name == "pitch":
+        rest = pitch_model.equilibrium(params)
+        return StaticState(rest.F_zf, rest.F_zr, rest.length, rest.spring_deformation, rest.theta)
     eq = model.equilibrium(params)
     p = model.vector(params)
     length = float(model.spring_length(eq.gamma, p)[0])
@@ -143,6 +159,10 @@ TABLE: tuple[Metric, ...] = (
            lambda s, static: s["travel_peak"]),
     Metric("sag", "m", "static spring deformation L0 - l_0 on level ground", lambda s, static: static.sag),
     Metric("peak_acc", "m/s^2", "largest |z''| of the sprung mass", lambda s, static: s["peak_acc"]),
+    Metric("pitch_acc_rms", "rad/s^2", "RMS pitch acceleration theta'' of the sprung mass (0 in the paper model)",
+           _rms("thetadd^2")),
+    Metric("pitch_peak", "rad", "largest pitch |theta - theta0| about the static pitch (0 in the paper model)",
+           lambda s, static: s["pitch_peak"]),
 )
 METRICS: dict[str, Metric] = {m.name: m for m in TABLE}  # the catalogue, in TABLE's order
 WEIGHTED = tuple(m.name for m in TABLE if m.weighted)

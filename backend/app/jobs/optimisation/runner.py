@@ -4,8 +4,10 @@ import logging
 import time
 from typing import Any
 
-from backend.app.core.config import Settings
 from celery import current_app
+
+from backend.app.core.config import Settings
+from backend.app.core.retry import retrying
 from backend.app.jobs.optimisation.evaluations import ChunkedEvaluation
 from backend.app.jobs.optimisation.store import load_checkpoint, record_generations
 from backend.app.jobs.optimisation.tables import Optimisation
@@ -50,9 +52,12 @@ class OptimisationRun:
         """Store the queued generations (and the checkpoint and front, if any) in one transaction."""
         if not self.pending:
             return
-        with self.job.sessions() as session:
-            stored = record_generations(session, self.job.job_id, self.pending, attempt=self.job.attempt,
-                                        checkpoint=self.state, **front)
+
+        def write() -> bool:
+            with self.job.sessions() as session:
+                return record_generations(session, self.job.job_id, self.pending, attempt=self.job.attempt,
+                                          checkpoint=self.state, **front)
+        stored = retrying(write, f"progress of optimisation {self.job.job_id}")  # through a dropped connection
         self.pending, self.state = [], None
         if not stored:
             raise ClaimLost
@@ -75,8 +80,10 @@ def evaluator(spec: StudySpec, settings: Settings) -> ChunkedEvaluation | None:
 
 def run(study: Optimisation, job: JobRun) -> Front:
     """Run (or, after a lost worker, resume from its checkpoint) the study to its end; its front."""
-    with job.sessions() as session:
-        resume = load_checkpoint(session, job.job_id)
+    def read() -> bytes | None:
+        with job.sessions() as session:
+            return load_checkpoint(session, job.job_id)
+    resume = retrying(read, f"checkpoint of optimisation {job.job_id}")
     logger.info("optimisation %s attempt %d: %s", job.job_id, job.attempt, "resuming" if resume else "starting")
     batches = OptimisationRun(job)
     # the checkpoint first: progress() stores the generations queued with it
