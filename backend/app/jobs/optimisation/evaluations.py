@@ -82,7 +82,8 @@ class ChunkedEvaluation:
     def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         started = time.perf_counter()
         parts = np.array_split(X, min(self.settings.EVALUATION_CHUNKS, len(X)))
-        answers = [self._gather(self._send(part), part) for part in parts]
+        sent = [self._send(part) for part in parts]  # all out first: the workers take them at once
+        answers = [self._gather(result, part) for result, part in zip(sent, parts)]
         self.times.append(GenerationTimes(time.perf_counter() - started, [a["seconds"] for a in answers]))
         return (np.vstack([unpack(a["F"]) for a in answers]), np.vstack([unpack(a["G"]) for a in answers]))
 
