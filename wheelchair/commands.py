@@ -19,7 +19,7 @@ from .fields import PAPER_DURATION
 from .front import Front, front_csv
 from .parameters import ParameterError
 from .presets import PRESETS
-from .review import review_compromise, run_evaluate
+from .review import read_json_object, review_compromise, run_evaluate
 from .scenarios import KINDS, Scenario, scenario_schema
 from .simulate import SimulationError, SimulationRequest
 from .fields import EXTRA_VARIABLES
@@ -204,14 +204,7 @@ def study_base(parser: argparse.ArgumentParser, args) -> tuple[dict, str | None]
         return PRESETS[args.preset].to_dict(), f"--preset {args.preset}"
     if args.spec is None:
         return {}, None
-    try:
-        data = json.loads(Path(args.spec).read_text())
-    except OSError as err:
-        parser.error(f"--spec: cannot read {args.spec}: {err.strerror}")
-    except ValueError as err:
-        parser.error(f"--spec: {args.spec} is not JSON: {err}")
-    if not isinstance(data, dict):
-        parser.error(f"--spec: {args.spec} must hold one JSON object, the study")
+    data = read_json_object(parser, "--spec", args.spec, "the study")
     return {k: v for k, v in data.items() if k != "name"}, "--spec"
 
 

@@ -23,7 +23,8 @@ from .study import StudySpec
 REVIEWED = ("f1w", "vdv", "f2d", "dlc_f", "liftoff_f", "liftoff_r", "travel_rms", "travel_peak", "sag", "peak_acc")
 
 
-def _read_json(parser: argparse.ArgumentParser, flag: str, path: str) -> dict:
+def read_json_object(parser: argparse.ArgumentParser, flag: str, path: str, what: str = "") -> dict:
+    """The one JSON object in the file a flag names (exit 2 naming the flag otherwise)."""
     try:
         data = json.loads(Path(path).read_text())
     except OSError as err:
@@ -31,7 +32,7 @@ def _read_json(parser: argparse.ArgumentParser, flag: str, path: str) -> dict:
     except ValueError as err:
         parser.error(f"{flag}: {path} is not JSON: {err}")
     if not isinstance(data, dict):
-        parser.error(f"{flag}: {path} must hold one JSON object")
+        parser.error(f"{flag}: {path} must hold one JSON object" + (f", {what}" if what else ""))
     return data
 
 
@@ -45,11 +46,11 @@ def _matrix_flags(args) -> dict:
 
 def evaluation_from_args(parser: argparse.ArgumentParser, args) -> EvaluationRequest:
     """The EvaluationRequest of the `evaluate` flags (exit 2 naming the flag if it is refused)."""
-    data = _read_json(parser, "--spec", args.spec) if args.spec else {}
+    data = read_json_object(parser, "--spec", args.spec, "the evaluation") if args.spec else {}
     data.pop("label", None)
     designs = list(data.get("designs", [])) + args.design
     if args.front:
-        stored = _read_json(parser, "--front", args.front)
+        stored = read_json_object(parser, "--front", args.front, "a front")
         stored.pop("spec", None)  # optimise --out writes the study beside the front
         try:
             front = Front.model_validate(stored)
