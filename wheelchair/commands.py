@@ -19,6 +19,7 @@ from .fields import PAPER_DURATION
 from .front import Front, front_csv
 from .parameters import ParameterError
 from .presets import PRESETS
+from .review import read_json_object, review_compromise, run_evaluate
 from .scenarios import KINDS, Scenario, scenario_schema
 from .simulate import SimulationError, SimulationRequest
 from .fields import EXTRA_VARIABLES
@@ -203,14 +204,7 @@ def study_base(parser: argparse.ArgumentParser, args) -> tuple[dict, str | None]
         return PRESETS[args.preset].to_dict(), f"--preset {args.preset}"
     if args.spec is None:
         return {}, None
-    try:
-        data = json.loads(Path(args.spec).read_text())
-    except OSError as err:
-        parser.error(f"--spec: cannot read {args.spec}: {err.strerror}")
-    except ValueError as err:
-        parser.error(f"--spec: {args.spec} is not JSON: {err}")
-    if not isinstance(data, dict):
-        parser.error(f"--spec: {args.spec} must hold one JSON object, the study")
+    data = read_json_object(parser, "--spec", args.spec, "the study")
     return {k: v for k, v in data.items() if k != "name"}, "--spec"
 
 
@@ -291,6 +285,8 @@ def run_optimise(parser, args) -> int:
         about = [f"spec: {json.dumps(spec.to_dict(), separators=(',', ':'))}", f"model: {spec.model}"]
         Path(args.csv).write_text(front_csv(front, about))
     print(json.dumps(record) if args.json else _front_summary(front))
+    if not (args.json or args.no_review):
+        print("\n".join(review_compromise(spec, front)))
     return 0
 
 
@@ -342,4 +338,4 @@ def run_metrics(parser, args) -> int:
     return 0
 
 
-RUNS = {"simulate": run_simulate, "optimise": run_optimise, "metrics": run_metrics}  # by sub-command
+RUNS = {"simulate": run_simulate, "optimise": run_optimise, "evaluate": run_evaluate, "metrics": run_metrics}

@@ -11,7 +11,7 @@ from wheelchair import cli, commands
 from wheelchair.presets import ENGINEERING, PAPER
 from wheelchair.study import Constraint, Objective, StudySpec
 
-SMALL = ["--pop-size", "12", "--generations", "4", "--variables", "m_s,K_s", "--duration", "1", "--seed", "3"]
+SMALL = ["--pop-size", "12", "--generations", "4", "--variables", "m_s,K_s", "--duration", "1", "--seed", "3", "--no-review"]
 
 
 def run(*args):
@@ -31,7 +31,7 @@ def test_optimise_writes_the_front_as_json_and_csv(tmp_path):
     spec_line, model_line, header, *rows = csv.read_text().splitlines()
     assert spec_line.startswith("# spec: {") and json.loads(spec_line[len("# spec: "):]) == front["spec"]
     assert model_line == "# model: paper" and front["model"] == "paper"  # the file names the chair's model
-    assert header.startswith("index,m_s [kg],K_s [N/m],f1 [m/s^2],f2 [N],f3 [m],feasible,f1 @ road [m/s^2],")
+    assert header.startswith("index,m_s [kg],K_s [N/m],f1 [m/s^2],f2 [N],f3 [m],feasible,f1 @ paper road [m/s^2],")
     assert header.endswith(",norm_1 [-],norm_2 [-],norm_inf [-],norm_f1f2 [-],norm_f2f3 [-],norm_f1f3 [-],compromise,best_for")
     assert len(rows) == len(front["F"]) + 1 and rows[-1].startswith(f"nominal,{front['nominal']['X'][0]!r},")
     assert [float(v) for v in rows[0].split(",")[1:6]] == front["X"][0] + front["F"][0]  # to the bit
@@ -153,3 +153,13 @@ def test_optimise_says_when_the_function_tolerance_stopped_it():
     capped = subprocess.run([sys.executable, "-m", "wheelchair", *args[:4], "3", *args[5:]], capture_output=True,
                             text=True, check=True).stdout
     assert "stopped by the function tolerance" not in capped
+
+
+def test_optimise_reviews_its_compromise(tmp_path):
+    """Its sensitivity in the study's scenarios, then its robustness beside the paper's chair (issue 19)."""
+    done = run(*SMALL[:-1])
+    assert done.returncode == 0, done.stderr
+    review = done.stdout.split("the compromise in the study's scenarios", 1)[1]
+    assert "sensitivity of the compromise" in review and "flat directions" in review
+    assert "robustness over scenarios the study did not see" in review
+    assert "56 scenarios" in review and "paper's chair" in review and "compromise" in review
