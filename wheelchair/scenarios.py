@@ -63,7 +63,8 @@ _ADAPTERS: list[TypeAdapter] = []  # the TypeAdapter of AnyScenario, once built
 
 def _own_fields(cls: type[Scenario], data: Any) -> Any:
     """The stored shape before issue 17 was every kind's fields in one object: another kind's field is dropped
-    (that shape ignored it), an unknown one stays and is refused. Goes once stored studies are migrated."""
+    (that shape ignored it), an unknown one stays and is refused. Migration 0007 kept that shape; a migration
+    to the kinds' shape writes `Scenario.model_validate(flat).model_dump(mode="json")`, and this goes then."""
     if not isinstance(data, dict):
         return data
     others = {name for kind in KINDS.values() for name in kind.model_fields} - set(cls.model_fields)
