@@ -212,16 +212,16 @@ def test_constraints_name_their_scenarios_and_changes_are_coloured(page, dashboa
 
     page.goto(f"{dashboard.url}/#/new")
     page.locator("[data-preset=engineering]").click()
-    page.fill("#f-constraints-2-scenarios", "road, 80 kg; nowhere")
+    page.fill("#f-constraints-2-scenarios", "paper road, 80 kg; nowhere")
     page.get_by_role("button", name="Start study").click()
     expect(page.locator("#err-constraints-2-scenarios")).to_contain_text("nowhere")  # the API's 422, at the field
-    page.fill("#f-constraints-2-scenarios", "road, 80 kg")
+    page.fill("#f-constraints-2-scenarios", "paper road, 80 kg")
     page.fill("#f-pop_size", "8")
     page.fill("#f-n_gen", "2")
     page.get_by_role("button", name="Start study").click()
     page.wait_for_url("**/#/study/*")
     spec = dashboard.http.get(f"/optimisations/{page.url.rsplit('/', 1)[1]}").json()["spec"]
-    assert spec["constraints"][2]["scenarios"] == ["road, 80 kg"] and "scenarios" not in spec["constraints"][0]
+    assert spec["constraints"][2]["scenarios"] == ["paper road, 80 kg"] and "scenarios" not in spec["constraints"][0]
 
 
 @pytest.fixture(scope="module")
