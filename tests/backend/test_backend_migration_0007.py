@@ -13,8 +13,9 @@ from backend.app.jobs.optimisation import Optimisation, ParetoSolution
 from backend.app.jobs.optimisation.routes import build_front
 from backend.app.jobs.optimisation.store import store_result, stored_front
 from backend.app.jobs.simulation import Simulation
-from wheelchair.front import front_csv
+from wheelchair.front import FrontScenario, front_csv
 from wheelchair.presets import PAPER
+from wheelchair.scenarios import KINDS
 from wheelchair.simulate import SimulationRequest
 from wheelchair.study import StudySpec
 
@@ -159,13 +160,20 @@ def test_a_scenario_set_front_of_before_issue_11_and_the_stop_reasons(migrated):
     assert front.scenarios[0].step_time == 1.5 and front.nominal is None and front.norms == SET_RESULT["norms"]
 
 
+def _current_fields(kind: str) -> list[str]:
+    """The fields of a front's scenario of this kind as the current code writes it (study.py's scenarios())."""
+    written = KINDS[kind]().as_dict() | {"name": "x", "mass_on_board_kg": 0.0}
+    return list(FrontScenario.model_validate(written).model_dump())
+
+
 def test_every_front_scenario_has_the_fields_of_a_current_one(migrated, tiny_front):
+    """Of a current one of its kind (migrations 0007, then 0009: the kinds' shape of issue 17)."""
     ids, sessions = migrated
-    fields = list(tiny_front.scenarios[0].model_dump())
+    assert list(tiny_front.scenarios[0].model_dump()) == _current_fields(tiny_front.scenarios[0].kind)
     with sessions() as s:
         for shape in ("issue 7", "scenario set", "tolerance", "current"):
             for scenario in build_front(s, _job(s, ids[shape])).scenarios:
-                assert list(scenario.model_dump()) == fields, shape
+                assert list(scenario.model_dump()) == _current_fields(scenario.kind), shape
 
 
 def test_live_fronts_say_which_designs_are_feasible(migrated):
