@@ -16,8 +16,8 @@ import argparse
 import json
 from pathlib import Path
 
-from .fields import DESIGN_VARIABLES, PRESET_NAMES, SIMULATION, START_OPTIONS, STUDY, TERMINATIONS
-from .parameters import PARAMETER_NAMES
+from .fields import DESIGN_VARIABLES, EXTRA_VARIABLES, PRESET_NAMES, SIMULATION, START_OPTIONS, STUDY, TERMINATIONS
+from .parameters import MODELS, PARAMETER_NAMES
 
 # The scenario kinds' schema as scenarios.write_schema() wrote it (tests/wheelchair/test_scenarios.py
 # checks that it is today's): each field with its description, default, bounds and flag.
@@ -48,12 +48,12 @@ def scenario_flags(schema: dict) -> dict[str, str]:
 # Where each field of a request comes from on the command line. A refused field is reported
 # as `FLAG: MESSAGE`, the message being the request's own (the API's 422 says the same).
 SCENARIO_FLAGS = scenario_flags(SCENARIO_SCHEMA)
-SIMULATE_FLAGS = {"user_mass": "--user-mass", "start": "--start"}  # and --set NAME=VALUE for overrides
+SIMULATE_FLAGS = {"user_mass": "--user-mass", "start": "--start", "model": "--model"}  # and --set NAME=VALUE
 STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "constraints": "--constraint",
                "pop_size": "--pop-size", "n_gen": "--generations", "seed": "--seed",
                "crossover_prob": "--crossover-prob", "crossover_eta": "--crossover-eta",
                "mutation_prob": "--mutation-prob", "mutation_eta": "--mutation-eta", "termination": "--termination",
-               "ftol": "--ftol"}
+               "ftol": "--ftol", "model": "--model"}
 MAX_ROAD_SEEDS = 100  # simulate --road-seeds: one accurate run per seed
 
 
@@ -146,6 +146,7 @@ def _add_simulate(sub, schema: dict) -> None:
                    help=f"override a parameter (SI units); names: {' '.join(PARAMETER_NAMES)}")
     add_scenario_flags(p, schema)
     p.add_argument("--start", metavar=_choices(START_OPTIONS), help=_help(SIMULATION, "start"))
+    p.add_argument("--model", metavar=_choices(MODELS), help=_help(SIMULATION, "model"))
     p.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance of the integrator (default 1e-9)")
     p.add_argument("--road-seeds", metavar="0-9", type=_seed_list,
                    help="simulate once per road seed (e.g. 0-9 or 0,3,7) and report each metric's mean, standard "
@@ -185,7 +186,8 @@ def _add_optimise(sub, schema: dict) -> None:
     p.add_argument("--spec", metavar="STUDY.json", help="start from a study file, the API's request body; the other "
                    "flags change it, a scenario flag in each of its scenarios")
     p.add_argument("--variables", type=_comma_list,
-                   help=f"comma-separated design variables (default all: {','.join(DESIGN_VARIABLES)})")
+                   help=f"comma-separated design variables (default: {','.join(DESIGN_VARIABLES)}; also "
+                   f"{','.join(EXTRA_VARIABLES)})")
     p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
                    help="bounds of a design variable (default: the paper's Tab. 5)")
     p.add_argument("--objectives", type=_comma_list, metavar="f1w:mean,f2d:max,...",
@@ -195,15 +197,54 @@ def _add_optimise(sub, schema: dict) -> None:
                    help="a constraint, repeatable; the flags replace the preset's or the file's constraints. "
                    + _help(STUDY, "constraints", False))
     for name, flag in STUDY_FLAGS.items():
-        if name not in ("user_mass", "objectives", "constraints", "termination"):
+        if name not in ("user_mass", "objectives", "constraints", "termination", "model"):
             p.add_argument(flag, help=_help(STUDY, name))
     p.add_argument("--termination", metavar=_choices(TERMINATIONS), help=_help(STUDY, "termination"))
+    p.add_argument("--model", metavar=_choices(MODELS), help=_help(STUDY, "model"))
     add_scenario_flags(p, schema)
     p.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint here after every generation")
     p.add_argument("--resume", metavar="FILE", help="continue the run saved in this checkpoint")
     p.add_argument("--out", metavar="FRONT.json", help="write the front (X, F, norms, compromise) as JSON")
     p.add_argument("--csv", metavar="FRONT.csv", help="write the front as CSV")
     p.add_argument("--json", action="store_true", help="print the front as one JSON object")
+    p.add_argument("--no-review", action="store_true", help="skip the compromise's review: its sensitivity in the "
+                   "study's scenarios and its robustness over a matrix of roads, speeds, loads and curbs")
+    p.set_defaults(parser=p)
+
+
+EVALUATE_MATRIX_FLAGS = {"road_seeds": "--seeds", "road_classes": "--classes", "speeds_kmh": "--speeds",
+                         "user_masses_kg": "--loads", "curb_heights": "--curbs", "duration": "--duration"}
+
+
+def _design(text: str) -> dict[str, int | float | str]:
+    """'K_s=15000,N_s=1800' as a design; '' or 'nominal' is the paper's chair."""
+    if text.strip() in ("", "nominal"):
+        return {}
+    return dict(_assignment(part) for part in text.split(","))
+
+
+def _add_evaluate(sub) -> None:
+    p = sub.add_parser("evaluate", help="every metric of given designs on a robustness matrix or a study's scenarios, "
+                       "and their sensitivity (the batched kernel: seconds)")
+    p.add_argument("--spec", metavar="EVALUATION.json", help="the API's request body (POST /evaluations/); the other "
+                   "flags change it")
+    p.add_argument("--design", action="append", type=_design, default=[], metavar="NAME=VALUE,...",
+                   help="a design, repeatable: parameter values (SI units, as --set); 'nominal' is the paper's chair "
+                   "(default: the paper's chair)")
+    p.add_argument("--front", metavar="FRONT.json", help="add the compromise of this front (optimise --out) and the "
+                   "paper's chair as designs")
+    p.add_argument("--preset", choices=PRESET_NAMES, help="run in this preset study's scenarios instead of a matrix")
+    p.add_argument("--seeds", type=_seed_list, metavar="1-4", help="the matrix's road seeds (default 1-4)")
+    p.add_argument("--classes", type=_comma_list, metavar="B,C,D", help="the matrix's ISO 8608 classes (default B,C,D)")
+    p.add_argument("--speeds", type=_comma_list, metavar="4,12", help="the matrix's speeds, km/h (default 4,12)")
+    p.add_argument("--loads", type=_comma_list, metavar="0,80", help="the matrix's users on board, kg (default 0,80)")
+    p.add_argument("--curbs", type=_comma_list, metavar="0.05,0.1", help="the matrix's curb heights, m (default "
+                   "0.05,0.1; 'none' for no curb)")
+    p.add_argument("--duration", help="each matrix road's run length, s (default one period of the road)")
+    p.add_argument("--sensitivity", type=_comma_list, metavar="K_s,N_s,...", help="variables of which every metric's "
+                   "elasticity d ln metric / d ln variable is computed")
+    p.add_argument("--step", help="relative step of the central differences (default 0.05)")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object (as the API's)")
     p.set_defaults(parser=p)
 
 
@@ -220,5 +261,6 @@ def build_parser(schema: dict = SCENARIO_SCHEMA) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _add_simulate(sub, schema)
     _add_optimise(sub, schema)
+    _add_evaluate(sub)
     _add_metrics(sub)
     return parser

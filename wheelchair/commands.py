@@ -19,8 +19,10 @@ from .fields import PAPER_DURATION
 from .front import Front, front_csv
 from .parameters import ParameterError
 from .presets import PRESETS
+from .review import read_json_object, review_compromise, run_evaluate
 from .scenarios import KINDS, Scenario, scenario_schema
 from .simulate import SimulationError, SimulationRequest
+from .fields import EXTRA_VARIABLES
 from .study import DESIGN_VARIABLES, StudySpec, run_study
 
 
@@ -171,7 +173,8 @@ def _readable_spread(report: dict) -> str:
 def _readable(s: dict) -> str:
     o, eq = s["objectives"], s["equilibrium"]
     lines = [
-        f"scenario     {s['scenario']['kind']} ({s['scenario']['run_time']:g} s), m_s = {s['parameters']['m_s']:g} kg",
+        f"scenario     {s['scenario']['kind']} ({s['scenario']['run_time']:g} s), m_s = {s['parameters']['m_s']:g} kg"
+        + (f", user {s['parameters']['m_u']:g} kg (model pitch)" if s.get("model") == "pitch" else ""),
         f"f1 comfort   {o['f1']:.4f} m/s^2 RMS   (ISO 2631 W_k weighted {o.get('f1w', float('nan')):.4f} m/s^2: "
         f"{s['comfort']})",
         f"f2 holding   {o['f2']:.3f} N",
@@ -179,7 +182,8 @@ def _readable(s: dict) -> str:
         f"peak |z''|   {s['peak_acceleration']:.3f} m/s^2",
     ]
     if eq:
-        lines.append(f"equilibrium  z = {eq['z']:.6f} m, gamma = {eq['gamma']:.6f} rad, "
+        pitch = f"theta = {eq['theta']:.6f} rad, " if "theta" in eq else ""
+        lines.append(f"equilibrium  z = {eq['z']:.6f} m, {pitch}gamma = {eq['gamma']:.6f} rad, "
                      f"F_zf = {eq['F_zf']:.2f} N, F_zr = {eq['F_zr']:.2f} N")
     for tyre, spans in s["lift_off"].items():
         text = ", ".join(f"{a:.3f}-{b:.3f} s" for a, b in spans) or "none"
@@ -200,14 +204,7 @@ def study_base(parser: argparse.ArgumentParser, args) -> tuple[dict, str | None]
         return PRESETS[args.preset].to_dict(), f"--preset {args.preset}"
     if args.spec is None:
         return {}, None
-    try:
-        data = json.loads(Path(args.spec).read_text())
-    except OSError as err:
-        parser.error(f"--spec: cannot read {args.spec}: {err.strerror}")
-    except ValueError as err:
-        parser.error(f"--spec: {args.spec} is not JSON: {err}")
-    if not isinstance(data, dict):
-        parser.error(f"--spec: {args.spec} must hold one JSON object, the study")
+    data = read_json_object(parser, "--spec", args.spec, "the study")
     return {k: v for k, v in data.items() if k != "name"}, "--spec"
 
 
@@ -234,7 +231,8 @@ def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
             parser.error(f"--bounds {name}: not among --variables")
     data = _with_scenario_flags(base | given, scenario_given)
     if args.variables is not None or bounds:
-        default = {name: (lb, ub) for name, (_, lb, ub) in DESIGN_VARIABLES.items()} | (base_variables or {})
+        every = DESIGN_VARIABLES | EXTRA_VARIABLES
+        default = {name: (lb, ub) for name, (_, lb, ub) in every.items()} | (base_variables or {})
         data["variables"] = {name: bounds.get(name, default.get(name)) for name in names}
 
     def flag_of(loc):
@@ -284,8 +282,11 @@ def run_optimise(parser, args) -> int:
     if args.out:
         Path(args.out).write_text(json.dumps(record, indent=1))
     if args.csv:
-        Path(args.csv).write_text(front_csv(front, [f"spec: {json.dumps(spec.to_dict(), separators=(',', ':'))}"]))
+        about = [f"spec: {json.dumps(spec.to_dict(), separators=(',', ':'))}", f"model: {spec.model}"]
+        Path(args.csv).write_text(front_csv(front, about))
     print(json.dumps(record) if args.json else _front_summary(front))
+    if not (args.json or args.no_review):
+        print("\n".join(review_compromise(spec, front)))
     return 0
 
 
@@ -337,4 +338,4 @@ def run_metrics(parser, args) -> int:
     return 0
 
 
-RUNS = {"simulate": run_simulate, "optimise": run_optimise, "metrics": run_metrics}  # by sub-command
+RUNS = {"simulate": run_simulate, "optimise": run_optimise, "evaluate": run_evaluate, "metrics": run_metrics}

@@ -94,7 +94,7 @@ class LiveFront(Record):
     @classmethod
     def of_spec(cls, spec: StudySpec, **fields) -> Self:
         """The current front of a running study of `spec`: its X, F and feasible (and a subclass's fields)."""
-        return cls(variables=spec.names, objectives=spec.objective_names,
+        return cls(model=spec.model, variables=spec.names, objectives=spec.objective_names,
                    aggregates=[o.aggregate for o in spec.objectives], constraints=spec.constraints, **fields)
 
 
@@ -131,7 +131,7 @@ class Front(LiveFront):
         spec, run = result.spec, result.run
         X, F, feasible = run.X, run.F, result.feasible
         G = result.G if result.G is not None else np.empty((len(X), 0))
-        common = dict(variables=spec.names, objectives=spec.objective_names,
+        common = dict(model=spec.model, variables=spec.names, objectives=spec.objective_names,
                       aggregates=[o.aggregate for o in spec.objectives], constraints=spec.constraints,
                       scenarios=result.scenarios(), X=X.tolist(), F=_rows(F), G=_rows(G),
                       G_scenario=result.worst_scenarios(), feasible=feasible.tolist(),
