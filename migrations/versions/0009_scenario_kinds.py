@@ -3,7 +3,8 @@
 Until issue 17 a scenario was one flat object with every kind's fields (migration 0007 wrote them
 all); now a scenario is its kind's class (wheelchair/scenarios.py) and is written with the fields
 of its kind. This rewrites the scenarios of every study's spec and result and of every simulation's
-request; the other kinds' fields, which the flat scenario ignored, are dropped. Data only.
+request; the other kinds' fields, which the flat scenario ignored, are dropped. A spec without a
+`model` (stored before the model variants) gets the one it ran, the paper's. Data only.
 
 Revision ID: 0009
 Revises: 0008
@@ -55,6 +56,8 @@ def upgrade() -> None:
     connection = op.get_bind()
     for row in connection.execute(sa.select(studies)).mappings().all():
         values = {name: with_scenarios(row[name]) for name in ("spec", "result")}
+        if isinstance(values["spec"], dict) and "model" not in values["spec"]:
+            values["spec"] = {"model": "paper"} | values["spec"]
         changed = {name: value for name, value in values.items() if value != row[name]}
         if changed:
             connection.execute(studies.update().where(studies.c.id == row["id"]).values(**changed))
