@@ -29,6 +29,7 @@ ACCESS = {
     ("GET", f"{API}/defaults/objectives"): KEY,
     ("GET", f"{API}/defaults/scenarios"): KEY,
     ("GET", f"{API}/defaults/presets"): KEY,
+    ("GET", f"{API}/defaults/models"): KEY,
     ("POST", f"{API}/simulations/"): KEY,
     ("GET", f"{API}/simulations/"): KEY,
     ("GET", f"{API}/simulations/{{sim_id}}"): OWNER,
