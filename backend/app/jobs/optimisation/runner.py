@@ -4,7 +4,11 @@ import logging
 import time
 from typing import Any
 
+from celery import current_app
+
+from backend.app.core.config import Settings
 from backend.app.core.retry import retrying
+from backend.app.jobs.optimisation.evaluations import ChunkedEvaluation
 from backend.app.jobs.optimisation.store import load_checkpoint, record_generations
 from backend.app.jobs.optimisation.tables import Optimisation
 from backend.app.jobs.protocol import ClaimLost
@@ -67,6 +71,13 @@ class OptimisationRun:
         return self.job.should_stop()
 
 
+def evaluator(spec: StudySpec, settings: Settings) -> ChunkedEvaluation | None:
+    """The evaluation workers' when EVALUATION_CHUNKS > 0, else None: run_study evaluates in this worker."""
+    if settings.EVALUATION_CHUNKS <= 0:
+        return None
+    return ChunkedEvaluation(current_app, settings, spec.model_dump_json())  # the worker's app
+
+
 def run(study: Optimisation, job: JobRun) -> Front:
     """Run (or, after a lost worker, resume from its checkpoint) the study to its end; its front."""
     def read() -> bytes | None:
@@ -77,6 +88,8 @@ def run(study: Optimisation, job: JobRun) -> Front:
     batches = OptimisationRun(job)
     # the checkpoint first: progress() stores the generations queued with it
     callbacks = [Checkpointer(batches.checkpoint, job.settings.CHECKPOINT_INTERVAL), Reporter(batches.progress)]
-    result = run_study(StudySpec.model_validate(study.spec), callbacks, resume=resume, stop=Cancel(batches.should_stop))
+    spec = StudySpec.model_validate(study.spec)
+    result = run_study(spec, callbacks, resume=resume, stop=Cancel(batches.should_stop),
+                       evaluate=evaluator(spec, job.settings))
     batches.flush()  # a stopped run's last generations, which have no checkpoint
     return Front.of_study(result)
