@@ -451,13 +451,17 @@ def front_result(spec: StudySpec, problem: StudyProblem, run: OptimisationResult
     return StudyResult(spec, run, values, constraint_values(spec, values), nominal)
 
 
-def run_study(spec: StudySpec, callbacks=(), resume: bytes | None = None, stop=None) -> StudyResult:
+def run_study(spec: StudySpec, callbacks=(), resume: bytes | None = None, stop=None, evaluate=None) -> StudyResult:
     """Run (or resume) a study; `callbacks` (pymoo Callbacks: optimise.Reporter, optimise.Checkpointer)
-    and `stop` (a pymoo Termination: optimise.Cancel) are those of optimise.optimise."""
+    and `stop` (a pymoo Termination: optimise.Cancel) are those of optimise.optimise.
+
+    `evaluate(X)` -> (F, G) replaces the study's own StudyProblem(spec).evaluate: a service spreads each
+    generation over workers that way. A design's F and G do not depend on the batch it is evaluated in
+    (batch.py), so the front is the same bits however the population is split."""
     from .optimise import ScaledProblem, optimise
 
     problem = StudyProblem(spec)
     xl, xu = spec.bounds
-    box = ScaledProblem(problem.evaluate, xl, xu, len(spec.objectives), len(spec.constraints))
+    box = ScaledProblem(evaluate or problem.evaluate, xl, xu, len(spec.objectives), len(spec.constraints))
     run = optimise(box, spec.ga_settings(), callbacks, stop=stop, resume=resume)
     return front_result(spec, problem, run)
