@@ -68,7 +68,7 @@ CLI_FLAGS = {
 # Fields the command line has no flag for: a scenario's name (a study file names its scenarios), the
 # list of scenarios itself (a preset or a study file gives it), and `weighted` (the CLI always reports
 # the weighted f1). They are walked through the science and the API only.
-NO_FLAG_FIELDS = ("name",)
+NO_FLAG_FIELDS = ("name", "overrides")  # a scenario's own overrides: a preset or a study file gives them
 # A scenario field is walked in the first kind that has it (the body and the flags name that kind);
 # `kind` and the fields of every kind without one (a body without a kind is a random road).
 KIND_OF = {name: kind for kind, cls in reversed(KINDS.items()) for name in cls.model_fields}
@@ -323,8 +323,14 @@ def _override_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
     return cases + [({"spring": 1.0}, ["--set=spring=1.0"], False), ("K_s", None, False), (None, None, False)]
 
 
+def _scenario_override_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
+    """A scenario's own overrides: judged as --set's (no flag of their own), at scenario(s).N.overrides.NAME."""
+    return [(value, None, ok) for value, _, ok in _override_cases(field)]
+
+
 COMPOUND = {("objectives",): _objective_cases, ("constraints",): _constraint_cases, ("variables",): _variable_cases,
-            ("overrides",): _override_cases, ("scenarios",): _scenario_list_cases}
+            ("overrides",): _override_cases, ("scenarios",): _scenario_list_cases,
+            ("scenario", "overrides"): _scenario_override_cases, ("scenarios", 0, "overrides"): _scenario_override_cases}
 
 
 def _verdict(command, path, value, ok):

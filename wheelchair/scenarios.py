@@ -18,11 +18,12 @@ import math
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator, model_serializer, model_validator
 from pydantic.json_schema import JsonDict
 from pydantic_core import InitErrorDetails, PydanticCustomError, core_schema
 
 from .fields import MAX_DURATION, PAPER_DURATION, PAPER_PHI0, ROAD_CLASSES
+from .parameters import PARAMETER_NAMES, ParameterError, Parameters
 from .request import Request, error, refuse
 from .road import RandomRoad, RoadBump, RoadCurb, RoadExcitation, bump_inputs, step_inputs
 
@@ -40,6 +41,7 @@ MAX_BAND_HZ = 50.0  # Hz, a road's band at its speed: well above the chair's mod
 DEFAULT_KIND = "random"  # a scenario body without a kind
 SCHEMA_FILE = Path(__file__).with_name("scenario_schema.json")
 
+ParameterName = Literal[PARAMETER_NAMES]  # type: ignore[valid-type]
 KINDS: dict[str, type[Scenario]] = {}  # kind -> its class, in the order declared
 
 
@@ -178,6 +180,31 @@ class Scenario(Request):
                                        "s", gt=0, le=MAX_DURATION)
     user_mass_kg: float = described(0.0, "User's mass on board", "the user's mass on board, kg, on top of the chair's "
                                     "sprung mass (0: an empty chair)", "kg", help="0: an empty chair", ge=0, le=250)
+    overrides: dict[ParameterName, float] = described(
+        {}, "Parameters of this case", "parameter name -> value (SI units) in this scenario only, validated like "
+        "--set: what is not known, for robust design (e.g. k_s 0.25 and 0.35, or tyre damping at half and twice "
+        "its value); a design's own values (its variables, or --set) take precedence", flag=None)
+
+    @model_validator(mode="after")
+    def _a_valid_chair(self) -> Scenario:
+        """The overrides give a valid chair (ParameterError names the parameter)."""
+        try:
+            self.chair()
+        except ParameterError as err:
+            refuse(("overrides", err.name), err.reason, self.overrides.get(err.name))
+        return self
+
+    @model_serializer(mode="wrap")
+    def _without_no_overrides(self, handler: Any) -> Any:
+        """No overrides, no key: a scenario's record stays as it was before scenarios had them."""
+        data = handler(self)
+        if isinstance(data, dict) and not self.overrides:
+            data.pop("overrides", None)
+        return data
+
+    def chair(self, design: dict[str, float] | None = None) -> Parameters:
+        """The paper's chair for this case (its m_s), with the scenario's overrides, then the design's."""
+        return Parameters(m_s=self.default_mass()).replace(**(self.overrides | (design or {})))
 
     def __new__(cls, *args: Any, **data: Any) -> Scenario:
         """`Scenario(kind=..., ...)` is the kind's class (an unknown kind is refused as `model_validate` would)."""

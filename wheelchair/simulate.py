@@ -24,11 +24,11 @@ from . import model, pitch_model
 from .fields import SIMULATION, START_OPTIONS
 from .metrics import (MEAN_SQUARES, Instant, StaticState, Statistics, comfort_note, mean_squares, metrics,
                       static_state, weighted_statistics)
-from .model import L0, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
+from .model import L0, USER_MASS, ParameterError, Parameters
 from .parameters import INDEX, MODEL_PARAMETERS, MODELS
 from .objectives import comfort_label, wk_filter
 from .request import Request, refuse
-from .scenarios import AnyScenario, RandomRoadScenario, Scenario
+from .scenarios import AnyScenario, ParameterName, RandomRoadScenario, Scenario
 from . import pitch_generated
 
 STATE_NAMES = ("z", "gamma", "beta", "phi", "zd", "gammad", "betad", "phid")
@@ -310,7 +310,7 @@ def _event_slopes(sol, i, event, h=1e-7):
 
 def chair_parameters(scenario: Scenario, overrides: dict[str, float] | None = None) -> Parameters:
     """The paper's chair for this scenario (its m_s) with overrides, before the user boards."""
-    return Parameters(m_s=scenario.default_mass()).replace(**(overrides or {}))
+    return scenario.chair(overrides)
 
 
 def user_on_board(params: Parameters, mass: float, model_name: str = "paper") -> Parameters:
@@ -360,7 +360,6 @@ def no_equilibrium(params: Parameters, scenario: Scenario, start: str = "equilib
 
 START_NAMES = tuple(START_OPTIONS)
 StartOption = Literal[START_NAMES]  # type: ignore[valid-type]
-ParameterName = Literal[PARAMETER_NAMES]  # type: ignore[valid-type]
 MODEL_NAMES = tuple(MODELS)
 ModelName = Literal[MODEL_NAMES]  # type: ignore[valid-type]
 
@@ -391,6 +390,9 @@ class SimulationRequest(Request):
         name = lacking(self.model, self.overrides)
         if name is not None:
             refuse(("overrides", name), lacks_message(self.model, name), self.overrides[name])
+        name = lacking(self.model, self.scenario.overrides)
+        if name is not None:
+            refuse(("scenario", "overrides", name), lacks_message(self.model, name), self.scenario.overrides[name])
         return self
 
     @model_validator(mode="after")

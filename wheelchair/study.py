@@ -198,6 +198,10 @@ class StudySpec(GASettings):
         name = lacking(self.model, self.variables)
         if name is not None:
             refuse(("variables", name), lacks_message(self.model, name), list(self.variables[name]))
+        for i, scenario in enumerate(self.scenarios):
+            name = lacking(self.model, scenario.overrides)
+            if name is not None:
+                refuse(("scenarios", i, "overrides", name), lacks_message(self.model, name), scenario.overrides[name])
         damper = next((n for n in ("d_zf", "d_zr") if n in self.variables), None)
         if self.model == "paper" and damper is not None:  # the kernel keeps the paper's tyres (batch._undamped_tyre)
             refuse(("variables", damper), "a study of the paper model runs the paper's undamped tyres: choose model "

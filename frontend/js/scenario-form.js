@@ -55,7 +55,10 @@ function kindField(path, prop, value) {
     const field = selectField({ path, label, value: value ?? UNSET, options });
     return { el: field.el, input: field.select, read: () => (field.select.value === UNSET ? undefined : field.select.value) };
   }
-  if (branch.type === "string") {
+  if (branch.type === "object") { // a scenario's parameter overrides: kept as a preset or file gave them, not edited here
+    return { el: h("span"), input: { value }, read: () => (value && Object.keys(value).length ? value : undefined) };
+  }
+  if (branch.type === "string" || branch.type === "array") { // an array (a band) reads from its text "0.5,20"
     const field = textField({ path, label, value, maxlength: branch.maxLength, placeholder: prop.placeholder });
     return { ...field, read: () => field.input.value.trim() || undefined };
   }

@@ -90,7 +90,7 @@ def test_the_command_line_reads_todays_scenario_schema():
 def test_a_scenario_is_its_kinds_class_and_owns_its_fields():
     assert type(Scenario(kind="curb", curb_height=0.1)) is CurbScenario and type(Scenario()) is RandomRoadScenario
     assert Scenario.model_validate({"kind": "step"}) == StepScenario() and isinstance(StepScenario(), Scenario)
-    assert set(CurbScenario.model_fields) == {"kind", "name", "duration", "user_mass_kg", "speed_kmh", "curb_start",
+    assert set(CurbScenario.model_fields) == {"kind", "name", "duration", "user_mass_kg", "overrides", "speed_kmh", "curb_start",
                                               "curb_height"}
     assert StepScenario().model_dump(mode="json") == {"kind": "step", "name": None, "duration": None, "user_mass_kg": 0.0,
                                                       "step_time": 1.5, "step_height": 0.05}
@@ -131,3 +131,14 @@ def test_a_band_out_of_order_or_range_is_refused_at_its_field(band):
     with pytest.raises(ValidationError) as info:
         Scenario(kind="random", band_hz=band)
     assert info.value.errors()[0]["loc"][0] == "band_hz"
+
+
+def test_a_scenarios_overrides_set_its_chair_in_both_simulators_and_a_design_takes_precedence():
+    soft = Scenario(kind="curb", overrides={"K_s": 9000.0})
+    assert scenario_parameters(soft).K_s == 9000.0
+    assert scenario_parameters(soft, {"K_s": 12000.0}).K_s == 12000.0  # the design's own value wins
+    request = SimulationRequest(scenario=soft)
+    assert request.parameters().K_s == 9000.0
+    with pytest.raises(ValidationError) as info:
+        Scenario(kind="curb", overrides={"K_s": -1.0})
+    assert info.value.errors()[0]["loc"] == ("overrides", "K_s")

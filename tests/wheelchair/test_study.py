@@ -325,3 +325,14 @@ def test_a_constraint_naming_an_unknown_scenario_is_refused_at_its_field():
         StudySpec(scenarios=[{"kind": "random", "name": "road"}], constraints=["liftoff_f<=0.02@rod"])
     error = info.value.errors()[0]
     assert error["loc"] == ("constraints", 0, "scenarios") and "'rod'" in error["msg"] and "'road'" in error["msg"]
+
+
+def test_a_scenarios_overrides_set_its_rows_in_a_study_and_are_refused_at_their_field():
+    X = np.array([[50.0, 15_000.0, 2_000.0]])
+    stiff = {"duration": 1.0, "name": "stiff tyre", "overrides": {"c_zr": 2e5, "K_s": 1.0}}
+    rows = StudyProblem(StudySpec(**(SMALL | {"scenarios": [{"duration": 1.0}, stiff]}))).parameter_rows(X)
+    assert rows[1, 0, INDEX["c_zr"]] == 2e5 and rows[0, 0, INDEX["c_zr"]] != 2e5
+    assert rows[1, 0, INDEX["K_s"]] == 15_000.0  # a design variable takes precedence over the scenario's value
+    with pytest.raises(ValidationError) as err:
+        StudySpec(**(SMALL | {"scenarios": [{"duration": 1.0}, {"duration": 1.0, "overrides": {"c_zr": 0.0}}]}))
+    assert err.value.errors()[0]["loc"] == ("scenarios", 1, "overrides", "c_zr")
