@@ -96,7 +96,7 @@ export function drawHypervolume(el, history, unit, { infeasible = false } = {}) 
 export function drawHistory(el, runs, { key, title, yTitle, filename }) {
   const data = runs.map((run) => ({
     type: "scatter", mode: "lines", name: run.label,
-    x: run.histories.t, y: run.histories[key],
+    x: run.histories.t, y: run.histories[key] ?? [], // a paper-model run overlaid on a pitch figure has no θ
     line: { color: run.color, width: run.width ?? 1.6, dash: run.dash ?? "solid" },
     hovertemplate: `${run.label}<br>t = %{x:.3f} s<br>%{y:.4g}<extra></extra>`,
   }));

@@ -27,6 +27,22 @@ export const COORDINATE_FIGURES = [
   { key: "U_r", title: "Road under the rear tyre", yTitle: "U<sub>r</sub> (m)" },
 ];
 
+/** The pitch model's own histories (wheelchair/simulate.py pitch_histories): the sprung mass's pitch and its
+ * acceleration. In that model zdd is the acceleration at the user's seat, so its figure says so. */
+export const PITCH_FIGURES = [
+  { key: "theta", title: "Pitch of the sprung mass", yTitle: "θ (rad)" },
+  { key: "thetadd", title: "Pitch acceleration", yTitle: "θ̈ (rad/s²)" },
+];
+const SEAT_ACCELERATION = { key: "zdd", title: "Seat acceleration (pitch model)", yTitle: "z̈<sub>seat</sub> (m/s²)" };
+
+/** `figures` for `runs`: when one of them is of the pitch model, its seat acceleration and pitch figures. */
+export function figuresFor(runs, figures) {
+  if (!runs.some((r) => r.sim.request?.model === "pitch")) return figures;
+  const pitch = figures.map((f) => (f.key === "zdd" ? SEAT_ACCELERATION : f));
+  const at = pitch.findIndex((f) => f.key === "zdd") + 1; // pitch beside the seat acceleration
+  return [...pitch.slice(0, at), ...PITCH_FIGURES, ...pitch.slice(at)];
+}
+
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
 /**
@@ -80,6 +96,7 @@ export function metricsTable(runs, catalogue) {
  */
 export function renderRuns(container, runs, catalogue, { figures = RESPONSE_FIGURES, filenamePrefix = "simulation" } = {}) {
   const table = metricsTable(runs.map((r) => ({ ...r, summary: r.sim.summary })), catalogue);
+  figures = figuresFor(runs, figures);
   const plots = figures.map((f) => h("div", { class: "plot plot-history", dataset: { history: f.key } }));
   replace(container, table, h("div", { class: "grid-history" }, plots));
   figures.forEach((f, i) => drawHistory(plots[i], runs.map((r) => ({ ...r, histories: r.sim.histories })), {

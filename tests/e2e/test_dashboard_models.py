@@ -74,3 +74,25 @@ def test_new_study_offers_the_pitch_models_variables_and_shows_its_422(page, das
       document.querySelector("form[aria-label='New study'] button[type=submit]").click();
     })""")
     assert body["model"] == "paper" and "k_s" not in body["variables"], body
+
+
+def test_a_pitch_runs_histories_show_theta_and_the_seat_acceleration(page, dashboard):
+    sim = dashboard.http.post("/simulations/", json={"model": "pitch", "scenario": {"kind": "curb", "duration": 1.0}})
+    assert sim.status_code in (200, 202), sim.text
+    done = finished(dashboard, sim.json()["id"])
+    assert done["status"] == "succeeded", done
+    page.goto(f"{dashboard.url}/#/simulate/{done['id']}")
+    lengths = "k => document.querySelector(`[data-history='${k}']`)?.data?.[0]?.y?.length ?? 0"
+    for key in ("theta", "thetadd", "zdd"):
+        page.wait_for_function(f"({lengths})('{key}') > 10", timeout=LONG)
+    theta = page.evaluate("document.querySelector(\"[data-history='theta']\").data[0].y")
+    assert max(theta) > min(theta)  # the chair pitches over the kerb
+    layout = "k => document.querySelector(`[data-history='${k}']`).layout.title.text"
+    assert page.evaluate(f"({layout})('zdd')") == "Seat acceleration (pitch model)"
+    assert page.evaluate(f"({layout})('theta')") == "Pitch of the sprung mass"
+    paper = dashboard.http.post("/simulations/", json={"scenario": {"kind": "curb", "duration": 1.0}})
+    paper_id = finished(dashboard, paper.json()["id"])["id"]
+    page.goto(f"{dashboard.url}/#/simulate/{paper_id}")
+    page.wait_for_function(f"({lengths})('zdd') > 10", timeout=LONG)
+    expect(page.locator("[data-history='theta']")).to_have_count(0)  # the paper's chair does not pitch
+    assert page.evaluate(f"({layout})('zdd')") == "Sprung-mass acceleration"

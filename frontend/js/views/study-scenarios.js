@@ -94,7 +94,7 @@ export async function simulateEveryScenario(container, { spec, model, index, cat
   let done = 0;
   onStatus(`Simulating design #${index} and the nominal design in ${total} scenario${total > 1 ? "s" : ""}…`);
   const outcomes = await Promise.allSettled(scenarios.map(async (scenario, k) => {
-    const base = { scenario, user_mass: spec.user_mass };
+    const base = { scenario, user_mass: spec.user_mass, model: spec.model }; // the study's chair: a pitch study's designs in the pitch model
     const origin = `study ${studyId}, ${names[k] ?? `scenario ${k + 1}`}`; // the label says where a run came from (Simulate page's list)
     nominals[k] ??= runSimulation({ ...base, overrides: {}, label: `${origin}, nominal design` }, opts)
       .catch((error) => { nominals[k] = null; throw error; });
