@@ -96,3 +96,22 @@ def test_a_pitch_runs_histories_show_theta_and_the_seat_acceleration(page, dashb
     page.wait_for_function(f"({lengths})('zdd') > 10", timeout=LONG)
     expect(page.locator("[data-history='theta']")).to_have_count(0)  # the paper's chair does not pitch
     assert page.evaluate(f"({layout})('zdd')") == "Sprung-mass acceleration"
+
+
+def test_simulate_this_design_runs_a_pitch_studys_design_in_the_pitch_model(page, dashboard):
+    body = {"model": "pitch", "variables": {"K_s": [10_000, 20_000], "k_s": [0.2, 0.4]}, "pop_size": 6, "n_gen": 1,
+            "scenarios": [{"kind": "curb", "duration": 1.0}]}
+    job = dashboard.http.post("/optimisations/", json=body)
+    assert job.status_code == 202, job.text
+    study_id = job.json()["id"]
+    for _ in range(900):
+        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
+            break
+        time.sleep(0.2)
+    page.goto(f"{dashboard.url}/#/study/{study_id}")
+    page.get_by_role("button", name="Simulate the suggested compromise").click()
+    page.wait_for_function("() => document.querySelector(\"[data-region=simulation] [data-history='theta']\")?.data?.length === 2",
+                           timeout=LONG)
+    runs = dashboard.http.get("/simulations/").json()["data"]
+    mine = [s for s in runs if (s.get("label") or "").startswith(f"study {study_id}")]
+    assert len(mine) == 2 and all(s["request"]["model"] == "pitch" for s in mine), mine
