@@ -74,3 +74,45 @@ def test_new_study_offers_the_pitch_models_variables_and_shows_its_422(page, das
       document.querySelector("form[aria-label='New study'] button[type=submit]").click();
     })""")
     assert body["model"] == "paper" and "k_s" not in body["variables"], body
+
+
+def test_a_pitch_runs_histories_show_theta_and_the_seat_acceleration(page, dashboard):
+    sim = dashboard.http.post("/simulations/", json={"model": "pitch", "scenario": {"kind": "curb", "duration": 1.0}})
+    assert sim.status_code in (200, 202), sim.text
+    done = finished(dashboard, sim.json()["id"])
+    assert done["status"] == "succeeded", done
+    page.goto(f"{dashboard.url}/#/simulate/{done['id']}")
+    lengths = "k => document.querySelector(`[data-history='${k}']`)?.data?.[0]?.y?.length ?? 0"
+    for key in ("theta", "thetadd", "zdd"):
+        page.wait_for_function(f"({lengths})('{key}') > 10", timeout=LONG)
+    theta = page.evaluate("document.querySelector(\"[data-history='theta']\").data[0].y")
+    assert max(theta) > min(theta)  # the chair pitches over the kerb
+    layout = "k => document.querySelector(`[data-history='${k}']`).layout.title.text"
+    assert page.evaluate(f"({layout})('zdd')") == "Seat acceleration (pitch model)"
+    assert page.evaluate(f"({layout})('theta')") == "Pitch of the sprung mass"
+    paper = dashboard.http.post("/simulations/", json={"scenario": {"kind": "curb", "duration": 1.0}})
+    paper_id = finished(dashboard, paper.json()["id"])["id"]
+    page.goto(f"{dashboard.url}/#/simulate/{paper_id}")
+    page.wait_for_function(f"({lengths})('zdd') > 10", timeout=LONG)
+    expect(page.locator("[data-history='theta']")).to_have_count(0)  # the paper's chair does not pitch
+    assert page.evaluate(f"({layout})('zdd')") == "Sprung-mass acceleration"
+
+
+def test_simulate_this_design_runs_a_pitch_studys_design_in_the_pitch_model(page, dashboard):
+    body = {"model": "pitch", "variables": {"K_s": [10_000, 20_000], "k_s": [0.2, 0.4]}, "pop_size": 6, "n_gen": 1,
+            "scenarios": [{"kind": "curb", "duration": 1.0}]}
+    job = dashboard.http.post("/optimisations/", json=body)
+    assert job.status_code == 202, job.text
+    study_id = job.json()["id"]
+    for _ in range(900):
+        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
+            break
+        time.sleep(0.2)
+    page.goto(f"{dashboard.url}/#/study/{study_id}")
+    page.get_by_role("button", name="Simulate the suggested compromise").click()
+    page.wait_for_function("() => document.querySelector(\"[data-region=simulation] [data-history='theta']\")?.data?.length === 2",
+                           timeout=LONG)
+    runs = dashboard.http.get("/simulations/").json()["data"]
+    mine = [s for s in runs if (s.get("label") or "").startswith(f"study {study_id}")]
+    # the design's run is labelled with the study; the nominal's may be an identical earlier run, reused
+    assert any("design #" in s["label"] for s in mine) and all(s["request"]["model"] == "pitch" for s in mine), mine
