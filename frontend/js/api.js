@@ -96,3 +96,5 @@ export async function download(url, filename) {
   link.click();
   setTimeout(() => URL.revokeObjectURL(link.href), 1000);
 }
+export const createEvaluation = (body) => request("POST", "/evaluations/", body);
+export const getEvaluation = (id) => request("GET", `/evaluations/${id}`);

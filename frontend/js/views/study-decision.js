@@ -49,6 +49,13 @@ export class DecisionPanel {
     selection.subscribe(() => this.render());
   }
 
+  /** The selected design's (or the compromise's) parameter overrides, or null. */
+  chosenOverrides() {
+    if (!this.model) return null;
+    const target = this.selection.index ?? this.model.compromise(this.selection.norm);
+    return target === null ? null : this.model.overrides(target);
+  }
+
   /** Take a (new) front; drawn on the next selection event. */
   setModel(model) {
     this.model = model;

@@ -10,6 +10,8 @@ import { doneFraction, followJob, mergeJob, throttled } from "../live.js";
 import { drawHypervolume, purge } from "../plots.js";
 import { HYPERVOLUME_NOTE, exportLinks, newStudyFromLink, notesPanel, stopReasonText, waitingText } from "../study-tools.js";
 import { linkSelectionToUrl } from "../url-state.js";
+import { schemas } from "../forms.js";
+import { RobustnessPanel } from "../robustness.js";
 import { DecisionPanel } from "./study-decision.js";
 import { FrontPanel } from "./study-front.js";
 
@@ -39,6 +41,10 @@ export async function mount(root, [id], ctx) {
   const urlState = linkSelectionToUrl(selection, ctx.query); // design, norm and brush survive a reload
   const front = new FrontPanel(catalogue, selection, `study-${short}`);
   const decision = new DecisionPanel(catalogue, selection, { spec, studyId: id, isActive: () => ctx.active });
+  if (spec.model !== "pitch") { // the evaluation job runs the paper model's kernel
+    const robustness = new RobustnessPanel(catalogue, await schemas(), { spec, design: () => decision.chosenOverrides(), isActive: () => ctx.active });
+    decision.el.append(robustness.el);
+  }
 
   // Header and progress
   const statusEl = h("span");
