@@ -3,9 +3,10 @@
 from collections.abc import Sequence
 from typing import Any, TypeVar
 
-from sqlalchemy import delete, select, update
+from sqlalchemy import delete, inspect, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
+from sqlalchemy.orm.exc import ObjectDeletedError
 
 from backend.app.crud import finite_or_none, rows_changed, to_jsonable
 from backend.app.jobs.optimisation.tables import Optimisation, OptimisationProgress, ParetoSolution
@@ -131,6 +132,8 @@ def stored_front(session: Session, job: Optimisation, model: type[StoredFront] =
                  **fields: Any) -> StoredFront:
     """The final front of a finished job (one with a result), as `model` (a Front) with `fields` besides."""
     solutions, result = list_solutions(session, job.id), job.result or {}
+    if not solutions and result.get("compromise") is not None:  # its rows went with a DELETE since the job was read
+        raise ObjectDeletedError(inspect(job))  # a 404 (core/errors.py)
     return model.model_validate(result | fields | {
         "X": [s.x for s in solutions], "F": [s.f for s in solutions], "G": [s.g for s in solutions],
         "feasible": [s.feasible for s in solutions], "metrics": _metric_columns(result, solutions)})
