@@ -64,7 +64,7 @@ def test_optimisation_end_to_end(service):
     r = service.http.get(f"/optimisations/{job['id']}/front.csv")
     assert r.headers["content-type"].startswith("text/csv") and "attachment" in r.headers["content-disposition"]
     rows = list(csv.DictReader(line for line in io.StringIO(r.text) if not line.startswith("#")))  # '#': settings
-    assert len(rows) == len(X)
+    assert len(rows) == len(X) + 1 and rows[-1]["index"] == "nominal"  # the front's designs, then the nominal's row
     assert [float(rows[i]["K_s [N/m]"]) for i in range(len(X))] == pytest.approx(X[:, 0].tolist())
     assert [float(rows[i]["f2 [N]"]) for i in range(len(X))] == pytest.approx(F[:, 1].tolist())
     assert sum(int(row["compromise"]) for row in rows) == 1
