@@ -147,7 +147,7 @@ def test_the_dynamic_metrics_of_the_quarter_car_are_its_closed_form(simulation):
     static = StaticState(F_zf=(CAR.m_s + CAR.m_u) * g, F_zr=(CAR.m_s + CAR.m_u) * g, length=L0, sag=-0.02)
     stats = {"zdd^2": ms["acc"], "F_zf^2": 0.0, "F_zr^2": 0.0, "deformation^2": 0.0, "dF_zf^2": ms["load"],
              "dF_zr^2": ms["load"], "travel^2": ms["travel"], "liftoff_f": 0.0, "liftoff_r": 0.0, "peak_acc": 0.0,
-             "travel_peak": 0.0}
+             "travel_peak": 0.0, "thetadd^2": 0.0, "pitch_peak": 0.0}  # a quarter car does not pitch
     values = metrics(stats, static)
     closed = {k: np.sqrt(v) for k, v in CAR.white_velocity_variances(S0).items()}
     # the road's band (0.05..32.83 rad/m at 20 m/s) covers both modes: within the discrete spectrum's 3 %
