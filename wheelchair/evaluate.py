@@ -34,7 +34,6 @@ MAX_RUNS = 5_000  # designs x (1 + 2 x sensitivity variables) x scenarios: about
 FLAT = 0.05  # |d ln metric / d ln variable| below this for every metric of interest: a flat direction
 DEFAULT_FLAT_METRICS = ("f1w", "f2d", "travel_rms")
 
-MetricName = str
 
 
 # a scenario's field -> the matrix's list it comes from

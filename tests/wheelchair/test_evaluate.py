@@ -6,8 +6,7 @@ from pydantic import ValidationError
 
 from wheelchair.metrics import static_state
 from wheelchair.parameters import Parameters
-from wheelchair.evaluate import MAX_RUNS, EvaluationRequest, RobustnessMatrix, evaluate
-from wheelchair.scenarios import Scenario
+from wheelchair.evaluate import EvaluationRequest, RobustnessMatrix, evaluate
 from wheelchair.study import StudyProblem, StudySpec
 
 ROAD = {"kind": "random", "duration": 2.0, "name": "road"}
@@ -88,8 +87,3 @@ def test_bad_requests_name_their_field(body, loc):
     with pytest.raises(ValidationError) as info:
         EvaluationRequest.model_validate(body)
     assert info.value.errors()[0]["loc"][:len(loc)] == loc
-
-
-def test_the_run_budget_is_stated():
-    assert 50 * 3 * 56 > MAX_RUNS  # the last case above: 8 400 runs
-    assert Scenario.model_validate(ROAD).run_time == 2.0
