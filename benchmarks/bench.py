@@ -169,8 +169,7 @@ def numpy_rk4(evaluator: BatchEvaluator, P: np.ndarray) -> np.ndarray:
             z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r, p)
         return np.array([zd, gd, pd, zdd, gdd, pdd]), np.array([zdd**2, F_zf**2, F_zr**2, (length - p[model.L0])**2])
 
-    s, q = np.zeros((6, len(P))), np.zeros((4, len(P)))
-    s[:3] = batch.equilibria(P, table).T
+    s, q = batch.start_states(P, evaluator.cases.groups[0].excitations).T, np.zeros((4, len(P)))
     for k in range(evaluator.n_steps):
         t = k * dt
         r1, g1 = rates(s, t)

@@ -44,13 +44,12 @@ Choices, by measurement (`make bench`, docs/performance.md):
 
 numba caches the compiled kernel on disk (`cache=True`), keyed on this file
 only: after a change to model.py's closed form or to metrics.py's MEAN_SQUARES, touch this file. `warm_up()`
-loads or compiles it (with the equilibria): 4-10 s the first time on the 2-core
-machine, depending on its load, and 0.2-0.3 s from the cache (the bench measures both).
+loads or compiles it: 4-10 s the first time on the 2-core machine,
+depending on its load, and 0.2-0.3 s from the cache (the bench measures both).
 """
 from __future__ import annotations
 
 import copy
-import functools
 import math
 import time
 import types
@@ -138,6 +137,20 @@ class InputTable:
             return cls(0.0, step, as_array(front), as_array(rear), 1.0, 0.0)
         raise TypeError(f"cannot tabulate an excitation of type {type(excitation).__name__}")
 
+    def inputs_at_start(self, wheelbase):
+        """(U_f, U_r) at t = 0 for an array of wheelbases, as the kernel reads them (`_lookup`'s arithmetic):
+        the road the kernel integrates on, so that its start is at rest on it."""
+        return self._lookup(self.front, 0.0), self._lookup(self.rear, -self.follow * np.asarray(wheelbase, dtype=float))
+
+    def _lookup(self, values: np.ndarray, x):
+        last = len(values) - 2.0
+        pos = (x - self.x0) * (1.0 / self.dx)
+        pos = np.where(pos > 0.0, pos, 0.0)
+        pos = np.where(pos < last, pos, last)
+        i = pos.astype(np.int64)
+        w = pos - i
+        return (1.0 - w) * values[i] + w * values[i + 1]
+
 
 @dataclass(frozen=True)
 class TableSet:
@@ -203,7 +216,7 @@ def _lane_model() -> dict:
     lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
     tyre = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(_undamped_tyre)
     namespace = dict(vars(model)) | {"np": lane_np, "tyre_load": tyre}
-    for name in tuple(n for n in compiled._CLOSED_FORM if n != "tyre_load") + ("relaxed_rear_spin",):
+    for name in tuple(n for n in compiled._CLOSED_FORM if n != "tyre_load"):
         source = getattr(model, name)
         python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
         namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
@@ -211,7 +224,7 @@ def _lane_model() -> dict:
 
 
 _lane = _lane_model()
-_response, _wheelbase, _relaxed_rear_spin = _lane["response"], _lane["wheelbase"], _lane["relaxed_rear_spin"]
+_response, _wheelbase = _lane["response"], _lane["wheelbase"]
 _loaded_radii, _sin = _lane["loaded_radii"], _lane["np"].sin
 _params_of = _lane_params()
 
@@ -711,96 +724,44 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
 
 
 def warm_up() -> float:
-    """Compile the kernel and the equilibria, or load them from numba's cache, by running them once;
-    returns the seconds it took."""
+    """Compile the kernel, or load it from numba's cache, by running it once; returns the seconds it took."""
     start = time.perf_counter()
-    tables, P = TableSet.pack([InputTable.build(ActuatorInputs(), 0.01)]), model.vector(Parameters())[None]
-    simulate_rows(tables, P, start_states(P, tables), 0, 1, samples=True)
+    table, P = InputTable.build(ActuatorInputs(), 0.01), model.vector(Parameters())[None]
+    simulate_rows(TableSet.pack([table]), P, start_states(P, [table]), 0, 1, samples=True)
     return time.perf_counter() - start
 
 
 # --------------------------------------------------------------------------- start states; one scenario, many designs
-@numba.njit(error_model="numpy", cache=True)
-def _equilibria(P, values, info, row_table, relax_slip, max_iterations, tol, out):
-    """Newton's method on q_z = q_gamma = 0 for each row, from the design pose; a finite-difference Jacobian."""
-    h = 1e-7
-    for r in range(P.shape[0]):
-        p, T = P[r], info[row_table[r]]
-        total = p[model.M_S] + p[model.M_C] + p[model.M_FT] + p[model.M_RT]
-        u_f = _lookup(values, np.int64(T[_OFF_F]), T[_LAST], T[_X0], T[_INV_DX], 0.0)
-        z = u_f - total * p[model.G] / (p[model.C_ZF] + p[model.C_ZR])
-        gam = np.arcsin(min(max((p[model.R0_R] - (p[model.B] - p[model.A])) / p[model.D], -1.0), 1.0))
-        for _ in range(max_iterations):
-            r1, r2 = _static_residual(z, gam, p, T, values, relax_slip, total)
-            if max(abs(r1), abs(r2)) < tol:
-                break
-            a1, a2 = _static_residual(z + h, gam, p, T, values, relax_slip, total)
-            b1, b2 = _static_residual(z, gam + h, p, T, values, relax_slip, total)
-            j11, j21, j12, j22 = (a1 - r1) / h, (a2 - r2) / h, (b1 - r1) / h, (b2 - r2) / h
-            det = j11 * j22 - j12 * j21
-            z, gam = z - (j22 * r1 - j12 * r2) / det, gam - (j11 * r2 - j21 * r1) / det
-        r1, r2 = _static_residual(z, gam, p, T, values, relax_slip, total)
-        if abs(r1) < 1e-8 and abs(r2) < 1e-8:
-            out[r, 0], out[r, 1], out[r, 2] = z, gam, _static_spin(z, gam, p, T, values, relax_slip)
-        else:
-            out[r, 0], out[r, 1], out[r, 2] = np.nan, np.nan, np.nan
+def _at_rest(P: np.ndarray, grounds, row_case, solve) -> np.ndarray:
+    """(n, 3): solve(rows, inputs) (model.equilibria or pitch_model.equilibria) of rows P (n, ...), each on its
+    case's ground at t = 0: `grounds` has one per case, anything with `inputs_at_start` (an InputTable: the road
+    the kernel reads; an excitation: the road itself), and `row_case` the index of each row's."""
+    rest = np.full((len(P), 3), np.nan)
+    row_case = np.broadcast_to(row_case, len(P))
+    for c, ground in enumerate(grounds):
+        mine = np.flatnonzero(row_case == c)
+        if len(mine):
+            rest[mine] = solve(P[mine].T, ground.inputs_at_start).T
+    return rest
 
 
-@numba.njit(inline="always", error_model="numpy")
-def _static_spin(z, gam, p, T, values, relax_slip):
-    """phi at rest: 0 (MODEL.md §5), or with `relax_slip` the slack-slip phi."""
-    if not relax_slip:
-        return 0.0
-    u_r = _lookup(values, np.int64(T[_OFF_R]), T[_LAST], T[_X0], T[_INV_DX], -T[_FOLLOW] * _wheelbase(gam, p))
-    return _relaxed_rear_spin(z, gam, u_r, p)
-
-
-@numba.njit(inline="always", error_model="numpy")
-def _static_residual(z, gam, p, T, values, relax_slip, total):
-    """(q_z / total mass, q_gamma) at rest at (z, gamma), with the inputs under the tyres at t = 0."""
-    u_f = _lookup(values, np.int64(T[_OFF_F]), T[_LAST], T[_X0], T[_INV_DX], 0.0)
-    u_r = _lookup(values, np.int64(T[_OFF_R]), T[_LAST], T[_X0], T[_INV_DX], -T[_FOLLOW] * _wheelbase(gam, p))
-    phi = _static_spin(z, gam, p, T, values, relax_slip)
-    (q_z, q_g, _, _), _, _, _, _ = _response(z, gam, 0.0, phi, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
-    return q_z / total, q_g
-
-
-def equilibria(P: np.ndarray, tables: InputTable | TableSet, relax_slip: bool = False, row_table=0,
-               max_iterations: int = 50, tol: float = 1e-10) -> np.ndarray:
-    """Static equilibrium (z, gamma, phi) of each row on its table at t = 0; NaN rows did not converge.
-
-    The same equations as model.equilibrium (q_z = q_gamma = 0 at rest, beta = 0, phi = 0
-    or, with `relax_slip`, the slack-slip phi), solved per row by Newton's method, so a
-    row's result does not depend on its batch.
-    """
-    tables = TableSet.pack([tables]) if isinstance(tables, InputTable) else tables
-    P = np.ascontiguousarray(P, dtype=float)
-    out = np.empty((len(P), 3))
-    _equilibria(P, tables.values, tables.info, np.broadcast_to(row_table, len(P)).astype(np.int64),
-                bool(relax_slip), int(max_iterations), float(tol), out)
-    return out
-
-
-def start_states(P: np.ndarray, tables: InputTable | TableSet, start: str = "equilibrium", row_table=0) -> np.ndarray:
-    """X0 (n, 6) of each row for a start of START_OPTIONS; NaN rows have no equilibrium."""
+def start_states(P: np.ndarray, grounds, start: str = "equilibrium", row_case=0) -> np.ndarray:
+    """X0 (n, 6) of rows P (n, N_PARAMS) for a start of START_OPTIONS: each row at rest at t = 0 on its case's
+    ground (`_at_rest`; the kernel's are its InputTables), by model.equilibria, the accurate simulator's solver;
+    NaN rows have no equilibrium."""
     X0 = np.zeros((len(P), N_STATE))
     if start != "zero":
-        X0[:, :3] = equilibria(P, tables, start == "rest", row_table)
+        X0[:, :3] = _at_rest(P, grounds, row_case, lambda p, inputs: model.equilibria(p, inputs, start == "rest"))
     return X0
-
-
-@functools.cache
-def _level_ground() -> TableSet:
-    return TableSet.pack([InputTable.build(ActuatorInputs(), 0.01)])
 
 
 def static_references(P: np.ndarray) -> np.ndarray:
     """(n, N_REFERENCES) of rows P: each row's static state on level ground (MODEL.md §11), as
     metrics.static_state gives it for one design: the tyres' static loads and the spring's static
-    length. NaN rows have no equilibrium."""
-    P = np.asarray(P, dtype=float)
-    z, gam, _ = equilibria(P, _level_ground()).T
-    p, cg, sg = P.T, np.cos(gam), np.sin(gam)
+    length, from model.equilibria. NaN rows have no equilibrium."""
+    p = np.asarray(P, dtype=float).T
+    z, gam, _ = model.equilibria(p)
+    cg, sg = np.cos(gam), np.sin(gam)
     F_zf, F_zr, _, _ = model.tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
     length, _ = model.spring_geometry(cg, sg, p)
     return np.stack([F_zf, F_zr, length], axis=1)
@@ -824,11 +785,8 @@ def pitch_start(P: np.ndarray, excitations, row_case, start: str = "equilibrium"
     slips measured from there. `row_case`: the index of each row's excitation."""
     P = np.array(P, dtype=float)
     X0 = np.zeros((len(P), N_STATE_PITCH))
-    row_case = np.broadcast_to(row_case, len(P))
-    for c, excitation in enumerate(excitations):
-        mine = np.flatnonzero(row_case == c)
-        if start != "zero" and len(mine):
-            X0[mine, :3] = pitch_model.equilibria(P[mine].T, pitch_model.at_start(excitation)).T
+    if start != "zero":
+        X0[:, :3] = _at_rest(P, excitations, row_case, pitch_model.equilibria)
     P.T[:] = pitch_model.with_start(P.T, np.nan_to_num(X0[:, :3]).T)
     return P, X0
 
@@ -853,7 +811,7 @@ class _CaseGroup:
             R = pitch_references(rows)
             rows, X0 = pitch_start(rows, self.excitations, case, start)
         else:
-            R, X0 = static_references(rows), start_states(rows, self.tables, start, case)
+            R, X0 = static_references(rows), start_states(rows, self.inputs, start, case)
         run = simulate_rows(self.tables, rows, X0, case, self.n_steps[case], self.dt,
                             sos=_wk_sos(self.dt / 2) if weighted else None, references=R, model_name=model_name)
         theta = R[:, _THETA_STATIC] if model_name == "pitch" else 0.0

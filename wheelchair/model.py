@@ -24,7 +24,7 @@ on z: its generalised force is -T dL/dy.
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -32,7 +32,7 @@ from .parameters import INDEX, L0, PARAMETER_INFO, PARAMETER_NAMES, USER_MASS, P
 
 __all__ = [
     "Parameters", "ParameterError", "PARAMETER_INFO", "PARAMETER_NAMES", "USER_MASS",
-    "vector", "design_spring_length", "equilibrium", "Equilibrium", "engine_model",
+    "vector", "design_spring_length", "equilibria", "equilibrium", "Equilibrium", "engine_model",
 ]
 
 # Indices into the parameter vector, named as in the paper, for the closed form.
@@ -227,6 +227,103 @@ def relaxed_rear_spin(z, gam, u_r, p):
     return p[D] * (1.0 - np.cos(gam)) / r_sr
 
 
+# --------------------------------------------------------------------------- static equilibria, for both simulators
+_MAX_STEP = np.array([0.01, 0.02])  # m, rad: a Newton step is cut to keep the chair on its wheels
+_TOLERANCE = 1e-9  # a pose whose residuals (generalised forces / weight) are all below it is at rest
+
+
+def design_arm_angle(p):
+    """gamma_c of a vector or of rows (N_PARAMS, n), where a solver starts (clipped: an arm too short to reach
+    r0_r above the road starts vertical)."""
+    return np.arcsin(np.clip((p[R0_R] - (p[B] - p[A])) / p[D], -1.0, 1.0))
+
+
+def level_ground(wheelbase):
+    """The inputs (U_f, U_r) of level ground."""
+    zero = 0.0 * np.asarray(wheelbase, dtype=float)
+    return zero, zero
+
+
+def newton(residual: Callable, x: np.ndarray, P: np.ndarray, max_step: np.ndarray, max_iterations: int = 60
+           ) -> np.ndarray:
+    """The roots x (k, n) of residual(x, P) (k, n) for the columns of P (rows of a batch), each by Newton's method
+    from its column of x; NaN columns where the residual is not below 1e-9.
+
+    Central-difference Jacobians (pinv: a tyre off the road may leave one singular), each step cut to max_step (k,).
+    A column iterates until its step stops shrinking, which is round-off: its root to the last bits, whatever the
+    start or the path. A column's root depends on that column alone (everything here is per column)."""
+    x = np.array(x, dtype=float)
+    k = len(x)
+    going, last = np.arange(x.shape[1]), np.full(x.shape[1], np.inf)
+    h = 1e-7
+    for _ in range(max_iterations):
+        xs, Ps = x[:, going], P[:, going]
+        r = residual(xs, Ps)
+        J = np.empty((len(going), k, k))
+        for j in range(k):
+            dx = np.zeros((k, 1))
+            dx[j] = h
+            J[:, :, j] = ((residual(xs + dx, Ps) - residual(xs - dx, Ps)) / (2 * h)).T
+        with np.errstate(all="ignore"):
+            step = (np.linalg.pinv(J) @ -r.T[:, :, None])[:, :, 0].T
+        step = np.where(np.isfinite(step), step, 0.0)
+        size = np.max(np.abs(step) / max_step[:, None], axis=0)
+        moving = (size > 0) & ((size < last[going]) | np.any(np.abs(r) >= _TOLERANCE, axis=0))
+        x[:, going[moving]] = xs[:, moving] + step[:, moving] / np.maximum(size[moving], 1.0)
+        last[going] = size
+        going = going[moving]
+        if not len(going):
+            break
+    return np.where(np.all(np.abs(residual(x, P)) < _TOLERANCE, axis=0), x, np.nan)
+
+
+def equilibria(P: np.ndarray, inputs: Callable = level_ground, relax_slip: bool = False,
+               max_iterations: int = 60) -> np.ndarray:
+    """(3, n): the rest state (z, gamma, phi) of each row of P (N_PARAMS, n) (MODEL.md §5); NaN where there is none.
+
+    q_z = q_gamma = 0 at rest with beta = 0, solved by `newton` from the design pose (z from the weight, gamma_c).
+    `inputs(wheelbase)` gives the road heights (U_f, U_r) under the tyres at t = 0 (arrays; an excitation's
+    `inputs_at_start`); the rear one depends on gamma through the wheelbase. The one static solver of this model,
+    for both simulators.
+
+    MODEL.md's reading keeps phi = 0, where the rear slip spring is stretched by d (1 - cos gamma) (Eq. 42
+    measures slip from gamma = 0): the rear wheel is then not at rest in phi and the chair settles a little in
+    the first 0.3 s. With `relax_slip` phi is chosen so that the slip spring is slack, and every coordinate is at
+    rest (q = 0 entirely).
+    """
+    P = np.asarray(P, dtype=float).reshape(len(PARAMETER_NAMES) + 1, -1)
+
+    def rest(x, p):
+        """(z, gamma, phi, U_f, U_r) at the poses x (2, n)."""
+        z, gam = x
+        u_f, u_r = heights_under(inputs, wheelbase(gam, p))
+        phi = relaxed_rear_spin(z, gam, u_r, p) if relax_slip else 0.0 * z
+        return z, gam, phi, u_f, u_r
+
+    def residual(x, p):
+        z, gam, phi, u_f, u_r = rest(x, p)
+        zero = 0.0 * z
+        q_z, q_g, _, _ = forcing(z, gam, zero, phi, zero, zero, zero, zero, u_f, u_r, p)
+        return np.array([q_z, q_g]) / (_total_mass(p) * np.maximum(p[G], 1.0))
+
+    gamma_c = design_arm_angle(P)
+    u_f0, _ = heights_under(inputs, wheelbase(gamma_c, P))
+    x = newton(residual, np.array([u_f0 - _total_mass(P) * P[G] / (P[C_ZF] + P[C_ZR]), gamma_c]), P, _MAX_STEP,
+               max_iterations)
+    return np.array(rest(x, P)[:3])
+
+
+def _total_mass(p):
+    return p[M_S] + p[M_C] + p[M_FT] + p[M_RT]
+
+
+def heights_under(inputs: Callable, wheelbase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """inputs(wheelbase) as arrays of the wheelbase's shape (a road's front height is one number)."""
+    u_f, u_r = inputs(wheelbase)
+    return (np.broadcast_to(np.asarray(u_f, dtype=float), wheelbase.shape),
+            np.broadcast_to(np.asarray(u_r, dtype=float), wheelbase.shape))
+
+
 class Equilibrium:
     """A static rest state: coordinates, tyre loads and spring deformation."""
 
@@ -241,41 +338,14 @@ class Equilibrium:
                 "spring_deformation": self.spring_deformation}
 
 
-def equilibrium(params: Parameters, inputs=lambda gamma: (0.0, 0.0), relax_slip: bool = False) -> Equilibrium:
-    """Static equilibrium (MODEL.md §5): q_z = q_gamma = 0 at rest with beta = phi = 0.
-
-    `inputs(gamma)` gives the road heights (U_f, U_r) under the tyres at t = 0; the
-    rear one may depend on gamma through the wheelbase. Solved by scipy's hybrid
-    Powell method from the design pose (z from the weight, gamma_c).
-
-    MODEL.md's reading keeps phi = 0, where the rear slip spring is stretched by
-    d (1 - cos gamma) (Eq. 42 measures slip from gamma = 0): the rear wheel is then
-    not at rest in phi and the chair settles a little in the first 0.3 s. With
-    `relax_slip` phi is chosen so that the slip spring is slack, and every
-    coordinate is at rest (q = 0 entirely).
-    """
-    from scipy.optimize import root  # here, not at the top: start-up time (docs/performance.md "Start-up")
-
+def equilibrium(params: Parameters, inputs: Callable = level_ground, relax_slip: bool = False) -> Equilibrium:
+    """The static equilibrium of one design (`equilibria`); ParameterError if there is none."""
     p = vector(params)
-
-    def rear_spin(z, gam, u_r):
-        return relaxed_rear_spin(z, gam, u_r, p) if relax_slip else 0.0
-
-    def residual(x):
-        z, gam = x
-        u_f, u_r = inputs(gam)
-        q_z, q_g, _, _ = forcing(z, gam, 0.0, rear_spin(z, gam, u_r), 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
-        return [q_z / (params.total_mass * max(params.g, 1.0)), q_g]
-
-    u_f0, _ = inputs(nominal_arm_angle(params))
-    z0 = u_f0 - params.total_mass * params.g / (params.c_zf + params.c_zr)
-    sol = root(residual, [z0, nominal_arm_angle(params)], method="hybr", tol=1e-13)
-    # hybr may report "no progress" at round-off: judge by the residual itself.
-    if np.max(np.abs(residual(sol.x))) > 1e-8:
-        raise ParameterError("m_s", f"no static equilibrium found for these parameters ({sol.message})")
-    z, gam = (float(v) for v in sol.x)
-    u_f, u_r = inputs(gam)
-    return Equilibrium(z, gam, float(rear_spin(z, gam, u_r)), p, u_f, u_r)
+    z, gam, phi = (float(v) for v in equilibria(p[:, None], inputs, relax_slip)[:, 0])
+    if not np.isfinite(z):
+        raise ParameterError("m_s", "no static equilibrium found for these parameters")
+    u_f, u_r = heights_under(inputs, np.array([wheelbase(gam, p)]))
+    return Equilibrium(z, gam, phi, p, float(u_f[0]), float(u_r[0]))
 
 
 # --------------------------------------------------------------------------- the same chair through the engine

@@ -4,9 +4,10 @@ The equations are `pitch_generated.py`, generated from the declaration in pitch.
 read the vector of `vector`: model.vector's (PARAMETER_NAMES, then l_0), then x_f0 and x_r0,
 the tyre centres' x at the run's start equilibrium, from which the slips are measured.
 
-`equilibria` is the one static solver of this model, for both simulators: Newton's method on
-the z, theta and gamma equations at rest (every velocity, spin and slip zero), vectorised over
-rows, with the exact road heights under the tyres at t = 0 from the excitation itself.
+`equilibria` is the one static solver of this model, for both simulators: Newton's method
+(model.newton, the paper model's) on the z, theta and gamma equations at rest (every velocity,
+spin and slip zero), vectorised over rows, with the exact road heights under the tyres at t = 0
+from the excitation itself (its `inputs_at_start`).
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import numpy as np
 
 from . import model
 from . import pitch_generated as equations
+from .model import heights_under, level_ground
 from .parameters import INDEX, L0, ParameterError, Parameters
 
 X_F0, X_R0 = L0 + 1, L0 + 2  # the start equilibrium's tyre centres' x in the vector
@@ -43,66 +45,32 @@ def with_start(p: np.ndarray, start) -> np.ndarray:
     return p
 
 
-def level_ground(wheelbase):
-    """The inputs (U_f, U_r) of level ground."""
-    zero = 0.0 * np.asarray(wheelbase, dtype=float)
-    return zero, zero
-
-
-def at_start(excitation) -> Callable:
-    """The inputs function of `equilibria` for an excitation: its heights under the tyres at t = 0."""
-    return lambda wheelbase: excitation.inputs(0.0, wheelbase)
-
-
-def _heights(inputs: Callable, wheelbase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """inputs(wheelbase) as arrays of the wheelbase's shape (a road's front height is one number)."""
-    u_f, u_r = inputs(wheelbase)
-    return np.broadcast_to(np.asarray(u_f, dtype=float), wheelbase.shape), np.broadcast_to(u_r, wheelbase.shape)
-
-
 def _residual(x: np.ndarray, P: np.ndarray, inputs: Callable) -> np.ndarray:
     """(q_z, q_theta, q_gamma) / weight at rest at the poses x (3, n), slips zero there."""
     z, theta, gamma = x
     P = with_start(P, x)
     wheelbase = equations.kinematics(z, theta, gamma, P)[0]
-    u_f, u_r = _heights(inputs, wheelbase)
+    u_f, u_r = heights_under(inputs, wheelbase)
     zero = 0.0 * z
     q = equations.response(z, theta, gamma, zero, zero, zero, zero, zero, zero, zero, u_f, u_r, zero, zero, P)[0]
     return np.array(q[:3]) / (total_mass(P) * np.maximum(P[INDEX["g"]], 1.0))
 
 
-def equilibria(P: np.ndarray, inputs: Callable = level_ground, max_iterations: int = 60, tol: float = 1e-12
-               ) -> np.ndarray:
-    """(3, n): the rest pose (z, theta, gamma) of each row of P (N_VECTOR, n); NaN where Newton failed.
+def equilibria(P: np.ndarray, inputs: Callable = level_ground, max_iterations: int = 60) -> np.ndarray:
+    """(3, n): the rest pose (z, theta, gamma) of each row of P (N_VECTOR, n); NaN where there is none.
 
-    `inputs(wheelbase)` gives the road heights (U_f, U_r) under the tyres at t = 0 (arrays); the
-    rear one depends on the pose through the wheelbase FT_x - RT_x.
+    `inputs(wheelbase)` gives the road heights (U_f, U_r) under the tyres at t = 0 (arrays; an excitation's
+    `inputs_at_start`); the rear one depends on the pose through the wheelbase FT_x - RT_x.
     """
     P = np.asarray(P, dtype=float).reshape(N_VECTOR, -1)
-    n = P.shape[1]
-    gamma_c = np.arcsin(np.clip((P[INDEX["r0_r"]] - (P[INDEX["b"]] - P[INDEX["a"]])) / P[INDEX["d"]], -1, 1))
+    gamma_c = model.design_arm_angle(P)
     weight = total_mass(P) * P[INDEX["g"]]
     # From the design pose laid on the road, both tyres on it: heave with the rear's height (the rear centre
     # hangs from the arm's joint under S) and pitch the front to its own, both less the static sag (from a
     # pose with a tyre off the road Newton may find an equilibrium on one tyre).
-    u_f0, u_r0 = _heights(inputs, P[INDEX["d2"]] + P[INDEX["d"]] * np.cos(gamma_c))
+    u_f0, u_r0 = heights_under(inputs, P[INDEX["d2"]] + P[INDEX["d"]] * np.cos(gamma_c))
     x = np.array([u_r0 - weight / (P[INDEX["c_zf"]] + P[INDEX["c_zr"]]), (u_r0 - u_f0) / P[INDEX["d2"]], gamma_c])
-    h = 1e-7
-    for _ in range(max_iterations):
-        r = _residual(x, P, inputs)
-        if np.all(np.abs(r) < tol):
-            break
-        J = np.empty((n, 3, 3))
-        for k in range(3):
-            dx = np.zeros((3, 1))
-            dx[k] = h
-            J[:, :, k] = ((_residual(x + dx, P, inputs) - _residual(x - dx, P, inputs)) / (2 * h)).T
-        with np.errstate(all="ignore"):
-            step = (np.linalg.pinv(J) @ -r.T[:, :, None])[:, :, 0].T  # pinv: a tyre off the road may leave J singular
-            cut = np.max(np.abs(step) / _MAX_STEP[:, None], axis=0)
-        x = x + np.where(np.isfinite(step), step, 0.0) / np.maximum(cut, 1.0)
-    r = _residual(x, P, inputs)
-    return np.where(np.all(np.abs(r) < 1e-9, axis=0), x, np.nan)
+    return model.newton(lambda x, p: _residual(x, p, inputs), x, P, _MAX_STEP, max_iterations)
 
 
 class Equilibrium:
@@ -129,5 +97,5 @@ def equilibrium(params: Parameters, inputs: Callable = level_ground) -> Equilibr
     if not np.all(np.isfinite(pose)):
         raise ParameterError("m_s", "no static equilibrium found for these parameters (pitch model)")
     z, theta, gamma = (float(v) for v in pose)
-    u_f, u_r = _heights(inputs, np.array([equations.kinematics(z, theta, gamma, p)[0]]))
+    u_f, u_r = heights_under(inputs, np.array([equations.kinematics(z, theta, gamma, p)[0]]))
     return Equilibrium(z, theta, gamma, p, float(u_f[0]), float(u_r[0]))

@@ -57,6 +57,8 @@ def _compiled_sum_of_cosines():
 class Excitation(Protocol):
     def inputs(self, t, wheelbase) -> tuple: ...
 
+    def inputs_at_start(self, wheelbase) -> tuple: ...
+
     def rates(self, t, wheelbase, wheelbase_rate) -> tuple: ...
 
 
@@ -101,6 +103,10 @@ class ActuatorInputs:
 
     def inputs(self, t, wheelbase=None):
         return self.front(t), self.rear(t)
+
+    def inputs_at_start(self, wheelbase=None):
+        """inputs(0, wheelbase): the heights the static equilibria of MODEL.md §5 stand on."""
+        return self.inputs(0.0)
 
     def rates(self, t, wheelbase=None, wheelbase_rate=None):
         return self.front_rate(t), self.rear_rate(t)
@@ -169,6 +175,12 @@ class RandomRoad:
         flat = s.reshape(-1)  # a longer table in slices of `rows` distances: 128 MB at a time, not 30 GiB
         return np.concatenate([self._sum_of_sines(flat[i:i + rows]) for i in range(0, flat.size, rows)]).reshape(s.shape)
 
+    def height_each(self, s):
+        """`height` at each distance of an array on its own: its bits do not depend on the other distances, as
+        they do in `height`'s matrix product (which sums a row by a path that depends on where it sits)."""
+        terms = np.sin(np.multiply.outer(np.asarray(s, dtype=float), self.omega) - self.phase)
+        return np.sum(terms * self.amplitude, axis=-1)
+
     def _sum_of_sines(self, s):
         """sum_i A_i sin(Omega_i s - psi_i) as one matrix product, in one array of s.size x n_sines."""
         terms = np.multiply.outer(s, self.omega)
@@ -197,6 +209,8 @@ class RoadBump:
         inside = (x >= 0.0) & (x <= 1.0)
         return np.where(inside, 0.5 * self.peak * (1.0 - np.cos(2.0 * np.pi * x)), 0.0)
 
+    height_each = height  # elementwise already: each distance on its own
+
     def slope(self, s):
         x = (np.asarray(s, dtype=float) - self.start) / self.length
         inside = (x >= 0.0) & (x <= 1.0)
@@ -216,6 +230,8 @@ class RoadCurb:
     def height(self, s):
         return cubic_step(s, self.start, 0.0, self.start + self.ramp, -self.drop)
 
+    height_each = height  # elementwise already: each distance on its own
+
     def slope(self, s):
         return cubic_step_rate(s, self.start, 0.0, self.start + self.ramp, -self.drop)
 
@@ -230,6 +246,11 @@ class RoadExcitation:
     def inputs(self, t, wheelbase):
         s_front = self.speed * np.asarray(t, dtype=float)
         return self.profile.height(s_front), self.profile.height(s_front - wheelbase)
+
+    def inputs_at_start(self, wheelbase):
+        """inputs(0, wheelbase) for an array of wheelbases (a batch's rows), each row's by itself: the heights
+        the static equilibria of MODEL.md §5 stand on, so that a row's rest does not depend on its batch."""
+        return self.profile.height(0.0), self.profile.height_each(-np.asarray(wheelbase, dtype=float))
 
     def rates(self, t, wheelbase, wheelbase_rate):
         """dU/dt under each tyre: the slope there times the contact's speed (the rear's less the wheelbase's rate)."""

@@ -111,8 +111,7 @@ def initial_state(params: Parameters, excitation, start: str = "equilibrium", mo
         return pitch_initial_state(params, excitation, start)
     if start == "zero":
         return np.zeros(8), None
-    p = model.vector(params)
-    eq = model.equilibrium(params, lambda gam: excitation.inputs(0.0, model.wheelbase(gam, p)), start == "rest")
+    eq = model.equilibrium(params, excitation.inputs_at_start, start == "rest")
     return np.array([eq.z, eq.gamma, 0, eq.phi, 0, 0, 0, 0], dtype=float), eq.as_dict()
 
 
@@ -120,7 +119,7 @@ def pitch_initial_state(params: Parameters, excitation, start: str = "equilibriu
     """(x0, equilibrium or None) of the pitch model; its slips vanish at rest, so "rest" is "equilibrium"."""
     if start == "zero":
         return np.zeros(10), None
-    eq = pitch_model.equilibrium(params, pitch_model.at_start(excitation))
+    eq = pitch_model.equilibrium(params, excitation.inputs_at_start)
     return np.array([eq.z, eq.theta, eq.gamma] + [0.0] * 7), eq.as_dict()
 
 

@@ -9,9 +9,7 @@ from wheelchair.batch import (
     BatchEvaluator,
     InputTable,
     TableSet,
-    _equilibria,
     _integrate_rows,
-    equilibria,
     simulate_rows,
     start_states,
     warm_up,
@@ -19,7 +17,7 @@ from wheelchair.batch import (
 from wheelchair.objectives import _wk_sos, weighted_rms
 from wheelchair.parameters import Parameters
 from wheelchair.scenarios import Scenario
-from wheelchair.simulate import scenario_parameters, simulate, simulate_design
+from wheelchair.simulate import initial_state, scenario_parameters, simulate, simulate_design
 from wheelchair.study import DESIGN_VARIABLES, StudyProblem, StudySpec
 
 OBJECTIVES = ("f1", "f2", "f3")
@@ -62,17 +60,52 @@ def test_weighted_f1_is_close_to_the_accurate_one():
     assert fast == pytest.approx(accurate, rel=3e-3)  # sampled every 2.5 ms instead of 1 ms
 
 
-@pytest.mark.parametrize("relax_slip", [False, True])
-def test_vectorised_equilibria_match_the_root_finder(relax_slip):
-    scenario = Scenario()
-    evaluator = BatchEvaluator(scenario.excitation(), scenario.run_time)
-    designs = [Parameters(m_s=m, K_s=k) for m, k in [(46, 10_000), (80, 20_000), (130, 12_000)]]
-    found = equilibria(np.array([model.vector(d) for d in designs]), evaluator.tables, relax_slip)
-    p0 = model.vector(designs[0])
-    for design, (z, gam, phi) in zip(designs, found):
-        eq = model.equilibrium(design, lambda g: scenario.excitation().inputs(0.0, model.wheelbase(g, p0)), relax_slip)
-        # the road is read from a 0.5 mm table
-        assert (z, gam, phi) == pytest.approx((eq.z, eq.gamma, eq.phi), abs=1e-7)
+def kernel_start(scenario: Scenario, designs, start: str = "equilibrium") -> np.ndarray:
+    """The kernel's start states (n, 6) of designs on a scenario, on the input table BatchEvaluator reads."""
+    table = BatchEvaluator(scenario.excitation(), scenario.run_time).cases.groups[0].inputs[0]
+    return start_states(np.array([model.vector(d) for d in designs]), [table], start)
+
+
+def accurate_start(scenario: Scenario, design, start: str = "equilibrium") -> np.ndarray:
+    """The accurate simulator's start (z, gamma, phi) of a design on a scenario."""
+    return initial_state(design, scenario.excitation(), start)[0][[0, 1, 3]]
+
+
+DESIGNS = [Parameters(m_s=m, K_s=k) for m, k in [(46, 10_000), (80, 20_000), (130, 12_000)]]
+
+
+@pytest.mark.parametrize("start", ["equilibrium", "rest"])
+def test_both_simulators_start_from_one_solver(start):
+    """model.equilibria for both: the same bits where the kernel's table is exact (the rig at t = 0, or the
+    road itself given), within the 0.5 mm table's reading of the road otherwise; a row's start its own."""
+    bump, road = Scenario(kind="bump"), Scenario()
+    rig = kernel_start(bump, DESIGNS, start)
+    on_table = kernel_start(road, DESIGNS, start)
+    on_road = start_states(np.array([model.vector(d) for d in DESIGNS]), [road.excitation()], start)
+    for k, design in enumerate(DESIGNS):
+        assert np.array_equal(rig[k, :3], accurate_start(bump, design, start)) and not rig[k, 3:].any()
+        assert np.array_equal(on_road[k, :3], accurate_start(road, design, start))
+        assert on_table[k, :3] == pytest.approx(on_road[k, :3], abs=1e-7)
+        assert np.array_equal(kernel_start(road, [design], start)[0], on_table[k])
+    assert (on_table[:, 2] != 0).all() == (start == "rest")
+
+
+@pytest.mark.parametrize("seed", [0, 9])
+def test_the_laden_chair_rests_on_class_d_seeds_0_and_9_in_both_simulators(seed):
+    """Issue 19: scipy's hybr, the accurate simulator's solver then, stepped to a pose with both tyres off
+    the road, where the residual is flat, and refused these ("no static equilibrium") where the kernel's
+    Newton found one. One solver now, its steps cut to keep the chair on its wheels."""
+    scenario = Scenario(road_class="D", road_seed=seed, user_mass_kg=80, duration=0.5)
+    params = scenario_parameters(scenario)
+    accurate = simulate_design(scenario, weighted=False)
+    eq = accurate.equilibrium
+    assert eq["F_zf"] + eq["F_zr"] == pytest.approx(params.total_mass * params.g, rel=1e-12)
+    # the kernel's loads before this change (its Newton on the table), to 0.01 N
+    assert (eq["F_zf"], eq["F_zr"]) == pytest.approx({0: (1215.68, 196.96), 9: (1183.09, 229.56)}[seed], abs=0.01)
+    # a start state: the 0.5 mm table moves it by 5e-10 m, 1.4e-8 rad here, 5e-5 N
+    assert kernel_start(scenario, [params])[0, :3] == pytest.approx([eq["z"], eq["gamma"], eq["phi"]], abs=1e-7)
+    fast = BatchEvaluator(scenario.excitation(), scenario.run_time).evaluate([params]).F
+    assert fast["f1"][0] == pytest.approx(accurate.objectives["f1"], rel=5e-3)
 
 
 @pytest.mark.parametrize("start", ["rest", "zero"])
@@ -125,7 +158,7 @@ def _rows(scenarios, P):
     index = np.repeat(np.arange(len(scenarios)), len(P))
     rows = np.tile(P, (len(scenarios), 1))
     steps = np.array([int(round(s.run_time / DEFAULT_DT)) for s in scenarios])[index]
-    return table_set, rows, start_states(rows, table_set, row_table=index), index, steps
+    return table_set, rows, start_states(rows, tables, row_case=index), index, steps
 
 
 def test_rows_of_different_roads_rigs_and_durations_in_one_call_equal_separate_calls():
@@ -160,13 +193,14 @@ def test_a_diverging_row_and_a_row_without_a_start_leave_their_block_untouched()
     calm, wild = Scenario(), Scenario(road_class="H")
     P = StudyProblem(StudySpec()).parameter_vectors(random_designs(LANES - 1, seed=4))
     tables, rows, X0, index, steps = _rows([calm, wild], P[:1])
-    rows, X0 = np.vstack([rows, P]), np.vstack([X0, start_states(P, tables)])
+    calm_table = [InputTable.build(calm.excitation(), calm.run_time)]
+    rows, X0 = np.vstack([rows, P]), np.vstack([X0, start_states(P, calm_table)])
     index, steps = np.append(index, np.zeros(len(P), int)), np.append(steps, np.full(len(P), steps[0]))
     X0[-1] = np.nan  # no equilibrium found
     run = simulate_rows(tables, rows, X0, index, steps)
     assert list(run.ok) == [True, False] + [True] * (len(P) - 1) + [False]
     assert np.isnan(run.means[~run.ok]).all()
-    alone = simulate_rows(tables, P[:-1], start_states(P[:-1], tables), 0, steps[0]).means
+    alone = simulate_rows(tables, P[:-1], start_states(P[:-1], calm_table), 0, steps[0]).means
     assert np.array_equal(run.means[2:-1], alone)
 
 
@@ -180,4 +214,4 @@ def test_rows_are_checked():
 
 def test_warm_up_leaves_the_kernel_compiled():
     assert warm_up() > 0
-    assert _integrate_rows.signatures and _equilibria.signatures  # so a worker's first generation compiles nothing
+    assert _integrate_rows.signatures  # so a worker's first generation compiles nothing

@@ -66,8 +66,7 @@ def test_paper_case_from_the_command_line(paper_cases, kind):
     if kind == "random":  # at rest on the road heights under the tyres at t = 0, the rear one a wheelbase back
         road = RandomRoad(phi0=5e-6)
         params = Parameters(**P)
-        p = model.vector(params)
-        expected = model.equilibrium(params, lambda gam: (road.height(0.0), road.height(-model.wheelbase(gam, p))))
+        expected = model.equilibrium(params, lambda wheelbase: (road.height(0.0), road.height(-wheelbase)))
         assert_equilibrium(eq, expected.as_dict())
         assert road.height(0.0) != 0.0
     else:  # on flat actuators; the paper's masses: bump laden, step unladen
