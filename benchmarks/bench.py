@@ -169,7 +169,7 @@ def numpy_rk4(evaluator: BatchEvaluator, P: np.ndarray) -> np.ndarray:
             z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r, p)
         return np.array([zd, gd, pd, zdd, gdd, pdd]), np.array([zdd**2, F_zf**2, F_zr**2, (length - p[model.L0])**2])
 
-    s, q = batch.start_states(P, evaluator.cases.groups[0].excitations).T, np.zeros((4, len(P)))
+    s, q = batch.start_states(P, [table]).T, np.zeros((4, len(P)))
     for k in range(evaluator.n_steps):
         t = k * dt
         r1, g1 = rates(s, t)
@@ -200,6 +200,29 @@ def kernel_choice(pop_size: int = 250) -> tuple[float, float]:
         numba.set_num_threads(threads)
     assert np.allclose(fast, slow, rtol=1e-9), "the two kernels must compute the same thing"
     return compiled, vectorised
+
+
+def equilibrium_step(pop_size: int = 250, repeats: int = 15) -> tuple[np.ndarray, np.ndarray]:
+    """CPU seconds, one thread, of a population's static equilibria in the kernel's evaluation (model.equilibria:
+    the level-ground references and the start on the road table) and of its whole evaluation, alternately."""
+    P, excitation, duration = _paper_population(pop_size)
+    evaluator = BatchEvaluator(excitation, duration)
+    table = evaluator.table
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        evaluator.evaluate(P[:2])
+        rest, whole = [], []
+        for _ in range(repeats):
+            start = time.process_time()
+            batch.static_references(P), batch.start_states(P, [table])
+            rest.append(time.process_time() - start)
+            start = time.process_time()
+            evaluator.evaluate(P)
+            whole.append(time.process_time() - start)
+    finally:
+        numba.set_num_threads(threads)
+    return np.array(rest), np.array(whole)
 
 
 def nsga2_bookkeeping(pop_size: int = 250, n_gen: int = 80, repeats: int = 3) -> str:
@@ -287,6 +310,9 @@ def kernel(n_designs: int = 50, pop_size: int = 250) -> None:
     compiled, vectorised = kernel_choice(pop_size)
     print(f"one population of {pop_size}, one thread: numba RK4 {compiled * 1e3:.0f} ms, "
           f"numpy-vectorised RK4 {vectorised * 1e3:.0f} ms ({vectorised / compiled:.1f}x slower)")
+    rest, whole = equilibrium_step(pop_size)
+    print(f"static equilibria of a population of {pop_size} (model.equilibria, level ground and the start), one "
+          f"thread: {_spread(rest, 1e3, 1)} ms CPU, against {_spread(whole, 1e3, 1)} ms for its whole evaluation")
     print(nsga2_bookkeeping(pop_size))
 
 

@@ -247,34 +247,46 @@ def level_ground(wheelbase):
 def newton(residual: Callable, x: np.ndarray, P: np.ndarray, max_step: np.ndarray, max_iterations: int = 60
            ) -> np.ndarray:
     """The roots x (k, n) of residual(x, P) (k, n) for the columns of P (rows of a batch), each by Newton's method
-    from its column of x; NaN columns where the residual is not below 1e-9.
+    from its column of x; NaN columns where the residual is not below _TOLERANCE.
 
-    Central-difference Jacobians (pinv: a tyre off the road may leave one singular), each step cut to max_step (k,).
-    A column iterates until its step stops shrinking, which is round-off: its root to the last bits, whatever the
-    start or the path. A column's root depends on that column alone (everything here is per column)."""
+    Central-difference Jacobians, each step cut to max_step (k,). A column iterates until its residual is below
+    _TOLERANCE and its step stops shrinking, which is round-off: its root to the last bits. A column's root
+    depends on that column alone: everything here is per column, and `residual` must be too."""
     x = np.array(x, dtype=float)
-    k = len(x)
-    going, last = np.arange(x.shape[1]), np.full(x.shape[1], np.inf)
+    k, n = x.shape
     h = 1e-7
+    probes = np.hstack([np.zeros((k, 1)), h * np.eye(k), -h * np.eye(k)])  # x, then x + h e_j, then x - h e_j
+    going, last = np.arange(n), np.full(n, np.inf)
     for _ in range(max_iterations):
-        xs, Ps = x[:, going], P[:, going]
-        r = residual(xs, Ps)
-        J = np.empty((len(going), k, k))
-        for j in range(k):
-            dx = np.zeros((k, 1))
-            dx[j] = h
-            J[:, :, j] = ((residual(xs + dx, Ps) - residual(xs - dx, Ps)) / (2 * h)).T
-        with np.errstate(all="ignore"):
-            step = (np.linalg.pinv(J) @ -r.T[:, :, None])[:, :, 0].T
-        step = np.where(np.isfinite(step), step, 0.0)
+        xs, m = x[:, going], len(going)
+        # every probe of every column in one call (numpy's cost here is per call, not per column)
+        R = residual((xs[:, None, :] + probes[:, :, None]).reshape(k, -1), np.tile(P[:, going], len(probes[0])))
+        R = R.reshape(k, -1, m)
+        r, J = R[:, 0], ((R[:, 1:k + 1] - R[:, k + 1:]) / (2 * h)).transpose(2, 0, 1)  # J (m, k, k)
+        step = _newton_steps(J, r)
         size = np.max(np.abs(step) / max_step[:, None], axis=0)
-        moving = (size > 0) & ((size < last[going]) | np.any(np.abs(r) >= _TOLERANCE, axis=0))
+        moving = (size > 0) & ((size < last[going] / 10) | np.any(np.abs(r) >= _TOLERANCE, axis=0))
         x[:, going[moving]] = xs[:, moving] + step[:, moving] / np.maximum(size[moving], 1.0)
         last[going] = size
         going = going[moving]
         if not len(going):
             break
     return np.where(np.all(np.abs(residual(x, P)) < _TOLERANCE, axis=0), x, np.nan)
+
+
+def _newton_steps(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """(k, m): -J^-1 r of each column, least squares where J is singular (a tyre off the road may leave it so),
+    0 where J is not finite."""
+    with np.errstate(all="ignore"):
+        det = np.linalg.det(J)
+        regular = np.isfinite(det) & (det != 0)
+        if regular.all():
+            return np.linalg.solve(J, -r.T[:, :, None])[:, :, 0].T
+        step = np.zeros(r.shape)
+        step[:, regular] = np.linalg.solve(J[regular], -r.T[regular][:, :, None])[:, :, 0].T
+        singular = np.isfinite(det) & ~regular
+        step[:, singular] = (np.linalg.pinv(J[singular]) @ -r.T[singular][:, :, None])[:, :, 0].T
+    return np.where(np.isfinite(step), step, 0.0)
 
 
 def equilibria(P: np.ndarray, inputs: Callable = level_ground, relax_slip: bool = False,

@@ -350,7 +350,7 @@ def no_equilibrium(params: Parameters, scenario: Scenario, start: str = "equilib
         initial_state(params, scenario.excitation(), start, model_name)
         static_state(params, model_name)
     except ParameterError as err:  # model.equilibrium: the solver found no rest state
-        return " ".join(err.reason.split())  # scipy's message has line breaks
+        return err.reason
     except ValueError:  # brentq in model.design_spring_length: no heave carries the nominal chair
         return ("no static equilibrium: the unladen chair has no rest height at its design arm angle, "
                 "so no spring length l_0 meets the design condition (MODEL.md §3)")

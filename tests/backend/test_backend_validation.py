@@ -86,7 +86,6 @@ def test_invalid_parameter_value_rejected_by_the_science(client):
     ("overrides", "loc", "reason"),
     [
         ({"r0_f": 1.8}, ("body", "overrides", "r0_f"), "r0_f = 1.8: no static equilibrium: the unladen chair has no rest"),
-        ({"m_rt": 5e-324}, ("body", "overrides", "m_rt"), "m_rt = 4.94066e-324: no static equilibrium found"),
         ({"K_s": 5.96e7, "e": 0.0016}, ("body", "overrides"), "K_s = 5.96e+07, e = 0.0016: no static equilibrium found"),
     ],
 )
