@@ -4,13 +4,14 @@ The job protocol (claim, lease, cancel, finish, recovery) is backend/app/jobs/pr
 a kind's own rows (a study's progress and front) are in its module under backend/app/jobs/.
 """
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from datetime import datetime, timezone
 from typing import Any, TypeVar
 
 import numpy as np
-from sqlalchemy import CursorResult, Executable, func, select
+from sqlalchemy import CursorResult, Executable, Text, cast, func, select
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
@@ -127,3 +128,22 @@ def delete_job(session: Session, job: JobMixin) -> None:
     """Delete a job; its rows in other tables go by ON DELETE CASCADE (a running worker notices and stops)."""
     session.delete(job)
     session.commit()
+
+
+REUSABLE = (JobStatus.succeeded.value, JobStatus.running.value, JobStatus.queued.value)  # in this order of preference
+
+
+def identical_job(session: Session, table: type[Job], owner: str, request: dict[str, Any]) -> Job | None:
+    """The owner's job of `table` with this very `request`, succeeded (else running, else queued) and not being
+    cancelled; None without one. For deterministic kinds, whose requests need not run twice.
+
+    Looked up by the stored JSON's text (the engine writes JSON with json.dumps, as here), then compared as data.
+    """
+    request = to_jsonable(request)
+    column = table.request  # type: ignore[attr-defined]
+    same = session.scalars(select(table).where(
+        table.owner == owner, table.status.in_(REUSABLE), table.cancel_requested.is_(False),
+        cast(column, Text) == json.dumps(request),
+    ).order_by(table.created_at.desc()).limit(20)).all()
+    found = [job for job in same if job.request == request]  # type: ignore[attr-defined]
+    return min(found, key=lambda job: REUSABLE.index(job.status), default=None)

@@ -45,14 +45,18 @@ def _printable_text(text: str) -> str:
 Notes = Annotated[str, StringConstraints(max_length=NOTES_MAX_LENGTH), AfterValidator(_printable_text)]
 
 
+def reuse_field(kind: str) -> Any:
+    return Field(default=False, description=f"answer with the caller's {kind} of the same request if one is queued, "
+                 f"running or succeeded (200, that {kind} and its label) instead of running it again (202, a new one): "
+                 f"a {kind} is deterministic")
+
+
 class SimulationCreate(SimulationRequest):
     """A simulation (wheelchair.simulate.SimulationRequest) with a label saying where it came from."""
 
     label: Label | None = Field(default=None, description="where the run came from, for lists, e.g. 'study "
                                 "class C road, design #3' (no control characters)")
-    reuse: bool = Field(default=False, description="answer with the caller's simulation of the same request if one "
-                        "is queued, running or succeeded (200, that simulation and its label) instead of running it "
-                        "again (202, a new one): a simulation is deterministic")
+    reuse: bool = reuse_field("simulation")
 
 
 class EvaluationCreate(EvaluationRequest):
@@ -60,6 +64,7 @@ class EvaluationCreate(EvaluationRequest):
 
     label: Label | None = Field(default=None, description="what is evaluated, for lists, e.g. 'study 3, compromise' "
                                 "(no control characters)")
+    reuse: bool = reuse_field("evaluation")
 
 
 class OptimisationCreate(StudySpec):

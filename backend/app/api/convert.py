@@ -92,4 +92,4 @@ def check_evaluation(body: EvaluationCreate, settings: Settings) -> dict[str, An
     simulated = runs * sum(s.run_time for s in body.cases)
     _at_most((where,), "simulated seconds (designs x (1 + 2 x sensitivity variables) x the scenarios' durations)",
              round(simulated), "MAX_EVALUATION_SECONDS", settings.MAX_EVALUATION_SECONDS)
-    return body.model_dump(mode="json", exclude={"label"})
+    return body.model_dump(mode="json", exclude={"label", "reuse"})

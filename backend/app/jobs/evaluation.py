@@ -9,7 +9,7 @@ from sqlalchemy.orm import Mapped, Session, mapped_column
 from backend.app import crud
 from backend.app.api.convert import check_evaluation
 from backend.app.core.config import Settings
-from backend.app.jobs.registry import JobKind, JobRun, register
+from backend.app.jobs.registry import JobKind, JobRun, register, reuse_identical
 from backend.app.models import Base, JobMixin
 from backend.app.schemas import EvaluationCreate, EvaluationPublic, EvaluationsPublic
 from wheelchair.evaluate import EvaluationRequest, evaluate
@@ -26,8 +26,11 @@ class Evaluation(JobMixin, Base):
 
 
 def columns(body: EvaluationCreate, settings: Settings) -> dict[str, Any]:
-    """The new row's request, checked against the service's limits (422 otherwise)."""
-    return {"request": check_evaluation(body, settings), "label": body.label}
+    """The new row's request, checked against the service's limits (422 otherwise); each design's values in name
+    order, so that one design is one request whatever the order it was sent in (see `reuse`)."""
+    request = check_evaluation(body, settings)
+    request["designs"] = [dict(sorted(design.items())) for design in request["designs"]]
+    return {"request": request, "label": body.label}
 
 
 def to_public(job: Evaluation) -> EvaluationPublic:
@@ -65,4 +68,5 @@ KIND = register(JobKind(
     store=store,
     event_exclude=frozenset({"result"}),
     id_param="evaluation_id",
+    reuse=reuse_identical(Evaluation),
 ))

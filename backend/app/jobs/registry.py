@@ -14,6 +14,7 @@ from fastapi import APIRouter, Response
 from pydantic import BaseModel
 from sqlalchemy.orm import Session, sessionmaker
 
+from backend.app import crud
 from backend.app.core.config import Settings
 from backend.app.core.errors import is_transient
 from backend.app.jobs import protocol
@@ -110,3 +111,11 @@ def register(kind: JobKind) -> JobKind:
 def kind_of(table: type[JobMixin]) -> JobKind:
     """The registered kind whose table this is."""
     return next(kind for kind in KINDS.values() if kind.table is table)
+
+
+def reuse_identical(table: type[JobMixin]) -> Callable[[Session, str, Any, dict[str, Any]], JobMixin | None]:
+    """A kind's `reuse`: when the body asks for it (`reuse`), the caller's job of this very request
+    (crud.identical_job) answers instead of a new one."""
+    def reuse(session: Session, owner: str, body: Any, columns: dict[str, Any]) -> JobMixin | None:
+        return crud.identical_job(session, table, owner, columns["request"]) if body.reuse else None
+    return reuse

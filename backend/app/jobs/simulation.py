@@ -22,9 +22,9 @@ from backend.app import crud
 from backend.app.api.convert import check_max_points, check_simulation
 from backend.app.api.deps import OwnerDep, SessionDep, SessionRoute, SettingsDep
 from backend.app.core.config import Settings
-from backend.app.jobs.registry import JobKind, JobRun, register
+from backend.app.jobs.registry import JobKind, JobRun, register, reuse_identical
 from backend.app.jobs.routes import get_or_404
-from backend.app.models import Base, JobMixin, JobStatus
+from backend.app.models import Base, JobMixin
 from backend.app.schemas import SimulationCreate, SimulationPublic, SimulationsPublic
 from wheelchair.simulate import SimulationRequest, SimulationStopped
 
@@ -52,26 +52,6 @@ def columns(body: SimulationCreate, settings: Settings) -> dict[str, Any]:
     request = check_simulation(body, settings)
     request["overrides"] = dict(sorted(request["overrides"].items()))
     return {"request": request, "label": body.label}
-
-
-REUSABLE = (JobStatus.succeeded.value, JobStatus.running.value, JobStatus.queued.value)  # in this order of preference
-
-
-def reuse(session: Session, owner: str, body: SimulationCreate, columns: dict[str, Any]) -> Simulation | None:
-    """With `body.reuse`, the caller's simulation of this very request, succeeded (else running, else queued)
-    and not being cancelled; None without one. A simulation is deterministic, so it need not run twice.
-
-    Looked up by the stored JSON's text (the engine writes JSON with json.dumps, as here), then compared as data.
-    """
-    if not body.reuse:
-        return None
-    request = crud.to_jsonable(columns["request"])
-    same = session.scalars(select(Simulation).where(
-        Simulation.owner == owner, Simulation.status.in_(REUSABLE), Simulation.cancel_requested.is_(False),
-        cast(Simulation.request, Text) == json.dumps(request),
-    ).order_by(Simulation.created_at.desc()).limit(20)).all()
-    found = [sim for sim in same if sim.request == request]
-    return min(found, key=lambda sim: REUSABLE.index(sim.status), default=None)
 
 
 def downsample(histories: dict[str, list[Any]], max_points: int | None) -> dict[str, list[Any]]:
@@ -262,5 +242,5 @@ KIND = register(JobKind(
     event_exclude=frozenset({"histories"}),
     id_param="sim_id",
     routes=router,
-    reuse=reuse,
+    reuse=reuse_identical(Simulation),
 ))
