@@ -1,5 +1,7 @@
 // The REST API (backend/app/api/routes) as small async functions. Every path is relative to /api/v1.
 
+import { saveBlob } from "./dom.js";
+
 export const API = "/api/v1";
 
 /** A non-2xx answer: `status`, and FastAPI's `detail` (a string, or a list of {loc, msg} for a 422). */
@@ -90,11 +92,7 @@ export const TERMINAL = new Set(["succeeded", "failed", "cancelled"]);
 export async function download(url, filename) {
   const response = await fetch(url, { headers: authHeaders() });
   if (!response.ok) throw new ApiError(response.status, (await response.text()) || response.statusText);
-  const link = document.createElement("a");
-  link.href = URL.createObjectURL(await response.blob());
-  link.download = filename;
-  link.click();
-  setTimeout(() => URL.revokeObjectURL(link.href), 1000);
+  saveBlob(await response.blob(), filename);
 }
 export const createEvaluation = (body) => request("POST", "/evaluations/", body);
 export const getEvaluation = (id) => request("GET", `/evaluations/${id}`);

@@ -1,4 +1,4 @@
-// Hash routing: #/new, #/jobs, #/study/ID, #/simulate, #/simulate/ID, #/compare?ids=A,B. Each view module exports
+// Hash routing: #/new, #/jobs, #/study/ID, #/study/ID/design/K, #/simulate, #/simulate/ID, #/compare?ids=A,B. Each view module exports
 // mount(root, params, ctx); ctx.onCleanup(fn) registers what to stop (streams, timers, plots) on leaving.
 // Plotly.js is a deferred classic script placed before this module, so it has run by the time this runs.
 
@@ -6,6 +6,7 @@ import { ApiError, apiKey, getDefaults } from "./api.js";
 import { clearBanner, h, replace, showBanner } from "./dom.js";
 import { Catalogue } from "./labels.js";
 import * as compare from "./views/compare.js";
+import * as designSheet from "./views/design-sheet.js";
 import * as jobs from "./views/jobs.js";
 import * as newStudy from "./views/new-study.js";
 import * as simulate from "./views/simulate.js";
@@ -15,6 +16,7 @@ const ROUTES = [
   { pattern: /^#\/new$/, name: "new", view: newStudy },
   { pattern: /^#\/jobs$/, name: "jobs", view: jobs },
   { pattern: /^#\/study\/([\w-]+)$/, name: "jobs", view: study },
+  { pattern: /^#\/study\/([\w-]+)\/design\/(\d+)$/, name: "jobs", view: designSheet },
   { pattern: /^#\/simulate(?:\/([\w-]+))?$/, name: "simulate", view: simulate },
   { pattern: /^#\/compare$/, name: "compare", view: compare },  // the ids ride in the query: ?ids=A,B
 ];

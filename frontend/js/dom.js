@@ -66,3 +66,12 @@ export function progressBar(label) {
 export function badge(status) {
   return h("span", { class: `badge ${status}`, dataset: { status } }, status);
 }
+
+/** Hand a file to the browser's downloads (a Blob: a file the page made, or one fetched with the API key). */
+export function saveBlob(blob, filename) {
+  const link = document.createElement("a");
+  link.href = URL.createObjectURL(blob);
+  link.download = filename;
+  link.click();
+  setTimeout(() => URL.revokeObjectURL(link.href), 1000);
+}

@@ -35,8 +35,13 @@ export class Catalogue {
   }
 
   unit(name) {
+    return prettyUnit(this.si(name));
+  }
+
+  /** The SI unit as the API writes it ("m/s^2", "N s/m"; "-" for a ratio), for files. */
+  si(name) {
     const entry = this.objectives[name] ?? this.variables[name] ?? this.parameters[name];
-    return prettyUnit(entry?.unit ?? "");
+    return entry?.unit ?? "";
   }
 
   /** "K<sub>s</sub> (N/m)": an axis title. */

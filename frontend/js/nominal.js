@@ -40,13 +40,20 @@ export function nominalNorm(model, key) {
   return null;
 }
 
+/** 100 (value - nominal) / nominal, in % (a negative quantity growing in size reads +); null when either is missing
+ * or the nominal is 0. */
+export function relativeChange(value, nominal) {
+  if (value === null || value === undefined || nominal === null || nominal === undefined || nominal === 0) return null;
+  return (100 * (value - nominal)) / nominal;
+}
+
 /**
  * "+12.3 %" of value against the nominal one ("–" when either is missing or the nominal is 0): relative to the
  * nominal with its sign, so that a negative quantity (the sag) that grows in size reads "+", as a positive one.
  */
 export function percentChange(value, nominal) {
-  if (value === null || value === undefined || nominal === null || nominal === undefined || nominal === 0) return "–";
-  const change = (100 * (value - nominal)) / nominal;
+  const change = relativeChange(value, nominal);
+  if (change === null) return "–";
   const rounded = Math.abs(change) >= 10 ? change.toFixed(0) : change.toFixed(1);
   return `${change > 0 ? "+" : change < 0 ? "" : "±"}${rounded} %`;
 }

@@ -10,6 +10,19 @@ import { draw, baseLayout } from "./plots.js";
 
 const MATRIX_FIELDS = ["road_seeds", "road_classes", "speeds_kmh", "user_masses_kg", "curb_heights"];
 
+/** Queue an evaluation (or get the caller's identical one: reuse) and wait for it; its job, or null once the
+ * page is left. Throws the API's error, or one saying how it ended when it did not succeed. */
+export async function runEvaluation(body, isActive) {
+  let job = await createEvaluation({ ...body, reuse: true });
+  while (!TERMINAL.has(job.status)) {
+    await new Promise((resolve) => setTimeout(resolve, 400));
+    if (!isActive()) return null;
+    job = await getEvaluation(job.id);
+  }
+  if (job.status !== "succeeded") throw new Error(`evaluation ${job.status}: ${job.error ?? ""}`);
+  return job;
+}
+
 export class RobustnessPanel {
   /** `design()`: the chosen design's variables ({name: value}) or null. */
   constructor(catalogue, allSchemas, { spec, design, isActive }) {
@@ -45,13 +58,8 @@ export class RobustnessPanel {
     this.button.disabled = true;
     this.status.textContent = "Evaluating…";
     try {
-      let job = await createEvaluation(this.body());
-      while (!TERMINAL.has(job.status)) {
-        await new Promise((resolve) => setTimeout(resolve, 400));
-        if (!this.isActive()) return;
-        job = await getEvaluation(job.id);
-      }
-      if (job.status !== "succeeded") throw new Error(`evaluation ${job.status}: ${job.error ?? ""}`);
+      const job = await runEvaluation(this.body(), this.isActive);
+      if (!job) return;
       this.status.textContent = `${job.result.scenarios.length} scenarios, the nominal chair and the chosen design.`;
       this.show(job.result);
     } catch (error) {
@@ -75,15 +83,16 @@ export class RobustnessPanel {
       h("tbody", {}, rows)));
     const chart = h("div", { class: "plot", dataset: { figure: "sensitivity" } });
     replace(this.results, table, result.sensitivity ? chart : null);
-    if (result.sensitivity) this.drawSensitivity(chart, result.sensitivity);
+    if (result.sensitivity) {
+      drawElasticities(chart, result.sensitivity.variables, result.sensitivity.elasticity[1].mean, this.spec.objectives.map((o) => o.metric),
+        "Sensitivity of the chosen design over the matrix (d ln metric / d ln variable)");
+    }
   }
+}
 
-  /** The chosen design's elasticities over the matrix (its "mean" row), one bar group per variable. */
-  drawSensitivity(el, { variables, elasticity }) {
-    const mean = elasticity[1].mean;
-    const metrics = this.spec.objectives.map((o) => o.metric).filter((m) => m in mean);
-    draw(el, metrics.map((m) => ({ type: "bar", name: m, x: variables, y: variables.map((v) => mean[m][v]) })),
-      baseLayout({ title: { text: "Sensitivity of the chosen design (d ln metric / d ln variable)", font: { size: 13 } },
-        barmode: "group", yaxis: { title: { text: "elasticity (–)" } } }), "sensitivity");
-  }
+/** Elasticities ({metric: {variable: e}}, e.g. a design's "mean" row) of `metrics`, one bar group per variable. */
+export function drawElasticities(el, variables, elasticities, metrics, title) {
+  const shown = metrics.filter((m) => m in elasticities);
+  return draw(el, shown.map((m) => ({ type: "bar", name: m, x: variables, y: variables.map((v) => elasticities[m][v]) })),
+    baseLayout({ title: { text: title, font: { size: 13 } }, barmode: "group", showlegend: true, yaxis: { title: { text: "elasticity (–)" } } }), "sensitivity");
 }

@@ -29,10 +29,11 @@ export const HYPERVOLUME_NOTE = "Hypervolume: the objective-space volume dominat
   + "design, plus 10 %). Not normalised, so comparable only between generations of one study, never between studies. "
   + "It is the final population's front, which NSGA-II does not archive: it can end below the best value seen during the run.";
 
-/** File name of an export, as the API names it (front-<name, sanitised>.<ext>), so both agree. */
-export function exportFilename(job, format) {
+/** File name of an export, as the API names a front's (front-<name, sanitised>.<ext>), so both agree;
+ * `what` names another export of the study ("design-3"). */
+export function exportFilename(job, format, what = "front") {
   const slug = (job.name ?? "").trim().replace(/[^A-Za-z0-9._-]+/g, "-").replace(/^[-.]+|[-.]+$/g, "").slice(0, 80);
-  return `front-${slug || `study-${job.id.slice(0, 8)}`}.${format}`;
+  return `${what}-${slug || `study-${job.id.slice(0, 8)}`}.${format}`;
 }
 
 /**

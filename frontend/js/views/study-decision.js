@@ -25,6 +25,7 @@ export class DecisionPanel {
     this.facts = h("dl", { class: "facts" });
     this.simulateButton = h("button", { type: "button", class: "primary", onclick: () => this.simulate() }, "Simulate this design");
     this.clearButton = h("button", { type: "button", onclick: () => selection.select(null, "clear") }, "Clear selection");
+    this.sheetLink = h("a", { class: "button", dataset: { region: "sheet-link" } }, "Design sheet");
     this.table = h("div", { class: "table-scroll" });
     this.simStatus = h("p", { class: "status-line", "aria-live": "polite" });
     this.simResults = h("div", { dataset: { region: "simulation" } });
@@ -37,7 +38,7 @@ export class DecisionPanel {
           h("h3", {}, "Selected design"),
           h("div", { class: "field" }, h("label", { for: "design-picker" }, "Design (sorted by the chosen norm when the study has finished)"), this.picker),
           this.facts,
-          h("div", { class: "toolbar", style: "margin-top: .6rem" }, this.simulateButton, this.clearButton)),
+          h("div", { class: "toolbar", style: "margin-top: .6rem" }, this.simulateButton, this.sheetLink, this.clearButton)),
         h("div", {}, h("h3", {}, "Compromise and best design per objective (cf. the paper's Tab. 8)"), this.table)),
       h("h3", { style: "margin-top: 1rem" }, "Every metric in every scenario (the study's evaluator)"),
       this.breakdown.el,
@@ -70,6 +71,8 @@ export class DecisionPanel {
     this.simulateButton.textContent = selection.index === null && compromise !== null ? "Simulate the suggested compromise" : "Simulate this design";
     this.simulateButton.disabled = target === null || this.running;
     this.clearButton.disabled = selection.index === null;
+    this.sheetLink.hidden = target === null || !model.final;
+    if (target !== null) this.sheetLink.href = `#/study/${this.studyId}/design/${target}`;
     replace(this.facts, target === null
       ? [h("dt", {}, "none"), h("dd", {}, "click a point in any figure, or pick one above")]
       : [h("dt", {}, "design"), h("dd", { dataset: { selected: target } }, `#${target}${target === compromise ? " (suggested compromise)" : ""}${selection.index === null ? ", not selected" : ""}`),
