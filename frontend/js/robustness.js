@@ -7,8 +7,26 @@ import { h, replace } from "./dom.js";
 import { FormErrors, checkboxField, textField } from "./forms.js";
 import { escapeHtml, fmt, symbol } from "./labels.js";
 import { draw, baseLayout } from "./plots.js";
+import { writeQuery } from "./url-state.js";
 
 const MATRIX_FIELDS = ["road_seeds", "road_classes", "speeds_kmh", "user_masses_kg", "curb_heights"];
+const IN_URL = { road_seeds: "seeds", road_classes: "classes", speeds_kmh: "speeds", user_masses_kg: "masses", curb_heights: "curbs" };
+
+/** The matrix's lists as typed ({field: "1, 2"}) as the URL's `matrix` value ("seeds:1,2;classes:B,C;…"). */
+export function matrixParam(texts) {
+  return MATRIX_FIELDS.map((name) => `${IN_URL[name]}:${texts[name].split(",").map((t) => t.trim()).filter(Boolean).join(",")}`).join(";");
+}
+
+/** {field: "1, 2"} of a URL's `matrix` value (fields it lacks: absent), or null without one. */
+export function readMatrixParam(text) {
+  if (!text) return null;
+  const byKey = Object.fromEntries(text.split(";").map((part) => [part.split(":")[0], part.slice(part.indexOf(":") + 1)]));
+  return Object.fromEntries(MATRIX_FIELDS.filter((name) => IN_URL[name] in byKey).map((name) => [name, byKey[IN_URL[name]].split(",").join(", ")]));
+}
+
+/** The evaluation's `model` for a study's: sent only when not the default paper model (an API without the
+ * field still takes a paper study's evaluation). */
+export const modelOf = (name) => (name && name !== "paper" ? { model: name } : {});
 
 /** Queue an evaluation (or get the caller's identical one: reuse) and wait for it; its job, or null once the
  * page is left. Throws the API's error, or one saying how it ended when it did not succeed. */
@@ -24,14 +42,18 @@ export async function runEvaluation(body, isActive) {
 }
 
 export class RobustnessPanel {
-  /** `design()`: the chosen design's variables ({name: value}) or null. */
-  constructor(catalogue, allSchemas, { spec, design, isActive }) {
+  /** `design()`: the chosen design's variables ({name: value}) or null; `query`: the page's URL query, whose
+   * `matrix` (url-state.js) fills the fields and is evaluated again by restore(). */
+  constructor(catalogue, allSchemas, { spec, design, isActive, query }) {
     Object.assign(this, { catalogue, spec, design, isActive });
     const props = allSchemas.RobustnessMatrix?.properties ?? {};
+    this.linked = readMatrixParam(query?.get("matrix"));
     this.fields = MATRIX_FIELDS.map((name) => textField({
-      path: `matrix.${name}`, label: `${props[name]?.description ?? name} (comma-separated)`, value: (props[name]?.default ?? []).join(", "),
+      path: `matrix.${name}`, label: `${props[name]?.description ?? name} (comma-separated)`,
+      value: this.linked?.[name] ?? (props[name]?.default ?? []).join(", "),
     }));
-    this.sensitivity = checkboxField({ path: "sensitivity", label: "With the sensitivity of the study's design variables", checked: true });
+    this.sensitivity = checkboxField({ path: "sensitivity", label: "With the sensitivity of the study's design variables",
+      checked: !(this.linked && query.get("sensitivity") === "0") });
     this.summary = h("div", { class: "form-summary", role: "alert", hidden: true });
     this.button = h("button", { type: "submit" }, "Evaluate robustness");
     this.status = h("p", { class: "status-line", "aria-live": "polite" });
@@ -40,15 +62,32 @@ export class RobustnessPanel {
       this.summary, h("div", { class: "fields" }, this.fields.map((f) => f.el)), this.sensitivity.el,
       h("div", { class: "toolbar" }, this.button));
     this.errors = new FormErrors(form, this.summary);
-    this.el = h("div", {}, h("h3", { style: "margin-top: 1rem" }, "Robustness of the chosen design (the paper model's kernel)"),
+    this.el = h("div", { dataset: { region: "robustness-panel" } },
+      h("h3", { style: "margin-top: 1rem" }, `Robustness of the chosen design (the ${spec.model ?? "paper"} model's batched kernel)`),
       form, this.status, this.results);
+  }
+
+  /** Once the final front is there (the chosen design known): evaluate the matrix of the URL, if it has one. */
+  restore() {
+    if (!this.linked) return;
+    this.linked = null;
+    this.run();
+  }
+
+  /** The matrix and the sensitivity box into the URL, so that a reload or a link shows the same evaluation. */
+  writeUrl() {
+    const texts = Object.fromEntries(MATRIX_FIELDS.map((name, k) => [name, this.fields[k].input.value]));
+    const query = new URLSearchParams({ matrix: matrixParam(texts) });
+    if (!this.sensitivity.input.checked) query.set("sensitivity", "0");
+    writeQuery(query.toString(), ["matrix", "sensitivity"]);
   }
 
   body() {
     const list = (text, name) => text.split(",").map((s) => s.trim()).filter(Boolean)
       .map((s) => (name === "road_classes" ? s : Number(s)));
     const matrix = Object.fromEntries(MATRIX_FIELDS.map((name, k) => [name, list(this.fields[k].input.value, name)]));
-    const body = { designs: [{}, this.design() ?? {}], matrix };
+    const fixed = this.spec.parameters ?? {}; // the study's chair: its fixed parameters under the design's values
+    const body = { designs: [{ ...fixed }, { ...fixed, ...(this.design() ?? {}) }], matrix, ...modelOf(this.spec.model) };
     if (this.sensitivity.input.checked) body.sensitivity = Object.keys(this.spec.variables);
     return body;
   }
@@ -60,6 +99,7 @@ export class RobustnessPanel {
     try {
       const job = await runEvaluation(this.body(), this.isActive);
       if (!job) return;
+      this.writeUrl();
       this.status.textContent = `${job.result.scenarios.length} scenarios, the nominal chair and the chosen design.`;
       this.show(job.result);
     } catch (error) {

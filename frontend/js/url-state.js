@@ -9,6 +9,9 @@
 //   brush    parallel-coordinate constraint ranges, "name:lo:hi" joined by ","; an axis with several ranges
 //            repeats its name (K_s:1:2,K_s:4:5); numbers in JavaScript's shortest round-trip form
 //   compare  ids of finished studies compared with this one, joined by "," (read by the compare view)
+//   matrix   the robustness matrix evaluated last, every list as typed: "seeds:1,2;classes:B,C;speeds:4,12;
+//            masses:0,80;curbs:0.05" (an empty list stays empty); with sensitivity=0 when it was not asked for;
+//            a link with it evaluates that matrix again (the API reuses the evaluation)
 //
 // Written with history.replaceState: no new history entry per click, and no hashchange (no re-render).
 
@@ -43,13 +46,21 @@ export function studyQuery({ design = null, norm = null, feasibleOnly = false, r
   const brush = Object.entries(ranges).flatMap(([name, r]) => (r && r.length ? (Array.isArray(r[0]) ? r : [r]).map(([lo, hi]) => `${name}:${lo}:${hi}`) : []));
   if (brush.length) query.set("brush", brush.join(","));
   if (compare.length) query.set("compare", compare.join(","));
-  return query.toString().replace(/%3A/g, ":").replace(/%2C/g, ","); // readable links: ":" and "," are safe in a fragment
+  return readable(query);
 }
 
-/** Replace the state part of the current hash (keeps the route, adds no history entry). */
-export function writeQuery(queryString) {
-  const [route] = location.hash.split("?");
-  const next = queryString ? `${route}?${queryString}` : route;
+const SELECTION_KEYS = ["design", "norm", "feasible", "brush", "compare"];
+const readable = (query) => query.toString().replace(/%3A/g, ":").replace(/%2C/g, ",").replace(/%3B/g, ";"); // safe in a fragment
+
+/** Replace the keys `owned` in the current hash's query by those of `queryString`, keeping the other keys (the
+ * selection and the robustness panel each write their own) and the route; adds no history entry. */
+export function writeQuery(queryString, owned = SELECTION_KEYS) {
+  const [route, current = ""] = location.hash.split("?");
+  const query = new URLSearchParams(current);
+  for (const key of owned) query.delete(key);
+  for (const [key, value] of new URLSearchParams(queryString)) query.set(key, value);
+  const text = readable(query);
+  const next = text ? `${route}?${text}` : route;
   if (next !== location.hash) history.replaceState(history.state, "", next);
 }
 

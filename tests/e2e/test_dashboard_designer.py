@@ -121,3 +121,30 @@ def test_a_sheet_of_no_such_design(page, dashboard, study):
     job, front = study
     page.goto(f"{dashboard.url}/#/study/{job['id']}/design/{len(front['X'])}")
     expect(page.locator("main")).to_contain_text(f"has {len(front['X'])} designs")
+
+
+def test_every_value_that_breaks_a_constraint_is_marked_with_its_scenario(page, dashboard, study):
+    """The study page: the compromise table's G says where it is broken, and the per-scenario table marks each
+    value beyond a (max) constraint in the scenarios that constraint names, and no other."""
+    job, front = study
+    k = front["compromise"]["index"]
+    page.goto(f"{dashboard.url}/#/study/{job['id']}?design={k}")
+    nominal_g = page.locator(".tradeoff-table tr[data-constraint='0'] td.nominal-col")
+    expect(nominal_g).to_have_class("num nominal-col violated", timeout=LONG)  # the front's first draw, under load
+    expect(nominal_g).to_have_attribute("data-scenario", "empty")
+    expect(nominal_g).to_contain_text("in empty")
+    table = page.locator("[data-region=scenario-breakdown]")
+    expect(table).to_contain_text("Red: the value alone breaks a constraint")
+    marked = 0
+    for c in front["constraints"]:
+        for scenario in ("empty", "laden"):
+            value = front["nominal"]["metrics"][scenario][c["metric"]]
+            broken = scenario in c["scenarios"] and value > c["limit"]
+            cell = table.locator(f"tr[data-metric='{c['metric']}'] td[data-nominal='{scenario}']")
+            assert ("violated" in cell.get_attribute("class")) == broken, (c, scenario, value)
+            if broken:
+                marked += 1
+                expect(cell).to_have_attribute("data-breaks", f"{c['metric']}:max ≤ {c['limit']:g} @{scenario}")
+            design = table.locator(f"tr[data-metric='{c['metric']}'] td[data-scenario='{scenario}']")
+            assert "violated" not in design.get_attribute("class")  # the front's designs meet both
+    assert marked >= 1  # f1 of the empty chair

@@ -5,6 +5,8 @@ import time
 
 from playwright.sync_api import expect
 
+from tests.e2e.conftest import LAPTOP
+
 LONG = 120_000
 
 
@@ -35,3 +37,48 @@ def test_the_chosen_designs_robustness_and_sensitivity(page, dashboard):
     bars = page.evaluate("document.querySelector(\"[data-figure='sensitivity']\").data")
     assert [b["name"] for b in bars] == ["f1", "f2", "f3"] and all(b["x"] == ["K_s", "N_s"] for b in bars)
     assert all(isinstance(y, float) for b in bars for y in b["y"])
+
+
+def test_the_robustness_matrix_is_kept_in_the_url(page, dashboard, browser):
+    """The matrix evaluated goes into the URL, and the same link in a fresh browser fills the form and shows the
+    same evaluation, reused (no new job)."""
+    body = {"variables": {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500]}, "pop_size": 6, "n_gen": 1,
+            "scenarios": [{"kind": "curb", "duration": 1.0}]}
+    study_id = dashboard.http.post("/optimisations/", json=body).json()["id"]
+    for _ in range(900):
+        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
+            break
+        time.sleep(0.2)
+    before = dashboard.http.get("/evaluations/").json()["count"]
+    page.goto(f"{dashboard.url}/#/study/{study_id}?design=0")
+    page.fill("#f-matrix-road_seeds", "1")
+    page.fill("#f-matrix-road_classes", "C")
+    page.fill("#f-matrix-speeds_kmh", "4")
+    page.fill("#f-matrix-user_masses_kg", "80")
+    page.fill("#f-matrix-curb_heights", "")
+    page.locator("form[aria-label='Robustness']").get_by_role("button", name="Evaluate robustness").click()
+    row = page.locator("[data-region=robustness] tr[data-metric='travel_rms'] td")
+    expect(row).to_have_count(2, timeout=LONG)
+    page.wait_for_function("() => location.hash.includes('matrix=')")
+    url = page.url
+    assert "design=0" in url and "matrix=seeds:1;classes:C;speeds:4;masses:80;curbs:" in url, url
+    [evaluation] = dashboard.http.get("/evaluations/").json()["data"][:1]
+    assert len(evaluation["result"]["scenarios"]) == 1
+    design = front_design(dashboard, study_id, 0)
+    assert evaluation["request"]["designs"] == [{}, design]
+
+    context = browser.new_context(viewport=LAPTOP)
+    other = context.new_page()
+    other.goto(url)
+    expect(other.locator("#f-matrix-road_classes")).to_have_value("C")
+    expect(other.locator("#f-matrix-curb_heights")).to_have_value("")
+    shown = other.locator("[data-region=robustness] tr[data-metric='travel_rms'] td")
+    expect(shown).to_have_count(2, timeout=LONG)
+    assert shown.all_inner_texts() == row.all_inner_texts()
+    context.close()
+    assert dashboard.http.get("/evaluations/").json()["count"] == before + 1  # the link's evaluation was reused
+
+
+def front_design(dashboard, study_id, k):
+    front = dashboard.http.get(f"/optimisations/{study_id}/front").json()
+    return dict(sorted(zip(front["variables"], front["X"][k])))

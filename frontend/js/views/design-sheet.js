@@ -1,7 +1,7 @@
 // #/study/ID/design/K: the sheet of one design of a finished study, to sign off or send (the URL shows the
 // same sheet): its variables and objectives against the nominal chair, its constraints with the scenario of
-// largest G, every metric in every scenario, its sensitivity in the study's scenarios (the evaluation job:
-// POST /evaluations/, reused when the same request ran before) and the study's settings; CSV and JSON exports.
+// largest G, every metric in every scenario, its sensitivity in the study's scenarios and model (the evaluation
+// job: POST /evaluations/, reused when the same request ran before) and the study's settings; CSV and JSON exports.
 
 import { ApiError, getFront, getOptimisation } from "../api.js";
 import { badge, h, replace, saveBlob, showBanner } from "../dom.js";
@@ -11,9 +11,10 @@ import { FrontModel } from "../front.js";
 import { describeScenario, escapeHtml, fmt, symbol } from "../labels.js";
 import { changeClass, percentChange } from "../nominal.js";
 import { purge } from "../plots.js";
-import { drawElasticities, runEvaluation } from "../robustness.js";
+import { RobustnessPanel, drawElasticities, modelOf, runEvaluation } from "../robustness.js";
+import { schemas } from "../forms.js";
 import { exportFilename, stopReasonText } from "../study-tools.js";
-import { ScenarioBreakdown } from "./study-scenarios.js";
+import { ScenarioBreakdown, studyScenarios } from "./study-scenarios.js";
 
 export const NAME = "design";
 
@@ -44,6 +45,7 @@ export async function mount(root, [id, k], ctx) {
   };
   const sensitivityEl = h("div", { dataset: { region: "sheet-sensitivity" } });
   const breakdown = new ScenarioBreakdown(catalogue);
+  const robustness = new RobustnessPanel(catalogue, await schemas(), { spec: job.spec, design: () => model.overrides(index), isActive: () => ctx.active, query: ctx.query });
   breakdown.render(model, index);
   const status = [sheet.design.feasible ? "meets every constraint" : "infeasible: breaks a constraint",
     sheet.design.compromise ? `the suggested compromise (${front.norm}-norm)` : null,
@@ -68,14 +70,16 @@ export async function mount(root, [id, k], ctx) {
         sheet.constraints.length ? [h("h2", { id: "sheet-constraints", style: "margin-top: .8rem" }, "Constraints"), constraintTable(sheet.constraints, catalogue)] : null)),
     h("section", { class: "panel", "aria-labelledby": "sheet-scenarios" },
       h("h2", { id: "sheet-scenarios" }, "Every metric in every scenario (the study's evaluator)"),
-      h("p", { class: "muted small" }, "Red: the value alone breaks a constraint in that scenario."),
       breakdown.el),
     h("section", { class: "panel", "aria-labelledby": "sheet-sensitivity" },
       h("h2", { id: "sheet-sensitivity" }, "Sensitivity in the study's scenarios"),
       sensitivityEl),
     h("section", { class: "panel", "aria-labelledby": "sheet-settings" },
       h("h2", { id: "sheet-settings" }, "The study's settings"),
-      settingsList(job, front)));
+      settingsList(job, front, catalogue)),
+    h("section", { class: "panel", "aria-labelledby": "sheet-robustness" },
+      h("h2", { id: "sheet-robustness" }, "Robustness over a scenario matrix"), robustness.el));
+  robustness.restore(); // a link's matrix
 
   const plots = [];
   ctx.onCleanup(() => purge(...plots));
@@ -88,13 +92,9 @@ export async function mount(root, [id, k], ctx) {
 /** Run (or reuse) the evaluation of the design's elasticities in the study's scenarios, its user on board. */
 async function sensitivityOf(job, front, index, el, ctx) {
   const { spec } = job;
-  if ((front.model ?? "paper") !== "paper") {
-    replace(el, h("p", { class: "muted" }, "The evaluation job runs the paper model's kernel: the sensitivity of a pitch study's designs is not available yet."));
-    return null;
-  }
-  const scenarios = spec.scenarios.map((s, c) => ({ ...s, name: front.scenarios[c].name, user_mass_kg: front.scenarios[c].mass_on_board_kg }));
+  const scenarios = studyScenarios(spec).map((s, c) => ({ ...s, name: front.scenarios[c].name, user_mass_kg: front.scenarios[c].mass_on_board_kg }));
   const body = {
-    designs: [Object.fromEntries(front.variables.map((name, j) => [name, front.X[index][j]]))], scenarios,
+    designs: [Object.fromEntries(front.variables.map((name, j) => [name, front.X[index][j]]))], scenarios, ...modelOf(front.model),
     sensitivity: front.variables, flat_metrics: front.objectives, label: `study ${job.id}, design #${index}, sensitivity`,
   };
   replace(el, h("p", { class: "muted", "aria-live": "polite" }, "Evaluating the sensitivity (a few seconds; the same request runs once)…"));
@@ -160,7 +160,7 @@ function showSensitivity(el, sheet, catalogue, plots) {
 }
 
 /** The study's settings: model, scenarios, objectives, constraints, variables' bounds, GA settings, how it ended. */
-function settingsList(job, front) {
+function settingsList(job, front, catalogue) {
   const { spec } = job;
   const row = (term, value) => [h("dt", {}, term), h("dd", {}, value)];
   const ga = ["pop_size", "n_gen", "seed", "termination", "ftol", "crossover_prob", "crossover_eta", "mutation_prob", "mutation_eta"]
@@ -173,6 +173,7 @@ function settingsList(job, front) {
     row("objectives", spec.objectives.map((o) => `${o.metric} (${o.aggregate})`).join(", ")),
     row("constraints", front.constraints.length ? front.constraints.map(constraintLabel).join("; ") : "none"),
     row("variables", Object.entries(spec.variables).map(([name, [lb, ub]]) => `${name} ∈ [${fmt(lb)}, ${fmt(ub)}]`).join(", ")),
+    row("fixed parameters", Object.entries(spec.parameters ?? {}).map(([name, value]) => `${name} = ${fmt(value)} ${catalogue.unit(name)}`.trim()).join(", ") || "none (the paper's chair)"),
     row("the paper's user", spec.user_mass ? "80 kg added to every scenario" : "no (the scenarios' own masses)"),
     row("genetic algorithm", ga),
     row("notes", job.notes ?? "–"));

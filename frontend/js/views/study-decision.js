@@ -10,6 +10,14 @@ import { changeClass, changeSense, percentChange } from "../nominal.js";
 import { purge } from "../plots.js";
 import { ScenarioBreakdown, simulateEveryScenario, studyScenarios } from "./study-scenarios.js";
 
+/** A constraint's aggregated value and G for one design; when broken (G > 0, red), the scenario of largest G. */
+function marginCell(constraint, g, scenario, cls) {
+  const broken = g > 0;
+  return h("td", { class: cls + (broken ? " violated" : ""), dataset: { scenario: broken ? scenario ?? "" : "" } },
+    fmt(constrainedValue(constraint, g), 5),
+    h("div", { class: "small muted" }, `G ${fmt(g, 3)}${broken && scenario ? ` in ${scenario}` : ""}`));
+}
+
 export class DecisionPanel {
   constructor(catalogue, selection, { spec, studyId, isActive }) {
     this.catalogue = catalogue;
@@ -121,12 +129,8 @@ export class DecisionPanel {
     // each constraint: the aggregated metric it limits (and its margin G, <= 0 met), then feasibility
     const constraintRows = model.constraints.map((con, k) => h("tr", { dataset: { constraint: k } },
       h("th", { scope: "row" }, constraintLabel(con), h("span", { class: "unit" }, ` (${catalogue.unit(con.metric) || "–"})`)),
-      columns.map((c) => {
-        const g = front.G?.[c.index]?.[k];
-        return h("td", { class: isSel(c) + (g > 0 ? " violated" : "") }, fmt(constrainedValue(con, g), 5), h("div", { class: "small muted" }, `G ${fmt(g, 3)}`));
-      }),
-      nominal ? h("td", { class: "num nominal-col" + (front.nominal.G?.[k] > 0 ? " violated" : "") },
-        fmt(constrainedValue(con, front.nominal.G?.[k]), 5), h("div", { class: "small muted" }, `G ${fmt(front.nominal.G?.[k], 3)}`)) : null));
+      columns.map((c) => marginCell(con, front.G?.[c.index]?.[k], front.G_scenario?.[c.index]?.[k], isSel(c))),
+      nominal ? marginCell(con, front.nominal.G?.[k], front.nominal.G_scenario?.[k], "num nominal-col") : null));
     const feasibleRow = model.constraints.length ? h("tr", {}, h("th", { scope: "row" }, "feasible"),
       columns.map((c) => h("td", { class: isSel(c) }, model.feasible[c.index] ? "yes" : "no")),
       nominal ? h("td", { class: "num nominal-col" }, front.nominal.feasible ? "yes" : "no") : null) : null;

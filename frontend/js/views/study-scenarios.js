@@ -3,24 +3,27 @@
 // simulation of the design and the nominal design in each of the study's scenarios (Figs 12-14 per case).
 
 import { h, replace } from "../dom.js";
+import { constraintLabel } from "../feasibility.js";
 import { escapeHtml, fmt, symbol } from "../labels.js";
 import { changeClass, percentChange } from "../nominal.js";
 import { COLORS } from "../plots.js";
 import { metricsTable, renderRuns, runSimulation } from "../simulations.js";
 
-/** The study's scenarios as simulation requests (the stored spec's, as the API took them). */
+/** The study's scenarios as simulation requests (the stored spec's, as the API took them), each with the study's
+ * fixed parameters under its own overrides, as the study ran them (a design's values go on top). */
 export function studyScenarios(spec) {
-  return spec.scenarios;
+  const fixed = spec.parameters ?? {};
+  return spec.scenarios.map((s) => (Object.keys(fixed).length ? { ...s, overrides: { ...fixed, ...(s.overrides ?? {}) } } : s));
 }
 
 /**
- * (metric, scenario, value) -> whether that value alone breaks a constraint: one aggregated by max (it holds in
- * every scenario it applies to) on that metric; a mean is judged on the average only.
+ * (metric, scenario, value) -> the constraints that value alone breaks: those aggregated by max (they hold in
+ * every scenario they apply to) on that metric; a mean is judged on the average only.
  */
-function breaksConstraint(constraints) {
-  return (metric, scenario, value) => value !== null && value !== undefined && constraints.some((c) => c.metric === metric
+export function brokenConstraints(constraints) {
+  return (metric, scenario, value) => (value === null || value === undefined ? [] : constraints.filter((c) => c.metric === metric
     && c.aggregate === "max" && (!c.scenarios?.length || c.scenarios.includes(scenario))
-    && (c.op === "<=" ? value > c.limit : value < c.limit));
+    && (c.op === "<=" ? value > c.limit : value < c.limit)));
 }
 
 export class ScenarioBreakdown {
@@ -44,18 +47,25 @@ export class ScenarioBreakdown {
         names.map((s) => h("th", { colspan: nominal ? 3 : 1, class: "num", scope: "colgroup" }, s))),
       h("tr", {}, names.map(() => [h("th", { class: "num" }, `design #${index}`),
         nominal ? [h("th", { class: "num" }, "nominal"), h("th", { class: "num" }, "change")] : null])));
-    const breaks = breaksConstraint(model.constraints ?? []);
-    const mark = (m, s, value) => (breaks(m, s, value) ? " violated" : "");
+    const breaks = brokenConstraints(model.constraints ?? []);
+    // a value that breaks a constraint in its scenario: red, and says which (title, data-breaks)
+    const cell = (m, s, value, cls, extra = {}) => {
+      const broken = breaks(m, s, value).map(constraintLabel).join("; ");
+      return h("td", { class: `${cls}${broken ? " violated" : ""}`, title: broken ? `in ${s}, breaks ${broken}` : null,
+        dataset: { ...extra, ...(broken ? { breaks: broken } : {}) } }, fmt(value, 5));
+    };
     const rows = metrics.map((m) => h("tr", { dataset: { metric: m } },
       h("th", { scope: "row", html: `${symbol(m)} <span class="unit">(${escapeHtml(this.catalogue.unit(m) || "–")})</span>` }),
       names.map((s) => {
         const value = front.metrics[s][m][index];
         const reference = nominal?.[s]?.[m];
-        return [h("td", { class: `num${mark(m, s, value)}`, dataset: { scenario: s } }, fmt(value, 5)),
-          nominal ? [h("td", { class: `num muted${mark(m, s, reference)}` }, fmt(reference, 5)), h("td", { class: `num small ${changeClass(value, reference)}` }, percentChange(value, reference))] : null];
+        return [cell(m, s, value, "num", { scenario: s }),
+          nominal ? [cell(m, s, reference, "num muted", { nominal: s }), h("td", { class: `num small ${changeClass(value, reference)}` }, percentChange(value, reference))] : null];
       })));
     const missing = Object.keys(front.metrics[names[0]]).length - metrics.length;
+    const constrained = (model.constraints ?? []).some((c) => c.aggregate === "max");
     replace(this.el,
+      constrained ? h("p", { class: "muted small" }, "Red: the value alone breaks a constraint (max over the scenarios) in that scenario; hover it for which.") : null,
       h("table", { class: "data scenario-table" }, head, h("tbody", {}, rows)),
       missing ? h("p", { class: "muted small" }, `${missing} metrics of the catalogue are not computed by the study's evaluator yet; the accurate simulation below gives all of them.`) : null);
   }

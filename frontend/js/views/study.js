@@ -41,10 +41,9 @@ export async function mount(root, [id], ctx) {
   const urlState = linkSelectionToUrl(selection, ctx.query); // design, norm and brush survive a reload
   const front = new FrontPanel(catalogue, selection, `study-${short}`);
   const decision = new DecisionPanel(catalogue, selection, { spec, studyId: id, isActive: () => ctx.active });
-  if (spec.model !== "pitch") { // the evaluation job runs the paper model's kernel
-    const robustness = new RobustnessPanel(catalogue, await schemas(), { spec, design: () => decision.chosenOverrides(), isActive: () => ctx.active });
-    decision.el.append(robustness.el);
-  }
+  // the evaluation job runs the study's model (a pitch study's designs in the pitch model)
+  const robustness = new RobustnessPanel(catalogue, await schemas(), { spec, design: () => decision.chosenOverrides(), isActive: () => ctx.active, query: ctx.query });
+  decision.el.append(robustness.el);
 
   // Header and progress
   const statusEl = h("span");
@@ -118,6 +117,7 @@ export async function mount(root, [id], ctx) {
     front.setModel(model);
     decision.setModel(model);
     selection.emit("front"); // both panels draw from the new model
+    if (model.final) robustness.restore(); // a link's matrix, for the design it names
   }
 
   // While running: redraws and reads of the live front, coalesced.
