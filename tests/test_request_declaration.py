@@ -33,6 +33,7 @@ from pydantic.fields import FieldInfo
 from backend.app.core.config import Settings
 from backend.app.main import create_app
 from wheelchair import cli, commands
+from wheelchair.fields import DESIGN_VARIABLES
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import PARAMETER_RULES, PITCH_ONLY, Parameters
 from wheelchair.presets import ENGINEERING, PAPER
@@ -63,7 +64,7 @@ CLI_FLAGS = {
         ("user_mass",): "--user-mass", ("pop_size",): "--pop-size", ("n_gen",): "--generations", ("seed",): "--seed",
         ("crossover_prob",): "--crossover-prob", ("crossover_eta",): "--crossover-eta",
         ("mutation_prob",): "--mutation-prob", ("mutation_eta",): "--mutation-eta",
-        ("termination",): "--termination", ("ftol",): "--ftol", ("model",): "--model"},
+        ("termination",): "--termination", ("ftol",): "--ftol", ("model",): "--model", ("parameters",): "--set"},
 }
 # Fields the command line has no flag for: a scenario's name (a study file names its scenarios), the
 # list of scenarios itself (a preset or a study file gives it), and `weighted` (the CLI always reports
@@ -328,7 +329,17 @@ def _scenario_override_cases(field) -> list[tuple[Any, list[str] | None, bool | 
     return [(value, None, ok) for value, _, ok in _override_cases(field)]
 
 
-COMPOUND = {("objectives",): _objective_cases, ("constraints",): _constraint_cases, ("variables",): _variable_cases,
+def _fixed_parameter_cases(field) -> list[tuple[Any, list[str] | None, bool | None]]:
+    """A study's fixed parameters: judged as --set's, and refused where one is also a design variable (the
+    default study varies m_s..c_zr)."""
+    cases = []
+    for value, argv, ok in _override_cases(field):
+        name = next(iter(value), None) if isinstance(value, dict) else None
+        cases.append((value, argv, False if name in DESIGN_VARIABLES else ok))
+    return cases
+
+
+COMPOUND = {("objectives",): _objective_cases, ("parameters",): _fixed_parameter_cases, ("constraints",): _constraint_cases, ("variables",): _variable_cases,
             ("overrides",): _override_cases, ("scenarios",): _scenario_list_cases,
             ("scenario", "overrides"): _scenario_override_cases, ("scenarios", 0, "overrides"): _scenario_override_cases}
 
@@ -444,7 +455,7 @@ def _cli(command, argv):
 
 def _flag(command, loc) -> str:
     """The flag the CLI must name for an error at loc."""
-    if loc[0] == "overrides":
+    if loc[0] in ("overrides", "parameters"):
         return f"--set {loc[1]}"
     if loc[0] == "variables":
         return f"--bounds {loc[1]}" if len(loc) > 1 else "--variables"
@@ -513,7 +524,7 @@ def test_cli_flag_table_matches_the_cli():
     """This test's table and the CLI's own agree (a renamed flag shows here first)."""
     assert {path[1]: flag for path, flag in SCENARIO_FLAGS.items()} == cli.SCENARIO_FLAGS
     optimise = {path[0]: flag for path, flag in CLI_FLAGS["optimise"].items() if len(path) == 1}
-    assert optimise == cli.STUDY_FLAGS | {"variables": "--variables/--bounds"}
+    assert optimise == cli.STUDY_FLAGS | {"variables": "--variables/--bounds", "parameters": "--set"}
     simulate = {path[0]: flag for path, flag in CLI_FLAGS["simulate"].items() if len(path) == 1}
     assert simulate == cli.SIMULATE_FLAGS | {"overrides": "--set"}
 

@@ -856,7 +856,7 @@ class _CaseGroup:
             R, X0 = static_references(rows), start_states(rows, self.tables, start, case)
         run = simulate_rows(self.tables, rows, X0, case, self.n_steps[case], self.dt,
                             sos=_wk_sos(self.dt / 2) if weighted else None, references=R, model_name=model_name)
-        theta = R[:, _THETA_STATIC] if model_name == "pitch" else 0.0
+        theta = R[:, _THETA_STATIC] if model_name == "pitch" else np.zeros(len(rows))
         static = StaticState(R[:, _F0_F], R[:, _F0_R], R[:, _L_STATIC], R[:, _L_STATIC] - rows[:, L0], theta)
         values = metrics(run.statistics(self.n_steps[case] * self.dt), static)
         return {name: v for name, v in values.items() if weighted or name not in WEIGHTED}, run.ok

@@ -190,6 +190,9 @@ def _add_optimise(sub, schema: dict) -> None:
                    f"{','.join(EXTRA_VARIABLES)})")
     p.add_argument("--bounds", action="append", type=_bound, default=[], metavar="NAME=LOWER:UPPER",
                    help="bounds of a design variable (default: the paper's Tab. 5)")
+    p.add_argument("--set", dest="parameters", action="append", type=_assignment, default=[], metavar="NAME=VALUE",
+                   help="fix a parameter of the chair in every scenario (SI units, as simulate's --set; a scenario's "
+                   "overrides and the design variables take precedence), repeatable")
     p.add_argument("--objectives", type=_comma_list, metavar="f1w:mean,f2d:max,...",
                    help=_help(STUDY, "objectives", False) + " (default f1,f2,f3); `python -m wheelchair metrics` lists "
                    "the metrics")
@@ -213,7 +216,8 @@ def _add_optimise(sub, schema: dict) -> None:
 
 
 EVALUATE_MATRIX_FLAGS = {"road_seeds": "--seeds", "road_classes": "--classes", "speeds_kmh": "--speeds",
-                         "user_masses_kg": "--loads", "curb_heights": "--curbs", "duration": "--duration"}
+                         "user_masses_kg": "--loads", "curb_heights": "--curbs", "duration": "--duration",
+                         "band_hz": "--band-hz"}
 
 
 def _design(text: str) -> dict[str, int | float | str]:
@@ -232,8 +236,10 @@ def _add_evaluate(sub) -> None:
                    help="a design, repeatable: parameter values (SI units, as --set); 'nominal' is the paper's chair "
                    "(default: the paper's chair)")
     p.add_argument("--front", metavar="FRONT.json", help="add the compromise of this front (optimise --out) and the "
-                   "paper's chair as designs")
+                   "study's nominal chair (its fixed parameters; the paper's chair if it has none) as designs")
     p.add_argument("--preset", choices=PRESET_NAMES, help="run in this preset study's scenarios instead of a matrix")
+    p.add_argument("--model", metavar=_choices(MODELS), help=_help(SIMULATION, "model") + " (default: the --front's "
+                   "study's, else paper)")
     p.add_argument("--seeds", type=_seed_list, metavar="1-4", help="the matrix's road seeds (default 1-4)")
     p.add_argument("--classes", type=_comma_list, metavar="B,C,D", help="the matrix's ISO 8608 classes (default B,C,D)")
     p.add_argument("--speeds", type=_comma_list, metavar="4,12", help="the matrix's speeds, km/h (default 4,12)")
@@ -241,6 +247,8 @@ def _add_evaluate(sub) -> None:
     p.add_argument("--curbs", type=_comma_list, metavar="0.05,0.1", help="the matrix's curb heights, m (default "
                    "0.05,0.1; 'none' for no curb)")
     p.add_argument("--duration", help="each matrix road's run length, s (default one period of the road)")
+    p.add_argument("--band-hz", type=_comma_list, metavar="0.5,20", help="the matrix roads' band in Hz at their "
+                   "speed (default: the paper's Tab. 6 band in rad/m)")
     p.add_argument("--sensitivity", type=_comma_list, metavar="K_s,N_s,...", help="variables of which every metric's "
                    "elasticity d ln metric / d ln variable is computed")
     p.add_argument("--step", help="relative step of the central differences (default 0.05)")

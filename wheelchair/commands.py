@@ -230,6 +230,10 @@ def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
         if name not in names:
             parser.error(f"--bounds {name}: not among --variables")
     data = _with_scenario_flags(base | given, scenario_given)
+    fixed = dict(args.parameters)
+    if fixed:
+        stored = base.get("parameters")
+        data["parameters"] = (stored if isinstance(stored, dict) else {}) | fixed
     if args.variables is not None or bounds:
         every = DESIGN_VARIABLES | EXTRA_VARIABLES
         default = {name: (lb, ub) for name, (_, lb, ub) in every.items()} | (base_variables or {})
@@ -240,6 +244,8 @@ def study_from_args(parser: argparse.ArgumentParser, args) -> StudySpec:
             if len(loc) > 1:
                 return f"--bounds {loc[1]}" if loc[1] in bounds else f"--variables {loc[1]}"
             return "--variables"
+        if loc[0] == "parameters" and fixed:  # the chair's error names the parameter it is about
+            return f"--set {loc[1]}" if len(loc) > 1 else "--set"
         scenario_field = loc[2] if loc[0] == "scenarios" and len(loc) > 2 else None
         if loc[0] in given or scenario_field in scenario_given or source is None:
             return _flag_of(loc, STUDY_FLAGS)

@@ -1,7 +1,7 @@
 """Given designs on a scenario set: every metric per design per scenario, their sensitivity and robustness.
 
 An `EvaluationRequest` names designs (parameter values, as `--set` gives them; an empty design is
-the paper's chair) and the scenarios to run them in: a list, or a `RobustnessMatrix` of road seeds,
+the paper's chair), the model to run them in (`paper` or `pitch`) and the scenarios to run them in: a list, or a `RobustnessMatrix` of road seeds,
 ISO 8608 classes, speeds, loads and curbs that expands to one. Every design in every scenario is one
 row of a single call of the batched kernel, so a matrix of tens of scenarios takes about a second.
 
@@ -14,19 +14,20 @@ along it without changing what the study measures.
 from __future__ import annotations
 
 import itertools
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
-from . import model
+from . import model, pitch_model
 from .fields import ROAD_CLASSES
 from .metrics import METRICS, aggregate
 from .parameters import INDEX, ParameterError, Parameters
 from .request import Request, refuse
 from .scenarios import AnyScenario, CurbScenario, RandomRoadScenario, RoadClass, Scenario
-from .simulate import ParameterName, chair_parameters
+from .simulate import SIMULATION, ModelName, ParameterName, lacking, lacks_message, scenario_parameters
 
 MAX_DESIGNS = 50
 MAX_EVALUATION_SCENARIOS = 200
@@ -38,7 +39,7 @@ DEFAULT_FLAT_METRICS = ("f1w", "f2d", "travel_rms")
 
 # a scenario's field -> the matrix's list it comes from
 _MATRIX_FIELD = {"speed_kmh": "speeds_kmh", "user_mass_kg": "user_masses_kg", "curb_height": "curb_heights",
-                 "duration": "duration", "road_seed": "road_seeds", "road_class": "road_classes"}
+                 "duration": "duration", "road_seed": "road_seeds", "road_class": "road_classes", "band_hz": "band_hz"}
 
 
 class RobustnessMatrix(Request):
@@ -53,6 +54,8 @@ class RobustnessMatrix(Request):
     curb_heights: list[float] = Field(default=[0.05, 0.10], max_length=4, description="curb descents, m")
     duration: float | None = Field(default=None, gt=0, le=60, description="each road's run length, s (unset: one "
                                    "period of its sum of sines)")
+    band_hz: tuple[float, float] | None = Field(default=None, description="the roads' band in Hz at their speed, "
+                                                "[low, high] (unset: the paper's Tab. 6 band in rad/m)")
 
     @model_validator(mode="after")
     def _valid_scenarios(self) -> "RobustnessMatrix":
@@ -70,7 +73,7 @@ class RobustnessMatrix(Request):
         roads = itertools.product(self.road_classes, self.speeds_kmh, self.user_masses_kg, self.road_seeds)
         curbs = itertools.product(self.curb_heights, self.speeds_kmh, self.user_masses_kg)
         return ([RandomRoadScenario(road_class=c, speed_kmh=v, user_mass_kg=m, road_seed=seed, duration=self.duration,
-                                    name=f"class {c}, {v:g} km/h, {m:g} kg, seed {seed}")
+                                    band_hz=self.band_hz, name=f"class {c}, {v:g} km/h, {m:g} kg, seed {seed}")
                  for c, v, m, seed in roads]
                 + [CurbScenario(curb_height=h, speed_kmh=v, user_mass_kg=m,
                                 name=f"curb {100 * h:g} cm, {v:g} km/h, {m:g} kg") for h, v, m in curbs])
@@ -85,6 +88,7 @@ class EvaluationRequest(Request):
     scenarios: list[AnyScenario] | None = Field(default=None, min_length=1, max_length=MAX_EVALUATION_SCENARIOS,
                                              description="the scenarios (give these or a matrix)")
     matrix: RobustnessMatrix | None = Field(default=None, description="a robustness matrix of scenarios")
+    model: ModelName = Field(**SIMULATION["model"])
     sensitivity: list[ParameterName] = Field(default=[], max_length=len(INDEX),
                                              description="variables of which every metric's elasticity is computed")
     step: float = Field(default=0.05, gt=0, le=0.25, description="relative step of the central differences")
@@ -110,6 +114,16 @@ class EvaluationRequest(Request):
                 Parameters().replace(**design)
             except ParameterError as err:
                 refuse(("designs", i, err.name), err.reason, design.get(err.name))
+            name = lacking(self.model, design)
+            if name is not None:
+                refuse(("designs", i, name), lacks_message(self.model, name), design[name])
+            damper = next((n for n in ("d_zf", "d_zr") if design.get(n, 0.0) != 0.0), None)
+            if self.model == "paper" and damper is not None:  # as a study: batch._undamped_tyre
+                refuse(("designs", i, damper), "the paper model's kernel runs the paper's undamped tyres: choose "
+                       "model pitch for tyre damping", design[damper])
+        name = lacking(self.model, self.sensitivity)
+        if name is not None:
+            refuse(("sensitivity",), lacks_message(self.model, name), name)
         for name in self.flat_metrics:
             if name not in METRICS:
                 refuse(("flat_metrics",), f"unknown metric {name!r}; known: {', '.join(METRICS)}", name)
@@ -147,18 +161,28 @@ class Evaluation:
         largest = np.nanmax(np.where(np.isfinite(stacked), stacked, -1.0), axis=(0, 1))
         return [[v for v, e in zip(variables, row) if 0 <= e < FLAT] for row in largest]
 
+    def diverged(self) -> list[list[str]]:
+        """Per design, the scenarios where the kernel's run diverged (every metric NaN but the static ones)."""
+        failed = ~np.isfinite(self.values["f1"])
+        return [[n for n, bad in zip(self.request.scenario_names, failed[:, d]) if bad]
+                for d in range(len(self.request.designs))]
+
     def summary(self) -> dict[str, dict[str, list[float | None]]]:
-        """Each metric's mean, standard deviation (n - 1), minimum and maximum over the scenarios, per design."""
+        """Each metric's mean, standard deviation (n - 1), minimum and maximum over the scenarios that ran to
+        the end (`diverged` names the others), per design."""
         def stats(v):
-            with np.errstate(invalid="ignore"):
-                std = np.std(v, axis=0, ddof=1) if len(v) > 1 else np.zeros(v.shape[1])
-            return {"mean": np.mean(v, axis=0), "std": std, "min": np.min(v, axis=0), "max": np.max(v, axis=0)}
+            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # a design that diverged everywhere: None
+                std = np.nanstd(v, axis=0, ddof=1) if len(v) > 1 else np.zeros(v.shape[1])
+                return {"mean": np.nanmean(v, axis=0), "std": std, "min": np.nanmin(v, axis=0),
+                        "max": np.nanmax(v, axis=0)}
         return {m: {k: _finite(s) for k, s in stats(v).items()} for m, v in self.values.items()}
 
     def to_dict(self) -> dict:
         """JSON-ready: the scenarios, every metric per scenario per design, the summary, the sensitivity."""
         names, variables = self.request.scenario_names, self.request.sensitivity
-        out: dict[str, Any] = {"designs": self.request.designs,
+        out: dict[str, Any] = {"model": self.request.model, "designs": self.request.designs,
+               "diverged": self.diverged(),
                "scenarios": [s.as_dict() | {"name": n} for s, n in zip(self.request.cases, names)],
                "metrics": {n: {m: _finite(v[c]) for m, v in self.values.items()} for c, n in enumerate(names)},
                "summary": self.summary(), "sensitivity": None, "flat_directions": None}
@@ -186,27 +210,27 @@ def _perturbed(design: dict[str, float], variables: list[str], step: float) -> l
     return out
 
 
-def parameter_rows(scenarios: list[Scenario], designs: list[dict[str, float]]) -> np.ndarray:
+def parameter_rows(scenarios: list[Scenario], designs: list[dict[str, float]], model_name: str = "paper"
+                   ) -> np.ndarray:
     """(n_scenarios, n_designs, n_vector): each design in each scenario's chair, the scenario's user on board."""
-    rows = np.empty((len(scenarios), len(designs), len(model.vector(Parameters()))))
-    for c, scenario in enumerate(scenarios):
-        for d, design in enumerate(designs):
-            chair = chair_parameters(scenario, design)
-            rows[c, d] = model.vector(chair.replace(m_s=chair.m_s + scenario.user_mass_kg))
-    return rows
+    vector = pitch_model.vector if model_name == "pitch" else model.vector
+    return np.array([[vector(scenario_parameters(scenario, design, model_name=model_name)) for design in designs]
+                     for scenario in scenarios])
 
 
 def evaluate(request: EvaluationRequest) -> Evaluation:
     """Run every design (and its perturbations) in every scenario in one kernel call."""
     from .batch import CaseEvaluator  # numba: imported where it runs (start-up time)
+    from .study import kernel_time_step
 
     scenarios, variables, h = request.cases, request.sensitivity, request.step
     designs = [p for design in request.designs for p in _perturbed(design, variables, h)]
     per_design = 1 + 2 * len(variables)
     wheelbase = max(Parameters().replace(**d).d2 + Parameters().replace(**d).d for d in designs)
-    evaluator = CaseEvaluator([(s.excitation(), s.run_time) for s in scenarios], [s.time_step for s in scenarios],
-                              max_wheelbase=wheelbase, weighted=True)
-    computed = evaluator.evaluate_cases(parameter_rows(scenarios, designs))
+    evaluator = CaseEvaluator([(s.excitation(), s.run_time) for s in scenarios],
+                              [kernel_time_step(s, request.model) for s in scenarios], max_wheelbase=wheelbase,
+                              weighted=True, model_name=request.model)
+    computed = evaluator.evaluate_cases(parameter_rows(scenarios, designs, request.model))
     values = {m: v[:, ::per_design] for m, v in computed.items()}
     elasticity = {m: _elasticities(v, len(request.designs), len(variables), h) for m, v in computed.items()}
     return Evaluation(request, values, elasticity)

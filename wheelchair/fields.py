@@ -37,8 +37,8 @@ DESIGN_VARIABLES: dict[str, tuple[str, float, float]] = {
     "c_zf": ("N/m", 90_000.0, 100_000.0),
     "c_zr": ("N/m", 90_000.0, 100_000.0),
 }
-# More design variables, not in the default set: tyre damping (both models) and the pitch model's inertias and
-# seat (MODEL.md §12), with suggested bounds: 50-300 N s/m spans small solid to pneumatic tyres; k from a
+# More design variables, not in the default set: tyre damping (both models), the pitch model's inertias and
+# seat (MODEL.md §12) and the spring's mounts (both models: l_0 follows them, MODEL.md §3), with suggested bounds: 50-300 N s/m spans small solid to pneumatic tyres; k from a
 # compact to a long chassis; the seat within a hand's width of S and up to a seat height above it.
 EXTRA_VARIABLES: dict[str, tuple[str, float, float]] = {
     "d_zf": ("N s/m", 50.0, 300.0),
@@ -47,6 +47,11 @@ EXTRA_VARIABLES: dict[str, tuple[str, float, float]] = {
     "k_u": ("m", 0.2, 0.4),
     "user_x": ("m", -0.15, 0.15),
     "user_z": ("m", 0.0, 0.3),
+    # the spring's mounts, which set the motion ratio (wheel travel per spring travel, 0.55-1.1 over these
+    # bounds; 0.99 for the paper's chair): E along the arm from its joint, D behind and above S
+    "e": ("m", 0.15, 0.30),
+    "f": ("m", 0.05, 0.25),
+    "h": ("m", 0.0, 0.15),
 }
 # The widest bounds a user may ask for: a physical chair, and a model that stays valid
 # (a softer spring or tyre than this sags the chair beyond the geometry of MODEL.md §2).
@@ -55,7 +60,7 @@ PHYSICAL_LIMITS: dict[str, tuple[float, float]] = {
     "K_s": (1_000.0, 200_000.0), "N_s": (0.0, 20_000.0),
     "c_zf": (10_000.0, 1_000_000.0), "c_zr": (10_000.0, 1_000_000.0),
     "d_zf": (0.0, 5_000.0), "d_zr": (0.0, 5_000.0), "k_s": (0.05, 1.0), "k_u": (0.05, 1.0),
-    "user_x": (-0.5, 0.5), "user_z": (-0.3, 1.0),
+    "user_x": (-0.5, 0.5), "user_z": (-0.3, 1.0), "e": (0.05, 0.6), "f": (-0.4, 0.4), "h": (-0.3, 0.4),
 }
 TERMINATIONS = ("n_gen", "tolerance")
 MAX_SCENARIOS, MAX_CONSTRAINTS = 20, 10
@@ -79,6 +84,9 @@ STUDY: dict[str, dict[str, Any]] = {
     "variables": dict(min_length=1, description="design variable -> [lower, upper] in physical units, within its "
                       "physical limits (" + ", ".join(f"{k} [{lo:g}, {hi:g}]" for k, (lo, hi) in PHYSICAL_LIMITS.items())
                       + "); default: all eight at the paper's Tab. 5 bounds"),
+    "parameters": dict(description="the chair's fixed parameters, name -> value in SI units, replacing the paper's "
+                       "in every scenario (a scenario's overrides and the design variables take precedence); "
+                       "unset: the paper's chair"),
     "objectives": dict(min_length=2, max_length=3, description="two or three metrics to minimise, each {metric, "
                        "aggregate} or the text 'metric[:aggregate]', aggregated over the scenarios by mean (the "
                        "default) or max; no metric twice, and f1w (the ISO-weighted f1) replaces f1"),

@@ -163,6 +163,8 @@ TABLE: tuple[Metric, ...] = (
            _rms("thetadd^2")),
     Metric("pitch_peak", "rad", "largest pitch |theta - theta0| about the static pitch (0 in the paper model)",
            lambda s, static: s["pitch_peak"]),
+    Metric("static_pitch", "rad", "size of the static pitch |theta0| on level ground, with the scenario's "
+           "load (0 in the paper model)", lambda s, static: np.abs(static.theta)),
 )
 METRICS: dict[str, Metric] = {m.name: m for m in TABLE}  # the catalogue, in TABLE's order
 WEIGHTED = tuple(m.name for m in TABLE if m.weighted)

@@ -176,8 +176,7 @@ def nominal_arm_angle(params: Parameters) -> float:
 GEOMETRY = ("r0_r", "r0_f", "l", "d", "a", "b", "n", "h", "f", "d2", "e", "g")  # the parameters l_0 depends on
 PAPER_CHAIR = Parameters()
 # l_0 of the paper's geometry as `solve_spring_length` finds it (test_model holds them equal to 1e-12,
-# not to a root finder's last digit): a study of the paper's chair, the common case, then needs no scipy.optimize, which takes
-# 0.15-0.2 s to import on the 2-core machine (docs/performance.md "Start-up").
+# not to a root finder's last digit): the paper's chair keeps the l_0 it always had.
 PAPER_L0 = 0.5322860112953365
 
 
@@ -193,27 +192,36 @@ def design_spring_length(params: Parameters) -> float:
 
 
 def solve_spring_length(params: Parameters) -> float:
-    """l_0 solved: the unladen nominal chair (Tab. 1 masses and stiffnesses, m_s = 50 kg) on flat
-    ground rests with the arm at gamma_c: find the heave z that carries its weight at that angle,
-    then the spring tension that balances the arm, hence l_0."""
-    from scipy.optimize import brentq  # here, not at the top: start-up time (docs/performance.md "Start-up")
+    """l_0 solved for the geometry of `params` (`spring_lengths` of its one row)."""
+    return float(spring_lengths(vector(params, l0=0.0)[None])[0])
 
-    nominal = Parameters(**{k: getattr(params, k) for k in GEOMETRY})
-    gam = nominal_arm_angle(nominal)
-    p = vector(nominal, l0=0.0)
-    weight = nominal.total_mass * nominal.g
 
-    def heave_residual(z):
-        F_zf, F_zr, _, _ = tyre_forces(z, np.cos(gam), np.sin(gam), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
-        return F_zf + F_zr - weight
-
-    z = brentq(heave_residual, -0.5, 0.5, xtol=1e-15)
-    length, dL = spring_length(gam, p)
+def spring_lengths(P: np.ndarray) -> np.ndarray:
+    """l_0 (n,) of each row of P (n, n_vector), from its geometry alone: the unladen nominal chair (Tab. 1
+    masses and stiffnesses, m_s = 50 kg) with that geometry rests on flat ground with the arm at gamma_c.
+    Bisect for the heave z that carries its weight at that angle, then find the spring tension that
+    balances the arm, hence l_0. Vectorised, so that a study whose variables move the spring's mounts
+    gets each design's own l_0 every generation."""
+    nominal = np.tile(vector(PAPER_CHAIR, l0=0.0), (len(P), 1))
+    geometry = [INDEX[k] for k in GEOMETRY]
+    nominal[:, geometry] = np.asarray(P, dtype=float)[:, geometry]
+    p = nominal.T  # a view: the closed form reads p[NAME] as a row per parameter
+    gam = np.arcsin((p[R0_R] - (p[B] - p[A])) / p[D])
+    cg, sg = np.cos(gam), np.sin(gam)
+    weight = (p[M_S] + p[M_C] + p[M_FT] + p[M_RT]) * p[G]
+    low, high = np.full(len(P), -0.5), np.full(len(P), 0.5)
+    for _ in range(64):  # the tyres' load falls as z rises; 64 halvings of 1 m reach the spacing of doubles
+        z = 0.5 * (low + high)
+        F_zf, F_zr, _, _ = tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
+        sinks = F_zf + F_zr < weight
+        high, low = np.where(sinks, z, high), np.where(sinks, low, z)
+    z = 0.5 * (low + high)
+    length, dL = spring_geometry(cg, sg, p)
     # With l_0 = length the spring is slack, so q_gamma is all the other loads on
     # the arm; the spring must supply T dL/dgamma equal to it.
     p[L0] = length
     _, q_g_without_spring, _, _ = forcing(z, gam, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
-    return float(length - q_g_without_spring / dL / nominal.K_s)
+    return length - q_g_without_spring / dL / p[K_S]
 
 
 def vector(params: Parameters, l0: float | None = None) -> np.ndarray:

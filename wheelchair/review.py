@@ -37,7 +37,7 @@ def read_json_object(parser: argparse.ArgumentParser, flag: str, path: str, what
 
 
 def _matrix_flags(args) -> dict:
-    given = {name: getattr(args, flag[2:]) for name, flag in EVALUATE_MATRIX_FLAGS.items()}
+    given = {name: getattr(args, flag[2:].replace("-", "_")) for name, flag in EVALUATE_MATRIX_FLAGS.items()}
     given = {name: v for name, v in given.items() if v is not None}
     if given.get("curb_heights") == ["none"]:
         given["curb_heights"] = []
@@ -50,15 +50,9 @@ def evaluation_from_args(parser: argparse.ArgumentParser, args) -> EvaluationReq
     data.pop("label", None)
     designs = list(data.get("designs", [])) + args.design
     if args.front:
-        stored = read_json_object(parser, "--front", args.front, "a front")
-        stored.pop("spec", None)  # optimise --out writes the study beside the front
-        try:
-            front = Front.model_validate(stored)
-        except ValidationError as err:
-            parser.error(f"--front: {args.front} is not a front (optimise --out): {err.errors()[0]['msg']}")
-        if front.compromise is None:
-            parser.error(f"--front: {args.front} has no compromise (an empty front)")
-        designs += [{}, front.compromise.x]
+        study, compromise = _read_front(parser, args.front)
+        designs += [dict(study.parameters), study.parameters | compromise]  # its nominal, its compromise
+        data.setdefault("model", study.model)
     data["designs"] = designs or [{}]
     matrix = _matrix_flags(args)
     if args.preset:
@@ -66,11 +60,14 @@ def evaluation_from_args(parser: argparse.ArgumentParser, args) -> EvaluationReq
         data.pop("matrix", None)
     elif matrix or ("scenarios" not in data and "matrix" not in data):
         data["matrix"] = dict(data.get("matrix") or {}) | matrix
+    if args.model is not None:
+        data["model"] = args.model
     if args.sensitivity is not None:
         data["sensitivity"] = args.sensitivity
     if args.step is not None:
         data["step"] = _value(args.step)
-    flags = {"designs": "--design", "sensitivity": "--sensitivity", "step": "--step", "scenarios": "--preset"}
+    flags = {"designs": "--design", "sensitivity": "--sensitivity", "step": "--step", "scenarios": "--preset",
+             "model": "--model"}
     try:
         return EvaluationRequest.model_validate(data)
     except ValidationError as err:  # the flag of its first error
@@ -81,6 +78,21 @@ def evaluation_from_args(parser: argparse.ArgumentParser, args) -> EvaluationReq
         else:
             flag = flags.get(loc[0], "--spec")
         parser.error(f"{flag}: {first['msg']}")
+
+
+def _read_front(parser: argparse.ArgumentParser, path: str) -> tuple[StudySpec, dict[str, float]]:
+    """The study beside the front of `optimise --out` (the paper's default study if it has none), and the
+    front's compromise."""
+    stored = read_json_object(parser, "--front", path, "a front")
+    spec = stored.pop("spec", None)
+    try:
+        front = Front.model_validate(stored)
+        study = StudySpec.from_dict(spec) if isinstance(spec, dict) else StudySpec()
+    except ValidationError as err:
+        parser.error(f"--front: {path} is not a front (optimise --out): {err.errors()[0]['msg']}")
+    if front.compromise is None:
+        parser.error(f"--front: {path} has no compromise (an empty front)")
+    return study, front.compromise.x
 
 
 def _scenarios_of(spec: StudySpec):
@@ -106,6 +118,10 @@ def describe(result: Evaluation, names: list[str] | None = None) -> list[str]:
         s = summary[metric]
         cells = [f"{_g(m)} [{_g(lo)}, {_g(hi)}]" for m, lo, hi in zip(s["mean"], s["min"], s["max"])]
         lines.append(f"{metric:>12}" + "".join(f"{c:>30}" for c in cells) + f"  {METRICS[metric].unit}")
+    for name, scenarios in zip(names, result.diverged()):
+        if scenarios:
+            lines.append(f"{name}: the kernel's run diverged in {len(scenarios)} scenarios, left out above: "
+                         + ", ".join(scenarios))
     if request.sensitivity:
         lines += _sensitivity(result, names)
     return lines
@@ -138,11 +154,11 @@ def review_compromise(spec: StudySpec, front: Front) -> list[str]:
     its robustness over the default matrix (RobustnessMatrix) beside the paper's chair."""
     if front.compromise is None:
         return []
-    x = front.compromise.x
+    nominal, x = dict(spec.parameters), spec.parameters | front.compromise.x
     flat = [m for m in spec.objective_names if m in METRICS]
-    sensitivity = evaluate(EvaluationRequest(designs=[x], scenarios=_scenarios_of(spec), sensitivity=list(x),
-                                             flat_metrics=flat))
-    robustness = evaluate(EvaluationRequest(designs=[{}, x], matrix=RobustnessMatrix()))
+    sensitivity = evaluate(EvaluationRequest(designs=[x], scenarios=_scenarios_of(spec), sensitivity=list(front.compromise.x),
+                                             flat_metrics=flat, model=spec.model))
+    robustness = evaluate(EvaluationRequest(designs=[nominal, x], matrix=RobustnessMatrix(), model=spec.model))
     return (["", "the compromise in the study's scenarios"] + _sensitivity(sensitivity, ["the compromise"])
             + ["", "robustness over scenarios the study did not see (python -m wheelchair evaluate --front FRONT.json):"]
-            + describe(robustness, ["paper's chair", "compromise"]))
+            + describe(robustness, ["nominal chair", "compromise"]))

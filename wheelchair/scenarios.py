@@ -202,9 +202,10 @@ class Scenario(Request):
             data.pop("overrides", None)
         return data
 
-    def chair(self, design: dict[str, float] | None = None) -> Parameters:
-        """The paper's chair for this case (its m_s), with the scenario's overrides, then the design's."""
-        return Parameters(m_s=self.default_mass()).replace(**(self.overrides | (design or {})))
+    def chair(self, design: dict[str, float] | None = None, fixed: dict[str, float] | None = None) -> Parameters:
+        """The paper's chair for this case (its m_s) with a study's fixed parameters, then the scenario's
+        overrides, then the design's values: each wins over the ones before."""
+        return Parameters(m_s=self.default_mass()).replace(**((fixed or {}) | self.overrides | (design or {})))
 
     def __new__(cls, *args: Any, **data: Any) -> Scenario:
         """`Scenario(kind=..., ...)` is the kind's class (an unknown kind is refused as `model_validate` would)."""

@@ -308,9 +308,11 @@ def _event_slopes(sol, i, event, h=1e-7):
     return [event(t + h, sol.sol(t + h)) - event(t - h, sol.sol(t - h)) for t in sol.t_events[i]]
 
 
-def chair_parameters(scenario: Scenario, overrides: dict[str, float] | None = None) -> Parameters:
-    """The paper's chair for this scenario (its m_s) with overrides, before the user boards."""
-    return scenario.chair(overrides)
+def chair_parameters(scenario: Scenario, overrides: dict[str, float] | None = None,
+                     fixed: dict[str, float] | None = None) -> Parameters:
+    """The paper's chair for this scenario (its m_s) with a study's fixed parameters and overrides, before the user
+    boards (Scenario.chair)."""
+    return scenario.chair(overrides, fixed)
 
 
 def user_on_board(params: Parameters, mass: float, model_name: str = "paper") -> Parameters:

@@ -22,9 +22,9 @@ from .fields import DESIGN_VARIABLES, EXTRA_VARIABLES, MAX_CONSTRAINTS, MAX_SCEN
 from .ga import GASettings
 from .metrics import AGGREGATES, METRICS, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
-from .parameters import INDEX, USER_MASS, Parameters
+from .parameters import INDEX, L0, USER_MASS, ParameterError, Parameters
 from .request import Request, error, refuse
-from .scenarios import PAPER_DURATION, AnyScenario, RandomRoadScenario, Scenario
+from .scenarios import PAPER_DURATION, AnyScenario, ParameterName, RandomRoadScenario, Scenario
 from .simulate import ModelName, chair_parameters, lacking, lacks_message
 
 # The kernel (numba), the optimiser and the decision support (pymoo) are imported where a study runs,
@@ -156,6 +156,7 @@ class StudySpec(GASettings):
 
     # Defaults, bounds and descriptions: fields.STUDY (the command line's help reads them too).
     variables: dict[VariableName, Bounds] = Field(default_factory=_default_variables, **STUDY["variables"])
+    parameters: dict[ParameterName, float] = Field(default_factory=dict, **STUDY["parameters"])
     objectives: list[Objective] = Field(default_factory=lambda: list(PAPER_OBJECTIVES), **STUDY["objectives"])
     constraints: list[Constraint] = Field(default_factory=list, **STUDY["constraints"])
     scenarios: list[AnyScenario] = Field(default_factory=lambda: [RandomRoadScenario(duration=PAPER_DURATION)],
@@ -198,15 +199,49 @@ class StudySpec(GASettings):
         name = lacking(self.model, self.variables)
         if name is not None:
             refuse(("variables", name), lacks_message(self.model, name), list(self.variables[name]))
+        name = lacking(self.model, self.parameters)
+        if name is not None:
+            refuse(("parameters", name), lacks_message(self.model, name), self.parameters[name])
         for i, scenario in enumerate(self.scenarios):
             name = lacking(self.model, scenario.overrides)
             if name is not None:
                 refuse(("scenarios", i, "overrides", name), lacks_message(self.model, name), scenario.overrides[name])
-        damper = next((n for n in ("d_zf", "d_zr") if n in self.variables), None)
-        if self.model == "paper" and damper is not None:  # the kernel keeps the paper's tyres (batch._undamped_tyre)
-            refuse(("variables", damper), "a study of the paper model runs the paper's undamped tyres: choose model "
-                   "pitch to vary tyre damping", list(self.variables[damper]))
+        if self.model == "paper":  # the kernel keeps the paper's tyres (batch._undamped_tyre)
+            self._no_tyre_damping()
         return self
+
+    def _no_tyre_damping(self) -> None:
+        undamped = "a study of the paper model runs the paper's undamped tyres: choose model pitch for tyre damping"
+        for damper in ("d_zf", "d_zr"):
+            if damper in self.variables:
+                refuse(("variables", damper), undamped, list(self.variables[damper]))
+            if self.parameters.get(damper, 0.0) != 0.0:
+                refuse(("parameters", damper), undamped, self.parameters[damper])
+            for i, scenario in enumerate(self.scenarios):
+                if scenario.overrides.get(damper, 0.0) != 0.0:
+                    refuse(("scenarios", i, "overrides", damper), undamped, scenario.overrides[damper])
+
+    @model_validator(mode="after")
+    def _a_valid_chair(self) -> "StudySpec":
+        """The fixed parameters give a valid chair in every scenario; one that is also a variable is refused."""
+        for name in self.parameters:
+            if name in self.variables:
+                refuse(("parameters", name), "is also a design variable: give it bounds or a fixed value, not both",
+                       self.parameters[name])
+        for scenario in self.scenarios:
+            try:
+                scenario.chair(fixed=self.parameters)
+            except ParameterError as err:
+                refuse(("parameters", err.name), err.reason, self.parameters.get(err.name))
+        return self
+
+    @model_serializer(mode="wrap")
+    def _without_no_parameters(self, handler: Any) -> Any:
+        """No fixed parameters, no key: a study's record stays as it was before studies had them."""
+        data = handler(self)
+        if isinstance(data, dict) and not self.parameters:
+            data.pop("parameters", None)
+        return data
 
     @model_validator(mode="after")
     def _constraints_name_scenarios(self) -> "StudySpec":
@@ -319,12 +354,13 @@ class StudyProblem:
 
     def __init__(self, spec: StudySpec):
         self.spec = spec
-        chairs = [chair_parameters(s) for s in spec.scenarios]
+        chairs = [chair_parameters(s, fixed=spec.parameters) for s in spec.scenarios]
         vector = pitch_model.vector if spec.model == "pitch" else model.vector
         self.bases = np.stack([vector(chair) for chair in chairs])  # l_0 is geometry: one value for all
         self.masses = spec.user_masses
         self.user = INDEX["m_u" if spec.model == "pitch" else "m_s"]  # the paper's user adds to m_s
         self.columns = [INDEX[name] for name in spec.names]
+        self.moves_mounts = any(name in model.GEOMETRY for name in spec.names)  # then l_0 is each design's own
         self.cases = [(s.excitation(), s.run_time) for s in spec.scenarios]
         self.max_wheelbase = max(chair.d2 + chair.d for chair in chairs)
         needed = {o.metric for o in spec.objectives} | {c.metric for c in spec.constraints}
@@ -337,6 +373,8 @@ class StudyProblem:
         X = np.atleast_2d(X)
         P = np.repeat(self.bases[:, None, :], len(X), axis=1)
         P[:, :, self.columns] = X
+        if self.moves_mounts:
+            P[:, :, L0] = model.spring_lengths(P.reshape(-1, P.shape[2])).reshape(P.shape[:2])
         for c, mass in enumerate(self.masses):
             if mass > 0:
                 P[c, :, self.user] += mass
@@ -429,7 +467,7 @@ def nominal_design(spec: StudySpec) -> np.ndarray:
     scenario's chair's (the paper's 50 kg, 130 kg for the actuator bump); in each scenario the nominal
     design is that scenario's own paper chair (StudyProblem.nominal_rows), as `simulate` runs it.
     """
-    chair = chair_parameters(spec.scenarios[0]) if spec.scenarios else Parameters()
+    chair = chair_parameters(spec.scenarios[0], fixed=spec.parameters) if spec.scenarios else Parameters()
     return np.array([getattr(chair, name) for name in spec.names], dtype=float)
 
 

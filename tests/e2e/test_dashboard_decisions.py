@@ -233,7 +233,7 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     assert list(spec["variables"]) == ["K_s"]
 
 
-ENGINEERING_LIKE = {  # the engineering preset (wheelchair/presets.py) on 3 s roads, at 60 x 25
+ENGINEERING_LIKE = {  # an engineer's study of the paper model, on 3 s roads, at 60 x 25
     "variables": {"m_s": [46, 80], "K_s": [10_000, 20_000], "N_s": [1_000, 2_500], "c_zf": [90_000, 100_000]},
     "objectives": ["f1w:mean", "f2d:max", "travel_rms:max"],
     "constraints": ["liftoff_f:max<=0.02", "liftoff_r:max<=0.02", "travel_peak:max<=0.025"],

@@ -82,7 +82,7 @@ def test_constraint_limits_show_their_unit(page, dashboard):
     page.goto(f"{dashboard.url}/#/new")
     page.locator("[data-preset=engineering]").click()
     limits = page.locator("fieldset.constraint [data-path$='.limit']")
-    expect(limits).to_have_count(3)
+    expect(limits).to_have_count(4)
     expect(limits.nth(0).locator("label")).to_have_text("Limit (fraction of the run)")  # liftoff_f
     expect(limits.nth(0).locator(".help").first).to_contain_text("0.02 = 2 %")
     expect(limits.nth(2).locator("label")).to_have_text("Limit (m)")  # travel_peak

@@ -38,6 +38,23 @@ def test_evaluate_reads_a_front_and_a_presets_scenarios(tmp_path):
     assert "2 designs in 1 scenarios" in done.stdout and "paper's chair" in done.stdout and "K_s=" in done.stdout
 
 
+def test_evaluate_runs_a_fronts_model_with_its_studys_fixed_parameters(tmp_path):
+    """A front of a pitch study is evaluated in the pitch model: its nominal chair is the study's fixed
+    parameters, and the compromise is evaluated with them."""
+    front = tmp_path / "front.json"
+    made = subprocess.run([sys.executable, "-m", "wheelchair", "optimise", "--model", "pitch", "--set", "d_zr=150",
+                           "--pop-size", "8", "--generations", "2", "--variables", "K_s", "--duration", "1",
+                           "--no-review", "--out", str(front)], capture_output=True, text=True, timeout=300)
+    assert made.returncode == 0, made.stderr
+    done = run("--front", str(front), "--classes", "B", "--seeds", "1", "--speeds", "8", "--loads", "80", "--curbs",
+               "none", "--duration", "1", "--json")
+    assert done.returncode == 0, done.stderr
+    printed = json.loads(done.stdout)
+    assert printed["designs"][0] == {"d_zr": 150.0} and printed["designs"][1]["d_zr"] == 150.0
+    pitch = printed["metrics"]["class B, 8 km/h, 80 kg, seed 1"]["pitch_acc_rms"]
+    assert all(value > 0 for value in pitch)  # the pitch model's, 0 in the paper's
+
+
 @pytest.mark.parametrize("args, message", [
     (["--design", "K_s=-1"], "--design: "),
     (["--design", "nope=1"], "--design: "),
@@ -45,6 +62,8 @@ def test_evaluate_reads_a_front_and_a_presets_scenarios(tmp_path):
     (["--sensitivity", "K_s,nope"], "--sensitivity: "),
     (["--classes", "Z"], "--classes: "),
     (["--step", "2"], "--step: "),
+    (["--model", "quarter"], "--model: "),
+    (["--design", "k_s=0.3"], "--design: the paper model has no parameter k_s"),
 ])
 def test_bad_flags_are_named(args, message):
     done = run(*SMALL, *args)

@@ -89,10 +89,12 @@ def test_presets_and_study_files_build_the_same_specification(tmp_path):
 
 def test_flags_change_a_preset_and_a_scenario_flag_each_of_its_scenarios():
     spec = study("--preset", "engineering", "--duration", "2", "--road-seed", "3", "--pop-size", "10",
-                 "--bounds", "K_s=12000:18000")
-    assert [(s.duration, s.road_seed, s.user_mass_kg) for s in spec.scenarios] == [(2.0, 3, 0.0), (2.0, 3, 80.0)]
+                 "--bounds", "K_s=20000:30000", "--set", "d_zf=200")
+    assert [(s.duration, getattr(s, "road_seed", None), s.user_mass_kg) for s in spec.scenarios] == [
+        (2.0, None if s.kind == "curb" else 3, s.user_mass_kg) for s in ENGINEERING.scenarios]  # a curb has no seed
     assert spec.pop_size == 10 and spec.constraints == ENGINEERING.constraints
-    assert spec.variables == ENGINEERING.variables | {"K_s": (12_000.0, 18_000.0)}
+    assert spec.variables == ENGINEERING.variables | {"K_s": (20_000.0, 30_000.0)}
+    assert spec.parameters == ENGINEERING.parameters | {"d_zf": 200.0}  # --set fixes a parameter
     spec = study("--objectives", "f1w:mean,f2d:max", "--constraint", "liftoff_f<=0.01",
                  "--constraint", "sag:mean>=-0.03", "--user-mass-kg", "95", "--scenario", "curb")
     assert spec.objectives == [Objective(metric="f1w"), Objective(metric="f2d", aggregate="max")]
@@ -107,6 +109,8 @@ def test_flags_change_a_preset_and_a_scenario_flag_each_of_its_scenarios():
     (["--preset", "engineering", "--user-mass"], "--user-mass: adds the paper's 80 kg user"),
     (["--preset", "engineering", "--speed-kmh", "61"], "--speed-kmh: Input should be less than or equal to 60"),
     (["--preset", "engineering", "--spec", "x.json"], "--spec: give --preset or --spec, not both"),
+    (["--preset", "engineering", "--set", "K_s=20000"], "--set K_s: is also a design variable"),
+    (["--set", "k_s=0.3"], "--set k_s: the paper model has no parameter k_s"),
     (["--spec", "/nonexistent/study.json"], "--spec: cannot read"),
     (["--constraint", "liftoff_f<0.02"], "--constraint: expected METRIC[:AGGREGATE]<=LIMIT"),
     (["--constraint", "liftoff_f:max<=x"], "--constraint: Input should be a valid number"),
@@ -156,10 +160,10 @@ def test_optimise_says_when_the_function_tolerance_stopped_it():
 
 
 def test_optimise_reviews_its_compromise(tmp_path):
-    """Its sensitivity in the study's scenarios, then its robustness beside the paper's chair (issue 19)."""
+    """Its sensitivity in the study's scenarios, then its robustness beside the nominal chair (issue 19)."""
     done = run(*SMALL[:-1])
     assert done.returncode == 0, done.stderr
     review = done.stdout.split("the compromise in the study's scenarios", 1)[1]
     assert "sensitivity of the compromise" in review and "flat directions" in review
     assert "robustness over scenarios the study did not see" in review
-    assert "56 scenarios" in review and "paper's chair" in review and "compromise" in review
+    assert "56 scenarios" in review and "nominal chair" in review and "compromise" in review

@@ -24,6 +24,18 @@ def test_metrics_are_the_studys_for_the_same_design():
     assert result.values["f1"][1, 1] != result.values["f1"][1, 0]  # the second design is the paper's chair
 
 
+def test_a_pitch_model_evaluation_is_the_pitch_studys_with_its_fixed_parameters():
+    chair = {"theta_c": 0.013, "d_zf": 150.0, "d_zr": 150.0, "user_x": -0.05, "user_z": 0.15}
+    design = {"K_s": 30_000.0, "c_zr": 120_000.0, "e": 0.25}
+    result = evaluate(EvaluationRequest(designs=[chair | design], scenarios=[ROAD, CURB], model="pitch"))
+    spec = StudySpec(variables={name: (0.5 * v, 2 * v) for name, v in design.items()}, scenarios=[ROAD, CURB],
+                     objectives=["f1w:mean", "f2d:mean"], model="pitch", parameters=chair)
+    study = StudyProblem(spec).every_metric(np.array([list(design.values())]))
+    for metric, values in study.items():
+        np.testing.assert_allclose(result.values[metric][:, 0], values[:, 0], rtol=1e-12, equal_nan=True)
+    assert result.values["pitch_acc_rms"][0, 0] > 0 and result.values["static_pitch"][1, 0] > 0
+
+
 def test_elasticities_are_central_differences_of_the_metrics():
     request = EvaluationRequest(designs=[{}], scenarios=[ROAD], sensitivity=["K_s", "m_s"], step=0.05)
     result = evaluate(request)
@@ -55,6 +67,16 @@ def test_a_variable_that_changes_nothing_is_a_flat_direction():
     assert set(data["sensitivity"]["elasticity"][0]) == {"road", "mean"}
 
 
+def test_a_matrix_band_in_hz_follows_each_speed():
+    roads = RobustnessMatrix(road_seeds=[1], road_classes=["B"], speeds_kmh=[4, 12], curb_heights=[],
+                             user_masses_kg=[0], band_hz=(0.5, 20)).scenarios()
+    for road in roads:
+        assert [omega * road.speed / (2 * np.pi) for omega in road.omega_band] == pytest.approx([0.5, 20.0])
+    with pytest.raises(ValidationError) as info:
+        RobustnessMatrix(band_hz=(20, 0.5))
+    assert info.value.errors()[0]["loc"] == ("band_hz",)
+
+
 def test_the_matrix_expands_to_named_scenarios():
     matrix = RobustnessMatrix(road_seeds=[1, 2], road_classes=["B", "D"], speeds_kmh=[4, 12], user_masses_kg=[0, 80],
                               curb_heights=[0.1])
@@ -82,6 +104,10 @@ def test_the_summary_spans_the_scenarios():
     ({"designs": [{}] * 50, "matrix": {}, "sensitivity": ["K_s"]}, ("designs",)),
     ({"matrix": {"speeds_kmh": [100]}}, ("matrix", "speeds_kmh")),
     ({"matrix": {"curb_heights": [-0.1]}}, ("matrix", "curb_heights")),
+    ({"designs": [{"k_s": 0.3}], "scenarios": [ROAD]}, ("designs", 0, "k_s")),  # the paper model has no pitch
+    ({"designs": [{"d_zf": 100.0}], "scenarios": [ROAD]}, ("designs", 0, "d_zf")),  # nor damped tyres in its kernel
+    ({"designs": [{}], "scenarios": [ROAD], "sensitivity": ["user_x"]}, ("sensitivity",)),
+    ({"designs": [{}], "scenarios": [ROAD], "model": "quarter"}, ("model",)),
 ])
 def test_bad_requests_name_their_field(body, loc):
     with pytest.raises(ValidationError) as info:

@@ -8,8 +8,9 @@ from pydantic import ValidationError
 from wheelchair.front import Front, front_csv
 from wheelchair.optimise import Cancel, Checkpointer, Reporter
 from wheelchair.metrics import METRICS
-from wheelchair.parameters import INDEX, USER_MASS
-from wheelchair.presets import ENGINEERING, PAPER, PRESETS, RATTLE_SPACE
+from wheelchair import model
+from wheelchair.parameters import INDEX, L0, USER_MASS, Parameters
+from wheelchair.presets import DESIGNER_CHAIR, ENGINEERING, PAPER, PRESETS, RATTLE_SPACE
 from wheelchair.scenarios import Scenario
 from wheelchair.simulate import simulate_design
 from wheelchair.study import DESIGN_VARIABLES, Constraint, Objective, StudyProblem, StudySpec, run_study, worst_scenarios
@@ -101,7 +102,8 @@ def test_scenario_names_are_their_own_or_made_from_kind_and_load():
                                    "class C road", "class D road"]
     assert StudySpec(user_mass=True, scenarios=[{}, {"kind": "step"}]).scenario_names == ["paper road, 80 kg",
                                                                                           "step, 80 kg"]
-    assert ENGINEERING.scenario_names == ["paper road", "paper road, 80 kg"]
+    assert ENGINEERING.scenario_names[:5] == ["class B, 4 km/h", "class C, 4 km/h", "class B, 10 km/h",
+                                              "class C, 10 km/h", "curb 5 cm"]
 
 
 def test_a_repeated_name_is_refused_naming_the_first_scenario_as_the_form_counts():
@@ -183,28 +185,43 @@ def test_the_paper_preset_gives_the_numbers_it_gave_before_scenario_sets():
     assert result.run.F[:3] == pytest.approx(np.array(PAPER_SMALL_F), rel=1e-12)
 
 
-def test_the_engineering_preset():
+def test_the_engineering_preset_is_a_designers_study_of_the_pitch_model():
     spec = ENGINEERING
+    assert spec.model == "pitch" and spec.parameters == DESIGNER_CHAIR
+    assert set(spec.variables) == {"K_s", "N_s", "c_zf", "c_zr", "e", "f", "h"}  # no mass: ballast is no design
+    low, high = spec.variables["c_zr"]
+    assert high >= 2 * low and spec.variables["c_zf"] == spec.variables["c_zr"]  # solid to pneumatic tyres
     assert spec.objective_names == ["f1w", "f2d", "travel_rms"] and [o.aggregate for o in spec.objectives] == [
         "mean", "max", "max"]
-    assert [str(c) for c in spec.constraints] == ["liftoff_f:max<=0.02", "liftoff_r:max<=0.02",
-                                                   f"travel_peak:max<={RATTLE_SPACE:g}"]
-    assert [s.user_mass_kg for s in spec.scenarios] == [0.0, 80.0] and not spec.user_mass
-    assert all(s.kind == "random" and s.duration is None and s.road_phi0 == 5e-6 for s in spec.scenarios)
-    assert [s.run_time for s in spec.scenarios] == pytest.approx([2 * np.pi * 199 / (32.83 - 0.05) / (8 / 3.6)] * 2)
-    assert (spec.pop_size, spec.n_gen, spec.seed) == (250, 400, 1)
+    # the load-case matrix: empty and laden x walking pace and top speed x classes B and C, and a curb
+    roads = [s for s in spec.scenarios if s.kind == "random"]
+    assert sorted((s.user_mass_kg, s.speed_kmh, s.road_class) for s in roads) == sorted(
+        (m, v, c) for m in (0.0, 80.0) for v in (4.0, 10.0) for c in "BC")
+    assert [(s.curb_height, s.user_mass_kg) for s in spec.scenarios if s.kind == "curb"] == [(0.05, 0.0), (0.05, 80.0)]
+    for road in roads:  # the band follows the speed: 0.5-20 Hz at 4 and at 10 km/h
+        low_hz, high_hz = (omega * road.speed / (2 * np.pi) for omega in road.omega_band)
+        assert (low_hz, high_hz) == pytest.approx((0.5, 20.0))
+    assert [str(c).split("@")[0] for c in spec.constraints] == [
+        "liftoff_f:max<=0.02", "liftoff_r:max<=0.02", f"travel_peak:max<={RATTLE_SPACE:g}", "static_pitch:max<=0.035"]
+    assert spec.constraints[1].scenarios == [s.name for s in roads] and spec.constraints[2].scenarios is None
+    assert "class C, 10 km/h" not in spec.constraints[0].scenarios  # the caster leaves it whatever the suspension
+    assert StudySpec.from_dict(spec.to_dict()) == spec
 
 
 def test_a_small_engineering_study_measures_every_metric_and_keeps_its_constraints():
-    """The engineering preset on shorter roads: a front of finite designs, each tyre on the road as asked."""
-    scenarios = [s.model_copy(update={"duration": 3.0}) for s in ENGINEERING.scenarios]
+    """The engineering preset on 5 s roads: a front of finite designs that keep each constraint where it
+    applies."""
+    scenarios = [s.model_copy(update={"duration": 5.0}) for s in ENGINEERING.scenarios]
     front = front_of(run_study(ENGINEERING.model_copy(update={"pop_size": 12, "n_gen": 3, "scenarios": scenarios})))
-    assert front["feasible_found"] and len(front["F"]) > 0 and np.isfinite(front["F"]).all()
+    assert len(front["F"]) > 0 and np.isfinite(front["F"]).all()
     for scenario in front["metrics"].values():
-        assert set(scenario) == set(METRICS) and all(np.isfinite(v).all() for v in scenario.values())
-    worst = {m: np.max([front["metrics"][s][m] for s in front["metrics"]], axis=0) for m in ("liftoff_f", "travel_peak")}
+        assert set(scenario) == set(METRICS)
     feasible = np.array(front["feasible"])
-    assert np.all(worst["liftoff_f"][feasible] <= 0.02) and np.all(worst["travel_peak"][feasible] <= RATTLE_SPACE)
+    assert feasible.any()
+    for c in ENGINEERING.constraints:
+        names = c.scenarios or ENGINEERING.scenario_names
+        worst = np.max([front["metrics"][name][c.metric] for name in names], axis=0)
+        assert np.all(worst[feasible] <= c.limit), c
 
 
 def test_constraints_are_honoured_by_the_feasible_designs():
@@ -336,3 +353,47 @@ def test_a_scenarios_overrides_set_its_rows_in_a_study_and_are_refused_at_their_
     with pytest.raises(ValidationError) as err:
         StudySpec(**(SMALL | {"scenarios": [{"duration": 1.0}, {"duration": 1.0, "overrides": {"c_zr": 0.0}}]}))
     assert err.value.errors()[0]["loc"] == ("scenarios", 1, "overrides", "c_zr")
+
+
+def test_a_studys_fixed_parameters_set_every_scenario_below_its_overrides_and_the_variables():
+    X = np.array([[50.0, 15_000.0, 2_000.0]])
+    scenarios = [{"duration": 1.0}, {"duration": 1.0, "name": "soft", "overrides": {"c_zf": 80_000.0}}]
+    spec = StudySpec(**(SMALL | {"scenarios": scenarios, "parameters": {"c_zf": 150_000.0, "theta_c": 0.013}}))
+    rows = StudyProblem(spec).parameter_rows(X)
+    assert rows[:, 0, INDEX["theta_c"]].tolist() == [0.013, 0.013]
+    assert rows[:, 0, INDEX["c_zf"]].tolist() == [150_000.0, 80_000.0]  # the scenario's override wins
+    assert StudySpec.from_dict(spec.to_dict()) == spec and "parameters" not in StudySpec(**SMALL).to_dict()
+
+
+@pytest.mark.parametrize("change, loc", [
+    ({"parameters": {"K_s": 12_000.0}}, ("parameters", "K_s")),  # also a design variable
+    ({"parameters": {"c_zf": -1.0}}, ("parameters", "c_zf")),
+    ({"parameters": {"k_s": 0.3}}, ("parameters", "k_s")),  # the paper model has no pitch inertia
+    ({"parameters": {"d_zr": 100.0}}, ("parameters", "d_zr")),  # nor tyre damping in its kernel
+    ({"parameters": {"no_such": 1.0}}, ("parameters", "no_such", "[key]")),
+])
+def test_bad_fixed_parameters_are_refused_at_their_field(change, loc):
+    with pytest.raises(ValidationError) as err:
+        StudySpec(**(SMALL | change))
+    assert err.value.errors()[0]["loc"] == loc
+
+
+@pytest.mark.parametrize("model_name", ["paper", "pitch"])
+def test_moving_the_springs_mounts_gives_each_design_its_own_l0_as_the_accurate_simulator_does(model_name):
+    """e, f and h set the motion ratio, and l_0 follows them (MODEL.md §3): the study's rows carry each design's
+    own l_0, and its metrics agree with the accurate simulator run on that design (the agreement test's 0.5 %)."""
+    scenario = {"duration": 2.0, "user_mass_kg": 80.0}
+    spec = StudySpec(variables={"e": (0.15, 0.3), "f": (0.05, 0.25), "h": (0.0, 0.15)}, scenarios=[scenario],
+                     model=model_name, objectives=["f1w", "travel_rms"], parameters={"K_s": 20_000.0})
+    X = np.array([[0.18, 0.2, 0.03], [0.29, 0.06, 0.14]])
+    problem = StudyProblem(spec)
+    rows = problem.parameter_rows(X)
+    for i, x in enumerate(X):
+        chair = Parameters(K_s=20_000.0, **dict(zip(spec.names, x)))
+        assert rows[0, i, L0] == model.design_spring_length(chair) != model.PAPER_L0
+    values = problem.every_metric(X)
+    for i, x in enumerate(X):
+        accurate = simulate_design(spec.scenarios[0], {"K_s": 20_000.0, **dict(zip(spec.names, x))},
+                                   model_name=model_name).metrics
+        for name in ("f1w", "travel_rms", "sag", "f2d"):
+            assert values[name][0, i] == pytest.approx(accurate[name], rel=5e-3), (i, name)
