@@ -10,6 +10,14 @@ import { changeClass, changeSense, percentChange } from "../nominal.js";
 import { purge } from "../plots.js";
 import { ScenarioBreakdown, simulateEveryScenario, studyScenarios } from "./study-scenarios.js";
 
+/** A constraint's aggregated value and G for one design; when broken (G > 0, red), the scenario of largest G. */
+function marginCell(constraint, g, scenario, cls) {
+  const broken = g > 0;
+  return h("td", { class: cls + (broken ? " violated" : ""), dataset: { scenario: broken ? scenario ?? "" : "" } },
+    fmt(constrainedValue(constraint, g), 5),
+    h("div", { class: "small muted" }, `G ${fmt(g, 3)}${broken && scenario ? ` in ${scenario}` : ""}`));
+}
+
 export class DecisionPanel {
   constructor(catalogue, selection, { spec, studyId, isActive }) {
     this.catalogue = catalogue;
@@ -25,6 +33,7 @@ export class DecisionPanel {
     this.facts = h("dl", { class: "facts" });
     this.simulateButton = h("button", { type: "button", class: "primary", onclick: () => this.simulate() }, "Simulate this design");
     this.clearButton = h("button", { type: "button", onclick: () => selection.select(null, "clear") }, "Clear selection");
+    this.sheetLink = h("a", { class: "button", dataset: { region: "sheet-link" } }, "Design sheet");
     this.table = h("div", { class: "table-scroll" });
     this.simStatus = h("p", { class: "status-line", "aria-live": "polite" });
     this.simResults = h("div", { dataset: { region: "simulation" } });
@@ -37,7 +46,7 @@ export class DecisionPanel {
           h("h3", {}, "Selected design"),
           h("div", { class: "field" }, h("label", { for: "design-picker" }, "Design (sorted by the chosen norm when the study has finished)"), this.picker),
           this.facts,
-          h("div", { class: "toolbar", style: "margin-top: .6rem" }, this.simulateButton, this.clearButton)),
+          h("div", { class: "toolbar", style: "margin-top: .6rem" }, this.simulateButton, this.sheetLink, this.clearButton)),
         h("div", {}, h("h3", {}, "Compromise and best design per objective (cf. the paper's Tab. 8)"), this.table)),
       h("h3", { style: "margin-top: 1rem" }, "Every metric in every scenario (the study's evaluator)"),
       this.breakdown.el,
@@ -70,6 +79,8 @@ export class DecisionPanel {
     this.simulateButton.textContent = selection.index === null && compromise !== null ? "Simulate the suggested compromise" : "Simulate this design";
     this.simulateButton.disabled = target === null || this.running;
     this.clearButton.disabled = selection.index === null;
+    this.sheetLink.hidden = target === null || !model.final;
+    if (target !== null) this.sheetLink.href = `#/study/${this.studyId}/design/${target}`;
     replace(this.facts, target === null
       ? [h("dt", {}, "none"), h("dd", {}, "click a point in any figure, or pick one above")]
       : [h("dt", {}, "design"), h("dd", { dataset: { selected: target } }, `#${target}${target === compromise ? " (suggested compromise)" : ""}${selection.index === null ? ", not selected" : ""}`),
@@ -118,12 +129,8 @@ export class DecisionPanel {
     // each constraint: the aggregated metric it limits (and its margin G, <= 0 met), then feasibility
     const constraintRows = model.constraints.map((con, k) => h("tr", { dataset: { constraint: k } },
       h("th", { scope: "row" }, constraintLabel(con), h("span", { class: "unit" }, ` (${catalogue.unit(con.metric) || "–"})`)),
-      columns.map((c) => {
-        const g = front.G?.[c.index]?.[k];
-        return h("td", { class: isSel(c) + (g > 0 ? " violated" : "") }, fmt(constrainedValue(con, g), 5), h("div", { class: "small muted" }, `G ${fmt(g, 3)}`));
-      }),
-      nominal ? h("td", { class: "num nominal-col" + (front.nominal.G?.[k] > 0 ? " violated" : "") },
-        fmt(constrainedValue(con, front.nominal.G?.[k]), 5), h("div", { class: "small muted" }, `G ${fmt(front.nominal.G?.[k], 3)}`)) : null));
+      columns.map((c) => marginCell(con, front.G?.[c.index]?.[k], front.G_scenario?.[c.index]?.[k], isSel(c))),
+      nominal ? marginCell(con, front.nominal.G?.[k], front.nominal.G_scenario?.[k], "num nominal-col") : null));
     const feasibleRow = model.constraints.length ? h("tr", {}, h("th", { scope: "row" }, "feasible"),
       columns.map((c) => h("td", { class: isSel(c) }, model.feasible[c.index] ? "yes" : "no")),
       nominal ? h("td", { class: "num nominal-col" }, front.nominal.feasible ? "yes" : "no") : null) : null;
