@@ -195,10 +195,12 @@ export function checkboxField({ path, label, checked, help }) {
   return { el, input };
 }
 
-export function textField({ path, label, value, placeholder, maxlength }) {
+export function textField({ path, label, value, placeholder, maxlength, unit, help }) {
   const id = inputId(path);
   const input = h("input", { id, name: path, type: "text", value: value ?? "", placeholder, maxlength, "aria-describedby": errorId(path) });
-  const el = h("div", { class: "field", dataset: { path } }, h("label", { for: id }, label), input, errorSlot(path));
+  const el = h("div", { class: "field", dataset: { path } },
+    h("label", { for: id }, label, unit ? h("span", { class: "unit" }, ` (${unit})`) : null), input,
+    help ? h("p", { class: "help" }, help) : null, errorSlot(path));
   return { el, input };
 }
 

@@ -5,8 +5,8 @@
 // (scenarios.1.speed_kmh, constraints.0.limit), so a 422's `loc` lands at its field.
 
 import { h, replace } from "./dom.js";
-import { errorSlot, inputId, numberField, parseNumber, rulesOf, rulesOfProperty, selectField, textField } from "./forms.js";
-import { escapeHtml, fmt, symbol } from "./labels.js";
+import { errorId, errorSlot, inputId, numberField, parseNumber, rulesOf, rulesOfProperty, selectField, textField } from "./forms.js";
+import { escapeHtml, fmt, prettyUnit, symbol } from "./labels.js";
 
 const AGGREGATES = ["mean", "max"]; // over the scenarios
 const UNSET = "";
@@ -44,8 +44,75 @@ export function scenarioKinds(allSchemas) {
   });
 }
 
-/** One input of a scenario field, from its schema: a choice (enum), a text or a number; {el, input, read(errors)}. */
-function kindField(path, prop, value) {
+/**
+ * Parameter values by name ({d_zf: 150}), as a study's fixed `parameters` or a scenario's `overrides`: a row per
+ * parameter (any of `parameters`: /defaults' name, unit, description, default), its value in SI units with the
+ * unit beside it. Each row's path is prefix.NAME ("scenarios.1.overrides.d_zf"), so that a 422 lands at its row.
+ * {el, input: {value: the rows as typed}, read(errors) -> {name: number} or undefined, set(values)}.
+ */
+export function parametersField({ prefix, legend, help, parameters, value }) {
+  const byName = Object.fromEntries(parameters.map((p) => [p.name, p]));
+  const list = h("div", { class: "fields parameter-rows" });
+  let rows = [];
+  const unused = () => parameters.find((p) => !rows.some((r) => r.select.value === p.name))?.name ?? parameters[0].name;
+  const add = h("button", { type: "button", onclick: () => { addRow(unused(), ""); rows.at(-1).input.focus(); } }, "Add a parameter");
+
+  function addRow(name, typed) {
+    const select = h("select", { "aria-label": `${legend}: which parameter` },
+      parameters.map((p) => h("option", { value: p.name, selected: p.name === name }, p.name)));
+    const input = h("input", { type: "text", inputmode: "decimal", autocomplete: "off", spellcheck: "false", value: typed ?? "" });
+    const label = h("label", {});
+    const about = h("p", { class: "help" });
+    const slot = h("p", { class: "field-error", "aria-live": "polite" });
+    const row = { select, input, el: null, path: "" };
+    const remove = h("button", { type: "button", class: "link", onclick: () => { rows = rows.filter((r) => r !== row); row.el.remove(); } }, "remove");
+    row.el = h("div", { class: "field parameter-row" }, label, h("div", { class: "inline" }, select, input, remove), about, slot);
+    const describe = () => { // the row's path, ids and unit follow the parameter chosen
+      const p = byName[select.value];
+      row.path = `${prefix}.${p.name}`;
+      row.el.dataset.path = row.path;
+      input.id = inputId(row.path);
+      slot.id = errorId(row.path);
+      input.setAttribute("aria-describedby", slot.id);
+      label.htmlFor = input.id;
+      label.replaceChildren(`${p.name} `, h("span", { class: "unit" }, `(${prettyUnit(p.unit) || "–"})`));
+      input.placeholder = `paper: ${fmt(p.default)}`;
+      about.textContent = p.description;
+    };
+    select.addEventListener("change", describe);
+    describe();
+    rows.push(row);
+    list.append(row.el);
+  }
+
+  function set(values) {
+    rows = [];
+    list.replaceChildren();
+    for (const [name, v] of Object.entries(values ?? {})) if (byName[name]) addRow(name, String(v));
+  }
+  set(value);
+  const el = h("div", { class: "field span-all parameters-field", dataset: { path: prefix } },
+    h("span", { class: "label" }, legend), help ? h("p", { class: "help" }, help) : null,
+    list, h("div", { class: "toolbar" }, add), errorSlot(prefix));
+  return {
+    el, set,
+    input: { get value() { return Object.fromEntries(rows.map((r) => [r.select.value, r.input.value])); } },
+    read(errors) {
+      const out = {};
+      for (const r of rows) {
+        const { value: number, message } = parseNumber(r.input, {}, true);
+        if (message) errors.set(r.path, message);
+        else if (r.select.value in out) errors.set(r.path, "given twice");
+        else out[r.select.value] = number;
+      }
+      return Object.keys(out).length ? out : undefined;
+    },
+  };
+}
+
+/** One input of a scenario field, from its schema: a choice (enum), a text or a number; {el, input, read(errors)}.
+ * `parameters` (the study form's): a scenario's overrides are edited; without, they are kept as given. */
+function kindField(path, prop, value, parameters) {
   const branch = prop.anyOf?.find((b) => b.type !== "null") ?? prop;
   const optional = !!prop.anyOf?.some((b) => b.type === "null");
   const label = prop.label ?? prop.title;
@@ -55,11 +122,15 @@ function kindField(path, prop, value) {
     const field = selectField({ path, label, value: value ?? UNSET, options });
     return { el: field.el, input: field.select, read: () => (field.select.value === UNSET ? undefined : field.select.value) };
   }
-  if (branch.type === "object") { // a scenario's parameter overrides: kept as a preset or file gave them, not edited here
+  if (branch.type === "object") { // a scenario's parameter overrides
+    if (parameters) {
+      return parametersField({ prefix: path, legend: label, parameters, value,
+        help: "In this scenario only (what is not known, e.g. tyre damping at half and twice its value): above the study's fixed parameters, below the design variables." });
+    }
     return { el: h("span"), input: { value }, read: () => (value && Object.keys(value).length ? value : undefined) };
   }
   if (branch.type === "string" || branch.type === "array") { // an array (a band) reads from its text "0.5,20"
-    const field = textField({ path, label, value, maxlength: branch.maxLength, placeholder: prop.placeholder });
+    const field = textField({ path, label, value, maxlength: branch.maxLength, placeholder: prop.placeholder, unit: prop.unit, help: prop.help });
     return { ...field, read: () => field.input.value.trim() || undefined };
   }
   return numberField({ path, label, unit: prop.unit, value, rules: rulesOfProperty(prop), required: !optional, help: prop.help });
@@ -70,7 +141,7 @@ function kindField(path, prop, value) {
  * was typed into a field of the same name). `prefix` is the request's path ("scenario", "scenarios.2");
  * `start` a Scenario body (its kind's defaults fill the rest). Returns {el, read, snapshot, focus}.
  */
-export function scenarioFieldset({ prefix, legend, kinds, start, remove, massNote }) {
+export function scenarioFieldset({ prefix, legend, kinds, start, remove, massNote, parameters = null }) {
   const byKind = Object.fromEntries(kinds.map((k) => [k.kind, k]));
   const typed = { ...(start ?? {}) }; // field -> value, kept across kinds
   const kind = selectField({ path: `${prefix}.kind`, label: byKind[kinds[0].kind].schema.properties.kind.label ?? "Kind",
@@ -84,12 +155,12 @@ export function scenarioFieldset({ prefix, legend, kinds, start, remove, massNot
     keepTyped();
     const info = byKind[kind.select.value];
     const properties = Object.entries(info.schema.properties).filter(([name]) => name !== "kind");
-    fields = Object.fromEntries(properties.map(([name, prop]) => [name, kindField(`${prefix}.${name}`, prop, name in typed ? typed[name] : prop.default)]));
+    fields = Object.fromEntries(properties.map(([name, prop]) => [name, kindField(`${prefix}.${name}`, prop, name in typed ? typed[name] : prop.default, parameters)]));
     const period = info.schema.default_duration == null ? "one period of the road" : `${fmt(info.schema.default_duration)} s`;
     description.textContent = `${info.description}. Default duration ${period}; ${massNote(info.schema.paper_mass)}.`;
     if (fields.duration) fields.duration.input.placeholder = `default: ${period}`;
-    const { name, ...rest } = fields;
-    replace(box, [kind.el, name?.el, description, ...Object.values(rest).map((f) => f.el)].filter(Boolean));
+    const { name, overrides, ...rest } = fields; // the overrides last: a list as wide as the fieldset
+    replace(box, [kind.el, name?.el, description, ...Object.values(rest).map((f) => f.el), overrides?.el].filter(Boolean));
   }
   kind.select.addEventListener("change", render);
   render();
@@ -120,14 +191,15 @@ export function simulationScenarioFieldset(allSchemas, initial = {}) {
     massNote: (mass) => `m_s = ${fmt(mass)} kg`, remove: null });
 }
 
-/** The scenario set: add and remove scenarios, each with its kind's fields. */
-export function scenarioSetFieldset(allSchemas, initial) {
+/** The scenario set: add and remove scenarios, each with its kind's fields and its parameter overrides (any of
+ * `parameters`, /defaults'). */
+export function scenarioSetFieldset(allSchemas, initial, parameters) {
   const max = rulesOf(allSchemas, "StudySpec", "scenarios").maxItems ?? rulesOf(allSchemas, "OptimisationCreate", "scenarios").maxItems ?? 20;
   const kinds = scenarioKinds(allSchemas);
   const list = rowList({
     prefix: "scenarios", initial, min: 1, max, addLabel: "Add a scenario",
     build: (k, value, { remove }) => scenarioFieldset({ prefix: `scenarios.${k}`, legend: `Scenario ${k + 1}`, kinds, start: value,
-      remove, massNote: () => "the design's m_s plus the user's mass" }),
+      remove, parameters, massNote: () => "the design's m_s plus the user's mass" }),
   });
   const el = h("fieldset", { class: "scenarios-fieldset" },
     h("legend", {}, "Scenarios (every design is simulated in each)"),

@@ -8,7 +8,7 @@ import {
   selectField, showInline, textField,
 } from "../forms.js";
 import { escapeHtml, fmt, symbol } from "../labels.js";
-import { constraintsFieldset, objectivesSetFieldset, presetBar, scenarioSetFieldset } from "../scenario-form.js";
+import { constraintsFieldset, objectivesSetFieldset, parametersField, presetBar, scenarioSetFieldset } from "../scenario-form.js";
 
 export const NAME = "new";
 
@@ -25,7 +25,10 @@ export async function mount(root, _params, ctx) {
   const name = textField({ path: "name", label: "Name (optional)", maxlength: 200, placeholder: "e.g. class C road, 8 km/h",
     value: source ? `${source.name ?? `study ${source.id.slice(0, 8)}`} (2)`.slice(0, 200) : "" });
   name.el.classList.add("span-2");
-  const scenarios = scenarioSetFieldset(allSchemas, study.scenarios);
+  const scenarios = scenarioSetFieldset(allSchemas, study.scenarios, defaults.parameters);
+  // the chair's fixed parameters (StudySpec.parameters): in every scenario, below its overrides and the variables
+  const fixed = parametersField({ prefix: "parameters", legend: "Parameters of the chair in every scenario", parameters: defaults.parameters,
+    value: study.parameters, help: "Values that replace the paper's (Tab. 1) for the whole study, e.g. tyre damping d_zf, d_zr in the pitch model; a scenario's own parameters and the design variables take precedence. Empty: the paper's chair." });
   const model = modelField(defaults.models, study.model);
   const variables = variablesFieldset(catalogue, everyVariable(defaults.models), study.variables);
   const showModelsVariables = () => variables.offer(model.model().design_variables.map((v) => v.name));
@@ -67,7 +70,8 @@ export async function mount(root, _params, ctx) {
         h("div", { class: "fields" }, name.el, model.el, ...Object.values(ga).map((f) => f.el), termination.el),
         userMass.el,
         h("details", {}, h("summary", {}, "Advanced settings"), h("div", { class: "fields" }, ...Object.values(advanced).map((f) => f.el))))),
-    variables.el,
+    h("div", { class: "stack" }, variables.el,
+      h("fieldset", { dataset: { region: "fixed-parameters" } }, h("legend", {}, "Fixed parameters"), fixed.el)),
     h("div", { class: "form-actions wide" }, submit, status));
   const errors = new FormErrors(form, summary);
 
@@ -85,6 +89,8 @@ export async function mount(root, _params, ctx) {
     };
     const label = name.input.value.trim();
     if (label) body.name = label;
+    const parameters = fixed.read(errors);
+    if (parameters) body.parameters = parameters;
     for (const [key, field] of Object.entries({ ...ga, ...advanced })) {
       const value = field.read(errors);
       if (value !== undefined) body[key] = value;
@@ -114,6 +120,7 @@ export async function mount(root, _params, ctx) {
     objectives.set(preset.objectives);
     constraints.set(preset.constraints);
     variables.set(preset.variables);
+    fixed.set(preset.parameters);
     for (const [key, field] of Object.entries({ ...ga, ...advanced })) field.input.value = preset[key] ?? "";
     userMass.input.checked = !!preset.user_mass;
     model.select.value = preset.model ?? defaults.models[0].name;
