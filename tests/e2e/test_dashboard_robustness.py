@@ -70,7 +70,7 @@ def test_the_robustness_matrix_is_kept_in_the_url(page, dashboard, browser):
     context = browser.new_context(viewport=LAPTOP)
     other = context.new_page()
     other.goto(url)
-    expect(other.locator("#f-matrix-road_classes")).to_have_value("C")
+    expect(other.locator("#f-matrix-road_classes")).to_have_value("C", timeout=LONG)  # a fresh browser, under load
     expect(other.locator("#f-matrix-curb_heights")).to_have_value("")
     shown = other.locator("[data-region=robustness] tr[data-metric='travel_rms'] td")
     expect(shown).to_have_count(2, timeout=LONG)
