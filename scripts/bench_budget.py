@@ -5,7 +5,7 @@ and peak RSS (ru_maxrss). The cases sit at the default limits (backend/app/core/
 
 - simulation: a random road of MAX_SINES = 2000 sines over the distance that makes MAX_ROAD_TERMS (25 m at
   8 km/h), the accurate simulator (the worker's SimulationRequest.run);
-- study: MAX_SCENARIOS = 8 such roads and MAX_POP_SIZE = 1000 designs, one generation (a study's memory is its
+- study: MAX_SCENARIOS (12) such roads and MAX_POP_SIZE = 1000 designs, one generation (a study's memory is its
   road tables and its population; more generations repeat the same work);
 - the same study's road tables alone, built in slices (today) and in one product per table (before issue 22).
 

@@ -75,10 +75,10 @@ class Settings(BaseSettings):
     MAX_SINES: int = 2000  # sines of a random road
     # work of one random road: its sines x its points tabulated every 0.5 mm over the distance driven (the
     # study's road table, built once per scenario, and the simulator's cost both grow with it). The presets
-    # use 5 and 16 million; 2000 sines over 1000 m (60 s at 60 km/h) would be 4 billion (4 minutes, and 30
+    # use 4.4 to 11.3 million; 2000 sines over 1000 m (60 s at 60 km/h) would be 4 billion (4 minutes, and 30
     # GiB before the table was built in slices)
     MAX_ROAD_TERMS: int = 100_000_000
-    MAX_SCENARIOS: int = 8  # scenarios of one study
+    MAX_SCENARIOS: int = 12  # scenarios of one study (the engineering preset has 10)
     MAX_SIMULATED_SECONDS: float = 1e7  # pop_size * n_gen * the durations of a study's scenarios
     MAX_BODY_BYTES: int = 65_536
     MAX_HEADER_BYTES: int = 16_384  # request line's target and headers together (431 beyond)
