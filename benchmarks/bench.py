@@ -36,6 +36,7 @@ from pymoo.problems import get_problem
 from wheelchair import batch, model, pitch_model
 from wheelchair.batch import BatchEvaluator
 from wheelchair.ga import GASettings
+from wheelchair.presets import ENGINEERING, PAPER
 from wheelchair.optimise import ScaledProblem, optimise
 from wheelchair.parameters import Parameters
 from wheelchair.simulate import simulate
@@ -331,10 +332,12 @@ def _study_summary(out: str) -> dict:
             "n_front": len(front["F"]), "finite": finite, "table": front.get("table")}
 
 
-def cli_study(preset: str, kernel_name: str, pop_size: int, n_gen: int) -> tuple[float, float, dict]:
-    """(wall, CPU, summary) of `optimise --preset PRESET --json` at this scale in a fresh process, on a kernel."""
-    argv = [sys.executable, "-c", CLI_WITH_KERNEL, kernel_name, "optimise", "--preset", preset,
-            "--pop-size", str(pop_size), "--generations", str(n_gen), "--json"]
+def cli_study(preset: str, kernel_name: str, pop_size: int | None = None, n_gen: int | None = None
+              ) -> tuple[float, float, dict]:
+    """(wall, CPU, summary) of `optimise --preset PRESET --json` at this scale (unset: the preset's) in a fresh
+    process, on a kernel."""
+    scale = [] if pop_size is None else ["--pop-size", str(pop_size), "--generations", str(n_gen)]
+    argv = [sys.executable, "-c", CLI_WITH_KERNEL, kernel_name, "optimise", "--preset", preset, *scale, "--json"]
     wall, cpu, out = command_times(argv, 1)
     return wall[0], cpu[0], _study_summary(out)
 
@@ -366,12 +369,15 @@ def studies(pop_size: int = 250, n_gen: int = 400, repeats: int = REPEATS) -> No
             x = ", ".join(f"{k} {v:.5g}" for k, v in row["x"].items())
             f = ", ".join(f"{k} {v:.5g}" for k, v in row["f"].items())
             print(f"  {row['label']:>12}: {f} | {x}")
-    w, c, summary = cli_study("engineering", "new", pop_size, n_gen)
+    w, c, summary = cli_study("engineering", "new")
     state = "" if summary["finite"] else "; NOT every objective of its front is finite"
-    print(f"  engineering preset, SIMD kernel: {w:.1f} s wall, {c:.1f} s CPU, final hypervolume "
-          f"{summary['hypervolume']:.6g}, {summary['n_front']} designs on the front{state}; {load()}")
-    print(f"  engineering / paper preset (issue 10 target <= 3x, for ~6.9x the simulated road time): "
-          f"{w / np.median(wall['new']):.2f}x wall, {c / np.median(cpu['new']):.2f}x CPU")
+    print(f"  engineering preset (the designer's study, pitch model, at its own scale): {w:.1f} s wall, {c:.1f} s "
+          f"CPU, final hypervolume {summary['hypervolume']:.6g}, {summary['n_front']} designs on the front{state}; "
+          f"{load()}")
+    designer = ENGINEERING.pop_size * ENGINEERING.n_gen * sum(s.run_time for s in ENGINEERING.scenarios)
+    paper = pop_size * n_gen * sum(s.run_time for s in PAPER.scenarios)  # design-seconds of road simulated
+    print(f"  CPU per design-second of road, engineering / paper preset: "
+          f"{(c / designer) / (np.median(cpu['new']) / paper):.2f}x (the pitch model, ten scenarios)")
 
 
 def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400, parts=PARTS) -> None:
