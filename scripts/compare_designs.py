@@ -6,7 +6,7 @@ matrix of roads, speeds, loads and curbs that the studies did not see.
 
 The designs: the nominal chair (the preset's fixed parameters with the paper's Tab. 1 suspension), the paper
 preset's compromise and the paper-model engineering compromise of docs/studies.md (their masses, spring, damper
-and tyres on the designer's chair), and the compromise of the given front. Prints a Markdown table.
+and tyres on the designer's chair), and the compromise of the given front. Prints two Markdown tables: the README's, and every metric.
 """
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ import json
 import numpy as np
 
 from wheelchair.evaluate import EvaluationRequest, RobustnessMatrix, evaluate
+from wheelchair.metrics import METRICS
 from wheelchair.presets import BAND_HZ, ENGINEERING, LIFTOFF_LIMIT, RATTLE_SPACE, STATIC_PITCH_LIMIT
 
 # docs/studies.md, "The paper preset's compromise beside the engineering preset's" (250 x 400, seed 1)
@@ -42,6 +43,9 @@ def main() -> None:
           f"{matrix.speeds_kmh} km/h, {matrix.user_masses_kg} kg, curbs {matrix.curb_heights} m, band {BAND_HZ} Hz")
     for line in table(result, names):
         print(line)
+    print()
+    for line in every_metric(result, names):
+        print(line)
 
 
 def table(result, names: list[str]) -> list[str]:
@@ -64,6 +68,22 @@ def table(result, names: list[str]) -> list[str]:
     rows["runs that diverged"] = [str(len(d)) for d in result.diverged()]
     lines = ["| | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
     return lines + [f"| {label} | " + " | ".join(cells) + " |" for label, cells in rows.items()]
+
+
+def every_metric(result, names: list[str]) -> list[str]:
+    """Each metric's mean over the scenarios that ran, and in how many scenarios a design beats the nominal chair
+    (smaller is better; the sag by its size)."""
+    lines = ["| metric (mean over the matrix; better than the nominal in) | " + " | ".join(names) + " |",
+             "|---" * (len(names) + 1) + "|"]
+    for metric, v in result.values.items():
+        size = np.abs(v)
+        ran = np.isfinite(v) & np.isfinite(v[:, :1])
+        wins = np.sum(ran & (size < size[:, :1]), axis=0)
+        means = np.nanmean(v, axis=0)
+        cells = [f"{m:.4g}" if d == 0 else f"{m:.4g} ({w} of {n})"
+                 for d, (m, w, n) in enumerate(zip(means, wins, ran.sum(axis=0)))]
+        lines.append(f"| {metric} ({METRICS[metric].unit}) | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _cells(values) -> list[str]:
