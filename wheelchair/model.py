@@ -192,16 +192,19 @@ def design_spring_length(params: Parameters) -> float:
 
 
 def solve_spring_length(params: Parameters) -> float:
-    """l_0 solved for the geometry of `params` (`spring_lengths` of its one row)."""
-    return float(spring_lengths(vector(params, l0=0.0)[None])[0])
+    """l_0 solved for the geometry of `params` (`spring_lengths` of its one row); ValueError if there is none."""
+    l0 = float(spring_lengths(vector(params, l0=0.0)[None])[0])
+    if not np.isfinite(l0):
+        raise ValueError("no heave in [-0.5, 0.5] m carries the nominal chair at its design arm angle")
+    return l0
 
 
 def spring_lengths(P: np.ndarray) -> np.ndarray:
     """l_0 (n,) of each row of P (n, n_vector), from its geometry alone: the unladen nominal chair (Tab. 1
     masses and stiffnesses, m_s = 50 kg) with that geometry rests on flat ground with the arm at gamma_c.
     Bisect for the heave z that carries its weight at that angle, then find the spring tension that
-    balances the arm, hence l_0. Vectorised, so that a study whose variables move the spring's mounts
-    gets each design's own l_0 every generation."""
+    balances the arm, hence l_0 (NaN where no heave in [-0.5, 0.5] m carries it). Vectorised, so that a
+    study whose variables move the spring's mounts gets each design's own l_0 every generation."""
     nominal = np.tile(vector(PAPER_CHAIR, l0=0.0), (len(P), 1))
     geometry = [INDEX[k] for k in GEOMETRY]
     nominal[:, geometry] = np.asarray(P, dtype=float)[:, geometry]
@@ -210,6 +213,8 @@ def spring_lengths(P: np.ndarray) -> np.ndarray:
     cg, sg = np.cos(gam), np.sin(gam)
     weight = (p[M_S] + p[M_C] + p[M_FT] + p[M_RT]) * p[G]
     low, high = np.full(len(P), -0.5), np.full(len(P), 0.5)
+    carried = [sum(tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)[:2]) for z in (low, high)]
+    bracketed = (carried[0] >= weight) & (carried[1] < weight)  # else no heave in between carries it: NaN
     for _ in range(64):  # the tyres' load falls as z rises; 64 halvings of 1 m reach the spacing of doubles
         z = 0.5 * (low + high)
         F_zf, F_zr, _, _ = tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
@@ -221,7 +226,7 @@ def spring_lengths(P: np.ndarray) -> np.ndarray:
     # the arm; the spring must supply T dL/dgamma equal to it.
     p[L0] = length
     _, q_g_without_spring, _, _ = forcing(z, gam, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
-    return length - q_g_without_spring / dL / p[K_S]
+    return np.where(bracketed, length - q_g_without_spring / dL / p[K_S], np.nan)
 
 
 def vector(params: Parameters, l0: float | None = None) -> np.ndarray:

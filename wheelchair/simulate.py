@@ -353,7 +353,7 @@ def no_equilibrium(params: Parameters, scenario: Scenario, start: str = "equilib
         static_state(params, model_name)
     except ParameterError as err:  # model.equilibrium: the solver found no rest state
         return err.reason
-    except ValueError:  # brentq in model.design_spring_length: no heave carries the nominal chair
+    except ValueError:  # model.solve_spring_length: no heave carries the nominal chair
         return ("no static equilibrium: the unladen chair has no rest height at its design arm angle, "
                 "so no spring length l_0 meets the design condition (MODEL.md §3)")
     return None
