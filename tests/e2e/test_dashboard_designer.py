@@ -6,12 +6,16 @@ CSV and JSON exports; the same sheet from its URL in a fresh browser, its evalua
 import csv
 import io
 import json
+import os
+import shutil
 import time
 
 import pytest
 from playwright.sync_api import expect
 
-from tests.e2e.conftest import LAPTOP
+from tests.e2e.conftest import ARTIFACTS, LAPTOP, REPO
+
+DOCS = REPO / "docs"
 
 LONG = 120_000  # ms: a study or an evaluation, with the worker's first warm-up under load
 # Two load cases of one road, each constraint in one of them: the nominal chair (K_s 10 kN/m) shakes the empty chair
@@ -148,3 +152,49 @@ def test_every_value_that_breaks_a_constraint_is_marked_with_its_scenario(page, 
             design = table.locator(f"tr[data-metric='{c['metric']}'] td[data-scenario='{scenario}']")
             assert "violated" not in design.get_attribute("class")  # the front's designs meet both
     assert marked >= 1  # f1 of the empty chair
+
+
+# The README's pictures of a designer's study (docs/dashboard.md): three variables, three objectives, a
+# constraint in each load case, on 2 s roads at 24 x 8; the nominal chair's f1 in "empty" (2.37) breaks the first.
+SHOWCASE = STUDY | {
+    "name": "designer's chair, two load cases", "pop_size": 24, "n_gen": 8,
+    "constraints": [STUDY["constraints"][0] | {"limit": 2.2}, STUDY["constraints"][1]],
+    "variables": {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500], "c_zf": [90_000, 100_000]},
+    "objectives": ["f1w:mean", "f2d:max", "travel_rms:max"],
+    "scenarios": [s | {"duration": 2.0} for s in STUDY["scenarios"]],
+}
+
+
+def test_readme_screenshots_of_a_designers_study_its_sheet_and_robustness(page, dashboard):
+    """docs/designer-study.png, docs/design-sheet.png and docs/robustness.png (written when missing or
+    UPDATE_DOCS_SCREENSHOT=1): the per-scenario table with the nominal's broken constraint marked, the sheet, and
+    the robustness panel after an evaluation."""
+    job = finished(dashboard, "optimisations", SHOWCASE)
+    front = dashboard.http.get(f"/optimisations/{job['id']}/front").json()
+    k = front["compromise"]["index"]
+    page.goto(f"{dashboard.url}/#/study/{job['id']}?design={k}")
+    decision = page.locator("section[aria-labelledby=decision-title]")
+    expect(decision.locator("[data-region=scenario-breakdown] td.violated").first).to_be_visible(timeout=LONG)
+    page.wait_for_timeout(300)
+    shots = {"designer-study.png": shoot(decision, "designer-study.png")}
+    page.goto(f"{dashboard.url}/#/study/{job['id']}/design/{k}")
+    page.wait_for_function("() => document.querySelector(\"[data-figure='sheet-sensitivity']\")?.data?.length === 3", timeout=LONG)
+    page.fill("#f-matrix-road_seeds", "1, 2, 3")
+    page.fill("#f-matrix-curb_heights", "0.05")
+    page.get_by_role("button", name="Evaluate robustness").click()
+    page.wait_for_function("() => document.querySelector(\"[data-figure='sensitivity']\")?.data?.length === 3", timeout=LONG)
+    page.wait_for_timeout(500)
+    robustness = page.locator("section[aria-labelledby=sheet-robustness]")
+    shots["robustness.png"] = shoot(robustness, "robustness.png")
+    page.evaluate("document.querySelector('section[aria-labelledby=sheet-robustness]').hidden = true")
+    shots["design-sheet.png"] = shoot(page, "design-sheet.png", full_page=True)
+    if os.environ.get("UPDATE_DOCS_SCREENSHOT") == "1" or not (DOCS / "design-sheet.png").exists():
+        for name, path in shots.items():
+            shutil.copy(path, DOCS / name)
+
+
+def shoot(target, name, **options):
+    """A screenshot of a page or an element into test-artifacts/."""
+    ARTIFACTS.mkdir(exist_ok=True)
+    target.screenshot(path=ARTIFACTS / name, **options)
+    return ARTIFACTS / name

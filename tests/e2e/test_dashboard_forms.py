@@ -31,7 +31,7 @@ def wait_for(dashboard, kind, job_id):
     raise AssertionError(f"{kind} {job_id} still {state['status']}")
 
 
-def test_overrides_band_and_constraint_scenarios_each_at_its_field(page, dashboard):
+def test_overrides_band_constraint_scenarios_and_fixed_parameters_each_at_its_field(page, dashboard):
     page.goto(f"{dashboard.url}/#/new")
     page.select_option("#f-model", "pitch")
     page.fill("#f-name", "damped tyres")
@@ -61,11 +61,16 @@ def test_overrides_band_and_constraint_scenarios_each_at_its_field(page, dashboa
     expect(page.locator("#err-constraints-0-scenarios")).to_contain_text("smooth", timeout=LONG)
     page.fill("#f-constraints-0-scenarios", "rough")
 
+    add_parameter(page, "parameters", "d_zr", "-5")  # the study's fixed parameters: a 422 at its row too
+    expect(page.locator("label[for='f-parameters-d_zr']")).to_have_text("d_zr (N·s/m)")
+    submit(page)
+    expect(page.locator("#err-parameters-d_zr")).not_to_be_empty(timeout=LONG)
+    page.fill("#f-parameters-d_zr", "100")
     submit(page)
     page.wait_for_url("**/#/study/*", timeout=LONG)
     study_id = page.url.split("/study/")[1]
     spec = dashboard.http.get(f"/optimisations/{study_id}").json()["spec"]
-    assert spec["model"] == "pitch"
+    assert spec["model"] == "pitch" and spec["parameters"] == {"d_zr": 100}
     [scenario] = spec["scenarios"]
     assert scenario["band_hz"] == [0.5, 20] and scenario["overrides"] == {"d_zf": 150} and scenario["name"] == "rough"
     assert spec["constraints"][0]["scenarios"] == ["rough"]
@@ -73,6 +78,7 @@ def test_overrides_band_and_constraint_scenarios_each_at_its_field(page, dashboa
 
     # "New study from this one": every one of those fields filled again, and the same spec sent
     page.goto(f"{dashboard.url}/#/new?from={study_id}")
+    expect(page.locator("#f-parameters-d_zr")).to_have_value("100")
     expect(page.locator("#f-scenarios-0-overrides-d_zf")).to_have_value("150")
     expect(page.locator("#f-scenarios-0-band_hz")).to_have_value("0.5,20")
     submit(page)
@@ -80,7 +86,7 @@ def test_overrides_band_and_constraint_scenarios_each_at_its_field(page, dashboa
     again = dashboard.http.get(f"/optimisations/{page.url.split('/study/')[1]}").json()["spec"]
     assert {**again, "name": None} == {**spec, "name": None}
 
-    # "Simulate this design": the chair of the study, the scenario's overrides in its scenario
+    # "Simulate this design": the chair of the study, its fixed parameters under the scenario's own
     page.goto(f"{dashboard.url}/#/study/{study_id}")
     page.get_by_role("button", name="Simulate the suggested compromise").click()
     expect(page.locator("[data-region=simulation] .scenario-run .objectives-table")).to_have_count(1, timeout=LONG)
@@ -89,5 +95,13 @@ def test_overrides_band_and_constraint_scenarios_each_at_its_field(page, dashboa
     runs = [s for s in dashboard.http.get("/simulations/").json()["data"] if (s.get("label") or "").startswith(f"study {study_id}")]
     assert len(runs) == 2, runs
     for run in runs:
-        assert run["request"]["scenario"]["overrides"] == {"d_zf": 150}, run["request"]
+        assert run["request"]["scenario"]["overrides"] == {"d_zr": 100, "d_zf": 150}, run["request"]
         assert run["request"]["model"] == "pitch"
+
+    # the design sheet's sensitivity: the same chair, in the study's model
+    page.goto(f"{dashboard.url}/#/study/{study_id}/design/0")
+    expect(page.locator("[data-region=sheet-settings]")).to_contain_text("d_zr = 100 N·s/m", timeout=LONG)
+    expect(page.locator("[data-region=sheet-elasticities] tr[data-metric='f1'] td")).to_have_count(len(spec["variables"]), timeout=LONG)
+    [evaluation] = dashboard.http.get("/evaluations/").json()["data"][:1]
+    assert evaluation["request"]["model"] == "pitch"
+    assert evaluation["request"]["scenarios"][0]["overrides"] == {"d_zr": 100, "d_zf": 150}

@@ -82,3 +82,29 @@ def test_the_robustness_matrix_is_kept_in_the_url(page, dashboard, browser):
 def front_design(dashboard, study_id, k):
     front = dashboard.http.get(f"/optimisations/{study_id}/front").json()
     return dict(sorted(zip(front["variables"], front["X"][k])))
+
+
+def test_a_pitch_studys_robustness_runs_in_the_pitch_model(page, dashboard):
+    """A pitch study's chosen design and nominal chair are evaluated in the pitch model (they pitch), with the
+    study's fixed parameters in both."""
+    body = {"model": "pitch", "variables": {"K_s": [10_000, 20_000], "k_s": [0.2, 0.4]}, "pop_size": 6, "n_gen": 1,
+            "parameters": {"d_zf": 150.0}, "objectives": ["f1", "pitch_acc_rms"],
+            "scenarios": [{"kind": "curb", "duration": 1.0}]}
+    study_id = dashboard.http.post("/optimisations/", json=body).json()["id"]
+    for _ in range(900):
+        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
+            break
+        time.sleep(0.2)
+    page.goto(f"{dashboard.url}/#/study/{study_id}?design=0")
+    expect(page.locator("[data-region=robustness-panel] h3")).to_contain_text("pitch model", timeout=LONG)
+    page.fill("#f-matrix-road_seeds", "1")
+    page.fill("#f-matrix-road_classes", "C")
+    page.fill("#f-matrix-speeds_kmh", "4")
+    page.fill("#f-matrix-user_masses_kg", "80")
+    page.fill("#f-matrix-curb_heights", "0.05")
+    page.locator("form[aria-label='Robustness']").get_by_role("button", name="Evaluate robustness").click()
+    expect(page.locator("[data-region=robustness] tr[data-metric='pitch_acc_rms'] td")).to_have_count(2, timeout=LONG)
+    [evaluation] = dashboard.http.get("/evaluations/").json()["data"][:1]
+    assert evaluation["request"]["model"] == "pitch"
+    assert evaluation["request"]["designs"] == [{"d_zf": 150.0}, {"d_zf": 150.0} | front_design(dashboard, study_id, 0)]
+    assert all(v > 0 for v in evaluation["result"]["summary"]["pitch_acc_rms"]["mean"])  # both chairs pitch

@@ -66,8 +66,9 @@ export async function mount(root, [id, k], ctx) {
         quantityTable(sheet.variables, catalogue, { region: "sheet-variables", bounds: true })),
       h("section", { class: "panel", "aria-labelledby": "sheet-objectives" },
         h("h2", { id: "sheet-objectives" }, "Objectives"),
-        quantityTable(sheet.objectives, catalogue, { region: "sheet-objectives", coloured: true }),
-        sheet.constraints.length ? [h("h2", { id: "sheet-constraints", style: "margin-top: .8rem" }, "Constraints"), constraintTable(sheet.constraints, catalogue)] : null)),
+        quantityTable(sheet.objectives, catalogue, { region: "sheet-objectives", coloured: true }))),
+    sheet.constraints.length ? h("section", { class: "panel", "aria-labelledby": "sheet-constraints" }, // full width: 7 columns
+      h("h2", { id: "sheet-constraints" }, "Constraints"), constraintTable(sheet.constraints, catalogue)) : null,
     h("section", { class: "panel", "aria-labelledby": "sheet-scenarios" },
       h("h2", { id: "sheet-scenarios" }, "Every metric in every scenario (the study's evaluator)"),
       breakdown.el),
