@@ -105,3 +105,19 @@ def test_overrides_band_constraint_scenarios_and_fixed_parameters_each_at_its_fi
     [evaluation] = dashboard.http.get("/evaluations/").json()["data"][:1]
     assert evaluation["request"]["model"] == "pitch"
     assert evaluation["request"]["scenarios"][0]["overrides"] == {"d_zr": 100, "d_zf": 150}
+
+
+def test_a_preset_fills_the_fixed_parameters_and_the_models_help(page, dashboard):
+    """The engineering preset (a pitch study with fixed parameters): each of its parameters in a row, the value
+    readable beside its parameter, and the help under Model that of the pitch model."""
+    preset = dashboard.http.get("/defaults/presets").json()["engineering"]
+    models = {m["name"]: m["description"] for m in dashboard.http.get("/defaults/models").json()}
+    page.goto(f"{dashboard.url}/#/new")
+    page.locator("[data-preset='engineering']").click()
+    expect(page.locator("#f-model")).to_have_value(preset["model"])
+    expect(page.locator("[data-path='model'] .help")).to_have_text(models[preset["model"]])
+    assert preset["parameters"]
+    for name, value in preset["parameters"].items():
+        field = page.locator(f"#f-parameters-{name}")
+        expect(field).to_have_value(str(value) if value != int(value) else str(int(value)))
+        assert field.bounding_box()["width"] > 60  # not squeezed out by its select

@@ -124,7 +124,7 @@ export async function mount(root, _params, ctx) {
     for (const [key, field] of Object.entries({ ...ga, ...advanced })) field.input.value = preset[key] ?? "";
     userMass.input.checked = !!preset.user_mass;
     model.select.value = preset.model ?? defaults.models[0].name;
-    showModelsVariables();
+    model.select.dispatchEvent(new Event("change")); // its help and the model's variables follow
     termination.select.value = preset.termination ?? "n_gen";
   }
 
