@@ -89,6 +89,9 @@ _OFF_FRONT, _OFF_REAR, _PEAK_ACC, _TRAVEL_PEAK, _AW_SUM2, _AW_SUM4, _AW_PEAK = r
 REFERENCES = ("F0_zf", "F0_zr", "L0")
 _F0_F, _F0_R, _L_STATIC = range(len(REFERENCES))
 _N_SAMPLED = 4  # channels of a sample: z'', the front and rear tyre gaps r0 - r_s, the travel
+# What else a stage passes to its integrands (`_accumulate`): the tyre loads, the spring length, theta''.
+_E_F_ZF, _E_F_ZR, _E_LENGTH, _E_THETADD = range(4)
+_N_INSTANT = 4
 N_STATE, N_INTEGRALS, N_REFERENCES = len(STATE), len(INTEGRALS), len(REFERENCES)
 N_SAMPLE_STATISTICS = len(SAMPLE_STATISTICS)
 MAX_SECTIONS = 6  # second-order sections of the sample filter (W_k has 4)
@@ -256,9 +259,12 @@ def _lookup(values, offset, last, x0, inv_dx, x):
     # Comparisons, not min/max, and np.int64, not int(): those are calls, which stop the vectoriser.
     pos = pos if pos > 0.0 else 0.0  # also maps NaN to 0
     pos = pos if pos < last else last
-    i = np.int64(pos)
+    # int32, not int64: AVX2 converts four doubles to int32 in one instruction, to int64 one at a time; unsigned
+    # indices spare numba's wrap-around of negative ones. Tables hold fewer than 2**31 values.
+    i = np.int32(pos)
     w = pos - i
-    return (1.0 - w) * values[offset + i] + w * values[offset + i + 1]
+    k = np.uint64(offset) + np.uint64(i)
+    return (1.0 - w) * values[k] + w * values[k + np.uint64(1)]
 
 
 def _squares_of(squares: Sequence) -> Any:
@@ -275,10 +281,10 @@ _integrands = _squares_of(mean_squares("paper"))
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
-    """One RK4 stage of every lane, the SIMD loop: the rates k and integrands g at (t, Y),
-    KS += w k and KG += w g with the stage's RK4 weight w, then Y = S + h k for the next stage.
-    A gets the stage's value of each SAMPLED channel."""
+def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A, E):
+    """One RK4 stage of every lane, the SIMD loop: the rates k at (t, Y), KS += w k with the stage's RK4
+    weight w, then Y = S + h k for the next stage. A gets the stage's value of each SAMPLED channel, E the
+    quantities the integrands read (`_accumulate`)."""
     w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
     for j in range(LANES):
         p = _params_of(P, j)
@@ -291,13 +297,26 @@ def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
         r_sf, r_sr = _loaded_radii(z, _sin(gam), u_f, u_r, p)
         travel = length - R[_L_STATIC, j]
         k = (zd, gd, pd, zdd, gdd, pdd)
-        g = _integrands(Instant(zdd, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j], 0.0))
         for i in range(N_STATE):
             KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
             Y[i, j] = S[i, j] + h * k[i]
-        for i in range(N_INTEGRALS):
-            KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
         A[0, j], A[1, j], A[2, j], A[3, j] = zdd, p[model.R0_F] - r_sf, p[model.R0_R] - r_sr, travel
+        E[_E_F_ZF, j], E[_E_F_ZR, j], E[_E_LENGTH, j] = F_zf, F_zr, length
+    for j in range(LANES):
+        g = _integrands(Instant(A[0, j], E[_E_F_ZF, j], E[_E_F_ZR, j], E[_E_LENGTH, j], P[L0, j], R[_F0_F, j],
+                                R[_F0_R, j], R[_L_STATIC, j], 0.0))
+        _accumulate(stage, j, KG, g)
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _accumulate(stage, j, KG, g):
+    """KG += w g, lane j's integrands g with the stage's RK4 weight w.
+
+    In a loop of its own, after the stage's: in the stage's loop, the integrands' seven sums made it 1.23x
+    slower (LLVM's vector code runs out of registers; docs/performance.md)."""
+    w, first = _RK4_WEIGHT[stage], stage == 0
+    for i in range(len(g)):
+        KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -360,6 +379,7 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
     KG, Q = _block_array(N_INTEGRALS), _block_array(N_INTEGRALS)
     Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_SAMPLE_STATISTICS), _block_array(1)
     acc, mid, gaps = _block_array(_N_SAMPLED), _block_array(_N_SAMPLED), _block_array(2)
+    E = _block_array(_N_INSTANT)
     steps, good, live = _block_array(1), _block_array(1), _block_array(1)
     longest = 0
     for j in range(LANES):
@@ -391,7 +411,7 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
         for j in range(LANES):
             live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
-            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc, E)
             if stage == 0:  # the channels at t_k
                 _take_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
             elif stage == 1:
@@ -500,7 +520,7 @@ def _inputs(T, j, values, t, wheelbase, wheelbase_rate):
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
+def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A, E):
     """`_stage` for the pitch model: its ten states, z'' of the seat, theta'' integrated, theta sampled."""
     w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
     for j in range(LANES):
@@ -514,13 +534,15 @@ def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
         gap_f, gap_r = _pitch_tyre_gaps(z, th, gam, u_f, u_r, p)
         travel = length - R[_L_STATIC, j]
         k = (zd, thd, gd, bd, pd, acc[0], acc[1], acc[2], acc[3], acc[4])
-        g = _pitch_integrands(Instant(seat, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j], acc[1]))
         for i in range(N_STATE_PITCH):
             KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
             Y[i, j] = S[i, j] + h * k[i]
-        for i in range(N_PITCH_INTEGRALS):
-            KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
         A[0, j], A[1, j], A[2, j], A[3, j], A[4, j] = seat, gap_f, gap_r, travel, th - R[_THETA_STATIC, j]
+        E[_E_F_ZF, j], E[_E_F_ZR, j], E[_E_LENGTH, j], E[_E_THETADD, j] = F_zf, F_zr, length, acc[1]
+    for j in range(LANES):
+        g = _pitch_integrands(Instant(A[0, j], E[_E_F_ZF, j], E[_E_F_ZR, j], E[_E_LENGTH, j], P[L0, j], R[_F0_F, j],
+                                      R[_F0_R, j], R[_L_STATIC, j], E[_E_THETADD, j]))
+        _accumulate(stage, j, KG, g)
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -571,6 +593,7 @@ def _pitch_block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, sta
     KG, Q = _block_array(N_PITCH_INTEGRALS), _block_array(N_PITCH_INTEGRALS)
     Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_PITCH_SAMPLE_STATISTICS), _block_array(1)
     acc, mid, gaps = _block_array(_N_SAMPLED_PITCH), _block_array(_N_SAMPLED_PITCH), _block_array(2)
+    E = _block_array(_N_INSTANT)
     steps, good, live = _block_array(1), _block_array(1), _block_array(1)
     longest = 0
     for j in range(LANES):
@@ -602,7 +625,7 @@ def _pitch_block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, sta
         for j in range(LANES):
             live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
-            _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc, E)
             if stage == 0:  # the channels at t_k
                 _take_pitch_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
             elif stage == 1:
