@@ -1,0 +1,918 @@
+"""Many simulations at once: the fast path of the optimiser.
+
+The kernel's batch is a set of **rows**, one simulation each: a design in a
+scenario. Every row has its own parameter vector (model.vector), start state,
+input table and number of steps, so a study can put each design on several
+roads, load cases and durations in one call (`simulate_rows`). `CaseEvaluator`
+is the front end a study uses (every metric of metrics.METRICS, every scenario of
+every design in one call per RK4 step); `BatchEvaluator` is its one-scenario form.
+
+Choices, by measurement (`make bench`, docs/performance.md):
+- a **fixed-step classical Runge-Kutta (RK4)** integrator. An adaptive one buys
+  nothing here: the chair's fastest mode (the rear tyre's spin on its slip
+  spring, ~110 rad/s) sets the step everywhere, lift-off kinks are mild for the
+  RMS, and a fixed grid lets the road be tabulated once.
+- **data-parallel over rows in SIMD lanes**: rows go in blocks of LANES, each
+  block's state lives structure-of-arrays on the stack (`_block_array`), and
+  every loop over the lanes is innermost and branch-free, so that LLVM turns it
+  into vector instructions (tyre contact by max(0, .), table look-ups by
+  clamped gathers, cos and sin by polynomials, see `_lane_model`). The blocks
+  are spread over the cores with numba's prange. The stack arrays matter: on the
+  heap, LLVM cannot prove that the stores do not alias the road table and keeps
+  the loop scalar.
+- the **equations are the closed form of model.py, compiled from the same
+  source** (as compiled.py does), so the accurate and the fast simulator cannot
+  drift apart.
+- the **road is tabulated** on a fine uniform grid (0.5 mm of road, or 0.5 ms of
+  actuator time) and read by linear interpolation: the rear contact position
+  s_f - (d2 + d cos gamma) depends on the design through gamma, so the rear
+  input is looked up at every stage.
+- the front-tyre spin beta is left out: it appears in no other equation and its
+  own is linear and homogeneous (q_beta = -r_sf F_xf with F_xf proportional to
+  beta and beta'), so it stays exactly 0 from rest. Six states remain.
+- the mean squares of metrics.MEAN_SQUARES are integrated along with the motion
+  with the same RK4 weights, so the RMS values are continuous-time ones, as in the
+  accurate simulator; their integrands are compiled from that table (`_integrands`).
+- the ISO W_k weighting runs inside the kernel too, on z'' every dt / 2
+  (RowResult), so f1w needs no stored history and costs ~10 % more time.
+- a row whose state leaves a physical range (|z| > 1 m, |gamma| > 1.5 rad),
+  turns non-finite, or starts from a non-finite state is flagged as diverged
+  and gets NaN.
+- **the same bits whatever the split**: a row's result depends on that row alone, not on its
+  block, its lane, the batch, the thread count, the process or the CPU (`FASTMATH`; tests in
+  test_same_bits.py), so a study's evaluations can be spread over workers.
+
+numba caches the compiled kernel on disk (`cache=True`), keyed on this file
+only: after a change to model.py's closed form or to metrics.py's MEAN_SQUARES, touch this file. `warm_up()`
+loads or compiles it: 4-10 s the first time on the 2-core machine,
+depending on its load, and 0.2-0.3 s from the cache (the bench measures both).
+"""
+from __future__ import annotations
+
+import copy
+import math
+import time
+import types
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numba
+import numpy as np
+from llvmlite import ir as llvm_ir
+from numba.core import cgutils
+from numba.core import types as nb_types
+from numba.core.errors import RequireLiteralValue
+from numba.extending import intrinsic
+
+from wheelchair import compiled, model, pitch_generated, pitch_model
+from wheelchair.metrics import MEAN_SQUARES, METRICS, SAMPLED, WEIGHTED, Instant, StaticState, Statistics, mean_squares, metrics
+from wheelchair.model import L0, Parameters
+from wheelchair.objectives import _wk_sos  # the W_k filter of weighted_rms, for a sample interval
+from wheelchair.parameters import PARAMETER_NAMES
+from wheelchair.road import ActuatorInputs, RoadExcitation
+from wheelchair.simulate import START_OPTIONS
+
+DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (docs/performance.md)
+TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input values
+LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (docs/performance.md)
+N_PARAMS = len(PARAMETER_NAMES) + 1  # model.vector: the parameters, then l_0
+STATE = ("z", "gamma", "phi", "zd", "gammad", "phid")
+# Running integrals of each row: the mean squares of metrics.MEAN_SQUARES, in that order.
+INTEGRALS = tuple(m.name for m in mean_squares("paper"))
+# What each row gathers from its samples every dt / 2 (`_take_sample`), in this order: metrics.SAMPLED
+# but the time the weighted samples span, which is the row's run time.
+SAMPLE_STATISTICS = tuple(s for s in SAMPLED[:-1] if s != "pitch_peak")
+STATISTICS = INTEGRALS + SAMPLE_STATISTICS  # the columns of RowResult.stats
+_OFF_FRONT, _OFF_REAR, _PEAK_ACC, _TRAVEL_PEAK, _AW_SUM2, _AW_SUM4, _AW_PEAK = range(len(SAMPLE_STATISTICS))
+# The static state of each row on level ground, the reference of the dynamic metrics (`static_references`).
+REFERENCES = ("F0_zf", "F0_zr", "L0")
+_F0_F, _F0_R, _L_STATIC = range(len(REFERENCES))
+_N_SAMPLED = 4  # channels of a sample: z'', the front and rear tyre gaps r0 - r_s, the travel
+N_STATE, N_INTEGRALS, N_REFERENCES = len(STATE), len(INTEGRALS), len(REFERENCES)
+N_SAMPLE_STATISTICS = len(SAMPLE_STATISTICS)
+MAX_SECTIONS = 6  # second-order sections of the sample filter (W_k has 4)
+_FILTER_STATES = 2 * MAX_SECTIONS  # a literal for _block_array
+# No fast-math, not even FMA contraction ('contract'): which a * b + c LLVM fuses depends on how it
+# optimised the code around it, and the kernel runs as two machine-code copies, `_block` compiled on its
+# own and its copy linked into `_integrate_rows` and optimised again; a process that compiled the kernel
+# runs the first, one that loaded it from numba's cache the second. With 'contract' the two differed at
+# 1e-14 (issue 21), and so did CPUs with and without FMA. IEEE arithmetic gives every copy, CPU target,
+# lane and thread the same bits, for 3 % more CPU time.
+FASTMATH = False
+# Columns of TableSet.info, one row per table.
+_OFF_F, _OFF_R, _LAST, _X0, _INV_DX, _SPEED, _FOLLOW = range(7)
+_RK4_WEIGHT = (1.0, 2.0, 2.0, 1.0)
+_RK4_TIME = (0.0, 0.5, 0.5, 1.0)  # stage times, in steps after t_k
+_RK4_NEXT = _RK4_TIME[1:] + (0.0,)  # the next stage's state is y + _RK4_NEXT[stage] dt k_stage
+
+
+# --------------------------------------------------------------------------- tables
+@dataclass(frozen=True)
+class InputTable:
+    """Heights under the tyres tabulated on a uniform grid of a coordinate x.
+
+    Front input at x_f = speed t, rear at x_r = speed t - follow * wheelbase(gamma):
+    follow = 1 on a road (x is distance), 0 on the actuator rig (x is time, speed 1).
+    """
+
+    x0: float
+    dx: float
+    front: np.ndarray
+    rear: np.ndarray
+    speed: float
+    follow: float
+
+    @classmethod
+    def build(cls, excitation, duration: float, max_wheelbase: float = 1.0, step: float = TABLE_STEP) -> "InputTable":
+        if isinstance(excitation, RoadExcitation):
+            x0 = -max_wheelbase - 0.1
+            x = np.arange(x0, excitation.speed * duration + 0.1 + step, step)
+            heights = np.asarray(excitation.profile.height(x), dtype=float)
+            return cls(x0, step, heights, heights, excitation.speed, 1.0)
+        if isinstance(excitation, ActuatorInputs):
+            x = np.arange(0.0, duration + 0.1 + step, step)
+            front, rear = excitation.inputs(x)
+            as_array = lambda v: np.broadcast_to(np.asarray(v, dtype=float), x.shape).copy()  # noqa: E731
+            return cls(0.0, step, as_array(front), as_array(rear), 1.0, 0.0)
+        raise TypeError(f"cannot tabulate an excitation of type {type(excitation).__name__}")
+
+    def inputs_at_start(self, wheelbase):
+        """(U_f, U_r) at t = 0 for an array of wheelbases, as the kernel reads them (`_lookup`'s arithmetic):
+        the road the kernel integrates on, so that its start is at rest on it."""
+        return self._lookup(self.front, 0.0), self._lookup(self.rear, -self.follow * np.asarray(wheelbase, dtype=float))
+
+    def _lookup(self, values: np.ndarray, x):
+        last = len(values) - 2.0
+        pos = (x - self.x0) * (1.0 / self.dx)
+        pos = np.where(pos > 0.0, pos, 0.0)
+        pos = np.where(pos < last, pos, last)
+        i = pos.astype(np.int64)
+        w = pos - i
+        return (1.0 - w) * values[i] + w * values[i + 1]
+
+
+@dataclass(frozen=True)
+class TableSet:
+    """Input tables end to end in one array, as the kernel reads them; `info` has a row per table."""
+
+    values: np.ndarray
+    info: np.ndarray
+
+    @classmethod
+    def pack(cls, tables: Sequence[InputTable]) -> "TableSet":
+        values, info, offset = [], np.zeros((len(tables), 7)), 0
+        for k, table in enumerate(tables):
+            if len(table.front) != len(table.rear):
+                raise ValueError("a table's front and rear inputs must have the same length")
+            values += [table.front, table.rear]
+            # _OFF_F, _OFF_R, _LAST (the last position whose right neighbour is in the table), _X0 .. _FOLLOW
+            info[k] = [offset, offset + len(table.front), len(table.front) - 2.0, table.x0, 1.0 / table.dx,
+                       table.speed, table.follow]
+            offset += 2 * len(table.front)
+        return cls(np.concatenate(values).astype(float), info)
+
+
+# --------------------------------------------------------------------------- the model, for SIMD lanes
+def _taylor(name: str, odd: bool, terms: int):
+    """cos or sin as a Taylor polynomial in Horner form: within 4e-16 of libm for |x| <= 2, 6e-14 at 3
+    (a row whose |gamma| passes 1.5 is dropped as diverged).
+
+    LLVM vectorises a loop only if every call in it has a vector form; numba's
+    cos and sin call libm, which has none (no SVML in pip's llvmlite).
+    """
+    coefficients = [(-1.0) ** k / math.factorial(2 * k + odd) for k in range(terms)]
+    lines = [f"def {name}(x):", "    x2 = x * x", f"    r = {coefficients[-1]!r}"]
+    lines += [f"    r = r * x2 + {c!r}" for c in reversed(coefficients[:-1])]
+    lines.append("    return x * r" if odd else "    return r")
+    namespace: dict = {}
+    exec("\n".join(lines), namespace)  # noqa: S102 - generated from the constants above
+    return numba.njit(inline="always", fastmath=FASTMATH)(namespace[name])
+
+
+def _lane_params(n_params: int = N_PARAMS):
+    """(P_block, j) -> the tuple of lane j's parameters: a tuple, not an array view, keeps the loop vectorisable."""
+    source = "def lane_params(P, j):\n    return (" + ", ".join(f"P[{i}, j]" for i in range(n_params)) + ",)\n"
+    namespace: dict = {}
+    exec(source, namespace)  # noqa: S102 - generated: one load per parameter
+    return numba.njit(inline="always")(namespace["lane_params"])
+
+
+def _undamped_tyre(stiffness, damping, compression, compression_rate):
+    """The paper's tyre, c max(0, delta), as model.tyre_load of d = 0, in the paper model's lanes.
+
+    With model.tyre_load itself the kernel's numbers moved by up to 2e-13 (LLVM fuses multiply-adds
+    by the code around them), so the paper model's kernel keeps the paper's tyre, bit for bit, and
+    refuses tyre dampers (`CaseEvaluator`): its studies with tyre damping run the pitch model.
+    """
+    return stiffness * np.maximum(0.0, compression)
+
+
+def _lane_model() -> dict:
+    """model.py's closed form compiled for the lanes: inlined, numpy's cos and sin replaced by `_taylor`,
+    the tyre the paper's (`_undamped_tyre`)."""
+    lane_np: Any = types.ModuleType("lane_np")
+    lane_np.cos, lane_np.sin = _taylor("cos", False, 13), _taylor("sin", True, 12)
+    lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
+    tyre = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(_undamped_tyre)
+    namespace = dict(vars(model)) | {"np": lane_np, "tyre_load": tyre}
+    for name in tuple(n for n in compiled._CLOSED_FORM if n != "tyre_load"):
+        source = getattr(model, name)
+        python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
+        namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
+    return namespace
+
+
+_lane = _lane_model()
+_response, _wheelbase = _lane["response"], _lane["wheelbase"]
+_loaded_radii, _sin = _lane["loaded_radii"], _lane["np"].sin
+_params_of = _lane_params()
+
+
+@intrinsic
+def _stack_pointer(typingctx, rows):
+    """Stack memory for `rows` x LANES doubles (rows a literal), in the function's entry block."""
+    if not isinstance(rows, nb_types.IntegerLiteral):
+        raise RequireLiteralValue(rows)
+    size = rows.literal_value * LANES
+
+    def codegen(context, builder, signature, args):
+        pointer = cgutils.alloca_once(builder, llvm_ir.ArrayType(llvm_ir.DoubleType(), size))
+        return builder.bitcast(pointer, llvm_ir.PointerType(llvm_ir.DoubleType()))
+    return nb_types.CPointer(nb_types.float64)(rows), codegen
+
+
+@numba.njit(inline="always")
+def _block_array(rows):
+    """A (rows, LANES) array on the stack: LLVM knows it aliases nothing else."""
+    return numba.carray(_stack_pointer(rows), (rows, LANES))
+
+
+# --------------------------------------------------------------------------- the kernel
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _lookup(values, offset, last, x0, inv_dx, x):
+    """Linear interpolation, branch-free: the position is clamped before it becomes an index."""
+    pos = (x - x0) * inv_dx
+    # Comparisons, not min/max, and np.int64, not int(): those are calls, which stop the vectoriser.
+    pos = pos if pos > 0.0 else 0.0  # also maps NaN to 0
+    pos = pos if pos < last else last
+    i = np.int64(pos)
+    w = pos - i
+    return (1.0 - w) * values[offset + i] + w * values[offset + i + 1]
+
+
+def _squares_of(squares: Sequence) -> Any:
+    """(Instant) -> the tuple of the squared quantities of `squares` (metrics.MeanSquare), inlined in the lanes."""
+    namespace = {f"quantity_{i}": numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(m.quantity)
+                 for i, m in enumerate(squares)}
+    lines = ["def integrands(now):"] + [f"    q{i} = quantity_{i}(now)" for i in range(len(squares))]
+    lines.append("    return (" + "".join(f"q{i} * q{i}, " for i in range(len(squares))) + ")")
+    exec("\n".join(lines), namespace)  # noqa: S102 - generated from the table: one square per quantity
+    return numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(namespace["integrands"])
+
+
+_integrands = _squares_of(mean_squares("paper"))
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
+    """One RK4 stage of every lane, the SIMD loop: the rates k and integrands g at (t, Y),
+    KS += w k and KG += w g with the stage's RK4 weight w, then Y = S + h k for the next stage.
+    A gets the stage's value of each SAMPLED channel."""
+    w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
+    for j in range(LANES):
+        p = _params_of(P, j)
+        z, gam, phi, zd, gd, pd = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j], Y[5, j]
+        x_f = T[_SPEED, j] * t
+        x_r = x_f - T[_FOLLOW, j] * _wheelbase(gam, p)
+        u_f = _lookup(values, np.int64(T[_OFF_F, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_f)
+        u_r = _lookup(values, np.int64(T[_OFF_R, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_r)
+        _, (zdd, gdd, _, pdd), (F_zf, F_zr, _, _), length, _ = _response(z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r, p)
+        r_sf, r_sr = _loaded_radii(z, _sin(gam), u_f, u_r, p)
+        travel = length - R[_L_STATIC, j]
+        k = (zd, gd, pd, zdd, gdd, pdd)
+        g = _integrands(Instant(zdd, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j], 0.0))
+        for i in range(N_STATE):
+            KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
+            Y[i, j] = S[i, j] + h * k[i]
+        for i in range(N_INTEGRALS):
+            KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
+        A[0, j], A[1, j], A[2, j], A[3, j] = zdd, p[model.R0_F] - r_sf, p[model.R0_R] - r_sr, travel
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _filter(sos, Z, X):
+    """The samples X (one per lane) through the cascade of second-order sections `sos` in place,
+    section states in Z: direct form II transposed, as scipy.signal.sosfilt (a0 = 1)."""
+    for s in range(sos.shape[0]):
+        b0, b1, b2, a1, a2 = sos[s, 0], sos[s, 1], sos[s, 2], sos[s, 4], sos[s, 5]
+        for j in range(LANES):
+            x = X[0, j]
+            y = b0 * x + Z[2 * s, j]
+            Z[2 * s, j] = b1 * x - a1 * y + Z[2 * s + 1, j]
+            Z[2 * s + 1, j] = b2 * x - a2 * y
+            X[0, j] = y
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _time_below_zero(g1, g2):
+    """The fraction of an interval in which a quantity linear from g1 to g2 is below zero, branch-free."""
+    below = (-g1 if g1 < 0.0 else 0.0) + (-g2 if g2 < 0.0 else 0.0)
+    span = abs(g1) + abs(g2)
+    return below / span if span > 0.0 else 0.0
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _take_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
+    """One sample of the SAMPLED channels X per lane (every dt / 2), into the sample statistics W of
+    the lanes that are live: the peaks, the time off the road since the lane's previous sample
+    (the tyre gaps linearly interpolated, so each lift-off and landing is timed to O(h^2)), and with
+    a filter the W_k-weighted acceleration's sums. `gaps` holds the previous sample's tyre gaps."""
+    if samples.shape[0] > 0:
+        for j in range(LANES):
+            samples[index, first + j] = X[0, j]
+    interval = h if index > 0 else 0.0
+    for j in range(LANES):
+        on = live[0, j] > 0.0
+        acc, travel = abs(X[0, j]), abs(X[3, j])
+        W[_PEAK_ACC, j] = acc if on & (acc > W[_PEAK_ACC, j]) else W[_PEAK_ACC, j]
+        W[_TRAVEL_PEAK, j] = travel if on & (travel > W[_TRAVEL_PEAK, j]) else W[_TRAVEL_PEAK, j]
+        for i in range(2):
+            off = interval * _time_below_zero(gaps[i, j], X[1 + i, j])
+            W[_OFF_FRONT + i, j] += off if on else 0.0
+            gaps[i, j] = X[1 + i, j] if on else gaps[i, j]
+        aw[0, j] = X[0, j]
+    if sos.shape[0] > 0:
+        _filter(sos, Z, aw)
+        for j in range(LANES):
+            on, x = live[0, j] > 0.0, aw[0, j]
+            W[_AW_SUM2, j] += x * x if on else 0.0
+            W[_AW_SUM4, j] += x * x * x * x if on else 0.0
+            W[_AW_PEAK, j] = abs(x) if on & (abs(x) > W[_AW_PEAK, j]) else W[_AW_PEAK, j]
+
+
+@numba.njit(error_model="numpy", fastmath=FASTMATH, cache=True)
+def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+    """RK4 for the rows first .. first + LANES - 1 (the last block repeats its last row in the spare lanes)."""
+    n = P.shape[0]
+    Pb, T, Rb = _block_array(N_PARAMS), _block_array(7), _block_array(N_REFERENCES)
+    S, Y, KS = _block_array(N_STATE), _block_array(N_STATE), _block_array(N_STATE)
+    KG, Q = _block_array(N_INTEGRALS), _block_array(N_INTEGRALS)
+    Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_SAMPLE_STATISTICS), _block_array(1)
+    acc, mid, gaps = _block_array(_N_SAMPLED), _block_array(_N_SAMPLED), _block_array(2)
+    steps, good, live = _block_array(1), _block_array(1), _block_array(1)
+    longest = 0
+    for j in range(LANES):
+        r = min(first + j, n - 1)
+        for i in range(N_PARAMS):
+            Pb[i, j] = P[r, i]
+        for i in range(7):
+            T[i, j] = info[row_table[r], i]
+        for i in range(N_REFERENCES):
+            Rb[i, j] = R[r, i]
+        finite = True
+        for i in range(N_STATE):
+            finite = finite and np.isfinite(X0[r, i])
+            S[i, j] = X0[r, i] if np.isfinite(X0[r, i]) else 0.0
+            Y[i, j] = S[i, j]
+        for i in range(N_INTEGRALS):
+            Q[i, j] = 0.0
+        for i in range(_FILTER_STATES):
+            Z[i, j] = 0.0
+        for i in range(N_SAMPLE_STATISTICS):
+            W[i, j] = 0.0
+        gaps[0, j], gaps[1, j] = 0.0, 0.0
+        good[0, j] = 1.0 if finite else 0.0
+        steps[0, j] = n_steps[r]
+        longest = max(longest, n_steps[r])
+    h = 0.5 * dt
+    for k in range(longest):
+        t = k * dt
+        for j in range(LANES):
+            live[0, j] = 1.0 if k < steps[0, j] else 0.0
+        for stage in range(4):
+            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            if stage == 0:  # the channels at t_k
+                _take_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
+            elif stage == 1:
+                for i in range(_N_SAMPLED):
+                    for j in range(LANES):
+                        mid[i, j] = acc[i, j]
+            elif stage == 2:  # at t_k + dt / 2: the mean of the two midpoint stages, O(dt^3)
+                for i in range(_N_SAMPLED):
+                    for j in range(LANES):
+                        mid[i, j] = 0.5 * (mid[i, j] + acc[i, j])
+                _take_sample(2 * k + 1, first, mid, gaps, live, h, sos, Z, W, aw, samples)
+        for j in range(LANES):
+            for i in range(N_INTEGRALS):
+                Q[i, j] += dt / 6.0 * KG[i, j] if live[0, j] > 0.0 else 0.0
+            for i in range(N_STATE):
+                S[i, j] += dt / 6.0 * KS[i, j]
+            inside = (abs(S[0, j]) < 1.0) & (abs(S[1, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[5, j]) < np.inf)
+            good[0, j] = good[0, j] if inside or live[0, j] == 0.0 else 0.0
+            for i in range(N_STATE):  # a diverged lane restarts from rest, so no NaN reaches a table index
+                S[i, j] = S[i, j] if inside else 0.0
+                Y[i, j] = S[i, j]
+    for j in range(LANES):
+        r = first + j
+        if r < n:
+            ok[r] = good[0, j] > 0.0
+            run_time, n_samples = steps[0, j] * dt, 2.0 * steps[0, j]
+            for i in range(N_INTEGRALS):
+                stats[r, i] = Q[i, j] / run_time
+            for i in range(2):  # the last half step, after the last sample: as that sample
+                W[_OFF_FRONT + i, j] += h if gaps[i, j] < 0.0 else 0.0
+            for i in range(N_SAMPLE_STATISTICS):
+                scale = 1.0 / run_time if i <= _OFF_REAR else 1.0 / n_samples if i in (_AW_SUM2, _AW_SUM4) else 1.0
+                stats[r, N_INTEGRALS + i] = W[i, j] * scale
+
+
+@numba.njit(parallel=True, error_model="numpy", fastmath=FASTMATH, cache=True)
+def _integrate_rows(P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+    for b in numba.prange((P.shape[0] + LANES - 1) // LANES):
+        _block(b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
+
+
+PAPER_KERNEL_UNDAMPED = ("the batched kernel runs the paper model with the paper's undamped tyres (d_zf = d_zr = 0): "
+                         "choose model pitch for a study with tyre damping (simulate runs either model with it)")
+
+
+# --------------------------------------------------------------------------- the pitch model's kernel
+# The pitch model (MODEL.md §12, pitch_generated.py) in the same SIMD design, in functions of its own: the
+# paper model's compiled kernel stays exactly as it was, and so do its numbers, bit for bit (one block for
+# both models behind a switch moved them by 1e-15: LLVM's fused multiply-adds depend on the code around).
+# Its front spin beta is coupled to the pitch through the slip, so all ten states stay; its tyre dampers
+# read the road's rates (the tables' slopes).
+N_PARAMS_PITCH = pitch_model.N_VECTOR
+PITCH_STATE = ("z", "theta", "gamma", "beta", "phi", "zd", "thetad", "gammad", "betad", "phid")
+PITCH_INTEGRALS = tuple(m.name for m in MEAN_SQUARES)
+PITCH_SAMPLE_STATISTICS = SAMPLED[:-1]
+PITCH_STATISTICS = PITCH_INTEGRALS + PITCH_SAMPLE_STATISTICS  # the columns of a pitch RowResult's stats
+(_P_OFF_FRONT, _P_OFF_REAR, _P_PEAK_ACC, _P_TRAVEL_PEAK, _P_PITCH_PEAK, _P_AW_SUM2, _P_AW_SUM4,
+ _P_AW_PEAK) = range(len(PITCH_SAMPLE_STATISTICS))
+PITCH_REFERENCES = REFERENCES + ("theta0",)
+_THETA_STATIC = len(REFERENCES)
+_N_SAMPLED_PITCH = 5  # channels of a sample: the seat's z'', the tyre gaps, the travel, theta - theta0
+N_STATE_PITCH, N_PITCH_INTEGRALS, N_PITCH_REFERENCES = len(PITCH_STATE), len(PITCH_INTEGRALS), len(PITCH_REFERENCES)
+N_PITCH_SAMPLE_STATISTICS = len(PITCH_SAMPLE_STATISTICS)
+
+
+def _pitch_lane_model() -> dict:
+    """pitch_generated's equations compiled for the lanes, as `_lane_model` does model.py's."""
+    namespace = dict(vars(pitch_generated)) | {"np": _lane["np"]}
+    for name in compiled.PITCH_FUNCTIONS:
+        source = getattr(pitch_generated, name)
+        python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
+        namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
+    return namespace
+
+
+_pitch = _pitch_lane_model()
+_pitch_response, _pitch_kinematics = _pitch["response"], _pitch["kinematics"]
+_pitch_wheelbase_rate, _pitch_tyre_gaps = _pitch["wheelbase_rate"], _pitch["tyre_gaps"]
+_pitch_params_of = _lane_params(N_PARAMS_PITCH)
+_pitch_integrands = _squares_of(MEAN_SQUARES)
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _slope(values, offset, last, x0, inv_dx, x):
+    """The slope of `_lookup`'s interpolation at x (of its segment; 0 where x is clamped)."""
+    pos = (x - x0) * inv_dx
+    inside = (pos > 0.0) & (pos < last)
+    pos = pos if pos > 0.0 else 0.0
+    pos = pos if pos < last else last
+    i = np.int64(pos)
+    slope = (values[offset + i + 1] - values[offset + i]) * inv_dx
+    return slope if inside else 0.0
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _inputs(T, j, values, t, wheelbase, wheelbase_rate):
+    """(U_f, U_r, U_f', U_r') of lane j at time t: its table read at the front contact and a wheelbase behind."""
+    offset_f, offset_r = np.int64(T[_OFF_F, j]), np.int64(T[_OFF_R, j])
+    last, x0, inv_dx, speed, follow = T[_LAST, j], T[_X0, j], T[_INV_DX, j], T[_SPEED, j], T[_FOLLOW, j]
+    x_f = speed * t
+    x_r = x_f - follow * wheelbase
+    u_f, u_r = _lookup(values, offset_f, last, x0, inv_dx, x_f), _lookup(values, offset_r, last, x0, inv_dx, x_r)
+    ud_f = _slope(values, offset_f, last, x0, inv_dx, x_f) * speed
+    ud_r = _slope(values, offset_r, last, x0, inv_dx, x_r) * (speed - follow * wheelbase_rate)
+    return u_f, u_r, ud_f, ud_r
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
+    """`_stage` for the pitch model: its ten states, z'' of the seat, theta'' integrated, theta sampled."""
+    w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
+    for j in range(LANES):
+        p = _pitch_params_of(P, j)
+        z, th, gam, beta, phi = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j]
+        zd, thd, gd, bd, pd = Y[5, j], Y[6, j], Y[7, j], Y[8, j], Y[9, j]
+        wheelbase = _pitch_kinematics(z, th, gam, p)[0]
+        u_f, u_r, ud_f, ud_r = _inputs(T, j, values, t, wheelbase, _pitch_wheelbase_rate(z, th, gam, zd, thd, gd, p))
+        _, acc, (F_zf, F_zr, _, _), length, _, seat = _pitch_response(z, th, gam, beta, phi, zd, thd, gd, bd, pd,
+                                                                       u_f, u_r, ud_f, ud_r, p)
+        gap_f, gap_r = _pitch_tyre_gaps(z, th, gam, u_f, u_r, p)
+        travel = length - R[_L_STATIC, j]
+        k = (zd, thd, gd, bd, pd, acc[0], acc[1], acc[2], acc[3], acc[4])
+        g = _pitch_integrands(Instant(seat, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j], acc[1]))
+        for i in range(N_STATE_PITCH):
+            KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
+            Y[i, j] = S[i, j] + h * k[i]
+        for i in range(N_PITCH_INTEGRALS):
+            KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
+        A[0, j], A[1, j], A[2, j], A[3, j], A[4, j] = seat, gap_f, gap_r, travel, th - R[_THETA_STATIC, j]
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _take_pitch_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
+    """`_take_sample` of the pitch model, with its pitch peak: one sample of the SAMPLED channels X per lane
+    (every dt / 2), into the sample statistics W of
+    the lanes that are live: the peaks, the time off the road since the lane's previous sample
+    (the tyre gaps linearly interpolated, so each lift-off and landing is timed to O(h^2)), and with
+    a filter the W_k-weighted acceleration's sums. `gaps` holds the previous sample's tyre gaps."""
+    if samples.shape[0] > 0:
+        for j in range(LANES):
+            samples[index, first + j] = X[0, j]
+    interval = h if index > 0 else 0.0
+    for j in range(LANES):
+        on = live[0, j] > 0.0
+        acc, travel, pitch = abs(X[0, j]), abs(X[3, j]), abs(X[4, j])
+        W[_P_PEAK_ACC, j] = acc if on & (acc > W[_P_PEAK_ACC, j]) else W[_P_PEAK_ACC, j]
+        W[_P_TRAVEL_PEAK, j] = travel if on & (travel > W[_P_TRAVEL_PEAK, j]) else W[_P_TRAVEL_PEAK, j]
+        W[_P_PITCH_PEAK, j] = pitch if on & (pitch > W[_P_PITCH_PEAK, j]) else W[_P_PITCH_PEAK, j]
+        for i in range(2):
+            off = interval * _time_below_zero(gaps[i, j], X[1 + i, j])
+            W[_P_OFF_FRONT + i, j] += off if on else 0.0
+            gaps[i, j] = X[1 + i, j] if on else gaps[i, j]
+        aw[0, j] = X[0, j]
+    if sos.shape[0] > 0:
+        _filter(sos, Z, aw)
+        for j in range(LANES):
+            on, x = live[0, j] > 0.0, aw[0, j]
+            W[_P_AW_SUM2, j] += x * x if on else 0.0
+            W[_P_AW_SUM4, j] += x * x * x * x if on else 0.0
+            W[_P_AW_PEAK, j] = abs(x) if on & (abs(x) > W[_P_AW_PEAK, j]) else W[_P_AW_PEAK, j]
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _inside_pitch(S, j):
+    """Whether lane j's state is in the physical range (|z| < 1 m, angles < 1.5 rad) and finite."""
+    rates = (abs(S[5, j]) < np.inf) & (abs(S[6, j]) < np.inf) & (abs(S[7, j]) < np.inf) & (abs(S[8, j]) < np.inf)
+    angles = (abs(S[1, j]) < 1.5) & (abs(S[2, j]) < 1.5) & (abs(S[3, j]) < np.inf) & (abs(S[4, j]) < np.inf)
+    return (abs(S[0, j]) < 1.0) & angles & rates & (abs(S[9, j]) < np.inf)
+
+
+@numba.njit(error_model="numpy", fastmath=FASTMATH, cache=True)
+def _pitch_block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+    """`_block` of the pitch model: RK4 for the rows first .. first + LANES - 1."""
+    n, n_params, n_state = P.shape[0], N_PARAMS_PITCH, N_STATE_PITCH
+    Pb, T, Rb = _block_array(N_PARAMS_PITCH), _block_array(7), _block_array(N_PITCH_REFERENCES)
+    S, Y, KS = _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH)
+    KG, Q = _block_array(N_PITCH_INTEGRALS), _block_array(N_PITCH_INTEGRALS)
+    Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_PITCH_SAMPLE_STATISTICS), _block_array(1)
+    acc, mid, gaps = _block_array(_N_SAMPLED_PITCH), _block_array(_N_SAMPLED_PITCH), _block_array(2)
+    steps, good, live = _block_array(1), _block_array(1), _block_array(1)
+    longest = 0
+    for j in range(LANES):
+        r = min(first + j, n - 1)
+        for i in range(n_params):
+            Pb[i, j] = P[r, i]
+        for i in range(7):
+            T[i, j] = info[row_table[r], i]
+        for i in range(N_PITCH_REFERENCES):
+            Rb[i, j] = R[r, i]
+        finite = True
+        for i in range(n_state):
+            finite = finite and np.isfinite(X0[r, i])
+            S[i, j] = X0[r, i] if np.isfinite(X0[r, i]) else 0.0
+            Y[i, j] = S[i, j]
+        for i in range(N_PITCH_INTEGRALS):
+            Q[i, j] = 0.0
+        for i in range(_FILTER_STATES):
+            Z[i, j] = 0.0
+        for i in range(N_PITCH_SAMPLE_STATISTICS):
+            W[i, j] = 0.0
+        gaps[0, j], gaps[1, j] = 0.0, 0.0
+        good[0, j] = 1.0 if finite else 0.0
+        steps[0, j] = n_steps[r]
+        longest = max(longest, n_steps[r])
+    h = 0.5 * dt
+    for k in range(longest):
+        t = k * dt
+        for j in range(LANES):
+            live[0, j] = 1.0 if k < steps[0, j] else 0.0
+        for stage in range(4):
+            _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            if stage == 0:  # the channels at t_k
+                _take_pitch_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
+            elif stage == 1:
+                for i in range(_N_SAMPLED_PITCH):
+                    for j in range(LANES):
+                        mid[i, j] = acc[i, j]
+            elif stage == 2:  # at t_k + dt / 2: the mean of the two midpoint stages, O(dt^3)
+                for i in range(_N_SAMPLED_PITCH):
+                    for j in range(LANES):
+                        mid[i, j] = 0.5 * (mid[i, j] + acc[i, j])
+                _take_pitch_sample(2 * k + 1, first, mid, gaps, live, h, sos, Z, W, aw, samples)
+        for j in range(LANES):
+            for i in range(N_PITCH_INTEGRALS):
+                Q[i, j] += dt / 6.0 * KG[i, j] if live[0, j] > 0.0 else 0.0
+            for i in range(n_state):
+                S[i, j] += dt / 6.0 * KS[i, j]
+            inside = _inside_pitch(S, j)
+            good[0, j] = good[0, j] if inside or live[0, j] == 0.0 else 0.0
+            for i in range(n_state):  # a diverged lane restarts from rest, so no NaN reaches a table index
+                S[i, j] = S[i, j] if inside else 0.0
+                Y[i, j] = S[i, j]
+    for j in range(LANES):
+        r = first + j
+        if r < n:
+            ok[r] = good[0, j] > 0.0
+            run_time, n_samples = steps[0, j] * dt, 2.0 * steps[0, j]
+            for i in range(N_PITCH_INTEGRALS):
+                stats[r, i] = Q[i, j] / run_time
+            for i in range(2):  # the last half step, after the last sample: as that sample
+                W[_P_OFF_FRONT + i, j] += h if gaps[i, j] < 0.0 else 0.0
+            for i in range(N_PITCH_SAMPLE_STATISTICS):
+                scale = 1.0 / run_time if i <= _P_OFF_REAR else 1.0 / n_samples if i in (_P_AW_SUM2, _P_AW_SUM4) else 1.0
+                stats[r, N_PITCH_INTEGRALS + i] = W[i, j] * scale
+
+
+@numba.njit(parallel=True, error_model="numpy", fastmath=FASTMATH, cache=True)
+def _integrate_pitch_rows(P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
+    for b in numba.prange((P.shape[0] + LANES - 1) // LANES):
+        _pitch_block(b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
+
+
+@dataclass
+class RowResult:
+    """What the kernel returns per row (NaN where the row diverged, `ok` False).
+
+    `stats` (n, len(STATISTICS)): per row, the time averages of INTEGRALS over the row's
+    run, the fractions of the run each tyre spent off the road, the peaks of |z''| and of
+    the travel |L - L0|, and the mean square, mean fourth power and peak of the filtered
+    z'' (the W_k weighting for f1w, vdv and crest; NaN without a filter). The channels are
+    sampled every dt / 2: at t_k RK4's first stage, at t_k + dt / 2 the mean of its two
+    midpoint stages, which is the midpoint value to O(dt^3). Sampled every 5 ms instead,
+    f1w came out 0.5 % low.
+    `samples` (2 max steps, n), if asked: the z'' samples, the first 2 n_steps[r] of row r.
+    """
+
+    stats: np.ndarray
+    ok: np.ndarray
+    samples: np.ndarray | None = None
+
+    @property
+    def means(self) -> np.ndarray:
+        """(n, N_INTEGRALS): the time averages of INTEGRALS."""
+        return self.stats[:, :N_INTEGRALS]
+
+    @property
+    def filtered(self) -> np.ndarray:
+        """(n, 1): the mean square of the filtered z''."""
+        return self.stats[:, [STATISTICS.index("aw_ms")]]
+
+    columns: tuple[str, ...] = STATISTICS  # the columns of `stats` (PITCH_STATISTICS for the pitch model)
+
+    def statistics(self, duration) -> Statistics:
+        """The rows' statistics as metrics.metrics takes them (arrays); `duration` (s) of each row. Those the
+        paper model does not gather (theta''^2, the pitch peak) are 0."""
+        zero = {name: np.zeros(len(self.stats)) for name in PITCH_STATISTICS if name not in self.columns}
+        return zero | dict(zip(self.columns, self.stats.T)) | {"aw_duration": np.asarray(duration, float)}
+
+
+def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_steps, dt: float = DEFAULT_DT,
+                  sos: np.ndarray | None = None, samples: bool = False, references: np.ndarray | None = None,
+                  model_name: str = "paper") -> RowResult:
+    """Run the kernel on rows: parameter vectors P (n, N_PARAMS), start states X0 (n, 6, STATE order),
+    (of the pitch model: P (n, N_PARAMS_PITCH) of pitch_model.vector, X0 (n, 10, PITCH_STATE order)),
+    the index of each row's table in `tables` and its number of RK4 steps of dt (scalars apply to all).
+    `sos`: second-order sections (scipy's layout) for the filtered z'', designed for a sample interval dt / 2.
+    `references` (n, N_REFERENCES): each row's static state on level ground (`static_references`, the default).
+
+    Rows are sorted by length before they are cut into blocks, so that a block's
+    lanes finish together; results come back in the caller's order.
+    """
+    P = np.ascontiguousarray(P, dtype=float)
+    n, pitch = len(P), model_name == "pitch"
+    n_params, n_state = (N_PARAMS_PITCH, N_STATE_PITCH) if pitch else (N_PARAMS, N_STATE)
+    if P.shape != (n, n_params) or np.shape(X0) != (n, n_state):
+        raise ValueError(f"P must be (n, {n_params}) and X0 (n, {n_state}), got {P.shape} and {np.shape(X0)}")
+    table, n_steps = np.broadcast_to(table, n).astype(np.int64), np.broadcast_to(n_steps, n).astype(np.int64)
+    if n and not (0 <= table.min() and table.max() < len(tables.info) and n_steps.min() >= 1):
+        raise ValueError("every row needs a table of the set and at least one step")
+    sos = np.zeros((0, 6)) if sos is None else np.ascontiguousarray(sos, dtype=float)
+    if sos.ndim != 2 or sos.shape[1] != 6 or len(sos) > MAX_SECTIONS or not np.all(sos[:, 3] == 1.0):
+        raise ValueError(f"sos must be at most {MAX_SECTIONS} second-order sections with a0 = 1")
+    if references is None:
+        references = pitch_references(P) if pitch else static_references(P)
+    R = np.ascontiguousarray(references, dtype=float)
+    order = np.argsort(-n_steps, kind="stable")
+    trace = np.zeros((2 * int(n_steps.max(initial=0)) if samples else 0, -(-n // LANES) * LANES))
+    columns = PITCH_STATISTICS if pitch else STATISTICS
+    stats, ok = np.empty((n, len(columns))), np.zeros(n, dtype=np.bool_)
+    if n:
+        integrate = _integrate_pitch_rows if pitch else _integrate_rows
+        integrate(P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
+                  n_steps[order], tables.values, tables.info, float(dt), sos, stats, ok, trace)
+    back = np.argsort(order)
+    stats, ok = stats[back], ok[back]
+    stats[~ok] = np.nan
+    if len(sos) == 0:
+        stats[:, columns.index("aw_ms"):] = np.nan
+    return RowResult(stats, ok, trace[:, :n][:, back] if samples else None, columns)
+
+
+def warm_up() -> float:
+    """Compile the kernel, or load it from numba's cache, by running it once; returns the seconds it took."""
+    start = time.perf_counter()
+    table, P = InputTable.build(ActuatorInputs(), 0.01), model.vector(Parameters())[None]
+    simulate_rows(TableSet.pack([table]), P, start_states(P, [table]), 0, 1, samples=True)
+    return time.perf_counter() - start
+
+
+# --------------------------------------------------------------------------- start states; one scenario, many designs
+def _at_rest(P: np.ndarray, grounds, row_case, solve) -> np.ndarray:
+    """(n, 3): solve(rows, inputs) (model.equilibria or pitch_model.equilibria) of rows P (n, ...), each on its
+    case's ground at t = 0: `grounds` has one per case, anything with `inputs_at_start` (an InputTable: the road
+    the kernel reads; an excitation: the road itself), and `row_case` the index of each row's."""
+    rest = np.full((len(P), 3), np.nan)
+    row_case = np.broadcast_to(row_case, len(P))
+    for c, ground in enumerate(grounds):
+        mine = np.flatnonzero(row_case == c)
+        if len(mine):
+            rest[mine] = solve(P[mine].T, ground.inputs_at_start).T
+    return rest
+
+
+def start_states(P: np.ndarray, grounds, start: str = "equilibrium", row_case=0) -> np.ndarray:
+    """X0 (n, 6) of rows P (n, N_PARAMS) for a start of START_OPTIONS: each row at rest at t = 0 on its case's
+    ground (`_at_rest`; the kernel's are its InputTables), by model.equilibria, the accurate simulator's solver;
+    NaN rows have no equilibrium."""
+    X0 = np.zeros((len(P), N_STATE))
+    if start != "zero":
+        X0[:, :3] = _at_rest(P, grounds, row_case, lambda p, inputs: model.equilibria(p, inputs, start == "rest"))
+    return X0
+
+
+def static_references(P: np.ndarray) -> np.ndarray:
+    """(n, N_REFERENCES) of rows P: each row's static state on level ground (MODEL.md §11), as
+    metrics.static_state gives it for one design: the tyres' static loads and the spring's static
+    length, from model.equilibria. NaN rows have no equilibrium."""
+    p = np.asarray(P, dtype=float).T
+    z, gam, _ = model.equilibria(p)
+    cg, sg = np.cos(gam), np.sin(gam)
+    F_zf, F_zr, _, _ = model.tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
+    length, _ = model.spring_geometry(cg, sg, p)
+    return np.stack([F_zf, F_zr, length], axis=1)
+
+
+def pitch_references(P: np.ndarray) -> np.ndarray:
+    """`static_references` of pitch-model rows P (n, N_PARAMS_PITCH): the tyres' static loads, the spring's
+    static length and the static pitch, from pitch_model.equilibria (the accurate simulator's solver)."""
+    P = np.asarray(P, dtype=float).T
+    z, theta, gamma = pitch_model.equilibria(P)
+    zero = 0.0 * z
+    _, _, (F_zf, F_zr, _, _), length, _, _ = pitch_generated.response(
+        z, theta, gamma, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero,
+        pitch_model.with_start(P, (z, theta, gamma)))
+    return np.stack([F_zf, F_zr, length, theta], axis=1)
+
+
+def pitch_start(P: np.ndarray, excitations, row_case, start: str = "equilibrium") -> tuple[np.ndarray, np.ndarray]:
+    """(P, X0) of pitch-model rows P (n, N_PARAMS_PITCH): each row at rest on its case's excitation at t = 0
+    (the pose of pitch_model.equilibria, NaN where there is none; y = 0 for the start "zero"), and its
+    slips measured from there. `row_case`: the index of each row's excitation."""
+    P = np.array(P, dtype=float)
+    X0 = np.zeros((len(P), N_STATE_PITCH))
+    if start != "zero":
+        X0[:, :3] = _at_rest(P, excitations, row_case, pitch_model.equilibria)
+    P.T[:] = pitch_model.with_start(P.T, np.nan_to_num(X0[:, :3]).T)
+    return P, X0
+
+
+@dataclass(frozen=True)
+class _CaseGroup:
+    """The cases of a CaseEvaluator that share an RK4 step: one kernel call."""
+
+    cases: np.ndarray  # their indices in the evaluator's list
+    dt: float
+    inputs: list[InputTable]  # one per case, as `tables` packs them
+    tables: TableSet
+    n_steps: np.ndarray
+    excitations: list  # one per case (the pitch model's equilibria read the road itself)
+
+    def run(self, P: np.ndarray, start: str, weighted: bool, model_name: str = "paper"
+            ) -> tuple[dict[str, Any], np.ndarray]:
+        """Every metric of rows P (len(cases), n_designs, N_PARAMS or N_PARAMS_PITCH), flat, and which rows
+        ran to the end."""
+        rows, case = P.reshape(-1, P.shape[2]), np.repeat(np.arange(len(self.cases)), P.shape[1])
+        if model_name == "pitch":
+            R = pitch_references(rows)
+            rows, X0 = pitch_start(rows, self.excitations, case, start)
+        else:
+            R, X0 = static_references(rows), start_states(rows, self.inputs, start, case)
+        run = simulate_rows(self.tables, rows, X0, case, self.n_steps[case], self.dt,
+                            sos=_wk_sos(self.dt / 2) if weighted else None, references=R, model_name=model_name)
+        theta = R[:, _THETA_STATIC] if model_name == "pitch" else np.zeros(len(rows))
+        static = StaticState(R[:, _F0_F], R[:, _F0_R], R[:, _L_STATIC], R[:, _L_STATIC] - rows[:, L0], theta)
+        values = metrics(run.statistics(self.n_steps[case] * self.dt), static)
+        return {name: v for name, v in values.items() if weighted or name not in WEIGHTED}, run.ok
+
+
+def _shared_table(excitation, duration: float, max_wheelbase: float, built: dict) -> InputTable:
+    """InputTable.build, a road's heights computed once for all the cases that drive it as far, at any speed
+    (a road table is in distance: a robustness matrix runs each road at several speeds and loads)."""
+    if not isinstance(excitation, RoadExcitation):
+        return InputTable.build(excitation, duration, max_wheelbase)
+    key = (excitation.profile, round(excitation.speed * duration, 6))
+    if key not in built:
+        built[key] = InputTable.build(excitation, duration, max_wheelbase)
+    return replace(built[key], speed=excitation.speed)
+
+
+class CaseEvaluator:
+    """Every metric (metrics.METRICS) of many designs in several cases, each an excitation and a
+    duration: their input tables are built once, and every design in every case of the same RK4
+    step is one row of a single kernel call. With `weighted` False, f1w, vdv and crest are left
+    out (NaN), ~10 % faster. `model_name`: the paper model's rows (model.vector) or the pitch model's
+    (pitch_model.vector)."""
+
+    def __init__(self, cases, dt=DEFAULT_DT, start: str = "equilibrium", max_wheelbase: float = 1.0,
+                 weighted: bool = True, model_name: str = "paper"):
+        """`dt`: the RK4 step, s, one for every case or one per case (Scenario.time_step).
+        `max_wheelbase` (m) bounds d2 + d of every design: the roads are tabulated that far behind the start."""
+        if start not in START_OPTIONS:
+            raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
+        self.start, self.weighted, self.n_cases = start, bool(weighted), len(cases)
+        self.model_name = model_name
+        self.n_params = N_PARAMS_PITCH if model_name == "pitch" else N_PARAMS
+        steps = np.broadcast_to(np.asarray(dt, dtype=float), (len(cases),))
+        self.groups: list[_CaseGroup] = []
+        built: dict[tuple, InputTable] = {}
+        for step in dict.fromkeys(steps.tolist()):  # in the order of the cases
+            mine = np.flatnonzero(steps == step)
+            durations = np.array([float(cases[c][1]) for c in mine])
+            inputs = [_shared_table(cases[c][0], cases[c][1], max_wheelbase, built) for c in mine]
+            self.groups.append(_CaseGroup(mine, step, inputs, TableSet.pack(inputs),
+                                          np.round(durations / step).astype(np.int64), [cases[c][0] for c in mine]))
+
+    def weighted_too(self) -> "CaseEvaluator":
+        """The same cases, their tables shared, with f1w, vdv and crest too."""
+        twin = copy.copy(self)
+        twin.weighted = True
+        return twin
+
+    def evaluate_cases(self, P: np.ndarray) -> dict[str, np.ndarray]:
+        """{metric: (n_cases, n_designs)} for rows P (n_cases, n_designs, N_PARAMS); NaN where a row diverged."""
+        return self.run(P)[0]
+
+    def run(self, P: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """evaluate_cases, and which rows ran to the end (n_cases, n_designs)."""
+        P = np.asarray(P, dtype=float)
+        if P.ndim != 3 or P.shape[0] != self.n_cases or P.shape[2] != self.n_params:
+            raise ValueError(f"P must be ({self.n_cases}, n, {self.n_params}), got {P.shape}")
+        if self.model_name == "paper" and np.any(P[:, :, [model.D_ZF, model.D_ZR]] != 0.0):
+            raise ValueError(PAPER_KERNEL_UNDAMPED)
+        out = {name: np.full(P.shape[:2], np.nan) for name in METRICS}
+        ok = np.zeros(P.shape[:2], dtype=bool)
+        for group in self.groups:
+            values, good = group.run(P[group.cases], self.start, self.weighted, self.model_name)
+            for name, v in values.items():
+                out[name][group.cases] = np.reshape(v, (len(group.cases), -1))
+            ok[group.cases] = good.reshape(len(group.cases), -1)
+        return out, ok
+
+
+@dataclass
+class BatchResult:
+    """Every metric of each design (rows); NaN rows diverged or had no equilibrium."""
+
+    F: dict[str, np.ndarray]
+    diverged: np.ndarray
+
+    def matrix(self, names) -> np.ndarray:
+        return np.stack([self.F[name] for name in names], axis=1)
+
+
+class BatchEvaluator:
+    """Simulates whole populations on one precomputed excitation: CaseEvaluator with one case."""
+
+    def __init__(self, excitation, duration: float, dt: float = DEFAULT_DT, start: str = "equilibrium",
+                 max_wheelbase: float = 1.0, model_name: str = "paper"):
+        self.cases = CaseEvaluator([(excitation, duration)], dt, start, max_wheelbase, weighted=False,
+                                   model_name=model_name)
+        self.model_name = model_name
+        self.duration, self.dt, self.start = float(duration), float(dt), start
+        self.n_steps = int(self.cases.groups[0].n_steps[0])
+        self.table, self.tables = self.cases.groups[0].inputs[0], self.cases.groups[0].tables
+
+    def evaluate(self, designs: list[Parameters] | np.ndarray, weighted: bool = False) -> BatchResult:
+        """Every metric for each design (Parameters or rows of model.vector, of pitch_model.vector for the pitch
+        model); f1w, vdv and crest if `weighted`."""
+        if not isinstance(designs, np.ndarray):
+            vector = pitch_model.vector if self.model_name == "pitch" else model.vector
+            designs = np.array([vector(d) for d in designs])
+        cases = self.cases.weighted_too() if weighted else self.cases
+        values, ok = cases.run(np.asarray(designs, dtype=float)[None])
+        return BatchResult({name: v[0] for name, v in values.items()}, ~ok[0])
