@@ -262,22 +262,20 @@ def newton(residual: Callable, x: np.ndarray, P: np.ndarray, max_step: np.ndarra
     """The roots x (k, n) of residual(x, P) (k, n) for the columns of P (rows of a batch), each by Newton's method
     from its column of x; NaN columns where the residual is not below _TOLERANCE.
 
-    Forward-difference Jacobians (h = 1e-7: their error, 1e-5 of J, costs no iteration, and k + 1 residuals a step
-    are 5/7 of central differences' cost for the pitch model, whose residual costs per column), each step cut to
-    max_step (k,). A column iterates until its residual is below
+    Central-difference Jacobians, each step cut to max_step (k,). A column iterates until its residual is below
     _TOLERANCE and its step stops shrinking, which is round-off: its root to the last bits. A column's root
     depends on that column alone: everything here is per column, and `residual` must be too."""
     x = np.array(x, dtype=float)
     k, n = x.shape
     h = 1e-7
-    probes = np.hstack([np.zeros((k, 1)), h * np.eye(k)])  # x, then x + h e_j
+    probes = np.hstack([np.zeros((k, 1)), h * np.eye(k), -h * np.eye(k)])  # x, then x + h e_j, then x - h e_j
     going, last = np.arange(n), np.full(n, np.inf)
     for _ in range(max_iterations):
         xs, m = x[:, going], len(going)
-        # every probe of every column in one call (numpy's overhead is per call)
+        # every probe of every column in one call (numpy's cost here is per call, not per column)
         R = residual((xs[:, None, :] + probes[:, :, None]).reshape(k, -1), np.tile(P[:, going], len(probes[0])))
         R = R.reshape(k, -1, m)
-        r, J = R[:, 0], ((R[:, 1:] - R[:, :1]) / h).transpose(2, 0, 1)  # J (m, k, k)
+        r, J = R[:, 0], ((R[:, 1:k + 1] - R[:, k + 1:]) / (2 * h)).transpose(2, 0, 1)  # J (m, k, k)
         step = _newton_steps(J, r)
         size = np.max(np.abs(step) / max_step[:, None], axis=0)
         moving = (size > 0) & ((size < last[going] / 10) | np.any(np.abs(r) >= _TOLERANCE, axis=0))
