@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import time
 import types
 from collections.abc import Sequence
@@ -72,6 +73,12 @@ from .objectives import _wk_sos  # the W_k filter of weighted_rms, for a sample 
 from .parameters import PARAMETER_NAMES
 from .road import ActuatorInputs, RoadExcitation
 from .simulate import START_OPTIONS
+
+# numba's prange runs on OpenMP (libgomp), whose idle threads spin by default after each parallel loop: on
+# two cores with two threads that burned a third more CPU time per RK4 stage and, between the kernel's calls
+# (NSGA-II, the equilibria), a core the study's own thread or another job could use (docs/performance.md).
+# Read when libgomp loads, at the first kernel call; a value already set is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (docs/performance.md)
 TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input values
@@ -177,12 +184,17 @@ class TableSet:
 
 
 # --------------------------------------------------------------------------- the model, for SIMD lanes
+_TRIG_TERMS = (8, 7)  # of cos and sin in the lanes (`_taylor`)
+
+
 def _taylor(name: str, odd: bool, terms: int):
-    """cos or sin as a Taylor polynomial in Horner form: within 4e-16 of libm for |x| <= 2, 6e-14 at 3
-    (a row whose |gamma| passes 1.5 is dropped as diverged).
+    """cos or sin as a Taylor polynomial in Horner form.
 
     LLVM vectorises a loop only if every call in it has a vector form; numba's
-    cos and sin call libm, which has none (no SVML in pip's llvmlite).
+    cos and sin call libm, which has none (no SVML in pip's llvmlite). The terms (`_TRIG_TERMS`) are as
+    few as keep the polynomial within an ulp of libm for |x| <= 0.5 (the arm's and the chassis's angles
+    stay within about 0.1 rad of level); the error grows to 8e-13 at 1 rad and 3e-10 at 1.5, where a
+    row is dropped as diverged. 13 and 12 terms (good to 2e-16 at 1.5) cost 16 % more time per stage.
     """
     coefficients = [(-1.0) ** k / math.factorial(2 * k + odd) for k in range(terms)]
     lines = [f"def {name}(x):", "    x2 = x * x", f"    r = {coefficients[-1]!r}"]
@@ -215,7 +227,7 @@ def _lane_model() -> dict:
     """model.py's closed form compiled for the lanes: inlined, numpy's cos and sin replaced by `_taylor`,
     the tyre the paper's (`_undamped_tyre`)."""
     lane_np: Any = types.ModuleType("lane_np")
-    lane_np.cos, lane_np.sin = _taylor("cos", False, 13), _taylor("sin", True, 12)
+    lane_np.cos, lane_np.sin = _taylor("cos", False, _TRIG_TERMS[0]), _taylor("sin", True, _TRIG_TERMS[1])
     lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
     tyre = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(_undamped_tyre)
     namespace = dict(vars(model)) | {"np": lane_np, "tyre_load": tyre}
