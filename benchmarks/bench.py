@@ -42,7 +42,7 @@ from wheelchair.parameters import Parameters
 from wheelchair.simulate import simulate
 from wheelchair.study import DESIGN_VARIABLES, StudyProblem, StudySpec
 
-from . import baseline
+from . import baseline, kernel_before
 from .baseline import BaselineEvaluator
 
 PARTS = ("kernel", "startup", "study")  # --only
@@ -52,16 +52,24 @@ OBJECTIVES = ("f1", "f2", "f3")
 REPEATS = 3  # paired runs of old and new kernel; the median and the spread are printed
 STARTUP_RUNS = 7  # fresh processes per start-up figure
 # `python -m wheelchair ARGV` in a fresh process; with "old" first, its studies run the pre-issue-12
-# kernel (the study's evaluator swapped for baseline's), so both kernels run the same command.
+# kernel (the study's evaluator swapped for baseline's), with "before" main's kernel before issue 21's work
+# (kernel_before.py) and OpenMP's default spinning threads, so every kernel runs the same command.
 CLI_WITH_KERNEL = """
-import sys
-from benchmarks import baseline
+import os, sys
+if sys.argv[1] == "before":
+    os.environ["OMP_WAIT_POLICY"] = ""  # libgomp's default, as before batch.py chose PASSIVE
+from benchmarks import baseline, kernel_before
 from wheelchair import study
 from wheelchair.__main__ import main
 if sys.argv[1] == "old":
     study.case_evaluator = baseline.BaselineCases
+if sys.argv[1] == "before":
+    study.case_evaluator = lambda cases, steps, max_wheelbase, weighted=True, model_name="paper": (
+        kernel_before.CaseEvaluator(cases, steps, max_wheelbase=max_wheelbase, weighted=weighted,
+                                    model_name=model_name))
 sys.exit(main(sys.argv[2:]))
 """
+KERNEL_NAMES = {"old": "pre-issue-12", "before": "main before issue 21's kernel work", "new": "SIMD"}  # new last: its front is printed
 
 
 def random_designs(n: int, seed: int = 0) -> np.ndarray:
@@ -97,11 +105,13 @@ def _timed(evaluator, P, weighted: bool) -> tuple[float, float]:
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
-def throughput(pop_size: int = 250, threads: int | None = None, weighted: bool = False, pairs: int = 5) -> dict:
+def throughput(pop_size: int = 250, threads: int | None = None, weighted: bool = False, pairs: int = 5,
+               old=BaselineEvaluator) -> dict:
     """Seconds per population of both evaluators on `threads` threads (default all): REPEATS runs,
-    each the median of `pairs` evaluations alternating old and new, so that both see the same machine."""
+    each the median of `pairs` evaluations alternating old and new, so that both see the same machine.
+    `old`: the pre-issue-12 kernel, or kernel_before's (main's before issue 21's kernel work)."""
     P, excitation, duration = _paper_population(pop_size)
-    kernels = {"old": BaselineEvaluator(excitation, duration), "new": BatchEvaluator(excitation, duration)}
+    kernels = {"old": old(excitation, duration), "new": BatchEvaluator(excitation, duration)}
     for evaluator in kernels.values():
         evaluator.evaluate(P[:2], weighted=weighted)  # compile, or load from the cache
     before = numba.get_num_threads()
@@ -279,10 +289,11 @@ def _spread(values, scale=1.0, digits=0) -> str:
     return f"{np.median(v):,.{digits}f} [{v.min():,.{digits}f}-{v.max():,.{digits}f}]"
 
 
-def print_throughput(label: str, t: dict, per_stage: bool = False) -> None:
+def print_throughput(label: str, t: dict, per_stage: bool = False,
+                     old: str = "pre-issue-12 kernel (scalar, one design per thread)") -> None:
     rate = {name: t["design_seconds"] / t["wall"][name] for name in ("old", "new")}
     print(f"{label}: design-seconds per second, median [min-max] of {REPEATS} runs")
-    print(f"  pre-issue-12 kernel (scalar, one design per thread): {_spread(rate['old'])}")
+    print(f"  {old}: {_spread(rate['old'])}")
     print(f"  SIMD kernel ({batch.LANES} lanes per block):             {_spread(rate['new'])}")
     print(f"  ratio new / old: {_spread(rate['new'] / rate['old'], digits=2)}")
     if per_stage:  # CPU time, which other jobs on the machine do not inflate
@@ -299,6 +310,11 @@ def kernel(n_designs: int = 50, pop_size: int = 250) -> None:
     threads = numba.get_num_threads()
     print_throughput(f"{threads} threads, population {pop_size}", throughput(pop_size))
     print_throughput(f"{threads} threads, population {pop_size}, with f1w", throughput(pop_size, weighted=True))
+    before = "main before issue 21's kernel work (benchmarks/kernel_before.py)"
+    for n_threads in (1, None):
+        print_throughput(f"{n_threads or threads} thread(s), population {pop_size}, every metric, against {before}",
+                         throughput(pop_size, n_threads, weighted=True, old=kernel_before.BatchEvaluator),
+                         per_stage=True, old="kernel before")
     m = models_throughput(pop_size)
     print(f"{threads} threads, population {pop_size}, every metric: microseconds per design-second, median [min-max] "
           f"of {REPEATS} runs: paper model {_spread(m['paper'], 1e6, 1)}, pitch model {_spread(m['pitch'], 1e6, 1)}, "
@@ -372,22 +388,26 @@ def studies(pop_size: int = 250, n_gen: int = 400, repeats: int = REPEATS) -> No
     the pre-issue-12 kernel, alternately, `repeats` pairs; then the engineering preset on the SIMD kernel."""
     print(f"studies {pop_size} x {n_gen} from the command line (optimise --preset P --json, a fresh process each), "
           f"{load()}")
-    cli_study("paper", "new", 4, 1)  # numba's cache filled for both kernels
-    cli_study("paper", "old", 4, 1)
-    wall: dict[str, list[float]] = {"new": [], "old": []}
-    cpu: dict[str, list[float]] = {"new": [], "old": []}
+    for name in KERNEL_NAMES:
+        cli_study("paper", name, 4, 1)  # numba's cache filled for every kernel
+    wall: dict[str, list[float]] = {name: [] for name in KERNEL_NAMES}
+    cpu: dict[str, list[float]] = {name: [] for name in KERNEL_NAMES}
     for _ in range(repeats):
-        for name in ("new", "old"):
+        for name in KERNEL_NAMES:
             w, c, summary = cli_study("paper", name, pop_size, n_gen)
             wall[name].append(w)
             cpu[name].append(c)
-            print(f"  paper preset, {'SIMD' if name == 'new' else 'pre-issue-12'} kernel: {w:.1f} s wall, {c:.1f} s "
+            print(f"  paper preset, {KERNEL_NAMES[name]} kernel: {w:.1f} s wall, {c:.1f} s "
                   f"CPU, final hypervolume {summary['hypervolume']:.6g}, {summary['n_front']} designs on the front; "
                   f"{load()}", flush=True)
     ratio, cpu_ratio = (np.array(t["old"]) / np.array(t["new"]) for t in (wall, cpu))
     print(f"  paper preset: SIMD {_spread(wall['new'], digits=1)} s, pre-issue-12 {_spread(wall['old'], digits=1)} s "
           f"wall; ratio old / new {_spread(ratio, digits=2)} wall, {_spread(cpu_ratio, digits=2)} CPU "
           "(pairs run side by side)")
+    ratio, cpu_ratio = (np.array(t["before"]) / np.array(t["new"]) for t in (wall, cpu))
+    print(f"  paper preset: main before issue 21's kernel work {_spread(wall['before'], digits=1)} s wall, "
+          f"{_spread(cpu['before'], digits=1)} s CPU; ratio before / new {_spread(ratio, digits=2)} wall, "
+          f"{_spread(cpu_ratio, digits=2)} CPU")
     print(f"  paper: 64 679 s of CPU time; ratio {64679 / np.median(wall['new']):.0f}x")
     if summary["table"]:
         for row in summary["table"]["rows"]:
