@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import expect
 
+from wheelchair.presets import ENGINEERING
+
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 LONG = 120_000  # ms: a study or a simulation, with the worker's first warm-up under load
 VARIABLES = {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500]}
@@ -212,21 +214,22 @@ def test_constraints_name_their_scenarios_and_changes_are_coloured(page, dashboa
 
     page.goto(f"{dashboard.url}/#/new")
     page.locator("[data-preset=engineering]").click()
-    page.fill("#f-constraints-2-scenarios", "paper road, 80 kg; nowhere")
+    page.fill("#f-constraints-2-scenarios", "curb 5 cm, 80 kg; nowhere")
     page.get_by_role("button", name="Start study").click()
     expect(page.locator("#err-constraints-2-scenarios")).to_contain_text("nowhere")  # the API's 422, at the field
-    page.fill("#f-constraints-2-scenarios", "paper road, 80 kg")
+    page.fill("#f-constraints-2-scenarios", "curb 5 cm, 80 kg")
     page.fill("#f-pop_size", "8")
     page.fill("#f-n_gen", "2")
     page.get_by_role("button", name="Start study").click()
     page.wait_for_url("**/#/study/*")
     spec = dashboard.http.get(f"/optimisations/{page.url.rsplit('/', 1)[1]}").json()["spec"]
-    assert spec["constraints"][2]["scenarios"] == ["paper road, 80 kg"] and "scenarios" not in spec["constraints"][0]
+    assert spec["constraints"][2]["scenarios"] == ["curb 5 cm, 80 kg"] and "scenarios" not in spec["constraints"][3]
+    assert spec["constraints"][0]["scenarios"] == ENGINEERING.constraints[0].scenarios  # the preset's, as it was
 
 
 @pytest.fixture(scope="module")
 def class_c(dashboard):
-    """A class C road, empty and laden (on class D the accurate simulator finds no equilibrium for the laden chair)."""
+    """A class C road, empty and laden."""
     scenarios = [{**s, "road_class": "C"} for s in CLASS_D]
     job = finished(dashboard, "optimisations", {"name": "class C", "variables": VARIABLES, "objectives": ["f1w", "f2d:max"],
                                                  "constraints": CAPS[:1], "scenarios": scenarios, "pop_size": 8, "n_gen": 3})
