@@ -127,7 +127,10 @@ function kindField(path, prop, value, parameters) {
       return parametersField({ prefix: path, legend: label, parameters, value,
         help: "In this scenario only (what is not known, e.g. tyre damping at half and twice its value): above the study's fixed parameters, below the design variables." });
     }
-    return { el: h("span"), input: { value }, read: () => (value && Object.keys(value).length ? value : undefined) };
+    const given = Object.entries(value ?? {}); // kept as the run that is opened again had them (a study's scenario)
+    const el = given.length ? h("p", { class: "help span-all", dataset: { region: "scenario-overrides" } },
+      `${label}, kept: ${given.map(([name, v]) => `${name} = ${fmt(v)}`).join(", ")} (below the parameters of the run).`) : h("span");
+    return { el, input: { value }, read: () => (given.length ? value : undefined) };
   }
   if (branch.type === "string" || branch.type === "array") { // an array (a band) reads from its text "0.5,20"
     const field = textField({ path, label, value, maxlength: branch.maxLength, placeholder: prop.placeholder, unit: prop.unit, help: prop.help });

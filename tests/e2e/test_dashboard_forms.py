@@ -97,6 +97,8 @@ def test_overrides_band_constraint_scenarios_and_fixed_parameters_each_at_its_fi
     for run in runs:
         assert run["request"]["scenario"]["overrides"] == {"d_zr": 100, "d_zf": 150}, run["request"]
         assert run["request"]["model"] == "pitch"
+    page.goto(f"{dashboard.url}/#/simulate/{runs[0]['id']}")  # opened again: the scenario's parameters are said, and kept
+    expect(page.locator("[data-region=scenario-overrides]")).to_contain_text("d_zr = 100, d_zf = 150", timeout=LONG)
 
     # the design sheet's sensitivity: the same chair, in the study's model
     page.goto(f"{dashboard.url}/#/study/{study_id}/design/0")

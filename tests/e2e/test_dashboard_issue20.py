@@ -210,18 +210,21 @@ def test_constraints_name_their_scenarios_and_changes_are_coloured(page, dashboa
     assert sense in {"better", "worse"}
     expect(changes.first).to_have_class(re.compile(f"change-{sense}"))
 
+    preset = dashboard.http.get("/defaults/presets").json()["engineering"]
+    laden = preset["scenarios"][-1]["name"]
     page.goto(f"{dashboard.url}/#/new")
     page.locator("[data-preset=engineering]").click()
-    page.fill("#f-constraints-2-scenarios", "paper road, 80 kg; nowhere")
+    page.fill("#f-constraints-2-scenarios", f"{laden}; nowhere")
     page.get_by_role("button", name="Start study").click()
-    expect(page.locator("#err-constraints-2-scenarios")).to_contain_text("nowhere")  # the API's 422, at the field
-    page.fill("#f-constraints-2-scenarios", "paper road, 80 kg")
+    expect(page.locator("#err-constraints-2-scenarios")).to_contain_text("nowhere", timeout=LONG)  # the API's 422, at the field
+    page.fill("#f-constraints-2-scenarios", laden)
     page.fill("#f-pop_size", "8")
     page.fill("#f-n_gen", "2")
     page.get_by_role("button", name="Start study").click()
-    page.wait_for_url("**/#/study/*")
+    page.wait_for_url("**/#/study/*", timeout=LONG)
     spec = dashboard.http.get(f"/optimisations/{page.url.rsplit('/', 1)[1]}").json()["spec"]
-    assert spec["constraints"][2]["scenarios"] == ["paper road, 80 kg"] and "scenarios" not in spec["constraints"][0]
+    assert spec["constraints"][2]["scenarios"] == [laden]
+    assert [c.get("scenarios") for c in spec["constraints"][:2]] == [c.get("scenarios") for c in preset["constraints"][:2]]
 
 
 @pytest.fixture(scope="module")
