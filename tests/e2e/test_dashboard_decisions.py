@@ -175,14 +175,17 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     page.goto(f"{dashboard.url}/#/new")
     scenarios = page.locator("fieldset.scenario")
     expect(scenarios).to_have_count(1)  # the paper's study: one road
+    preset = dashboard.http.get("/defaults/presets").json()["engineering"]  # the preset fills every part of the form
     page.locator("[data-preset='engineering']").click()
-    expect(scenarios).to_have_count(2)
-    expect(page.locator("#f-scenarios-1-user_mass_kg")).to_have_value("80")
+    expect(scenarios).to_have_count(len(preset["scenarios"]))
+    last = len(preset["scenarios"]) - 1
+    expect(page.locator(f"#f-scenarios-{last}-user_mass_kg")).to_have_value(f"{preset['scenarios'][last].get('user_mass_kg', 0):g}")
     checked = page.evaluate("[...document.querySelectorAll('.objectives-choice tr')].filter(r => r.querySelector('input:checked'))"
                             ".map(r => [r.dataset.metric, r.querySelector('select').value])")
-    assert checked == [["f1w", "mean"], ["f2d", "max"], ["travel_rms", "max"]]
-    expect(page.locator("fieldset.constraint")).to_have_count(3)
-    expect(page.locator("#f-constraints-2-limit")).to_have_value("0.025")
+    objectives = {o["metric"]: o["aggregate"] for o in preset["objectives"]}
+    assert sorted(checked) == sorted([m, a] for m, a in objectives.items())
+    expect(page.locator("fieldset.constraint")).to_have_count(len(preset["constraints"]))
+    expect(page.locator("#f-constraints-2-limit")).to_have_value(f"{preset['constraints'][2]['limit']:g}")
     page.locator("[data-preset='paper']").click()
     expect(scenarios).to_have_count(1)
     expect(page.locator("fieldset.constraint")).to_have_count(0)
@@ -230,7 +233,8 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     assert spec["scenarios"][1]["curb_height"] == 0.1 and spec["scenarios"][1]["speed_kmh"] == 6
     assert spec["objectives"] == [{"metric": "f1", "aggregate": "mean"}, {"metric": "f2", "aggregate": "max"}]
     assert spec["constraints"] == [{"metric": "f1", "aggregate": "max", "op": "<=", "limit": 3.0}]
-    assert list(spec["variables"]) == ["K_s"]
+    assert list(spec["variables"]) == ["K_s"] and spec["model"] == "paper"
+    assert "parameters" not in spec  # the paper preset cleared the engineering preset's fixed parameters
 
 
 ENGINEERING_LIKE = {  # an engineer's study of the paper model, on 3 s roads, at 60 x 25
