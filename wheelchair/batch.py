@@ -44,14 +44,14 @@ Choices, by measurement (`make bench`, docs/performance.md):
 
 numba caches the compiled kernel on disk (`cache=True`), keyed on this file
 only: after a change to model.py's closed form or to metrics.py's MEAN_SQUARES, touch this file. `warm_up()`
-loads or compiles it (with the equilibria): 4-10 s the first time on the 2-core
-machine, depending on its load, and 0.2-0.3 s from the cache (the bench measures both).
+loads or compiles it: 4-10 s the first time on the 2-core machine,
+depending on its load, and 0.2-0.3 s from the cache (the bench measures both).
 """
 from __future__ import annotations
 
 import copy
-import functools
 import math
+import os
 import time
 import types
 from collections.abc import Sequence
@@ -74,6 +74,12 @@ from .parameters import PARAMETER_NAMES
 from .road import ActuatorInputs, RoadExcitation
 from .simulate import START_OPTIONS
 
+# numba's prange runs on OpenMP (libgomp), whose idle threads spin by default after each parallel loop: on
+# two cores with two threads that burned a third more CPU time per RK4 stage and, between the kernel's calls
+# (NSGA-II, the equilibria), a core the study's own thread or another job could use (docs/performance.md).
+# Read when libgomp loads, at the first kernel call; a value already set is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 DEFAULT_DT = 5e-3  # s: f_1..f_3 within ~1e-4 of the accurate simulator on the paper road (docs/performance.md)
 TABLE_STEP = 5e-4  # m of road (or s of actuator time) between tabulated input values
 LANES = 16  # rows per SIMD block: four AVX2 vectors of doubles, measured best of 4, 8, 16 (docs/performance.md)
@@ -90,6 +96,9 @@ _OFF_FRONT, _OFF_REAR, _PEAK_ACC, _TRAVEL_PEAK, _AW_SUM2, _AW_SUM4, _AW_PEAK = r
 REFERENCES = ("F0_zf", "F0_zr", "L0")
 _F0_F, _F0_R, _L_STATIC = range(len(REFERENCES))
 _N_SAMPLED = 4  # channels of a sample: z'', the front and rear tyre gaps r0 - r_s, the travel
+# What else a stage passes to its integrands (`_accumulate`): the tyre loads, the spring length, theta''.
+_E_F_ZF, _E_F_ZR, _E_LENGTH, _E_THETADD = range(4)
+_N_INSTANT = 4
 N_STATE, N_INTEGRALS, N_REFERENCES = len(STATE), len(INTEGRALS), len(REFERENCES)
 N_SAMPLE_STATISTICS = len(SAMPLE_STATISTICS)
 MAX_SECTIONS = 6  # second-order sections of the sample filter (W_k has 4)
@@ -138,6 +147,20 @@ class InputTable:
             return cls(0.0, step, as_array(front), as_array(rear), 1.0, 0.0)
         raise TypeError(f"cannot tabulate an excitation of type {type(excitation).__name__}")
 
+    def inputs_at_start(self, wheelbase):
+        """(U_f, U_r) at t = 0 for an array of wheelbases, as the kernel reads them (`_lookup`'s arithmetic):
+        the road the kernel integrates on, so that its start is at rest on it."""
+        return self._lookup(self.front, 0.0), self._lookup(self.rear, -self.follow * np.asarray(wheelbase, dtype=float))
+
+    def _lookup(self, values: np.ndarray, x):
+        last = len(values) - 2.0
+        pos = (x - self.x0) * (1.0 / self.dx)
+        pos = np.where(pos > 0.0, pos, 0.0)
+        pos = np.where(pos < last, pos, last)
+        i = pos.astype(np.int64)
+        w = pos - i
+        return (1.0 - w) * values[i] + w * values[i + 1]
+
 
 @dataclass(frozen=True)
 class TableSet:
@@ -161,12 +184,17 @@ class TableSet:
 
 
 # --------------------------------------------------------------------------- the model, for SIMD lanes
+_TRIG_TERMS = (8, 7)  # of cos and sin in the lanes (`_taylor`)
+
+
 def _taylor(name: str, odd: bool, terms: int):
-    """cos or sin as a Taylor polynomial in Horner form: within 4e-16 of libm for |x| <= 2, 6e-14 at 3
-    (a row whose |gamma| passes 1.5 is dropped as diverged).
+    """cos or sin as a Taylor polynomial in Horner form.
 
     LLVM vectorises a loop only if every call in it has a vector form; numba's
-    cos and sin call libm, which has none (no SVML in pip's llvmlite).
+    cos and sin call libm, which has none (no SVML in pip's llvmlite). The terms (`_TRIG_TERMS`) are as
+    few as keep the polynomial within an ulp of libm for |x| <= 0.5 (the arm's and the chassis's angles
+    stay within about 0.1 rad of level); the error grows to 8e-13 at 1 rad and 3e-10 at 1.5, where a
+    row is dropped as diverged. 13 and 12 terms (good to 2e-16 at 1.5) cost 16 % more time per stage.
     """
     coefficients = [(-1.0) ** k / math.factorial(2 * k + odd) for k in range(terms)]
     lines = [f"def {name}(x):", "    x2 = x * x", f"    r = {coefficients[-1]!r}"]
@@ -199,11 +227,11 @@ def _lane_model() -> dict:
     """model.py's closed form compiled for the lanes: inlined, numpy's cos and sin replaced by `_taylor`,
     the tyre the paper's (`_undamped_tyre`)."""
     lane_np: Any = types.ModuleType("lane_np")
-    lane_np.cos, lane_np.sin = _taylor("cos", False, 13), _taylor("sin", True, 12)
+    lane_np.cos, lane_np.sin = _taylor("cos", False, _TRIG_TERMS[0]), _taylor("sin", True, _TRIG_TERMS[1])
     lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
     tyre = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(_undamped_tyre)
     namespace = dict(vars(model)) | {"np": lane_np, "tyre_load": tyre}
-    for name in tuple(n for n in compiled._CLOSED_FORM if n != "tyre_load") + ("relaxed_rear_spin",):
+    for name in tuple(n for n in compiled._CLOSED_FORM if n != "tyre_load"):
         source = getattr(model, name)
         python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
         namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
@@ -211,7 +239,7 @@ def _lane_model() -> dict:
 
 
 _lane = _lane_model()
-_response, _wheelbase, _relaxed_rear_spin = _lane["response"], _lane["wheelbase"], _lane["relaxed_rear_spin"]
+_response, _wheelbase = _lane["response"], _lane["wheelbase"]
 _loaded_radii, _sin = _lane["loaded_radii"], _lane["np"].sin
 _params_of = _lane_params()
 
@@ -243,9 +271,12 @@ def _lookup(values, offset, last, x0, inv_dx, x):
     # Comparisons, not min/max, and np.int64, not int(): those are calls, which stop the vectoriser.
     pos = pos if pos > 0.0 else 0.0  # also maps NaN to 0
     pos = pos if pos < last else last
-    i = np.int64(pos)
+    # int32, not int64: AVX2 converts four doubles to int32 in one instruction, to int64 one at a time; unsigned
+    # indices spare numba's wrap-around of negative ones. Tables hold fewer than 2**31 values.
+    i = np.int32(pos)
     w = pos - i
-    return (1.0 - w) * values[offset + i] + w * values[offset + i + 1]
+    k = np.uint64(offset) + np.uint64(i)
+    return (1.0 - w) * values[k] + w * values[k + np.uint64(1)]
 
 
 def _squares_of(squares: Sequence) -> Any:
@@ -262,10 +293,10 @@ _integrands = _squares_of(mean_squares("paper"))
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
-    """One RK4 stage of every lane, the SIMD loop: the rates k and integrands g at (t, Y),
-    KS += w k and KG += w g with the stage's RK4 weight w, then Y = S + h k for the next stage.
-    A gets the stage's value of each SAMPLED channel."""
+def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A, E):
+    """One RK4 stage of every lane, the SIMD loop: the rates k at (t, Y), KS += w k with the stage's RK4
+    weight w, then Y = S + h k for the next stage. A gets the stage's value of each SAMPLED channel, E the
+    quantities the integrands read (`_accumulate`)."""
     w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
     for j in range(LANES):
         p = _params_of(P, j)
@@ -278,13 +309,26 @@ def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
         r_sf, r_sr = _loaded_radii(z, _sin(gam), u_f, u_r, p)
         travel = length - R[_L_STATIC, j]
         k = (zd, gd, pd, zdd, gdd, pdd)
-        g = _integrands(Instant(zdd, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j], 0.0))
         for i in range(N_STATE):
             KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
             Y[i, j] = S[i, j] + h * k[i]
-        for i in range(N_INTEGRALS):
-            KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
         A[0, j], A[1, j], A[2, j], A[3, j] = zdd, p[model.R0_F] - r_sf, p[model.R0_R] - r_sr, travel
+        E[_E_F_ZF, j], E[_E_F_ZR, j], E[_E_LENGTH, j] = F_zf, F_zr, length
+    for j in range(LANES):
+        g = _integrands(Instant(A[0, j], E[_E_F_ZF, j], E[_E_F_ZR, j], E[_E_LENGTH, j], P[L0, j], R[_F0_F, j],
+                                R[_F0_R, j], R[_L_STATIC, j], 0.0))
+        _accumulate(stage, j, KG, g)
+
+
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _accumulate(stage, j, KG, g):
+    """KG += w g, lane j's integrands g with the stage's RK4 weight w.
+
+    In a loop of its own, after the stage's: in the stage's loop, the integrands' seven sums made it 1.23x
+    slower (LLVM's vector code runs out of registers; docs/performance.md)."""
+    w, first = _RK4_WEIGHT[stage], stage == 0
+    for i in range(len(g)):
+        KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -347,6 +391,7 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
     KG, Q = _block_array(N_INTEGRALS), _block_array(N_INTEGRALS)
     Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_SAMPLE_STATISTICS), _block_array(1)
     acc, mid, gaps = _block_array(_N_SAMPLED), _block_array(_N_SAMPLED), _block_array(2)
+    E = _block_array(_N_INSTANT)
     steps, good, live = _block_array(1), _block_array(1), _block_array(1)
     longest = 0
     for j in range(LANES):
@@ -378,7 +423,7 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
         for j in range(LANES):
             live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
-            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc, E)
             if stage == 0:  # the channels at t_k
                 _take_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
             elif stage == 1:
@@ -487,7 +532,7 @@ def _inputs(T, j, values, t, wheelbase, wheelbase_rate):
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
+def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A, E):
     """`_stage` for the pitch model: its ten states, z'' of the seat, theta'' integrated, theta sampled."""
     w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
     for j in range(LANES):
@@ -501,13 +546,15 @@ def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A):
         gap_f, gap_r = _pitch_tyre_gaps(z, th, gam, u_f, u_r, p)
         travel = length - R[_L_STATIC, j]
         k = (zd, thd, gd, bd, pd, acc[0], acc[1], acc[2], acc[3], acc[4])
-        g = _pitch_integrands(Instant(seat, F_zf, F_zr, length, p[L0], R[_F0_F, j], R[_F0_R, j], R[_L_STATIC, j], acc[1]))
         for i in range(N_STATE_PITCH):
             KS[i, j] = w * k[i] if first else KS[i, j] + w * k[i]
             Y[i, j] = S[i, j] + h * k[i]
-        for i in range(N_PITCH_INTEGRALS):
-            KG[i, j] = w * g[i] if first else KG[i, j] + w * g[i]
         A[0, j], A[1, j], A[2, j], A[3, j], A[4, j] = seat, gap_f, gap_r, travel, th - R[_THETA_STATIC, j]
+        E[_E_F_ZF, j], E[_E_F_ZR, j], E[_E_LENGTH, j], E[_E_THETADD, j] = F_zf, F_zr, length, acc[1]
+    for j in range(LANES):
+        g = _pitch_integrands(Instant(A[0, j], E[_E_F_ZF, j], E[_E_F_ZR, j], E[_E_LENGTH, j], P[L0, j], R[_F0_F, j],
+                                      R[_F0_R, j], R[_L_STATIC, j], E[_E_THETADD, j]))
+        _accumulate(stage, j, KG, g)
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
@@ -558,6 +605,7 @@ def _pitch_block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, sta
     KG, Q = _block_array(N_PITCH_INTEGRALS), _block_array(N_PITCH_INTEGRALS)
     Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_PITCH_SAMPLE_STATISTICS), _block_array(1)
     acc, mid, gaps = _block_array(_N_SAMPLED_PITCH), _block_array(_N_SAMPLED_PITCH), _block_array(2)
+    E = _block_array(_N_INSTANT)
     steps, good, live = _block_array(1), _block_array(1), _block_array(1)
     longest = 0
     for j in range(LANES):
@@ -589,7 +637,7 @@ def _pitch_block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, sta
         for j in range(LANES):
             live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
-            _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc)
+            _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc, E)
             if stage == 0:  # the channels at t_k
                 _take_pitch_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
             elif stage == 1:
@@ -711,96 +759,44 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
 
 
 def warm_up() -> float:
-    """Compile the kernel and the equilibria, or load them from numba's cache, by running them once;
-    returns the seconds it took."""
+    """Compile the kernel, or load it from numba's cache, by running it once; returns the seconds it took."""
     start = time.perf_counter()
-    tables, P = TableSet.pack([InputTable.build(ActuatorInputs(), 0.01)]), model.vector(Parameters())[None]
-    simulate_rows(tables, P, start_states(P, tables), 0, 1, samples=True)
+    table, P = InputTable.build(ActuatorInputs(), 0.01), model.vector(Parameters())[None]
+    simulate_rows(TableSet.pack([table]), P, start_states(P, [table]), 0, 1, samples=True)
     return time.perf_counter() - start
 
 
 # --------------------------------------------------------------------------- start states; one scenario, many designs
-@numba.njit(error_model="numpy", cache=True)
-def _equilibria(P, values, info, row_table, relax_slip, max_iterations, tol, out):
-    """Newton's method on q_z = q_gamma = 0 for each row, from the design pose; a finite-difference Jacobian."""
-    h = 1e-7
-    for r in range(P.shape[0]):
-        p, T = P[r], info[row_table[r]]
-        total = p[model.M_S] + p[model.M_C] + p[model.M_FT] + p[model.M_RT]
-        u_f = _lookup(values, np.int64(T[_OFF_F]), T[_LAST], T[_X0], T[_INV_DX], 0.0)
-        z = u_f - total * p[model.G] / (p[model.C_ZF] + p[model.C_ZR])
-        gam = np.arcsin(min(max((p[model.R0_R] - (p[model.B] - p[model.A])) / p[model.D], -1.0), 1.0))
-        for _ in range(max_iterations):
-            r1, r2 = _static_residual(z, gam, p, T, values, relax_slip, total)
-            if max(abs(r1), abs(r2)) < tol:
-                break
-            a1, a2 = _static_residual(z + h, gam, p, T, values, relax_slip, total)
-            b1, b2 = _static_residual(z, gam + h, p, T, values, relax_slip, total)
-            j11, j21, j12, j22 = (a1 - r1) / h, (a2 - r2) / h, (b1 - r1) / h, (b2 - r2) / h
-            det = j11 * j22 - j12 * j21
-            z, gam = z - (j22 * r1 - j12 * r2) / det, gam - (j11 * r2 - j21 * r1) / det
-        r1, r2 = _static_residual(z, gam, p, T, values, relax_slip, total)
-        if abs(r1) < 1e-8 and abs(r2) < 1e-8:
-            out[r, 0], out[r, 1], out[r, 2] = z, gam, _static_spin(z, gam, p, T, values, relax_slip)
-        else:
-            out[r, 0], out[r, 1], out[r, 2] = np.nan, np.nan, np.nan
+def _at_rest(P: np.ndarray, grounds, row_case, solve) -> np.ndarray:
+    """(n, 3): solve(rows, inputs) (model.equilibria or pitch_model.equilibria) of rows P (n, ...), each on its
+    case's ground at t = 0: `grounds` has one per case, anything with `inputs_at_start` (an InputTable: the road
+    the kernel reads; an excitation: the road itself), and `row_case` the index of each row's."""
+    rest = np.full((len(P), 3), np.nan)
+    row_case = np.broadcast_to(row_case, len(P))
+    for c, ground in enumerate(grounds):
+        mine = np.flatnonzero(row_case == c)
+        if len(mine):
+            rest[mine] = solve(P[mine].T, ground.inputs_at_start).T
+    return rest
 
 
-@numba.njit(inline="always", error_model="numpy")
-def _static_spin(z, gam, p, T, values, relax_slip):
-    """phi at rest: 0 (MODEL.md §5), or with `relax_slip` the slack-slip phi."""
-    if not relax_slip:
-        return 0.0
-    u_r = _lookup(values, np.int64(T[_OFF_R]), T[_LAST], T[_X0], T[_INV_DX], -T[_FOLLOW] * _wheelbase(gam, p))
-    return _relaxed_rear_spin(z, gam, u_r, p)
-
-
-@numba.njit(inline="always", error_model="numpy")
-def _static_residual(z, gam, p, T, values, relax_slip, total):
-    """(q_z / total mass, q_gamma) at rest at (z, gamma), with the inputs under the tyres at t = 0."""
-    u_f = _lookup(values, np.int64(T[_OFF_F]), T[_LAST], T[_X0], T[_INV_DX], 0.0)
-    u_r = _lookup(values, np.int64(T[_OFF_R]), T[_LAST], T[_X0], T[_INV_DX], -T[_FOLLOW] * _wheelbase(gam, p))
-    phi = _static_spin(z, gam, p, T, values, relax_slip)
-    (q_z, q_g, _, _), _, _, _, _ = _response(z, gam, 0.0, phi, 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
-    return q_z / total, q_g
-
-
-def equilibria(P: np.ndarray, tables: InputTable | TableSet, relax_slip: bool = False, row_table=0,
-               max_iterations: int = 50, tol: float = 1e-10) -> np.ndarray:
-    """Static equilibrium (z, gamma, phi) of each row on its table at t = 0; NaN rows did not converge.
-
-    The same equations as model.equilibrium (q_z = q_gamma = 0 at rest, beta = 0, phi = 0
-    or, with `relax_slip`, the slack-slip phi), solved per row by Newton's method, so a
-    row's result does not depend on its batch.
-    """
-    tables = TableSet.pack([tables]) if isinstance(tables, InputTable) else tables
-    P = np.ascontiguousarray(P, dtype=float)
-    out = np.empty((len(P), 3))
-    _equilibria(P, tables.values, tables.info, np.broadcast_to(row_table, len(P)).astype(np.int64),
-                bool(relax_slip), int(max_iterations), float(tol), out)
-    return out
-
-
-def start_states(P: np.ndarray, tables: InputTable | TableSet, start: str = "equilibrium", row_table=0) -> np.ndarray:
-    """X0 (n, 6) of each row for a start of START_OPTIONS; NaN rows have no equilibrium."""
+def start_states(P: np.ndarray, grounds, start: str = "equilibrium", row_case=0) -> np.ndarray:
+    """X0 (n, 6) of rows P (n, N_PARAMS) for a start of START_OPTIONS: each row at rest at t = 0 on its case's
+    ground (`_at_rest`; the kernel's are its InputTables), by model.equilibria, the accurate simulator's solver;
+    NaN rows have no equilibrium."""
     X0 = np.zeros((len(P), N_STATE))
     if start != "zero":
-        X0[:, :3] = equilibria(P, tables, start == "rest", row_table)
+        X0[:, :3] = _at_rest(P, grounds, row_case, lambda p, inputs: model.equilibria(p, inputs, start == "rest"))
     return X0
-
-
-@functools.cache
-def _level_ground() -> TableSet:
-    return TableSet.pack([InputTable.build(ActuatorInputs(), 0.01)])
 
 
 def static_references(P: np.ndarray) -> np.ndarray:
     """(n, N_REFERENCES) of rows P: each row's static state on level ground (MODEL.md §11), as
     metrics.static_state gives it for one design: the tyres' static loads and the spring's static
-    length. NaN rows have no equilibrium."""
-    P = np.asarray(P, dtype=float)
-    z, gam, _ = equilibria(P, _level_ground()).T
-    p, cg, sg = P.T, np.cos(gam), np.sin(gam)
+    length, from model.equilibria. NaN rows have no equilibrium."""
+    p = np.asarray(P, dtype=float).T
+    z, gam, _ = model.equilibria(p)
+    cg, sg = np.cos(gam), np.sin(gam)
     F_zf, F_zr, _, _ = model.tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
     length, _ = model.spring_geometry(cg, sg, p)
     return np.stack([F_zf, F_zr, length], axis=1)
@@ -824,11 +820,8 @@ def pitch_start(P: np.ndarray, excitations, row_case, start: str = "equilibrium"
     slips measured from there. `row_case`: the index of each row's excitation."""
     P = np.array(P, dtype=float)
     X0 = np.zeros((len(P), N_STATE_PITCH))
-    row_case = np.broadcast_to(row_case, len(P))
-    for c, excitation in enumerate(excitations):
-        mine = np.flatnonzero(row_case == c)
-        if start != "zero" and len(mine):
-            X0[mine, :3] = pitch_model.equilibria(P[mine].T, pitch_model.at_start(excitation)).T
+    if start != "zero":
+        X0[:, :3] = _at_rest(P, excitations, row_case, pitch_model.equilibria)
     P.T[:] = pitch_model.with_start(P.T, np.nan_to_num(X0[:, :3]).T)
     return P, X0
 
@@ -853,7 +846,7 @@ class _CaseGroup:
             R = pitch_references(rows)
             rows, X0 = pitch_start(rows, self.excitations, case, start)
         else:
-            R, X0 = static_references(rows), start_states(rows, self.tables, start, case)
+            R, X0 = static_references(rows), start_states(rows, self.inputs, start, case)
         run = simulate_rows(self.tables, rows, X0, case, self.n_steps[case], self.dt,
                             sos=_wk_sos(self.dt / 2) if weighted else None, references=R, model_name=model_name)
         theta = R[:, _THETA_STATIC] if model_name == "pitch" else np.zeros(len(rows))

@@ -24,7 +24,7 @@ on z: its generalised force is -T dL/dy.
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -32,7 +32,7 @@ from .parameters import INDEX, L0, PARAMETER_INFO, PARAMETER_NAMES, USER_MASS, P
 
 __all__ = [
     "Parameters", "ParameterError", "PARAMETER_INFO", "PARAMETER_NAMES", "USER_MASS",
-    "vector", "design_spring_length", "equilibrium", "Equilibrium", "engine_model",
+    "vector", "design_spring_length", "equilibria", "equilibrium", "Equilibrium", "engine_model",
 ]
 
 # Indices into the parameter vector, named as in the paper, for the closed form.
@@ -192,16 +192,19 @@ def design_spring_length(params: Parameters) -> float:
 
 
 def solve_spring_length(params: Parameters) -> float:
-    """l_0 solved for the geometry of `params` (`spring_lengths` of its one row)."""
-    return float(spring_lengths(vector(params, l0=0.0)[None])[0])
+    """l_0 solved for the geometry of `params` (`spring_lengths` of its one row); ValueError if there is none."""
+    l0 = float(spring_lengths(vector(params, l0=0.0)[None])[0])
+    if not np.isfinite(l0):
+        raise ValueError("no heave in [-0.5, 0.5] m carries the nominal chair at its design arm angle")
+    return l0
 
 
 def spring_lengths(P: np.ndarray) -> np.ndarray:
     """l_0 (n,) of each row of P (n, n_vector), from its geometry alone: the unladen nominal chair (Tab. 1
     masses and stiffnesses, m_s = 50 kg) with that geometry rests on flat ground with the arm at gamma_c.
     Bisect for the heave z that carries its weight at that angle, then find the spring tension that
-    balances the arm, hence l_0. Vectorised, so that a study whose variables move the spring's mounts
-    gets each design's own l_0 every generation."""
+    balances the arm, hence l_0 (NaN where no heave in [-0.5, 0.5] m carries it). Vectorised, so that a
+    study whose variables move the spring's mounts gets each design's own l_0 every generation."""
     nominal = np.tile(vector(PAPER_CHAIR, l0=0.0), (len(P), 1))
     geometry = [INDEX[k] for k in GEOMETRY]
     nominal[:, geometry] = np.asarray(P, dtype=float)[:, geometry]
@@ -210,6 +213,8 @@ def spring_lengths(P: np.ndarray) -> np.ndarray:
     cg, sg = np.cos(gam), np.sin(gam)
     weight = (p[M_S] + p[M_C] + p[M_FT] + p[M_RT]) * p[G]
     low, high = np.full(len(P), -0.5), np.full(len(P), 0.5)
+    carried = [sum(tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)[:2]) for z in (low, high)]
+    bracketed = (carried[0] >= weight) & (carried[1] < weight)  # else no heave in between carries it: NaN
     for _ in range(64):  # the tyres' load falls as z rises; 64 halvings of 1 m reach the spacing of doubles
         z = 0.5 * (low + high)
         F_zf, F_zr, _, _ = tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
@@ -221,7 +226,7 @@ def spring_lengths(P: np.ndarray) -> np.ndarray:
     # the arm; the spring must supply T dL/dgamma equal to it.
     p[L0] = length
     _, q_g_without_spring, _, _ = forcing(z, gam, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
-    return length - q_g_without_spring / dL / p[K_S]
+    return np.where(bracketed, length - q_g_without_spring / dL / p[K_S], np.nan)
 
 
 def vector(params: Parameters, l0: float | None = None) -> np.ndarray:
@@ -233,6 +238,115 @@ def relaxed_rear_spin(z, gam, u_r, p):
     """The rear spin phi at which the rear slip spring is slack: s_r = d (1 - cos gamma) - r_sr phi = 0."""
     r_sr = loaded_radii(z, np.sin(gam), 0.0, u_r, p)[1]
     return p[D] * (1.0 - np.cos(gam)) / r_sr
+
+
+# --------------------------------------------------------------------------- static equilibria, for both simulators
+_MAX_STEP = np.array([0.01, 0.02])  # m, rad: a Newton step is cut to keep the chair on its wheels
+_TOLERANCE = 1e-9  # a pose whose residuals (generalised forces / weight) are all below it is at rest
+
+
+def design_arm_angle(p):
+    """gamma_c of a vector or of rows (N_PARAMS, n), where a solver starts (clipped: an arm too short to reach
+    r0_r above the road starts vertical)."""
+    return np.arcsin(np.clip((p[R0_R] - (p[B] - p[A])) / p[D], -1.0, 1.0))
+
+
+def level_ground(wheelbase):
+    """The inputs (U_f, U_r) of level ground."""
+    zero = 0.0 * np.asarray(wheelbase, dtype=float)
+    return zero, zero
+
+
+def newton(residual: Callable, x: np.ndarray, P: np.ndarray, max_step: np.ndarray, max_iterations: int = 60
+           ) -> np.ndarray:
+    """The roots x (k, n) of residual(x, P) (k, n) for the columns of P (rows of a batch), each by Newton's method
+    from its column of x; NaN columns where the residual is not below _TOLERANCE.
+
+    Central-difference Jacobians, each step cut to max_step (k,). A column iterates until its residual is below
+    _TOLERANCE and its step stops shrinking, which is round-off: its root to the last bits. A column's root
+    depends on that column alone: everything here is per column, and `residual` must be too."""
+    x = np.array(x, dtype=float)
+    k, n = x.shape
+    h = 1e-7
+    probes = np.hstack([np.zeros((k, 1)), h * np.eye(k), -h * np.eye(k)])  # x, then x + h e_j, then x - h e_j
+    going, last = np.arange(n), np.full(n, np.inf)
+    for _ in range(max_iterations):
+        xs, m = x[:, going], len(going)
+        # every probe of every column in one call (numpy's cost here is per call, not per column)
+        R = residual((xs[:, None, :] + probes[:, :, None]).reshape(k, -1), np.tile(P[:, going], len(probes[0])))
+        R = R.reshape(k, -1, m)
+        r, J = R[:, 0], ((R[:, 1:k + 1] - R[:, k + 1:]) / (2 * h)).transpose(2, 0, 1)  # J (m, k, k)
+        step = _newton_steps(J, r)
+        size = np.max(np.abs(step) / max_step[:, None], axis=0)
+        moving = (size > 0) & ((size < last[going] / 10) | np.any(np.abs(r) >= _TOLERANCE, axis=0))
+        x[:, going[moving]] = xs[:, moving] + step[:, moving] / np.maximum(size[moving], 1.0)
+        last[going] = size
+        going = going[moving]
+        if not len(going):
+            break
+    return np.where(np.all(np.abs(residual(x, P)) < _TOLERANCE, axis=0), x, np.nan)
+
+
+def _newton_steps(J: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """(k, m): -J^-1 r of each column, least squares where J is singular (a tyre off the road may leave it so),
+    0 where J is not finite."""
+    with np.errstate(all="ignore"):
+        det = np.linalg.det(J)
+        regular = np.isfinite(det) & (det != 0)
+        if regular.all():
+            return np.linalg.solve(J, -r.T[:, :, None])[:, :, 0].T
+        step = np.zeros(r.shape)
+        step[:, regular] = np.linalg.solve(J[regular], -r.T[regular][:, :, None])[:, :, 0].T
+        singular = np.isfinite(det) & ~regular
+        step[:, singular] = (np.linalg.pinv(J[singular]) @ -r.T[singular][:, :, None])[:, :, 0].T
+    return np.where(np.isfinite(step), step, 0.0)
+
+
+def equilibria(P: np.ndarray, inputs: Callable = level_ground, relax_slip: bool = False,
+               max_iterations: int = 60) -> np.ndarray:
+    """(3, n): the rest state (z, gamma, phi) of each row of P (N_PARAMS, n) (MODEL.md §5); NaN where there is none.
+
+    q_z = q_gamma = 0 at rest with beta = 0, solved by `newton` from the design pose (z from the weight, gamma_c).
+    `inputs(wheelbase)` gives the road heights (U_f, U_r) under the tyres at t = 0 (arrays; an excitation's
+    `inputs_at_start`); the rear one depends on gamma through the wheelbase. The one static solver of this model,
+    for both simulators.
+
+    MODEL.md's reading keeps phi = 0, where the rear slip spring is stretched by d (1 - cos gamma) (Eq. 42
+    measures slip from gamma = 0): the rear wheel is then not at rest in phi and the chair settles a little in
+    the first 0.3 s. With `relax_slip` phi is chosen so that the slip spring is slack, and every coordinate is at
+    rest (q = 0 entirely).
+    """
+    P = np.asarray(P, dtype=float).reshape(len(PARAMETER_NAMES) + 1, -1)
+
+    def rest(x, p):
+        """(z, gamma, phi, U_f, U_r) at the poses x (2, n)."""
+        z, gam = x
+        u_f, u_r = heights_under(inputs, wheelbase(gam, p))
+        phi = relaxed_rear_spin(z, gam, u_r, p) if relax_slip else 0.0 * z
+        return z, gam, phi, u_f, u_r
+
+    def residual(x, p):
+        z, gam, phi, u_f, u_r = rest(x, p)
+        zero = 0.0 * z
+        q_z, q_g, _, _ = forcing(z, gam, zero, phi, zero, zero, zero, zero, u_f, u_r, p)
+        return np.array([q_z, q_g]) / (_total_mass(p) * np.maximum(p[G], 1.0))
+
+    gamma_c = design_arm_angle(P)
+    u_f0, _ = heights_under(inputs, wheelbase(gamma_c, P))
+    x = newton(residual, np.array([u_f0 - _total_mass(P) * P[G] / (P[C_ZF] + P[C_ZR]), gamma_c]), P, _MAX_STEP,
+               max_iterations)
+    return np.array(rest(x, P)[:3])
+
+
+def _total_mass(p):
+    return p[M_S] + p[M_C] + p[M_FT] + p[M_RT]
+
+
+def heights_under(inputs: Callable, wheelbase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """inputs(wheelbase) as arrays of the wheelbase's shape (a road's front height is one number)."""
+    u_f, u_r = inputs(wheelbase)
+    return (np.broadcast_to(np.asarray(u_f, dtype=float), wheelbase.shape),
+            np.broadcast_to(np.asarray(u_r, dtype=float), wheelbase.shape))
 
 
 class Equilibrium:
@@ -249,41 +363,14 @@ class Equilibrium:
                 "spring_deformation": self.spring_deformation}
 
 
-def equilibrium(params: Parameters, inputs=lambda gamma: (0.0, 0.0), relax_slip: bool = False) -> Equilibrium:
-    """Static equilibrium (MODEL.md §5): q_z = q_gamma = 0 at rest with beta = phi = 0.
-
-    `inputs(gamma)` gives the road heights (U_f, U_r) under the tyres at t = 0; the
-    rear one may depend on gamma through the wheelbase. Solved by scipy's hybrid
-    Powell method from the design pose (z from the weight, gamma_c).
-
-    MODEL.md's reading keeps phi = 0, where the rear slip spring is stretched by
-    d (1 - cos gamma) (Eq. 42 measures slip from gamma = 0): the rear wheel is then
-    not at rest in phi and the chair settles a little in the first 0.3 s. With
-    `relax_slip` phi is chosen so that the slip spring is slack, and every
-    coordinate is at rest (q = 0 entirely).
-    """
-    from scipy.optimize import root  # here, not at the top: start-up time (docs/performance.md "Start-up")
-
+def equilibrium(params: Parameters, inputs: Callable = level_ground, relax_slip: bool = False) -> Equilibrium:
+    """The static equilibrium of one design (`equilibria`); ParameterError if there is none."""
     p = vector(params)
-
-    def rear_spin(z, gam, u_r):
-        return relaxed_rear_spin(z, gam, u_r, p) if relax_slip else 0.0
-
-    def residual(x):
-        z, gam = x
-        u_f, u_r = inputs(gam)
-        q_z, q_g, _, _ = forcing(z, gam, 0.0, rear_spin(z, gam, u_r), 0.0, 0.0, 0.0, 0.0, u_f, u_r, p)
-        return [q_z / (params.total_mass * max(params.g, 1.0)), q_g]
-
-    u_f0, _ = inputs(nominal_arm_angle(params))
-    z0 = u_f0 - params.total_mass * params.g / (params.c_zf + params.c_zr)
-    sol = root(residual, [z0, nominal_arm_angle(params)], method="hybr", tol=1e-13)
-    # hybr may report "no progress" at round-off: judge by the residual itself.
-    if np.max(np.abs(residual(sol.x))) > 1e-8:
-        raise ParameterError("m_s", f"no static equilibrium found for these parameters ({sol.message})")
-    z, gam = (float(v) for v in sol.x)
-    u_f, u_r = inputs(gam)
-    return Equilibrium(z, gam, float(rear_spin(z, gam, u_r)), p, u_f, u_r)
+    z, gam, phi = (float(v) for v in equilibria(p[:, None], inputs, relax_slip)[:, 0])
+    if not np.isfinite(z):
+        raise ParameterError("m_s", "no static equilibrium found for these parameters")
+    u_f, u_r = heights_under(inputs, np.array([wheelbase(gam, p)]))
+    return Equilibrium(z, gam, phi, p, float(u_f[0]), float(u_r[0]))
 
 
 # --------------------------------------------------------------------------- the same chair through the engine
