@@ -176,12 +176,12 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     scenarios = page.locator("fieldset.scenario")
     expect(scenarios).to_have_count(1)  # the paper's study: one road
     page.locator("[data-preset='engineering']").click()
-    expect(scenarios).to_have_count(2)
-    expect(page.locator("#f-scenarios-1-user_mass_kg")).to_have_value("80")
+    expect(scenarios).to_have_count(10)  # the designer's load-case matrix
+    expect(page.locator("#f-scenarios-5-user_mass_kg")).to_have_value("80")
     checked = page.evaluate("[...document.querySelectorAll('.objectives-choice tr')].filter(r => r.querySelector('input:checked'))"
                             ".map(r => [r.dataset.metric, r.querySelector('select').value])")
     assert checked == [["f1w", "mean"], ["f2d", "max"], ["travel_rms", "max"]]
-    expect(page.locator("fieldset.constraint")).to_have_count(3)
+    expect(page.locator("fieldset.constraint")).to_have_count(4)
     expect(page.locator("#f-constraints-2-limit")).to_have_value("0.025")
     page.locator("[data-preset='paper']").click()
     expect(scenarios).to_have_count(1)
