@@ -175,17 +175,14 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     page.goto(f"{dashboard.url}/#/new")
     scenarios = page.locator("fieldset.scenario")
     expect(scenarios).to_have_count(1)  # the paper's study: one road
-    preset = dashboard.http.get("/defaults/presets").json()["engineering"]  # the preset fills every part of the form
     page.locator("[data-preset='engineering']").click()
-    expect(scenarios).to_have_count(len(preset["scenarios"]))
-    last = len(preset["scenarios"]) - 1
-    expect(page.locator(f"#f-scenarios-{last}-user_mass_kg")).to_have_value(f"{preset['scenarios'][last].get('user_mass_kg', 0):g}")
+    expect(scenarios).to_have_count(10)  # the designer's load-case matrix
+    expect(page.locator("#f-scenarios-5-user_mass_kg")).to_have_value("80")
     checked = page.evaluate("[...document.querySelectorAll('.objectives-choice tr')].filter(r => r.querySelector('input:checked'))"
                             ".map(r => [r.dataset.metric, r.querySelector('select').value])")
-    objectives = {o["metric"]: o["aggregate"] for o in preset["objectives"]}
-    assert sorted(checked) == sorted([m, a] for m, a in objectives.items())
-    expect(page.locator("fieldset.constraint")).to_have_count(len(preset["constraints"]))
-    expect(page.locator("#f-constraints-2-limit")).to_have_value(f"{preset['constraints'][2]['limit']:g}")
+    assert checked == [["f1w", "mean"], ["f2d", "max"], ["travel_rms", "max"]]
+    expect(page.locator("fieldset.constraint")).to_have_count(4)
+    expect(page.locator("#f-constraints-2-limit")).to_have_value("0.025")
     page.locator("[data-preset='paper']").click()
     expect(scenarios).to_have_count(1)
     expect(page.locator("fieldset.constraint")).to_have_count(0)
