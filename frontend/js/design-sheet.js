@@ -22,6 +22,8 @@ export function designSheet(job, model, index, catalogue) {
       best_for: Object.entries(front.best ?? {}).filter(([, d]) => d.index === index).map(([objective]) => objective),
     },
     variables: front.variables.map((name, j) => ({ ...quantity(name, front.X[index][j], nominal?.X[j]), bounds: job.spec.variables[name] })),
+    // the study's fixed parameters, the same for the design and the nominal chair
+    parameters: Object.entries(job.spec.parameters ?? {}).map(([name, value]) => ({ name, unit: catalogue.si(name), value })),
     objectives: front.objectives.map((name, j) => ({ ...quantity(name, front.F[index][j], nominal?.F[j]), aggregate: front.aggregates[j] })),
     constraints: front.constraints.map((c, k) => ({
       constraint: constraintLabel(c), ...c, unit: catalogue.si(c.metric),
@@ -49,7 +51,8 @@ const cell = (value) => {
 
 /**
  * The sheet as CSV: '#' lines with the study and its settings, then one row per quantity:
- * section (variable, objective, constraint, G, metric, elasticity), name, scenario, unit, design, nominal, change_%.
+ * section (parameter: the study's fixed ones; variable, objective, constraint, G, metric, elasticity), name, scenario,
+ * unit, design, nominal, change_%.
  * A constraint's scenario is the one where its G is largest; an elasticity's is a scenario or "mean" (of the
  * metric's mean over the scenarios).
  */
@@ -65,6 +68,7 @@ export function sheetCsv(sheet) {
   ];
   const rows = [["section", "name", "scenario", "unit", "design", "nominal", "change_%"]];
   const quantity = (section, q, scenario = "") => rows.push([section, q.name, scenario, q.unit, q.value, q.nominal, q.change_percent]);
+  sheet.parameters.forEach((p) => rows.push(["parameter", p.name, "", p.unit, p.value, p.value, ""]));
   sheet.variables.forEach((q) => quantity("variable", q));
   sheet.objectives.forEach((q) => quantity("objective", { ...q, name: `${q.name}:${q.aggregate}` }));
   for (const c of sheet.constraints) {

@@ -89,7 +89,10 @@ export function describeScenario(scenario) {
   if (["random", "road_bump", "curb"].includes(scenario.kind)) parts.push(`${fmt(scenario.speed_kmh)} km/h`);
   if (scenario.duration) parts.push(`${fmt(scenario.duration)} s`);
   if (scenario.kind === "random") parts.push(`road seed ${scenario.road_seed}`);
+  if (scenario.band_hz) parts.push(`band ${fmt(scenario.band_hz[0])}–${fmt(scenario.band_hz[1])} Hz`);
   if (scenario.user_mass_kg > 0) parts.push(`${fmt(scenario.user_mass_kg)} kg on board`);
+  const own = Object.entries(scenario.overrides ?? {}); // its parameters, in this scenario only
+  if (own.length) parts.push(`with ${own.map(([name, value]) => `${name} = ${fmt(value)}`).join(", ")}`);
   return parts.join(", ");
 }
 

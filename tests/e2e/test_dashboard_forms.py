@@ -107,6 +107,12 @@ def test_overrides_band_constraint_scenarios_and_fixed_parameters_each_at_its_fi
     [evaluation] = dashboard.http.get("/evaluations/").json()["data"][:1]
     assert evaluation["request"]["model"] == "pitch"
     assert evaluation["request"]["scenarios"][0]["overrides"] == {"d_zr": 100, "d_zf": 150}
+    expect(page.locator("[data-region=sheet-settings]")).to_contain_text("band 0.5–20 Hz, with d_zf = 150")
+    with page.expect_download() as download:
+        page.get_by_role("button", name="Export sheet (CSV)").click()
+    lines = download.value.path().read_text().splitlines()
+    assert "parameter,d_zr,,N s/m,100,100," in lines, lines[:20]  # the study's fixed parameter, with its unit
+    assert any(line.startswith("# scenario rough: ") and "with d_zf = 150" in line for line in lines)
 
 
 def test_a_preset_fills_the_fixed_parameters_and_the_models_help(page, dashboard):
