@@ -176,12 +176,12 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     scenarios = page.locator("fieldset.scenario")
     expect(scenarios).to_have_count(1)  # the paper's study: one road
     page.locator("[data-preset='engineering']").click()
-    expect(scenarios).to_have_count(2)
-    expect(page.locator("#f-scenarios-1-user_mass_kg")).to_have_value("80")
+    expect(scenarios).to_have_count(10)  # the designer's load-case matrix
+    expect(page.locator("#f-scenarios-5-user_mass_kg")).to_have_value("80")
     checked = page.evaluate("[...document.querySelectorAll('.objectives-choice tr')].filter(r => r.querySelector('input:checked'))"
                             ".map(r => [r.dataset.metric, r.querySelector('select').value])")
     assert checked == [["f1w", "mean"], ["f2d", "max"], ["travel_rms", "max"]]
-    expect(page.locator("fieldset.constraint")).to_have_count(3)
+    expect(page.locator("fieldset.constraint")).to_have_count(4)
     expect(page.locator("#f-constraints-2-limit")).to_have_value("0.025")
     page.locator("[data-preset='paper']").click()
     expect(scenarios).to_have_count(1)
@@ -230,7 +230,8 @@ def test_scenario_set_form_with_presets_constraints_and_errors_at_the_field(page
     assert spec["scenarios"][1]["curb_height"] == 0.1 and spec["scenarios"][1]["speed_kmh"] == 6
     assert spec["objectives"] == [{"metric": "f1", "aggregate": "mean"}, {"metric": "f2", "aggregate": "max"}]
     assert spec["constraints"] == [{"metric": "f1", "aggregate": "max", "op": "<=", "limit": 3.0}]
-    assert list(spec["variables"]) == ["K_s"]
+    assert list(spec["variables"]) == ["K_s"] and spec["model"] == "paper"
+    assert "parameters" not in spec  # the paper preset cleared the engineering preset's fixed parameters
 
 
 ENGINEERING_LIKE = {  # an engineer's study of the paper model, on 3 s roads, at 60 x 25
