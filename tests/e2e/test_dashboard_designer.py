@@ -127,6 +127,15 @@ def test_a_sheet_of_no_such_design(page, dashboard, study):
     expect(page.locator("main")).to_contain_text(f"has {len(front['X'])} designs")
 
 
+def test_the_sheet_on_a_phone_scrolls_no_sideways(page, dashboard, study):
+    """At 390 px the sheet's wide tables scroll in their panels, and its settings (the study's id) wrap."""
+    job, front = study
+    page.set_viewport_size({"width": 390, "height": 844})
+    page.goto(f"{dashboard.url}/#/study/{job['id']}/design/{front['compromise']['index']}")
+    page.wait_for_function("() => document.querySelector(\"[data-figure='sheet-sensitivity']\")?.data?.length === 3", timeout=LONG)
+    assert page.evaluate("document.documentElement.scrollWidth") <= 390
+
+
 def test_every_value_that_breaks_a_constraint_is_marked_with_its_scenario(page, dashboard, study):
     """The study page: the compromise table's G says where it is broken, and the per-scenario table marks each
     value beyond a (max) constraint in the scenarios that constraint names, and no other."""
