@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -33,7 +34,7 @@ def main() -> None:
     parser.add_argument("front", help="FRONT.json of optimise --preset engineering --out")
     parser.add_argument("--speeds", default="4,12", help="the matrix's speeds, km/h (default 4,12)")
     args = parser.parse_args()
-    compromise = json.load(open(args.front))["compromise"]["x"]
+    compromise = json.loads(Path(args.front).read_text())["compromise"]["x"]
     chair = dict(ENGINEERING.parameters)
     names = ["nominal", "paper compromise", "paper-model engineering compromise", "designer compromise"]
     designs = [chair, chair | PAPER_COMPROMISE, chair | PAPER_MODEL_ENGINEERING, chair | compromise]

@@ -209,9 +209,9 @@ def spring_lengths(P: np.ndarray) -> np.ndarray:
     geometry = [INDEX[k] for k in GEOMETRY]
     nominal[:, geometry] = np.asarray(P, dtype=float)[:, geometry]
     p = nominal.T  # a view: the closed form reads p[NAME] as a row per parameter
-    gam = np.arcsin((p[R0_R] - (p[B] - p[A])) / p[D])
+    gam = design_arm_angle(p)
     cg, sg = np.cos(gam), np.sin(gam)
-    weight = (p[M_S] + p[M_C] + p[M_FT] + p[M_RT]) * p[G]
+    weight = _total_mass(p) * p[G]
     low, high = np.full(len(P), -0.5), np.full(len(P), 0.5)
     carried = [sum(tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)[:2]) for z in (low, high)]
     bracketed = (carried[0] >= weight) & (carried[1] < weight)  # else no heave in between carries it: NaN
