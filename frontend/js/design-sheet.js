@@ -63,7 +63,7 @@ export function sheetCsv(sheet) {
     `model: ${study.model}`, `status: ${study.status}`,
     `feasible: ${design.feasible ? "yes" : "no"}${design.compromise ? "; the suggested compromise" : ""}${design.best_for.length ? `; best ${design.best_for.join(", ")}` : ""}`,
     ...sheet.scenarios.map((s) => `scenario ${s.name}: ${describeScenario(s)}, ${s.mass_on_board_kg} kg on board`),
-    "nominal: the paper's chair, evaluated by the study; change_% = 100 (design - nominal) / nominal",
+    "nominal: the paper's chair with the study's fixed parameters, evaluated by the study; change_% = 100 (design - nominal) / nominal",
     `spec: ${JSON.stringify(study.spec)}`,
   ];
   const rows = [["section", "name", "scenario", "unit", "design", "nominal", "change_%"]];
