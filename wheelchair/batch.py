@@ -823,14 +823,14 @@ def pitch_references(P: np.ndarray) -> np.ndarray:
     return np.stack([F_zf, F_zr, length, theta], axis=1)
 
 
-def pitch_start(P: np.ndarray, excitations, row_case, start: str = "equilibrium") -> tuple[np.ndarray, np.ndarray]:
-    """(P, X0) of pitch-model rows P (n, N_PARAMS_PITCH): each row at rest on its case's excitation at t = 0
-    (the pose of pitch_model.equilibria, NaN where there is none; y = 0 for the start "zero"), and its
-    slips measured from there. `row_case`: the index of each row's excitation."""
+def pitch_start(P: np.ndarray, grounds, row_case, start: str = "equilibrium") -> tuple[np.ndarray, np.ndarray]:
+    """(P, X0) of pitch-model rows P (n, N_PARAMS_PITCH): each row at rest on its case's ground at t = 0
+    (`_at_rest`: the pose of pitch_model.equilibria, NaN where there is none; y = 0 for the start "zero"), and its
+    slips measured from there. `row_case`: the index of each row's ground."""
     P = np.array(P, dtype=float)
     X0 = np.zeros((len(P), N_STATE_PITCH))
     if start != "zero":
-        X0[:, :3] = _at_rest(P, excitations, row_case, pitch_model.equilibria)
+        X0[:, :3] = _at_rest(P, grounds, row_case, pitch_model.equilibria)
     P.T[:] = pitch_model.with_start(P.T, np.nan_to_num(X0[:, :3]).T)
     return P, X0
 
@@ -844,7 +844,6 @@ class _CaseGroup:
     inputs: list[InputTable]  # one per case, as `tables` packs them
     tables: TableSet
     n_steps: np.ndarray
-    excitations: list  # one per case (the pitch model's equilibria read the road itself)
 
     def run(self, P: np.ndarray, start: str, weighted: bool, model_name: str = "paper"
             ) -> tuple[dict[str, Any], np.ndarray]:
@@ -853,7 +852,7 @@ class _CaseGroup:
         rows, case = P.reshape(-1, P.shape[2]), np.repeat(np.arange(len(self.cases)), P.shape[1])
         if model_name == "pitch":
             R = pitch_references(rows)
-            rows, X0 = pitch_start(rows, self.excitations, case, start)
+            rows, X0 = pitch_start(rows, self.inputs, case, start)
         else:
             R, X0 = static_references(rows), start_states(rows, self.inputs, start, case)
         run = simulate_rows(self.tables, rows, X0, case, self.n_steps[case], self.dt,
@@ -899,7 +898,7 @@ class CaseEvaluator:
             durations = np.array([float(cases[c][1]) for c in mine])
             inputs = [_shared_table(cases[c][0], cases[c][1], max_wheelbase, built) for c in mine]
             self.groups.append(_CaseGroup(mine, step, inputs, TableSet.pack(inputs),
-                                          np.round(durations / step).astype(np.int64), [cases[c][0] for c in mine]))
+                                          np.round(durations / step).astype(np.int64)))
 
     def weighted_too(self) -> "CaseEvaluator":
         """The same cases, their tables shared, with f1w, vdv and crest too."""

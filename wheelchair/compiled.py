@@ -8,8 +8,10 @@ versions, so one source of the equations serves both the accurate and the batche
 import types
 
 import numba
+import numpy as np
 
 from . import model, pitch_generated
+from .parameters import X_F0, X_R0
 
 _CLOSED_FORM = ("positive", "tyre_load", "spring_geometry", "loaded_radii", "tyre_forces", "mass_matrix", "response",
                 "wheelbase")
@@ -31,3 +33,38 @@ wheelbase = _jit["wheelbase"]
 _pitch = compile_module(pitch_generated, PITCH_FUNCTIONS)
 pitch_response, pitch_kinematics = _pitch["response"], _pitch["kinematics"]
 pitch_wheelbase_rate, pitch_tyre_gaps = _pitch["wheelbase_rate"], _pitch["tyre_gaps"]
+
+
+# The static solvers' residuals (model.equilibria, pitch_model.equilibria), column by column: numpy's cost there
+# is per operation, and Newton evaluates them a few times per iteration on every row of a population.
+@numba.njit(error_model="numpy", cache=True)
+def rest_forces(z, gam, phi, u_f, u_r, P):
+    """(2, n): model.forcing's q_z and q_gamma at rest (beta and every rate zero) of the columns of P."""
+    q = np.empty((2, z.size))
+    for j in range(z.size):
+        q_z, q_g, _, _ = response(z[j], gam[j], 0.0, phi[j], 0.0, 0.0, 0.0, 0.0, u_f[j], u_r[j], P[:, j])[0]
+        q[0, j], q[1, j] = q_z, q_g
+    return q
+
+
+@numba.njit(error_model="numpy", cache=True)
+def pitch_wheelbases(z, theta, gamma, P):
+    """(n,): the pitch model's wheelbase FT_x - RT_x (pitch_generated.kinematics) of the columns of P."""
+    wheelbase = np.empty(z.size)
+    for j in range(z.size):
+        wheelbase[j] = pitch_kinematics(z[j], theta[j], gamma[j], P[:, j])[0]
+    return wheelbase
+
+
+@numba.njit(error_model="numpy", cache=True)
+def pitch_rest_forces(z, theta, gamma, u_f, u_r, P):
+    """(3, n): the pitch model's q_z, q_theta and q_gamma at rest, its slips measured from the pose itself
+    (pitch_model.with_start), of the columns of P (pitch_model.N_VECTOR, n)."""
+    q = np.empty((3, z.size))
+    for j in range(z.size):
+        p = P[:, j].copy()
+        _, p[X_F0], p[X_R0], _, _ = pitch_kinematics(z[j], theta[j], gamma[j], p)
+        forces = pitch_response(z[j], theta[j], gamma[j], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, u_f[j], u_r[j], 0.0,
+                                0.0, p)[0]
+        q[0, j], q[1, j], q[2, j] = forces[0], forces[1], forces[2]
+    return q

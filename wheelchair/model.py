@@ -326,10 +326,9 @@ def equilibria(P: np.ndarray, inputs: Callable = level_ground, relax_slip: bool 
         return z, gam, phi, u_f, u_r
 
     def residual(x, p):
-        z, gam, phi, u_f, u_r = rest(x, p)
-        zero = 0.0 * z
-        q_z, q_g, _, _ = forcing(z, gam, zero, phi, zero, zero, zero, zero, u_f, u_r, p)
-        return np.array([q_z, q_g]) / (_total_mass(p) * np.maximum(p[G], 1.0))
+        from .compiled import rest_forces  # here: compiled.py compiles this module's functions
+
+        return rest_forces(*rest(x, p), p) / (_total_mass(p) * np.maximum(p[G], 1.0))
 
     gamma_c = design_arm_angle(P)
     u_f0, _ = heights_under(inputs, wheelbase(gamma_c, P))

@@ -85,6 +85,7 @@ MODELS: dict[str, str] = {
 MODEL_PARAMETERS: dict[str, tuple[str, ...]] = {
     "paper": tuple(k for k in PARAMETER_NAMES if k not in PITCH_ONLY), "pitch": PARAMETER_NAMES}
 L0 = len(PARAMETER_NAMES)  # index of l_0 in the vector that the equations read
+X_F0, X_R0 = L0 + 1, L0 + 2  # the pitch model's vector: then the start equilibrium's tyre centres' x
 
 
 def _check(name: str, value: float) -> None:

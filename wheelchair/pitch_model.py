@@ -15,13 +15,12 @@ from typing import Callable
 
 import numpy as np
 
-from . import model
+from . import compiled, model
 from . import pitch_generated as equations
 from .model import heights_under, level_ground
-from .parameters import INDEX, L0, ParameterError, Parameters
+from .parameters import INDEX, L0, X_F0, X_R0, ParameterError, Parameters
 
-X_F0, X_R0 = L0 + 1, L0 + 2  # the start equilibrium's tyre centres' x in the vector
-N_VECTOR = L0 + 3
+N_VECTOR = X_R0 + 1
 MASSES = ("m_s", "m_c", "m_ft", "m_rt", "m_u")
 _MAX_STEP = np.array([0.01, 0.02, 0.02])  # m, rad, rad: a Newton step is cut to keep the chair on its wheels
 
@@ -48,12 +47,8 @@ def with_start(p: np.ndarray, start) -> np.ndarray:
 def _residual(x: np.ndarray, P: np.ndarray, inputs: Callable) -> np.ndarray:
     """(q_z, q_theta, q_gamma) / weight at rest at the poses x (3, n), slips zero there."""
     z, theta, gamma = x
-    P = with_start(P, x)
-    wheelbase = equations.kinematics(z, theta, gamma, P)[0]
-    u_f, u_r = heights_under(inputs, wheelbase)
-    zero = 0.0 * z
-    q = equations.response(z, theta, gamma, zero, zero, zero, zero, zero, zero, zero, u_f, u_r, zero, zero, P)[0]
-    return np.array(q[:3]) / (total_mass(P) * np.maximum(P[INDEX["g"]], 1.0))
+    u_f, u_r = heights_under(inputs, compiled.pitch_wheelbases(z, theta, gamma, P))
+    return compiled.pitch_rest_forces(z, theta, gamma, u_f, u_r, P) / (total_mass(P) * np.maximum(P[INDEX["g"]], 1.0))
 
 
 def equilibria(P: np.ndarray, inputs: Callable = level_ground, max_iterations: int = 60) -> np.ndarray:
