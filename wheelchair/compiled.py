@@ -68,3 +68,39 @@ def pitch_rest_forces(z, theta, gamma, u_f, u_r, P):
                                 0.0, p)[0]
         q[0, j], q[1, j], q[2, j] = forces[0], forces[1], forces[2]
     return q
+
+
+@numba.njit(error_model="numpy", cache=True)
+def newton_steps(R, h):
+    """(k, m): the Newton step -J^-1 r of each column of R (k, 2k + 1, m), model.newton's residuals at x, then at
+    x + h e_j, then at x - h e_j: r = R[:, 0] and J's central differences, solved by Gaussian elimination with
+    partial pivoting; NaN where J is singular or not finite."""
+    k, m = R.shape[0], R.shape[2]
+    step = np.full((k, m), np.nan)
+    A = np.empty((k, k + 1))
+    for c in range(m):
+        for i in range(k):
+            for j in range(k):
+                A[i, j] = (R[i, 1 + j, c] - R[i, 1 + k + j, c]) / (2.0 * h)
+            A[i, k] = -R[i, 0, c]
+        regular = True
+        for col in range(k):
+            pivot = col
+            for i in range(col + 1, k):
+                pivot = i if abs(A[i, col]) > abs(A[pivot, col]) else pivot
+            if not (abs(A[pivot, col]) > 0.0 and np.isfinite(A[pivot, col])):
+                regular = False
+                break
+            for j in range(k + 1):
+                A[col, j], A[pivot, j] = A[pivot, j], A[col, j]
+            for i in range(col + 1, k):
+                factor = A[i, col] / A[col, col]
+                for j in range(col, k + 1):
+                    A[i, j] -= factor * A[col, j]
+        if regular:
+            for i in range(k - 1, -1, -1):
+                total = A[i, k]
+                for j in range(i + 1, k):
+                    total -= A[i, j] * step[j, c]
+                step[i, c] = total / A[i, i]
+    return step

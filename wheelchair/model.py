@@ -275,8 +275,7 @@ def newton(residual: Callable, x: np.ndarray, P: np.ndarray, max_step: np.ndarra
         # every probe of every column in one call (numpy's cost here is per call, not per column)
         R = residual((xs[:, None, :] + probes[:, :, None]).reshape(k, -1), np.tile(P[:, going], len(probes[0])))
         R = R.reshape(k, -1, m)
-        r, J = R[:, 0], ((R[:, 1:k + 1] - R[:, k + 1:]) / (2 * h)).transpose(2, 0, 1)  # J (m, k, k)
-        step = _newton_steps(J, r)
+        r, step = R[:, 0], _newton_steps(R, h)
         size = np.max(np.abs(step) / max_step[:, None], axis=0)
         moving = (size > 0) & ((size < last[going] / 10) | np.any(np.abs(r) >= _TOLERANCE, axis=0))
         x[:, going[moving]] = xs[:, moving] + step[:, moving] / np.maximum(size[moving], 1.0)
@@ -287,19 +286,22 @@ def newton(residual: Callable, x: np.ndarray, P: np.ndarray, max_step: np.ndarra
     return np.where(np.all(np.abs(residual(x, P)) < _TOLERANCE, axis=0), x, np.nan)
 
 
-def _newton_steps(J: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """(k, m): -J^-1 r of each column, least squares where J is singular (a tyre off the road may leave it so),
-    0 where J is not finite."""
-    with np.errstate(all="ignore"):
-        det = np.linalg.det(J)
-        regular = np.isfinite(det) & (det != 0)
-        if regular.all():
-            return np.linalg.solve(J, -r.T[:, :, None])[:, :, 0].T
-        step = np.zeros(r.shape)
-        step[:, regular] = np.linalg.solve(J[regular], -r.T[regular][:, :, None])[:, :, 0].T
-        singular = np.isfinite(det) & ~regular
-        step[:, singular] = (np.linalg.pinv(J[singular]) @ -r.T[singular][:, :, None])[:, :, 0].T
-    return np.where(np.isfinite(step), step, 0.0)
+def _newton_steps(R: np.ndarray, h: float) -> np.ndarray:
+    """(k, m): -J^-1 r of each column (compiled.newton_steps), least squares where J is singular (a tyre off the
+    road may leave it so), 0 where J is not finite."""
+    from .compiled import newton_steps  # here: compiled.py compiles this module's functions
+
+    step = newton_steps(R, h)
+    failed = np.flatnonzero(np.isnan(step).any(axis=0))
+    if len(failed):
+        k = len(R)
+        J = ((R[:, 1:k + 1, failed] - R[:, k + 1:, failed]) / (2 * h)).transpose(2, 0, 1)
+        finite = np.isfinite(J).all(axis=(1, 2)) & np.isfinite(R[:, 0, failed]).all(axis=0)
+        with np.errstate(all="ignore"):
+            least = (np.linalg.pinv(J[finite]) @ -R[:, 0, failed[finite]].T[:, :, None])[:, :, 0].T
+        step[:, failed] = 0.0
+        step[:, failed[finite]] = np.where(np.isfinite(least), least, 0.0)
+    return step
 
 
 def equilibria(P: np.ndarray, inputs: Callable = level_ground, relax_slip: bool = False,

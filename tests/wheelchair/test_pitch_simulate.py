@@ -49,8 +49,11 @@ def test_the_user_at_s_is_the_lumped_chair():
     road = Scenario(kind="random", duration=2.0)
     seated = simulate_design(road, {"m_u": 80.0}, model_name="pitch")
     lumped = simulate_design(road, {"m_s": 130.0}, model_name="pitch")
+    # The two starts agree to round-off (2e-16); DOP853 at rtol 1e-9, its steps and lift-off events, carries
+    # that to a few 1e-9 of f1 (3e-9 with the compiled Newton steps, 4e-10 with LAPACK's): its own accuracy.
+    # A user inertia 1 % off moves f1 by 2e-4, a seat 1 mm behind S by 8e-4.
     for name, value in seated.metrics.items():
-        assert value == pytest.approx(lumped.metrics[name], rel=1e-9, abs=1e-9), name  # lift-off: event times
+        assert value == pytest.approx(lumped.metrics[name], rel=1e-8, abs=1e-9), name
     for name, value in seated.equilibrium.items():
         assert value == pytest.approx(lumped.equilibrium[name], rel=1e-12, abs=1e-15), name
 
