@@ -213,12 +213,22 @@ def kernel_choice(pop_size: int = 250) -> tuple[float, float]:
     return compiled, vectorised
 
 
-def equilibrium_step(pop_size: int = 250, repeats: int = 15) -> tuple[np.ndarray, np.ndarray]:
-    """CPU seconds, one thread, of a population's static equilibria in the kernel's evaluation (model.equilibria:
-    the level-ground references and the start on the road table) and of its whole evaluation, alternately."""
+def equilibrium_step(pop_size: int = 250, repeats: int = 15, model_name: str = "paper"
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """CPU seconds, one thread, of a population's static equilibria in the kernel's evaluation (the level-ground
+    references and the start on the road table: model.equilibria or pitch_model.equilibria) and of its whole
+    evaluation, alternately."""
     P, excitation, duration = _paper_population(pop_size)
-    evaluator = BatchEvaluator(excitation, duration)
+    if model_name == "pitch":
+        P = np.array([pitch_model.vector(Parameters.from_array(p)) for p in P])
+    evaluator = BatchEvaluator(excitation, duration, model_name=model_name)
     table = evaluator.table
+    if model_name == "pitch":
+        def equilibria():
+            return batch.pitch_references(P), batch.pitch_start(P, [table], 0)
+    else:
+        def equilibria():
+            return batch.static_references(P), batch.start_states(P, [table])
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
@@ -226,7 +236,7 @@ def equilibrium_step(pop_size: int = 250, repeats: int = 15) -> tuple[np.ndarray
         rest, whole = [], []
         for _ in range(repeats):
             start = time.process_time()
-            batch.static_references(P), batch.start_states(P, [table])
+            equilibria()
             rest.append(time.process_time() - start)
             start = time.process_time()
             evaluator.evaluate(P)
@@ -327,9 +337,10 @@ def kernel(n_designs: int = 50, pop_size: int = 250) -> None:
     compiled, vectorised = kernel_choice(pop_size)
     print(f"one population of {pop_size}, one thread: numba RK4 {compiled * 1e3:.0f} ms, "
           f"numpy-vectorised RK4 {vectorised * 1e3:.0f} ms ({vectorised / compiled:.1f}x slower)")
-    rest, whole = equilibrium_step(pop_size)
-    print(f"static equilibria of a population of {pop_size} (model.equilibria, level ground and the start), one "
-          f"thread: {_spread(rest, 1e3, 1)} ms CPU, against {_spread(whole, 1e3, 1)} ms for its whole evaluation")
+    for model_name in ("paper", "pitch"):
+        rest, whole = equilibrium_step(pop_size, model_name=model_name)
+        print(f"static equilibria of a population of {pop_size}, {model_name} model (level ground and the start), one "
+              f"thread: {_spread(rest, 1e3, 1)} ms CPU, against {_spread(whole, 1e3, 1)} ms for its whole evaluation")
     print(nsga2_bookkeeping(pop_size))
 
 
