@@ -4,6 +4,7 @@
 declaration) are plain numpy so that they work on arrays; the integrators call these compiled
 twins. Each function is re-created with a namespace in which its callees are the compiled
 versions, so one source of the equations serves both the accurate and the batched simulator.
+Below them, the static solvers' work per column (their residuals and Newton steps).
 """
 import types
 

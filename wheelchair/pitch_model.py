@@ -6,8 +6,9 @@ the tyre centres' x at the run's start equilibrium, from which the slips are mea
 
 `equilibria` is the one static solver of this model, for both simulators: Newton's method
 (model.newton, the paper model's) on the z, theta and gamma equations at rest (every velocity,
-spin and slip zero), vectorised over rows, with the exact road heights under the tyres at t = 0
-from the excitation itself (its `inputs_at_start`).
+spin and slip zero), vectorised over rows, on the road heights under the tyres at t = 0 of the
+ground it is given (`inputs_at_start`: the excitation itself in the accurate simulator, the road
+table the kernel integrates in the kernel).
 """
 from __future__ import annotations
 
