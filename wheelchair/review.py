@@ -17,6 +17,7 @@ from .evaluate import Evaluation, EvaluationRequest, RobustnessMatrix, evaluate
 from .front import Front
 from .metrics import METRICS
 from .presets import PRESETS
+from .scenarios import RandomRoadScenario
 from .study import StudySpec
 
 # the metrics a review shows, in this order (every metric is in --json)
@@ -49,6 +50,7 @@ def evaluation_from_args(parser: argparse.ArgumentParser, args) -> EvaluationReq
     data = read_json_object(parser, "--spec", args.spec, "the evaluation") if args.spec else {}
     data.pop("label", None)
     designs = list(data.get("designs", [])) + args.design
+    study = None
     if args.front:
         study, compromise = _read_front(parser, args.front)
         designs += [dict(study.parameters), study.parameters | compromise]  # its nominal, its compromise
@@ -60,6 +62,9 @@ def evaluation_from_args(parser: argparse.ArgumentParser, args) -> EvaluationReq
         data.pop("matrix", None)
     elif matrix or ("scenarios" not in data and "matrix" not in data):
         data["matrix"] = dict(data.get("matrix") or {}) | matrix
+        band = study_band(study) if study is not None else None
+        if band is not None:
+            data["matrix"].setdefault("band_hz", list(band))  # the front's study's roads' band
     if args.model is not None:
         data["model"] = args.model
     if args.sensitivity is not None:
@@ -93,6 +98,13 @@ def _read_front(parser: argparse.ArgumentParser, path: str) -> tuple[StudySpec, 
     if front.compromise is None:
         parser.error(f"--front: {path} has no compromise (an empty front)")
     return study, front.compromise.x
+
+
+def study_band(spec: StudySpec) -> tuple[float, float] | None:
+    """The band (Hz) of the study's random roads if they share one (None: the paper's band, or several): the
+    band its robustness matrix runs by default, so that a review's roads have the spectrum the study chose."""
+    bands = {s.band_hz for s in spec.scenarios if isinstance(s, RandomRoadScenario)}
+    return next(iter(bands)) if len(bands) == 1 else None
 
 
 def _scenarios_of(spec: StudySpec):
@@ -158,7 +170,11 @@ def review_compromise(spec: StudySpec, front: Front) -> list[str]:
     flat = [m for m in spec.objective_names if m in METRICS]
     sensitivity = evaluate(EvaluationRequest(designs=[x], scenarios=_scenarios_of(spec), sensitivity=list(front.compromise.x),
                                              flat_metrics=flat, model=spec.model))
-    robustness = evaluate(EvaluationRequest(designs=[nominal, x], matrix=RobustnessMatrix(), model=spec.model))
+    band = study_band(spec)
+    robustness = evaluate(EvaluationRequest(designs=[nominal, x], matrix=RobustnessMatrix(band_hz=band),
+                                            model=spec.model))
+    roads = "the paper's band" if band is None else f"the study's band, {band[0]:g}-{band[1]:g} Hz"
     return (["", "the compromise in the study's scenarios"] + _sensitivity(sensitivity, ["the compromise"])
-            + ["", "robustness over scenarios the study did not see (python -m wheelchair evaluate --front FRONT.json):"]
+            + ["", f"robustness over scenarios the study did not see, roads in {roads} "
+                   "(python -m wheelchair evaluate --front FRONT.json):"]
             + describe(robustness, ["nominal chair", "compromise"]))

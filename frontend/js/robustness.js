@@ -9,8 +9,17 @@ import { escapeHtml, fmt, symbol } from "./labels.js";
 import { draw, baseLayout } from "./plots.js";
 import { writeQuery } from "./url-state.js";
 
-const MATRIX_FIELDS = ["road_seeds", "road_classes", "speeds_kmh", "user_masses_kg", "curb_heights"];
-const IN_URL = { road_seeds: "seeds", road_classes: "classes", speeds_kmh: "speeds", user_masses_kg: "masses", curb_heights: "curbs" };
+const MATRIX_FIELDS = ["road_seeds", "road_classes", "speeds_kmh", "user_masses_kg", "curb_heights", "band_hz"];
+const IN_URL = { road_seeds: "seeds", road_classes: "classes", speeds_kmh: "speeds", user_masses_kg: "masses", curb_heights: "curbs",
+  band_hz: "band" };
+
+/** "0.5, 20": the band (Hz) the study's random roads share, the matrix's default; "" (the paper's band) if they
+ * have none or several, as the command line's review (review.study_band). */
+export function studyBand(spec) {
+  const bands = new Set((spec.scenarios ?? []).filter((s) => (s.kind ?? "random") === "random")
+    .map((s) => (s.band_hz ? s.band_hz.join(", ") : "")));
+  return bands.size === 1 ? [...bands][0] : "";
+}
 
 /** The matrix's lists as typed ({field: "1, 2"}) as the URL's `matrix` value ("seeds:1,2;classes:B,C;…"). */
 export function matrixParam(texts) {
@@ -50,7 +59,7 @@ export class RobustnessPanel {
     this.linked = readMatrixParam(query?.get("matrix"));
     this.fields = MATRIX_FIELDS.map((name) => textField({
       path: `matrix.${name}`, label: `${props[name]?.description ?? name} (comma-separated)`,
-      value: this.linked?.[name] ?? (props[name]?.default ?? []).join(", "),
+      value: this.linked?.[name] ?? (name === "band_hz" ? studyBand(spec) : (props[name]?.default ?? []).join(", ")),
     }));
     this.sensitivity = checkboxField({ path: "sensitivity", label: "With the sensitivity of the study's design variables",
       checked: !(this.linked && query.get("sensitivity") === "0") });
@@ -86,6 +95,7 @@ export class RobustnessPanel {
     const list = (text, name) => text.split(",").map((s) => s.trim()).filter(Boolean)
       .map((s) => (name === "road_classes" ? s : Number(s)));
     const matrix = Object.fromEntries(MATRIX_FIELDS.map((name, k) => [name, list(this.fields[k].input.value, name)]));
+    if (!matrix.band_hz.length) delete matrix.band_hz; // the paper's band
     const fixed = this.spec.parameters ?? {}; // the study's chair: its fixed parameters under the design's values
     const body = { designs: [{ ...fixed }, { ...fixed, ...(this.design() ?? {}) }], matrix, ...modelOf(this.spec.model) };
     if (this.sensitivity.input.checked) body.sensitivity = Object.keys(this.spec.variables);

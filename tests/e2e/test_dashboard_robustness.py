@@ -108,3 +108,36 @@ def test_a_pitch_studys_robustness_runs_in_the_pitch_model(page, dashboard):
     assert evaluation["request"]["model"] == "pitch"
     assert evaluation["request"]["designs"] == [{"d_zf": 150.0}, {"d_zf": 150.0} | front_design(dashboard, study_id, 0)]
     assert all(v > 0 for v in evaluation["result"]["summary"]["pitch_acc_rms"]["mean"])  # both chairs pitch
+
+
+def test_the_matrix_runs_the_studys_band_by_default(page, dashboard):
+    """A study of roads in 0.5-20 Hz: the matrix's band field starts at the study's band (the command line's
+    review does the same), goes to the API and into the URL, and a band the API refuses is marked at its field."""
+    body = {"variables": {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500]}, "pop_size": 6, "n_gen": 1,
+            "scenarios": [{"kind": "random", "duration": 1.0, "band_hz": [0.5, 20]}]}
+    study_id = dashboard.http.post("/optimisations/", json=body).json()["id"]
+    for _ in range(900):
+        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
+            break
+        time.sleep(0.2)
+    page.goto(f"{dashboard.url}/#/study/{study_id}?design=0")
+    band = page.locator("#f-matrix-band_hz")
+    expect(band).to_have_value("0.5, 20", timeout=LONG)
+    for field, value in (("road_seeds", "1"), ("road_classes", "C"), ("speeds_kmh", "4"), ("user_masses_kg", "0"),
+                         ("curb_heights", "")):
+        page.fill(f"#f-matrix-{field}", value)
+    form = page.locator("form[aria-label='Robustness']")
+    band.fill("20, 0.5")
+    form.get_by_role("button", name="Evaluate robustness").click()
+    expect(page.locator("#err-matrix-band_hz")).to_contain_text("low < high", timeout=LONG)
+    band.fill("0.5, 20")
+    form.get_by_role("button", name="Evaluate robustness").click()
+    expect(page.locator("[data-region=robustness] tr[data-metric='f1'] td")).to_have_count(2, timeout=LONG)
+    [evaluation] = dashboard.http.get("/evaluations/").json()["data"][:1]
+    assert evaluation["request"]["matrix"]["band_hz"] == [0.5, 20.0]
+    page.wait_for_function("() => location.hash.includes('band:0.5,20')")
+    band.fill("")  # the paper's band: no band_hz sent
+    form.get_by_role("button", name="Evaluate robustness").click()
+    page.wait_for_function("() => location.hash.includes('band:;') || location.hash.endsWith('band:')", timeout=LONG)
+    [evaluation] = dashboard.http.get("/evaluations/").json()["data"][:1]
+    assert evaluation["request"]["matrix"]["band_hz"] is None

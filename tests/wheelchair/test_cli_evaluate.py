@@ -38,6 +38,27 @@ def test_evaluate_reads_a_front_and_a_presets_scenarios(tmp_path):
     assert "2 designs in 1 scenarios" in done.stdout and "paper's chair" in done.stdout and "K_s=" in done.stdout
 
 
+def test_a_fronts_matrix_runs_its_studys_band_unless_told(tmp_path):
+    """The roads of a front's robustness matrix have its study's band (0.5-20 Hz here); --band-hz overrides it."""
+    front = tmp_path / "front.json"
+    made = subprocess.run([sys.executable, "-m", "wheelchair", "optimise", "--pop-size", "8", "--generations", "2",
+                           "--variables", "K_s", "--duration", "1", "--band-hz", "0.5,20", "--no-review", "--out",
+                           str(front)], capture_output=True, text=True, timeout=300)
+    assert made.returncode == 0, made.stderr
+    printed = {}
+    for band in (None, [1.0, 30.0]):
+        done = run("--front", str(front), *SMALL, "--json", *(["--band-hz", "1,30"] if band else []))
+        assert done.returncode == 0, done.stderr
+        printed[None if band is None else tuple(band)] = json.loads(done.stdout)
+    designs = printed[None]["designs"]
+    matrix = {"road_classes": ["B"], "road_seeds": [1], "speeds_kmh": [8], "user_masses_kg": [0, 80],
+              "curb_heights": [], "duration": 2}
+    for band, result in ((None, printed[None]), ((1.0, 30.0), printed[(1.0, 30.0)])):
+        request = EvaluationRequest(designs=designs, matrix=matrix | {"band_hz": band or (0.5, 20.0)})
+        assert result == json.loads(json.dumps(evaluate(request).to_dict())), band
+    assert printed[None]["summary"]["f1"] != printed[(1.0, 30.0)]["summary"]["f1"]
+
+
 def test_evaluate_runs_a_fronts_model_with_its_studys_fixed_parameters(tmp_path):
     """A front of a pitch study is evaluated in the pitch model: its nominal chair is the study's fixed
     parameters, and the compromise is evaluated with them."""

@@ -165,5 +165,12 @@ def test_optimise_reviews_its_compromise(tmp_path):
     assert done.returncode == 0, done.stderr
     review = done.stdout.split("the compromise in the study's scenarios", 1)[1]
     assert "sensitivity of the compromise" in review and "flat directions" in review
-    assert "robustness over scenarios the study did not see" in review
+    assert "robustness over scenarios the study did not see, roads in the paper's band" in review
     assert "56 scenarios" in review and "nominal chair" in review and "compromise" in review
+
+
+def test_the_review_runs_the_roads_in_the_studys_band(tmp_path):
+    """A study of roads in 0.5-20 Hz is reviewed on roads in 0.5-20 Hz, not on the paper's band."""
+    done = run(*SMALL[:-1], "--band-hz", "0.5,20")
+    assert done.returncode == 0, done.stderr
+    assert "roads in the study's band, 0.5-20 Hz" in done.stdout
