@@ -37,6 +37,9 @@ export function readMatrixParam(text) {
  * field still takes a paper study's evaluation). */
 export const modelOf = (name) => (name && name !== "paper" ? { model: name } : {});
 
+/** What a study's robustness runs on, for a heading. */
+export const kernelOf = (spec) => `the ${spec.model ?? "paper"} model's batched kernel`;
+
 /** Queue an evaluation (or get the caller's identical one: reuse) and wait for it; its job, or null once the
  * page is left. Throws the API's error, or one saying how it ended when it did not succeed. */
 export async function runEvaluation(body, isActive) {
@@ -52,13 +55,16 @@ export async function runEvaluation(body, isActive) {
 
 export class RobustnessPanel {
   /** `design()`: the chosen design's variables ({name: value}) or null; `query`: the page's URL query, whose
-   * `matrix` (url-state.js) fills the fields and is evaluated again by restore(). */
-  constructor(catalogue, allSchemas, { spec, design, isActive, query }) {
+   * `matrix` (url-state.js) fills the fields and is evaluated again by restore(). `heading`: false where the
+   * page gives the panel a heading of its own (the design sheet). */
+  constructor(catalogue, allSchemas, { spec, design, isActive, query, heading = true }) {
     Object.assign(this, { catalogue, spec, design, isActive });
     const props = allSchemas.RobustnessMatrix?.properties ?? {};
     this.linked = readMatrixParam(query?.get("matrix"));
     this.fields = MATRIX_FIELDS.map((name) => textField({
-      path: `matrix.${name}`, label: `${props[name]?.description ?? name} (comma-separated)`,
+      path: `matrix.${name}`,
+      label: name === "band_hz" ? "the roads' band, Hz: low, high (empty: the paper's Tab. 6 band)"
+        : `${props[name]?.description ?? name} (comma-separated)`,
       value: this.linked?.[name] ?? (name === "band_hz" ? studyBand(spec) : (props[name]?.default ?? []).join(", ")),
     }));
     this.sensitivity = checkboxField({ path: "sensitivity", label: "With the sensitivity of the study's design variables",
@@ -72,7 +78,7 @@ export class RobustnessPanel {
       h("div", { class: "toolbar" }, this.button));
     this.errors = new FormErrors(form, this.summary);
     this.el = h("div", { dataset: { region: "robustness-panel" } },
-      h("h3", { style: "margin-top: 1rem" }, `Robustness of the chosen design (the ${spec.model ?? "paper"} model's batched kernel)`),
+      heading ? h("h3", { style: "margin-top: 1rem" }, `Robustness of the chosen design (${kernelOf(spec)})`) : null,
       form, this.status, this.results);
   }
 

@@ -194,6 +194,8 @@ def test_readme_screenshots_of_a_designers_study_its_sheet_and_robustness(page, 
     page.wait_for_function("() => document.querySelector(\"[data-figure='sensitivity']\")?.data?.length === 3", timeout=LONG)
     page.wait_for_timeout(500)
     robustness = page.locator("section[aria-labelledby=sheet-robustness]")
+    expect(robustness.locator("h2, h3")).to_have_count(1)  # the sheet's heading, not the panel's too
+    expect(robustness.locator("h2")).to_contain_text("model's batched kernel")
     shots["robustness.png"] = shoot(robustness, "robustness.png")
     page.evaluate("document.querySelector('section[aria-labelledby=sheet-robustness]').hidden = true")
     shots["design-sheet.png"] = shoot(page, "design-sheet.png", full_page=True)

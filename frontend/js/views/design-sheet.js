@@ -11,7 +11,7 @@ import { FrontModel } from "../front.js";
 import { describeScenario, escapeHtml, fmt, symbol } from "../labels.js";
 import { changeClass, percentChange } from "../nominal.js";
 import { purge } from "../plots.js";
-import { RobustnessPanel, drawElasticities, modelOf, runEvaluation } from "../robustness.js";
+import { RobustnessPanel, drawElasticities, kernelOf, modelOf, runEvaluation } from "../robustness.js";
 import { schemas } from "../forms.js";
 import { exportFilename, stopReasonText } from "../study-tools.js";
 import { ScenarioBreakdown, studyScenarios } from "./study-scenarios.js";
@@ -45,7 +45,7 @@ export async function mount(root, [id, k], ctx) {
   };
   const sensitivityEl = h("div", { dataset: { region: "sheet-sensitivity" } });
   const breakdown = new ScenarioBreakdown(catalogue);
-  const robustness = new RobustnessPanel(catalogue, await schemas(), { spec: job.spec, design: () => model.overrides(index), isActive: () => ctx.active, query: ctx.query });
+  const robustness = new RobustnessPanel(catalogue, await schemas(), { spec: job.spec, design: () => model.overrides(index), isActive: () => ctx.active, query: ctx.query, heading: false });
   breakdown.render(model, index);
   const status = [sheet.design.feasible ? "meets every constraint" : "infeasible: breaks a constraint",
     sheet.design.compromise ? `the suggested compromise (${front.norm}-norm)` : null,
@@ -79,7 +79,7 @@ export async function mount(root, [id, k], ctx) {
       h("h2", { id: "sheet-settings" }, "The study's settings"),
       settingsList(job, front, catalogue)),
     h("section", { class: "panel", "aria-labelledby": "sheet-robustness" },
-      h("h2", { id: "sheet-robustness" }, "Robustness over a scenario matrix"), robustness.el));
+      h("h2", { id: "sheet-robustness" }, `Robustness over a scenario matrix (${kernelOf(job.spec)})`), robustness.el));
   robustness.restore(); // a link's matrix
 
   const plots = [];
