@@ -13,11 +13,7 @@ LONG = 120_000
 def test_the_chosen_designs_robustness_and_sensitivity(page, dashboard):
     body = {"variables": {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500]}, "pop_size": 6, "n_gen": 1,
             "scenarios": [{"kind": "random", "duration": 1.0}]}
-    study_id = dashboard.http.post("/optimisations/", json=body).json()["id"]
-    for _ in range(900):
-        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
-            break
-        time.sleep(0.2)
+    study_id = finished_study(dashboard, body)
     page.goto(f"{dashboard.url}/#/study/{study_id}")
     form = page.locator("form[aria-label='Robustness']")
     page.fill("#f-matrix-speeds_kmh", "-3")  # the API refuses it, at its field
@@ -44,11 +40,7 @@ def test_the_robustness_matrix_is_kept_in_the_url(page, dashboard, browser):
     same evaluation, reused (no new job)."""
     body = {"variables": {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500]}, "pop_size": 6, "n_gen": 1,
             "scenarios": [{"kind": "curb", "duration": 1.0}]}
-    study_id = dashboard.http.post("/optimisations/", json=body).json()["id"]
-    for _ in range(900):
-        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
-            break
-        time.sleep(0.2)
+    study_id = finished_study(dashboard, body)
     before = dashboard.http.get("/evaluations/").json()["count"]
     page.goto(f"{dashboard.url}/#/study/{study_id}?design=0")
     page.fill("#f-matrix-road_seeds", "1")
@@ -79,6 +71,16 @@ def test_the_robustness_matrix_is_kept_in_the_url(page, dashboard, browser):
     assert dashboard.http.get("/evaluations/").json()["count"] == before + 1  # the link's evaluation was reused
 
 
+def finished_study(dashboard, body) -> str:
+    """The id of the study of `body`, once it has ended."""
+    study_id = dashboard.http.post("/optimisations/", json=body).json()["id"]
+    for _ in range(900):
+        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
+            break
+        time.sleep(0.2)
+    return study_id
+
+
 def front_design(dashboard, study_id, k):
     front = dashboard.http.get(f"/optimisations/{study_id}/front").json()
     return dict(sorted(zip(front["variables"], front["X"][k])))
@@ -90,11 +92,7 @@ def test_a_pitch_studys_robustness_runs_in_the_pitch_model(page, dashboard):
     body = {"model": "pitch", "variables": {"K_s": [10_000, 20_000], "k_s": [0.2, 0.4]}, "pop_size": 6, "n_gen": 1,
             "parameters": {"d_zf": 150.0}, "objectives": ["f1", "pitch_acc_rms"],
             "scenarios": [{"kind": "curb", "duration": 1.0}]}
-    study_id = dashboard.http.post("/optimisations/", json=body).json()["id"]
-    for _ in range(900):
-        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
-            break
-        time.sleep(0.2)
+    study_id = finished_study(dashboard, body)
     page.goto(f"{dashboard.url}/#/study/{study_id}?design=0")
     expect(page.locator("[data-region=robustness-panel] h3")).to_contain_text("pitch model", timeout=LONG)
     page.fill("#f-matrix-road_seeds", "1")
@@ -115,11 +113,7 @@ def test_the_matrix_runs_the_studys_band_by_default(page, dashboard):
     review does the same), goes to the API and into the URL, and a band the API refuses is marked at its field."""
     body = {"variables": {"K_s": [10_000, 20_000], "N_s": [1_000, 2_500]}, "pop_size": 6, "n_gen": 1,
             "scenarios": [{"kind": "random", "duration": 1.0, "band_hz": [0.5, 20]}]}
-    study_id = dashboard.http.post("/optimisations/", json=body).json()["id"]
-    for _ in range(900):
-        if dashboard.http.get(f"/optimisations/{study_id}").json()["status"] in {"succeeded", "failed"}:
-            break
-        time.sleep(0.2)
+    study_id = finished_study(dashboard, body)
     page.goto(f"{dashboard.url}/#/study/{study_id}?design=0")
     band = page.locator("#f-matrix-band_hz")
     expect(band).to_have_value("0.5, 20", timeout=LONG)
