@@ -28,6 +28,8 @@ from backend.app.core.security import parse_api_keys
 from backend.app.core.streams import StreamSlots
 from backend.app.recovery import run_sweeps
 from backend.app.vendor import router as vendor_router
+from wheelchair.parameters import MODELS
+from wheelchair.simulate import SimulationRequest
 
 logger = logging.getLogger(__name__)
 
@@ -48,6 +50,17 @@ async def validation_error_handler(_request: Request, exc: RequestValidationErro
     surrogate as its escape (UTF-8 cannot carry it)."""
     detail = crud.to_jsonable(jsonable_encoder(exc.errors()))
     return JSONResponse(status_code=422, content={"detail": _encodable(detail)})
+
+
+def warm_validation() -> None:
+    """A submission's validation solves its chair's static equilibria with numba-compiled residuals: load them
+    (0.25 s from numba's cache, about 2 s compiling after an install) at start-up, in a thread, rather than in
+    the first request."""
+    try:
+        for model in MODELS:
+            SimulationRequest(model=model)
+    except Exception:  # a warm-up that fails must not stop the API: the first request pays instead
+        logger.exception("warming the validation's static solvers failed")
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -76,6 +89,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             )
         async with anyio.create_task_group() as background:
             background.start_soon(run_sweeps, app.state.sessionmaker, app.state.celery, settings)
+            background.start_soon(anyio.to_thread.run_sync, warm_validation)
             try:
                 yield
             finally:
