@@ -768,10 +768,14 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
 
 
 def warm_up() -> float:
-    """Compile the kernel, or load it from numba's cache, by running it once; returns the seconds it took."""
+    """Compile both models' kernels and static solvers, or load them from numba's cache, by running each once;
+    returns the seconds it took."""
     start = time.perf_counter()
-    table, P = InputTable.build(ActuatorInputs(), 0.01), model.vector(Parameters())[None]
-    simulate_rows(TableSet.pack([table]), P, start_states(P, [table]), 0, 1, samples=True)
+    table = InputTable.build(ActuatorInputs(), 0.01)
+    tables, P = TableSet.pack([table]), model.vector(Parameters())[None]
+    simulate_rows(tables, P, start_states(P, [table]), 0, 1, samples=True)
+    rows, X0 = pitch_start(pitch_model.vector(Parameters())[None], [table], 0)
+    simulate_rows(tables, rows, X0, 0, 1, samples=True, model_name="pitch")
     return time.perf_counter() - start
 
 

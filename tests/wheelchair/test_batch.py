@@ -1,4 +1,7 @@
 """The batched RK4 evaluator against the accurate scipy simulator (issue 3) and its rows (issue 12)."""
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -9,10 +12,8 @@ from wheelchair.batch import (
     BatchEvaluator,
     InputTable,
     TableSet,
-    _integrate_rows,
     simulate_rows,
     start_states,
-    warm_up,
 )
 from wheelchair.objectives import _wk_sos, weighted_rms
 from wheelchair.parameters import Parameters
@@ -212,6 +213,18 @@ def test_rows_are_checked():
         simulate_rows(tables, rows, X0[:1], index, steps)
 
 
-def test_warm_up_leaves_the_kernel_compiled():
-    assert warm_up() > 0
-    assert _integrate_rows.signatures  # so a worker's first generation compiles nothing
+WARMED = """
+from wheelchair import batch, compiled
+compiled_before = [f.signatures for f in (batch._integrate_rows, batch._integrate_pitch_rows, compiled.rest_forces,
+                                          compiled.pitch_rest_forces, compiled.newton_steps)]
+assert not any(compiled_before)
+assert batch.warm_up() > 0
+print(all(f.signatures for f in (batch._integrate_rows, batch._integrate_pitch_rows, compiled.rest_forces,
+                                  compiled.pitch_rest_forces, compiled.pitch_wheelbases, compiled.newton_steps)))
+"""
+
+
+def test_warm_up_leaves_both_models_kernels_and_solvers_compiled():
+    """So that a worker's first generation compiles nothing, of a paper or a pitch study (a fresh process)."""
+    done = subprocess.run([sys.executable, "-c", WARMED], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0 and done.stdout.strip() == "True", done.stdout + done.stderr
