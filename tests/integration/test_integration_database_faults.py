@@ -27,8 +27,9 @@ import pytest
 DONE = {"succeeded", "failed", "cancelled"}
 REQUIRE_SERVICES = os.environ.get("REQUIRE_SERVICES") == "1"  # CI: missing binaries are a failure, not a skip
 
+# long enough to be caught writing on a fast machine (3-4 ms a generation on a Zen 5 EPYC, 2026-12-24)
 STUDY = {"variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]},
-         "scenarios": [{"kind": "random", "road_class": "B", "duration": 1.0}], "pop_size": 12, "n_gen": 80, "seed": 5}
+         "scenarios": [{"kind": "random", "road_class": "B", "duration": 5.0}], "pop_size": 24, "n_gen": 1000, "seed": 5}
 
 
 class OwnPostgres:
@@ -112,10 +113,14 @@ def _assert_complete_and_identical(svc, job_id: str) -> None:
 
 def test_a_study_survives_its_connections_being_terminated(svc, own_postgres):
     job_id = _started(svc, STUDY)
-    terminated, deadline = 0, time.monotonic() + 5.0
+    terminated, deadline, checked = 0, time.monotonic() + 30.0, time.monotonic()
     with psycopg.connect(own_postgres.admin, autocommit=True) as conn:
-        while time.monotonic() < deadline and not terminated:  # one, as in the report (the study writes 20 times a second)
+        while time.monotonic() < deadline and not terminated:  # one, as in the report (20 writes a second)
             terminated += own_postgres.terminate_writers(conn)
+            if time.monotonic() > checked + 0.5:  # a study that has ended writes no more
+                checked = time.monotonic()
+                if svc.http.get(f"/optimisations/{job_id}").json()["status"] != "running":
+                    break
     assert terminated > 0, "no write was caught under way"
     _assert_complete_and_identical(svc, job_id)
 

@@ -57,8 +57,10 @@ def _assert_complete(svc, job_id: str, n_gen: int, spec: dict | None = None) -> 
 def test_whole_worker_killed_at_random_generations(svc):
     seed = int(os.environ.get("FAULT_SEED", time.time_ns() % 10**6))
     rng = random.Random(seed)
-    n_gen, trials = 300, 5
-    targets = sorted(rng.sample(range(5, n_gen - 80), trials))
+    # the kills in the first half: the second lasts long enough (1 s and more at 2 ms a generation, the fastest
+    # machine's) for the poll to see the study running after each restart
+    n_gen, trials = 1000, 5
+    targets = sorted(rng.sample(range(5, n_gen // 2), trials))
     job = svc.http.post("/optimisations/", json=STUDY | {"name": "sigkill", "n_gen": n_gen}).json()
     killed_at: list[int] = []
     attempts = 0  # the job's attempts when the worker was last killed: the next kill waits for a new start
