@@ -269,8 +269,8 @@ def test_jobs_list_and_study_page_follow_a_running_study_cancel_and_delete(page,
     streams = []
     page.on("request", lambda r: "/events" in r.url and streams.append(r.url))
     long_job = dashboard.http.post("/optimisations/", json={
-        "name": "e2e long study", "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenarios": [{"duration": 1.0}],
-        "pop_size": 8, "n_gen": 2000,
+        "name": "e2e long study", "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenarios": [{"duration": 10.0}],
+        "pop_size": 40, "n_gen": 2000,  # 8 s and more on the fastest machine yet (4 ms a generation): running throughout
     }).json()
     job_id = long_job["id"]
     page.goto(f"{dashboard.url}/#/jobs")

@@ -13,6 +13,9 @@ from playwright.sync_api import expect
 LONG = 90_000
 SMALL = {"variables": {"K_s": [10000, 20000], "N_s": [1000, 2500]}, "scenarios": [{"kind": "step", "duration": 0.6}],
          "pop_size": 12, "n_gen": 3, "seed": 1}
+# running while a test looks at it, even on the fastest machine yet (8 s and more there, 4 ms a generation), and
+# cancelled at its end
+LONG_RUN = SMALL | {"pop_size": 40, "n_gen": 2000, "scenarios": [{"kind": "random", "duration": 10.0}]}
 
 
 def finished(dashboard, body):
@@ -145,7 +148,7 @@ def test_exports_are_named_after_the_study_and_use_the_norm_on_screen(page, dash
 
 
 def test_waiting_message_cancel_confirmation_and_no_export_without_a_front(page, dashboard):
-    blocker = dashboard.http.post("/optimisations/", json=SMALL | {"name": "e2e blocker", "n_gen": 2000}).json()
+    blocker = dashboard.http.post("/optimisations/", json=LONG_RUN | {"name": "e2e blocker"}).json()
     dashboard.wait(f"/optimisations/{blocker['id']}", lambda b: b["generation"] >= 1, timeout=120)
     queued = dashboard.http.post("/optimisations/", json=SMALL | {"name": "e2e queued"}).json()
     page.goto(f"{dashboard.url}/#/study/{queued['id']}")
@@ -224,7 +227,7 @@ def test_layout_at_1024_and_on_a_phone(browser, dashboard):
                                        "variables": {"m_s": [46, 80], "m_c": [0.9, 3.5], "m_ft": [2.5, 4.5], "m_rt": [5, 14],
                                                      "K_s": [10000, 20000], "N_s": [1000, 2500], "c_zf": [90000, 100000],
                                                      "c_zr": [90000, 100000]}})
-    running = dashboard.http.post("/optimisations/", json=SMALL | {"name": "e2e layout running", "n_gen": 2000}).json()
+    running = dashboard.http.post("/optimisations/", json=LONG_RUN | {"name": "e2e layout running"}).json()
     context = browser.new_context(viewport={"width": 1024, "height": 768})
     page = context.new_page()
     page.goto(f"{dashboard.url}/#/jobs")

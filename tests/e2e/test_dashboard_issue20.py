@@ -274,7 +274,7 @@ TEXT_FITS = """sel => {  // a select shows its whole choice: its text is narrowe
 def test_layouts_at_1366_1024_and_390(browser, dashboard, no_feasible):
     job, _ = no_feasible
     running = dashboard.http.post("/optimisations/", json={  # long enough to be running while the list is looked at
-        "name": "a long study", "variables": VARIABLES, "objectives": ["f1", "f2"], "pop_size": 16, "n_gen": 2000,
+        "name": "a long study", "variables": VARIABLES, "objectives": ["f1", "f2"], "pop_size": 40, "n_gen": 2000,
         "scenarios": [{**s, "duration": 4.0} for s in CLASS_D] + [{"kind": "curb", "curb_height": 0.05, "duration": 4.0}]})
     assert running.status_code == 202, running.text
     pages = {}
