@@ -109,7 +109,7 @@ def test_simulation_end_to_end(service):
 
 
 def test_worker_lost_mid_run_resumes_from_checkpoint(service):
-    n_gen = 150
+    n_gen = 1000  # 2 s and more at 2 ms a generation (the fastest machine yet): still running at the kill
     job = service.http.post("/optimisations/", json=SMALL | {"name": "killed", "n_gen": n_gen}).json()
     service.wait(f"/optimisations/{job['id']}", lambda b: b["generation"] >= 3)
     for pid in service.worker_children():
