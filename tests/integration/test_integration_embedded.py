@@ -35,7 +35,7 @@ def test_embedded_broker_runs_a_simulation(embedded_service):
 
 def test_embedded_broker_recovers_a_killed_worker(embedded_service):
     """The whole worker SIGKILLed mid-study: the sweep requeues the job and a new worker finishes it."""
-    n_gen = 120
+    n_gen = 1000  # a fast machine runs a generation of this in about 2 ms: long enough to be running at the kill
     job = embedded_service.http.post("/optimisations/", json=SMALL | {"n_gen": n_gen}).json()
     embedded_service.wait(f"/optimisations/{job['id']}", lambda b: b["generation"] >= 5)
     embedded_service.kill_worker()

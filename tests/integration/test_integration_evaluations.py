@@ -14,12 +14,16 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 
+# Chunks of 100 designs x 122 s of road: 120 ms of one evaluator's time on the fastest machine yet (a Zen 5
+# EPYC), so that the fault test's kill can land inside one.
 STUDY = {
     "variables": {"K_s": [10000, 20000], "N_s": [1000, 2500], "c_zr": [90000, 100000]},
-    "scenarios": [{"kind": "random", "road_class": "B", "duration": 1.0}, {"kind": "bump", "user_mass_kg": 80}],
+    "scenarios": [{"kind": "random", "road_class": "B", "duration": 60.0},
+                  {"kind": "random", "road_class": "C", "road_seed": 1, "duration": 60.0},
+                  {"kind": "bump", "user_mass_kg": 80}],
     "objectives": ["f1w:mean", "f2d:max"],
     "constraints": ["travel_peak<=0.025"],
-    "pop_size": 40,
+    "pop_size": 400,
     "n_gen": 6,
     "seed": 5,
 }
@@ -91,17 +95,34 @@ def test_the_front_is_the_same_bits_for_1_2_and_4_evaluation_workers_and_the_cli
     assert "evaluated by the study's worker" not in whole_log(svc, "worker")
 
 
-def test_an_evaluation_worker_killed_mid_chunk_loses_nothing(svc, cli_front):
-    victim, _ = start_evaluators(svc, 2)[:2]
-    job = svc.http.post("/optimisations/", json=STUDY | {"name": "killed evaluator"}).json()
+def inside_a_chunk(svc, name: str) -> bool:
+    return chunks(svc, name, "received") > chunks(svc, name, "succeeded")
+
+
+def kill_one_inside_a_chunk(svc, job: dict, names: list[str]) -> str:
+    """SIGKILLs an evaluator while it holds a chunk of `job` past its first generation; returns its name.
+
+    A chunk may end between the look at the log and the kill: the dead worker's log tells, and the next
+    evaluator is tried.
+    """
     deadline = time.monotonic() + 300
-    while True:  # until the victim is inside a chunk of this study, past its first generation
-        body = svc.http.get(f"/optimisations/{job['id']}").json()
-        if body["generation"] >= 1 and chunks(svc, victim, "received") > chunks(svc, victim, "succeeded"):
-            break
-        assert body["status"] not in DONE and time.monotonic() < deadline, (body, svc.log(victim))
-        time.sleep(0.005)
-    svc.kill(victim)
+    for victim in names:
+        while True:
+            body = svc.http.get(f"/optimisations/{job['id']}").json()
+            if body["generation"] >= 1 and inside_a_chunk(svc, victim):
+                break
+            assert body["status"] not in DONE and time.monotonic() < deadline, (body, svc.log(victim))
+            time.sleep(0.005)
+        svc.kill(victim)
+        if inside_a_chunk(svc, victim):
+            return victim
+    raise AssertionError(f"every kill came after its chunk had ended: {names}")
+
+
+def test_an_evaluation_worker_killed_mid_chunk_loses_nothing(svc, cli_front):
+    names = start_evaluators(svc, 3)
+    job = svc.http.post("/optimisations/", json=STUDY | {"name": "killed evaluator"}).json()
+    kill_one_inside_a_chunk(svc, job, names[:-1])  # one evaluator stays alive whatever happens
     done = svc.wait(f"/optimisations/{job['id']}", lambda b: b["status"] in DONE, timeout=600)
     assert done["status"] == "succeeded", done
     assert done["n_eval"] == STUDY["pop_size"] * STUDY["n_gen"]  # no design counted twice
