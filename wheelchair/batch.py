@@ -806,9 +806,9 @@ def start_states(P: np.ndarray, grounds, start: str = "equilibrium", row_case=0)
 def static_references(P: np.ndarray) -> np.ndarray:
     """(n, N_REFERENCES) of rows P: each row's static state on level ground (MODEL.md §11), as
     metrics.static_state gives it for one design: the tyres' static loads and the spring's static
-    length, from model.equilibria. NaN rows have no equilibrium."""
+    length, from model.equilibria. NaN rows have no equilibrium, or one with a tyre in the air."""
     p = np.asarray(P, dtype=float).T
-    z, gam, _ = model.equilibria(p)
+    z, gam, _ = model.equilibria(p, both_tyres=True)
     cg, sg = np.cos(gam), np.sin(gam)
     F_zf, F_zr, _, _ = model.tyre_forces(z, cg, sg, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p)
     length, _ = model.spring_geometry(cg, sg, p)

@@ -104,7 +104,7 @@ def static_state(params: Parameters, model_name: str = "paper") -> StaticState:
     if model_name == "pitch":
         rest = pitch_model.equilibrium(params)
         return StaticState(rest.F_zf, rest.F_zr, rest.length, rest.spring_deformation, rest.theta)
-    eq = model.equilibrium(params)
+    eq = model.equilibrium(params, both_tyres=True)
     p = model.vector(params)
     length = float(model.spring_length(eq.gamma, p)[0])
     return StaticState(eq.F_zf, eq.F_zr, length, length - float(p[model.L0]))

@@ -242,6 +242,7 @@ def relaxed_rear_spin(z, gam, u_r, p):
 
 # --------------------------------------------------------------------------- static equilibria, for both simulators
 _MAX_STEP = np.array([0.01, 0.02])  # m, rad: a Newton step is cut to keep the chair on its wheels
+_MAX_ITERATIONS = 60
 _TOLERANCE = 1e-9  # a pose whose residuals (generalised forces / weight) are all below it is at rest
 
 
@@ -305,8 +306,9 @@ def _newton_steps(R: np.ndarray, h: float) -> np.ndarray:
 
 
 def equilibria(P: np.ndarray, inputs: Callable = level_ground, relax_slip: bool = False,
-               max_iterations: int = 60) -> np.ndarray:
-    """(3, n): the rest state (z, gamma, phi) of each row of P (N_PARAMS, n) (MODEL.md §5); NaN where there is none.
+               max_iterations: int = _MAX_ITERATIONS, both_tyres: bool = False) -> np.ndarray:
+    """(3, n): the rest state (z, gamma, phi) of each row of P (N_PARAMS, n) (MODEL.md §5); NaN where there is none,
+    or with `both_tyres` where a tyre is in the air at rest (`tyres_on_the_road`).
 
     q_z = q_gamma = 0 at rest with beta = 0, solved by `newton` from the design pose (z from the weight, gamma_c).
     `inputs(wheelbase)` gives the road heights (U_f, U_r) under the tyres at t = 0 (arrays; an excitation's
@@ -319,7 +321,12 @@ def equilibria(P: np.ndarray, inputs: Callable = level_ground, relax_slip: bool 
     rest (q = 0 entirely).
     """
     P = np.asarray(P, dtype=float).reshape(len(PARAMETER_NAMES) + 1, -1)
+    state = _rest_states(P, inputs, relax_slip, max_iterations)
+    return np.where(tyres_on_the_road(state, P, inputs).all(axis=0), state, np.nan) if both_tyres else state
 
+
+def _rest_states(P: np.ndarray, inputs: Callable, relax_slip: bool, max_iterations: int) -> np.ndarray:
+    """(3, n): `equilibria`'s states before the check that both tyres bear on the road."""
     def rest(x, p):
         """(z, gamma, phi, U_f, U_r) at the poses x (2, n)."""
         z, gam = x
@@ -337,6 +344,17 @@ def equilibria(P: np.ndarray, inputs: Callable = level_ground, relax_slip: bool 
     x = newton(residual, np.array([u_f0 - _total_mass(P) * P[G] / (P[C_ZF] + P[C_ZR]), gamma_c]), P, _MAX_STEP,
                max_iterations)
     return np.array(rest(x, P)[:3])
+
+
+def tyres_on_the_road(state: np.ndarray, P: np.ndarray, inputs: Callable) -> np.ndarray:
+    """(2, n): whether each tyre (front, rear) is pressed into the road in the rest states (3, n).
+
+    On level ground a heave at rest with a tyre in the air carries the chair on the other alone, which a chassis
+    that cannot pitch cannot correct: no chair at rest, and no static load to measure the DLC by (the static
+    references ask for `both_tyres`). A run may start with a tyre over a dip of its road."""
+    z, gam, _ = state
+    r_sf, r_sr = loaded_radii(z, np.sin(gam), *heights_under(inputs, wheelbase(gam, P)), P)
+    return np.array([P[R0_F] - r_sf > 0.0, P[R0_R] - r_sr > 0.0])
 
 
 def _total_mass(p):
@@ -364,12 +382,19 @@ class Equilibrium:
                 "spring_deformation": self.spring_deformation}
 
 
-def equilibrium(params: Parameters, inputs: Callable = level_ground, relax_slip: bool = False) -> Equilibrium:
+def equilibrium(params: Parameters, inputs: Callable = level_ground, relax_slip: bool = False,
+                both_tyres: bool = False) -> Equilibrium:
     """The static equilibrium of one design (`equilibria`); ParameterError if there is none."""
     p = vector(params)
-    z, gam, phi = (float(v) for v in equilibria(p[:, None], inputs, relax_slip)[:, 0])
-    if not np.isfinite(z):
+    state = _rest_states(p[:, None], inputs, relax_slip, _MAX_ITERATIONS)
+    if not np.all(np.isfinite(state)):
         raise ParameterError("m_s", "no static equilibrium found for these parameters")
+    on_the_road = tyres_on_the_road(state, p[:, None], inputs)[:, 0]
+    if both_tyres and not on_the_road.all():
+        tyre = "front" if not on_the_road[0] else "rear"
+        raise ParameterError("m_s", f"no static equilibrium on both tyres: at rest the {tyre} tyre does not touch the "
+                             "road, and the paper model's chassis cannot pitch onto it")
+    z, gam, phi = (float(v) for v in state[:, 0])
     u_f, u_r = heights_under(inputs, np.array([wheelbase(gam, p)]))
     return Equilibrium(z, gam, phi, p, float(u_f[0]), float(u_r[0]))
 

@@ -87,6 +87,9 @@ def test_invalid_parameter_value_rejected_by_the_science(client):
     [
         ({"r0_f": 1.8}, ("body", "overrides", "r0_f"), "r0_f = 1.8: no static equilibrium: the unladen chair has no rest"),
         ({"K_s": 5.96e7, "e": 0.0016}, ("body", "overrides"), "K_s = 5.96e+07, e = 0.0016: no static equilibrium found"),
+        # the paper model's chassis cannot pitch: a spring 5x the paper's lifts the empty chair's caster at rest
+        ({"K_s": 5e4}, ("body", "overrides", "K_s"),
+         "K_s = 50000: no static equilibrium on both tyres: at rest the front tyre does not touch the road"),
     ],
 )
 def test_a_chair_without_static_equilibrium_is_refused_at_submission(client, overrides, loc, reason):
@@ -94,7 +97,7 @@ def test_a_chair_without_static_equilibrium_is_refused_at_submission(client, ove
     r = client.post(f"{API}/simulations/", json={"overrides": overrides})  # the default scenario: the paper's road
     (error,) = _errors(r)
     assert tuple(error["loc"]) == loc and error["msg"].startswith(reason), error
-    assert client.post(f"{API}/simulations/", json={"overrides": {"K_s": 5.96e7}}).status_code == 202  # alone it stands
+    assert client.post(f"{API}/simulations/", json={"overrides": {"e": 0.0016}}).status_code == 202  # alone it stands
 
 
 @pytest.mark.parametrize(

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wheelchair import model
+from wheelchair import metrics, model
 from wheelchair.parameters import INDEX, L0, PARAMETER_NAMES, ParameterError, Parameters
 
 RNG = np.random.default_rng(2022)
@@ -253,6 +253,27 @@ def test_equilibrium_on_a_raised_level_road_is_shifted():
     assert raised.z == pytest.approx(flat.z + 0.04, abs=1e-10)
     assert raised.gamma == pytest.approx(flat.gamma, abs=1e-10)
     assert (raised.F_zf, raised.F_zr) == pytest.approx((flat.F_zf, flat.F_zr), rel=1e-8)
+
+
+def test_a_rest_with_a_tyre_in_the_air_on_level_ground_is_no_chair():
+    """A front wheel hung 5 cm higher (n) than the paper's: the heave at rest on level ground leaves the front tyre
+    in the air and the rear carries the whole weight, which a chassis that cannot pitch cannot correct. No chair
+    at rest (the DLC, measured against the static load, was NaN)."""
+    high = Parameters(n=0.44)
+    P = np.stack([model.vector(high), model.vector(Parameters())], axis=1)
+    heave = model._rest_states(P, model.level_ground, False, 60)
+    assert np.all(np.isfinite(heave)) and model.tyres_on_the_road(heave, P, model.level_ground).tolist() == [
+        [False, True], [True, True]]
+    F_zf, F_zr, _, _ = model.tyre_forces(heave[0, 0], np.cos(heave[1, 0]), np.sin(heave[1, 0]), 0.0, 0.0, 0.0, 0.0,
+                                         0.0, 0.0, 0.0, P[:, 0])
+    assert F_zf == 0.0 and F_zr == pytest.approx(high.total_mass * high.g, rel=1e-9)
+    rest = model.equilibria(P, both_tyres=True)
+    assert np.all(np.isnan(rest[:, 0])) and np.array_equal(rest[:, 1], heave[:, 1])
+    with pytest.raises(ParameterError, match="at rest the front tyre does not touch the road"):
+        model.equilibrium(high, both_tyres=True)
+    assert model.equilibrium(high).F_zf == 0.0  # a run may start with a tyre over a dip of its road
+    with pytest.raises(ParameterError, match="front tyre does not touch"):
+        metrics.static_state(high)  # the DLC's reference
 
 
 def test_equilibrium_is_stable():

@@ -114,12 +114,19 @@ def test_the_table_s_third_spring_length():
 CHAIRS = [Parameters(), Parameters(m_u=80.0), Parameters(m_u=80.0, user_x=-0.10, user_z=0.25),
           Parameters(m_s=70.0, m_u=120.0, user_x=-0.2, user_z=0.4, K_s=20_000.0, k_s=0.25)]
 
+# From a search over random overrides. A front wheel hung 5 cm higher (n) than the paper's: from the design pose
+# Newton ends on the rear tyre alone, pitched back 37 degrees, and from both tyres on the road at the rest pitched
+# forward 8.5 degrees. A front tyre of 180 N/m would sink 1.7 m under its load: no rest on both tyres.
+FRONT_HUNG_HIGH = Parameters(n=0.44)
+FRONT_TYRE_TOO_SOFT = Parameters(c_zf=180.0)
 
-@pytest.mark.parametrize("chair", CHAIRS)
+
+@pytest.mark.parametrize("chair", [*CHAIRS, FRONT_HUNG_HIGH])
 def test_loads_carry_the_weight_and_balance_the_moments(chair):
     """At rest the tyre loads sum to the weight, and the whole chair's moments about the rear contact balance."""
     eq = pitch_model.equilibrium(chair)
     weight = (chair.m_s + chair.m_c + chair.m_ft + chair.m_rt + chair.m_u) * chair.g
+    assert eq.F_zf > 0.0 and eq.F_zr > 0.0  # on both tyres: a balance on one holds these moments too
     assert eq.F_zf + eq.F_zr == pytest.approx(weight, rel=1e-9)
     # x of every body's centre at the rest pose, from the declaration's kinematics
     decl = pitch.declaration()
@@ -144,6 +151,27 @@ def test_a_row_that_does_not_converge_is_nan():
     P = np.stack([pitch_model.vector(c) for c in CHAIRS[:2]], axis=1)
     assert np.all(np.isnan(pitch_model.equilibria(P, max_iterations=2)))
     assert np.all(np.isfinite(pitch_model.equilibria(P)))
+
+
+def test_a_front_wheel_hung_high_rests_on_both_tyres_pitched_forward():
+    p = pitch_model.vector(FRONT_HUNG_HIGH)[:, None]
+    start = pitch_model._design_pose_on_the_road(p, model.level_ground)
+    balance = model.newton(lambda x, P: pitch_model._residual(x, P, model.level_ground), start, p,
+                           pitch_model._MAX_STEP, 60)
+    assert not pitch_model.on_both_tyres(balance, p, model.level_ground)[0] and balance[1, 0] < -0.5
+    eq = pitch_model.equilibrium(FRONT_HUNG_HIGH)
+    assert eq.F_zf > 0.0 and eq.F_zr > 0.0 and 0.1 < eq.theta < 0.2
+
+
+def test_a_balance_on_one_tyre_is_no_rest():
+    """A pose whose forces balance on one tyre alone tips over at the least tilt: no equilibrium."""
+    P = np.stack([pitch_model.vector(c) for c in (FRONT_TYRE_TOO_SOFT, CHAIRS[0])], axis=1)
+    balance = pitch_model._balanced_poses(P, model.level_ground, 60)
+    assert np.all(np.isfinite(balance)) and list(pitch_model.on_both_tyres(balance, P, model.level_ground)) == [False, True]
+    rest = pitch_model.equilibria(P)
+    assert np.all(np.isnan(rest[:, 0])) and np.array_equal(rest[:, 1], balance[:, 1])
+    with pytest.raises(ParameterError, match="no static equilibrium on both tyres"):
+        pitch_model.equilibrium(FRONT_TYRE_TOO_SOFT)
 
 
 def test_equilibria_are_per_row():
