@@ -292,7 +292,9 @@ def _run_statistics(mean_square_values, hist, lift_off, static: StaticState, dur
     """The statistics of an accurate run: integrated squares, exact lift-off times, peaks of the samples
     (the mean squares the model does not integrate are 0, as its pitch peak in the paper model)."""
     stats = {m.name: 0.0 for m in MEAN_SQUARES}
-    stats |= {m.name: float(value) * m.scale**2 for m, value in zip(mean_squares(model_name), mean_square_values)}
+    # The integral of a square that stays at zero can end a round-off below it, whose root is NaN.
+    stats |= {m.name: float(np.maximum(value, 0.0)) * m.scale**2
+              for m, value in zip(mean_squares(model_name), mean_square_values)}
     off = {name: sum(b - a for a, b in spans) / duration for name, spans in lift_off.items()}
     stats |= {"liftoff_f": off["front"], "liftoff_r": off["rear"],
               "peak_acc": float(np.max(np.abs(hist["zdd"]))),

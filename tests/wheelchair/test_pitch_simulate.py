@@ -87,3 +87,13 @@ def test_an_unknown_model_is_refused_at_its_field():
     with pytest.raises(ValidationError) as err:
         SimulationRequest(model="quarter")
     assert err.value.errors()[0]["loc"] == ("model",)
+
+
+def test_a_spring_that_never_moves_has_a_zero_rms_not_nan():
+    """From a search over random overrides: with a 6.5 mm rear tyre the spring stays at its static length, and its
+    integrated square ended a round-off below zero, whose root was NaN."""
+    request = SimulationRequest(model="pitch", overrides={"r0_r": 0.0065097706291447795},
+                                scenario={"kind": "step", "duration": 0.5})
+    metrics = request.run().summary()["metrics"]
+    assert all(np.isfinite(value) for value in metrics.values()), metrics
+    assert 0.0 <= metrics["travel_rms"] < 1e-9
