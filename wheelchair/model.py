@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from .parameters import INDEX, L0, PARAMETER_INFO, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
+from .parameters import INDEX, L0, MAGNITUDE, PARAMETER_INFO, PARAMETER_NAMES, USER_MASS, ParameterError, Parameters
 
 __all__ = [
     "Parameters", "ParameterError", "PARAMETER_INFO", "PARAMETER_NAMES", "USER_MASS",
@@ -180,6 +180,12 @@ PAPER_CHAIR = Parameters()
 PAPER_L0 = 0.5322860112953365
 
 
+# The longest natural length of a spring that a design may ask for: the cap of every length (parameters.MAGNITUDE).
+# A spring whose lever on the arm is a hair's breadth asks for kilometres, and its chair's preload for a
+# simulation that crawls (d = r0_r = 5 m asked for 84 km: 0.05 s of the rig step took 2 s).
+MAX_SPRING_LENGTH = MAGNITUDE["m"]
+
+
 @lru_cache(maxsize=256)
 def design_spring_length(params: Parameters) -> float:
     """l_0 from the design condition of MODEL.md §3 (0.532286 m for the paper's chair).
@@ -193,18 +199,31 @@ def design_spring_length(params: Parameters) -> float:
 
 def solve_spring_length(params: Parameters) -> float:
     """l_0 solved for the geometry of `params` (`spring_lengths` of its one row); ValueError if there is none."""
-    l0 = float(spring_lengths(vector(params, l0=0.0)[None])[0])
+    l0 = float(_design_condition(vector(params, l0=0.0)[None])[0])
     if not np.isfinite(l0):
-        raise ValueError("no heave in [-0.5, 0.5] m carries the nominal chair at its design arm angle")
+        raise ValueError("no static equilibrium: the unladen chair has no rest height at its design arm angle, so "
+                         "no spring length l_0 meets the design condition (MODEL.md §3)")
+    if l0 > MAX_SPRING_LENGTH:
+        raise ValueError(f"no static equilibrium: the design condition (MODEL.md §3) asks for a spring of natural "
+                         f"length {l0:.3g} m, and a wheelchair's is at most {MAX_SPRING_LENGTH:g} m (the spring's "
+                         "lever on the arm is too short for the load)")
     return l0
 
 
 def spring_lengths(P: np.ndarray) -> np.ndarray:
-    """l_0 (n,) of each row of P (n, n_vector), from its geometry alone: the unladen nominal chair (Tab. 1
-    masses and stiffnesses, m_s = 50 kg) with that geometry rests on flat ground with the arm at gamma_c.
-    Bisect for the heave z that carries its weight at that angle, then find the spring tension that
-    balances the arm, hence l_0 (NaN where no heave in [-0.5, 0.5] m carries it). Vectorised, so that a
-    study whose variables move the spring's mounts gets each design's own l_0 every generation."""
+    """l_0 (n,) of each row of P (n, n_vector), from its geometry alone (`_design_condition`); NaN where none
+    meets the design condition, or where the one that does is no wheelchair's (beyond MAX_SPRING_LENGTH).
+    Vectorised, so that a study whose variables move the spring's mounts gets each design's own l_0 every
+    generation."""
+    l0 = _design_condition(P)
+    return np.where(l0 <= MAX_SPRING_LENGTH, l0, np.nan)
+
+
+def _design_condition(P: np.ndarray) -> np.ndarray:
+    """l_0 (n,) of rows P from the design condition: the unladen nominal chair (Tab. 1 masses and stiffnesses,
+    m_s = 50 kg) with that geometry rests on flat ground with the arm at gamma_c. Bisect for the heave z that
+    carries its weight at that angle, then find the spring tension that balances the arm, hence l_0 (NaN where
+    no heave in [-0.5, 0.5] m carries it)."""
     nominal = np.tile(vector(PAPER_CHAIR, l0=0.0), (len(P), 1))
     geometry = [INDEX[k] for k in GEOMETRY]
     nominal[:, geometry] = np.asarray(P, dtype=float)[:, geometry]

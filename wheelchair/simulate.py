@@ -355,9 +355,8 @@ def no_equilibrium(params: Parameters, scenario: Scenario, start: str = "equilib
         static_state(params, model_name)
     except ParameterError as err:  # model.equilibrium: the solver found no rest state
         return err.reason
-    except ValueError:  # model.solve_spring_length: no heave carries the nominal chair
-        return ("no static equilibrium: the unladen chair has no rest height at its design arm angle, "
-                "so no spring length l_0 meets the design condition (MODEL.md §3)")
+    except ValueError as err:  # model.solve_spring_length: no spring length meets the design condition
+        return str(err)
     return None
 
 

@@ -19,7 +19,7 @@ def random_parameter_sets(n, spread=0.3):
         values |= {"d_zf": RNG.uniform(0, 500), "d_zr": RNG.uniform(0, 500)}  # the paper's tyres have none
         try:
             vectors.append(model.vector(Parameters(**values)))
-        except ParameterError:
+        except (ParameterError, ValueError):  # invalid, or no spring length meets the design condition
             continue
     return np.array(vectors).T  # (n_params + 1) x n, the closed form broadcasts over the last axis
 
@@ -185,6 +185,20 @@ def test_the_paper_chairs_stored_spring_length_is_the_solved_one():
     assert model.solve_spring_length(Parameters()) == pytest.approx(model.PAPER_L0, abs=1e-12)
     assert model.design_spring_length(Parameters(m_s=70.0, K_s=15_000.0)) == model.PAPER_L0
     assert model.design_spring_length(Parameters(e=0.3)) == model.solve_spring_length(Parameters(e=0.3))
+
+
+def test_a_spring_no_wheelchair_has_meets_no_design_condition():
+    """From the search over random overrides: a 5 m arm on a 5 m wheel holds its arm at gamma_c only with a spring
+    of 84 km's natural length (its lever is too short for the load), whose preload made the accurate simulator
+    crawl. Refused as every length beyond the 5 m cap, in the vectorised solve of studies too."""
+    far = Parameters(d=5.0, r0_r=5.0)
+    rows = np.stack([model.vector(far, l0=0.0), model.vector(Parameters(), l0=0.0)])
+    asked = model._design_condition(rows)
+    assert asked[0] > 1e4 and asked[1] == pytest.approx(model.PAPER_L0, abs=1e-12)
+    lengths = model.spring_lengths(rows)
+    assert np.isnan(lengths[0]) and lengths[1] == asked[1]
+    with pytest.raises(ValueError, match="natural length 8.42e[+]04 m"):
+        model.solve_spring_length(far)
 
 
 def test_design_spring_length():

@@ -32,7 +32,7 @@ def random_vectors(n, spread=0.3):
         values = {k: getattr(base, k) * RNG.uniform(1 - spread, 1 + spread) for k in PARAMETER_NAMES}
         try:
             p = model.vector(Parameters(**values))
-        except ParameterError:
+        except (ParameterError, ValueError):  # invalid, or no spring length meets the design condition
             continue
         out.append(np.append(p, RNG.uniform(-0.3, 0.3, 2)))  # x_f0, x_r0: any start pose
     return np.array(out).T
