@@ -228,12 +228,26 @@ class StudySpec(GASettings):
             if name in self.variables:
                 refuse(("parameters", name), "is also a design variable: give it bounds or a fixed value, not both",
                        self.parameters[name])
-        for scenario in self.scenarios:
+        for i, scenario in enumerate(self.scenarios):
             try:
-                scenario.chair(fixed=self.parameters)
+                chair = scenario.chair(fixed=self.parameters)
             except ParameterError as err:
                 refuse(("parameters", err.name), err.reason, self.parameters.get(err.name))
+            try:
+                model.design_spring_length(chair)
+            except ValueError as err:  # the geometry's spring meets no design condition
+                self._refuse_geometry(i, str(err))
         return self
+
+    def _refuse_geometry(self, scenario: int, reason: str) -> None:
+        """At the fixed geometry parameters (the one, if one), else at the scenario's overrides."""
+        names = sorted(name for name in self.parameters if name in model.GEOMETRY)
+        if not names:
+            refuse(("scenarios", scenario, "overrides"), reason, self.scenarios[scenario].overrides)
+        changed = ", ".join(f"{name} = {self.parameters[name]:g}" for name in names)
+        one = len(names) == 1
+        refuse(("parameters", names[0]) if one else ("parameters",), f"{changed}: {reason}",
+               self.parameters[names[0]] if one else self.parameters)
 
     @model_serializer(mode="wrap")
     def _without_no_parameters(self, handler: Any) -> Any:

@@ -100,6 +100,12 @@ def test_a_chair_without_static_equilibrium_is_refused_at_submission(client, ove
     assert client.post(f"{API}/simulations/", json={"overrides": {"e": 0.0016}}).status_code == 202  # alone it stands
 
 
+def test_a_study_whose_fixed_geometry_meets_no_design_condition_is_refused_at_submission(client):
+    """f = -5 m asks for a spring of 6.18 m by the design condition: no chair, a 422 at the parameter."""
+    (error,) = _errors(client.post(f"{API}/optimisations/", json=SMALL | {"parameters": {"f": -5.0}}))
+    assert tuple(error["loc"]) == ("body", "parameters", "f") and "natural length 6.18 m" in error["msg"], error
+
+
 @pytest.mark.parametrize(
     "field, value",
     [("pop_size", 2), ("pop_size", 10**6), ("n_gen", 0), ("crossover_prob", 1.5), ("ftol", 0), ("seed", -1)],

@@ -174,3 +174,13 @@ def test_the_review_runs_the_roads_in_the_studys_band(tmp_path):
     done = run(*SMALL[:-1], "--band-hz", "0.5,20")
     assert done.returncode == 0, done.stderr
     assert "roads in the study's band, 0.5-20 Hz" in done.stdout
+
+
+@pytest.mark.parametrize("parameters, where", [({"r0_f": 1.8}, "parameters.r0_f"), ({"f": -5.0}, "parameters.f")])
+def test_a_fixed_geometry_whose_spring_meets_no_design_condition_is_refused_at_its_parameter(tmp_path, parameters,
+                                                                                            where):
+    """Refused with the spec, not when the study starts (where it was reported as a bad --resume)."""
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({"parameters": parameters}))
+    message = study("--spec", str(spec))
+    assert isinstance(message, str) and f"--spec {where}: " in message and "no static equilibrium" in message, message
