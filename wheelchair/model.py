@@ -198,7 +198,8 @@ def design_spring_length(params: Parameters) -> float:
 
 
 def solve_spring_length(params: Parameters) -> float:
-    """l_0 solved for the geometry of `params` (`spring_lengths` of its one row); ValueError if there is none."""
+    """l_0 solved for the geometry of `params` (`_design_condition` of its one row); ValueError with the reason
+    where none meets the design condition, or where the one that does is longer than MAX_SPRING_LENGTH."""
     l0 = float(_design_condition(vector(params, l0=0.0)[None])[0])
     if not np.isfinite(l0):
         raise ValueError("no static equilibrium: the unladen chair has no rest height at its design arm angle, so "
