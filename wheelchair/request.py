@@ -29,6 +29,15 @@ def refuse(loc: tuple[str | int, ...], message: str, value: Any, kind: str = "va
     raise ValidationError.from_exception_data("request", [InitErrorDetails(type=error, loc=loc, input=value)])
 
 
+def refuse_together(field: str, values: dict[str, float], reason: str) -> NoReturn:
+    """Refuse the values of `field` that are together the cause of `reason`: at the one, if one, else at the
+    field, each named with its value ("the paper's values" where there are none)."""
+    names = sorted(values)
+    changed = ", ".join(f"{name} = {values[name]:g}" for name in names) or "the paper's values"
+    one = len(names) == 1
+    refuse((field, names[0]) if one else (field,), f"{changed}: {reason}", values[names[0]] if one else values)
+
+
 def error(message: str, kind: str = "value_error") -> PydanticCustomError:
     """An error at the validator's own field, with the message as written."""
     return PydanticCustomError(kind, message)

@@ -27,7 +27,7 @@ from .metrics import (MEAN_SQUARES, Instant, StaticState, Statistics, comfort_no
 from .model import L0, USER_MASS, ParameterError, Parameters
 from .parameters import INDEX, MODEL_PARAMETERS, MODELS
 from .objectives import comfort_label, wk_filter
-from .request import Request, refuse
+from .request import Request, refuse, refuse_together
 from .scenarios import AnyScenario, ParameterName, RandomRoadScenario, Scenario
 from . import pitch_generated
 
@@ -412,12 +412,8 @@ class SimulationRequest(Request):
         except ParameterError as err:
             refuse(("overrides", err.name), err.reason, self.overrides.get(err.name))
         reason = no_equilibrium(params, self.scenario, self.start, self.model)
-        if reason is not None:
-            names = sorted(self.overrides)  # the chair without them stands: they are the cause together
-            changed = ", ".join(f"{name} = {self.overrides[name]:g}" for name in names) or "the paper's values"
-            one = len(names) == 1
-            refuse(("overrides", names[0]) if one else ("overrides",), f"{changed}: {reason}",
-                   self.overrides[names[0]] if one else self.overrides)
+        if reason is not None:  # the chair without the overrides stands: they are the cause together
+            refuse_together("overrides", self.overrides, reason)
         return self
 
     def parameters(self) -> Parameters:

@@ -23,7 +23,7 @@ from .ga import GASettings
 from .metrics import AGGREGATES, METRICS, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
 from .parameters import INDEX, L0, USER_MASS, ParameterError, Parameters
-from .request import Request, error, refuse
+from .request import Request, error, refuse, refuse_together
 from .scenarios import PAPER_DURATION, AnyScenario, ParameterName, RandomRoadScenario, Scenario
 from .simulate import ModelName, chair_parameters, lacking, lacks_message
 
@@ -240,14 +240,11 @@ class StudySpec(GASettings):
         return self
 
     def _refuse_geometry(self, scenario: int, reason: str) -> None:
-        """At the fixed geometry parameters (the one, if one), else at the scenario's overrides."""
-        names = sorted(name for name in self.parameters if name in model.GEOMETRY)
-        if not names:
+        """At the fixed geometry parameters, else at the scenario's overrides."""
+        geometry = {name: value for name, value in self.parameters.items() if name in model.GEOMETRY}
+        if not geometry:
             refuse(("scenarios", scenario, "overrides"), reason, self.scenarios[scenario].overrides)
-        changed = ", ".join(f"{name} = {self.parameters[name]:g}" for name in names)
-        one = len(names) == 1
-        refuse(("parameters", names[0]) if one else ("parameters",), f"{changed}: {reason}",
-               self.parameters[names[0]] if one else self.parameters)
+        refuse_together("parameters", geometry, reason)
 
     @model_serializer(mode="wrap")
     def _without_no_parameters(self, handler: Any) -> Any:
