@@ -154,9 +154,10 @@ class BaselineCases:
     one BaselineEvaluator per case, called in turn. It gives f1, f2, f3 (and f1w if weighted) and NaN for
     every other metric, so only a study of those (the paper preset) can run on it."""
 
-    def __init__(self, cases, time_steps, max_wheelbase: float, weighted: bool = True, model_name: str = "paper"):
-        if model_name != "paper":
-            raise ValueError("the pre-issue-12 kernel runs the paper model only")
+    def __init__(self, cases, time_steps, max_wheelbase: float, weighted: bool = True, model_name: str = "paper",
+                 precision: str = "double"):
+        if model_name != "paper" or precision != "double":
+            raise ValueError("the pre-issue-12 kernel runs the paper model in double precision only")
         self.evaluators = [BaselineEvaluator(excitation, duration, dt, max_wheelbase=max_wheelbase)
                            for (excitation, duration), dt in zip(cases, time_steps)]
         self.weighted = weighted

@@ -35,6 +35,7 @@ from pymoo.problems import get_problem
 
 from wheelchair import batch, model, pitch_model
 from wheelchair.batch import BatchEvaluator
+from wheelchair.fields import PRECISIONS
 from wheelchair.ga import GASettings
 from wheelchair.presets import ENGINEERING, PAPER
 from wheelchair.optimise import ScaledProblem, optimise
@@ -64,12 +65,14 @@ from wheelchair.__main__ import main
 if sys.argv[1] == "old":
     study.case_evaluator = baseline.BaselineCases
 if sys.argv[1] == "before":
-    study.case_evaluator = lambda cases, steps, max_wheelbase, weighted=True, model_name="paper": (
+    study.case_evaluator = lambda cases, steps, max_wheelbase, weighted=True, model_name="paper", precision="double": (
         kernel_before.CaseEvaluator(cases, steps, max_wheelbase=max_wheelbase, weighted=weighted,
                                     model_name=model_name))
 sys.exit(main(sys.argv[2:]))
 """
-KERNEL_NAMES = {"old": "pre-issue-12", "before": "main before issue 21's kernel work", "new": "SIMD"}  # new last: its front is printed
+KERNEL_NAMES = {"old": "pre-issue-12", "before": "main before issue 21's kernel work", "single": "SIMD, single precision",
+                "new": "SIMD"}  # new last: its front is printed
+KERNEL_FLAGS = {"single": ["--precision", "single"]}  # the CLI's flags of a kernel that is an option of today's
 
 
 def random_designs(n: int, seed: int = 0) -> np.ndarray:
@@ -106,12 +109,13 @@ def _timed(evaluator, P, weighted: bool) -> tuple[float, float]:
 
 
 def throughput(pop_size: int = 250, threads: int | None = None, weighted: bool = False, pairs: int = 5,
-               old=BaselineEvaluator) -> dict:
+               old=BaselineEvaluator, precision: str = "double") -> dict:
     """Seconds per population of both evaluators on `threads` threads (default all): REPEATS runs,
     each the median of `pairs` evaluations alternating old and new, so that both see the same machine.
-    `old`: the pre-issue-12 kernel, or kernel_before's (main's before issue 21's kernel work)."""
+    `old`: the pre-issue-12 kernel, or kernel_before's (main's before issue 21's kernel work); `precision`: the
+    new kernel's."""
     P, excitation, duration = _paper_population(pop_size)
-    kernels = {"old": old(excitation, duration), "new": BatchEvaluator(excitation, duration)}
+    kernels = {"old": old(excitation, duration), "new": BatchEvaluator(excitation, duration, precision=precision)}
     for evaluator in kernels.values():
         evaluator.evaluate(P[:2], weighted=weighted)  # compile, or load from the cache
     before = numba.get_num_threads()
@@ -300,11 +304,12 @@ def _spread(values, scale=1.0, digits=0) -> str:
 
 
 def print_throughput(label: str, t: dict, per_stage: bool = False,
-                     old: str = "pre-issue-12 kernel (scalar, one design per thread)") -> None:
+                     old: str = "pre-issue-12 kernel (scalar, one design per thread)",
+                     new: str = f"SIMD kernel ({batch.LANES} lanes per block)") -> None:
     rate = {name: t["design_seconds"] / t["wall"][name] for name in ("old", "new")}
     print(f"{label}: design-seconds per second, median [min-max] of {REPEATS} runs")
     print(f"  {old}: {_spread(rate['old'])}")
-    print(f"  SIMD kernel ({batch.LANES} lanes per block):             {_spread(rate['new'])}")
+    print(f"  {new}: {_spread(rate['new'])}")
     print(f"  ratio new / old: {_spread(rate['new'] / rate['old'], digits=2)}")
     if per_stage:  # CPU time, which other jobs on the machine do not inflate
         print(f"  CPU ns per RK4 stage per design: old {_spread(t['cpu']['old'] / t['stages'], 1e9, 1)}, "
@@ -322,9 +327,11 @@ def kernel(n_designs: int = 50, pop_size: int = 250) -> None:
     print_throughput(f"{threads} threads, population {pop_size}, with f1w", throughput(pop_size, weighted=True))
     before = "main before issue 21's kernel work (benchmarks/kernel_before.py)"
     for n_threads in (1, None):
-        print_throughput(f"{n_threads or threads} thread(s), population {pop_size}, every metric, against {before}",
-                         throughput(pop_size, n_threads, weighted=True, old=kernel_before.BatchEvaluator),
-                         per_stage=True, old="kernel before")
+        for precision in PRECISIONS:
+            print_throughput(f"{n_threads or threads} thread(s), population {pop_size}, every metric, against {before}",
+                             throughput(pop_size, n_threads, weighted=True, old=kernel_before.BatchEvaluator,
+                                        precision=precision),
+                             per_stage=True, old="kernel before", new=f"today's kernel, precision {precision}")
     m = models_throughput(pop_size)
     print(f"{threads} threads, population {pop_size}, every metric: microseconds per design-second, median [min-max] "
           f"of {REPEATS} runs: paper model {_spread(m['paper'], 1e6, 1)}, pitch model {_spread(m['pitch'], 1e6, 1)}, "
@@ -389,7 +396,8 @@ def cli_study(preset: str, kernel_name: str, pop_size: int | None = None, n_gen:
     """(wall, CPU, summary) of `optimise --preset PRESET --json` at this scale (unset: the preset's) in a fresh
     process, on a kernel."""
     scale = [] if pop_size is None else ["--pop-size", str(pop_size), "--generations", str(n_gen)]
-    argv = [sys.executable, "-c", CLI_WITH_KERNEL, kernel_name, "optimise", "--preset", preset, *scale, "--json"]
+    argv = [sys.executable, "-c", CLI_WITH_KERNEL, kernel_name, "optimise", "--preset", preset, *scale,
+            *KERNEL_FLAGS.get(kernel_name, []), "--json"]
     wall, cpu, out = command_times(argv, 1)
     return wall[0], cpu[0], _study_summary(out)
 
@@ -419,21 +427,29 @@ def studies(pop_size: int = 250, n_gen: int = 400, repeats: int = REPEATS) -> No
     print(f"  paper preset: main before issue 21's kernel work {_spread(wall['before'], digits=1)} s wall, "
           f"{_spread(cpu['before'], digits=1)} s CPU; ratio before / new {_spread(ratio, digits=2)} wall, "
           f"{_spread(cpu_ratio, digits=2)} CPU")
+    ratio, cpu_ratio = (np.array(t["before"]) / np.array(t["single"]) for t in (wall, cpu))
+    print(f"  paper preset, --precision single: {_spread(wall['single'], digits=1)} s wall, "
+          f"{_spread(cpu['single'], digits=1)} s CPU; ratio before / single {_spread(ratio, digits=2)} wall, "
+          f"{_spread(cpu_ratio, digits=2)} CPU")
     print(f"  paper: 64 679 s of CPU time; ratio {64679 / np.median(wall['new']):.0f}x")
     if summary["table"]:
         for row in summary["table"]["rows"]:
             x = ", ".join(f"{k} {v:.5g}" for k, v in row["x"].items())
             f = ", ".join(f"{k} {v:.5g}" for k, v in row["f"].items())
             print(f"  {row['label']:>12}: {f} | {x}")
-    w, c, summary = cli_study("engineering", "new")
-    state = "" if summary["finite"] else "; NOT every objective of its front is finite"
-    print(f"  engineering preset (the designer's study, pitch model, at its own scale): {w:.1f} s wall, {c:.1f} s "
-          f"CPU, final hypervolume {summary['hypervolume']:.6g}, {summary['n_front']} designs on the front{state}; "
-          f"{load()}")
+    designer_cpu = {}
+    for name in ("new", "single"):
+        w, designer_cpu[name], summary = cli_study("engineering", name)
+        c = designer_cpu[name]
+        state = "" if summary["finite"] else "; NOT every objective of its front is finite"
+        print(f"  engineering preset (the designer's study, pitch model, at its own scale), {KERNEL_NAMES[name]}: "
+              f"{w:.1f} s wall, {c:.1f} s CPU, final hypervolume {summary['hypervolume']:.6g}, {summary['n_front']} "
+              f"designs on the front{state}; {load()}")
     designer = ENGINEERING.pop_size * ENGINEERING.n_gen * sum(s.run_time for s in ENGINEERING.scenarios)
     paper = pop_size * n_gen * sum(s.run_time for s in PAPER.scenarios)  # design-seconds of road simulated
     print(f"  CPU per design-second of road, engineering / paper preset: "
-          f"{(c / designer) / (np.median(cpu['new']) / paper):.2f}x (the pitch model, ten scenarios)")
+          f"{(designer_cpu['new'] / designer) / (np.median(cpu['new']) / paper):.2f}x (the pitch model, ten "
+          "scenarios, double precision)")
 
 
 def run(n_designs: int = 50, pop_size: int = 250, n_gen: int = 400, parts=PARTS) -> None:

@@ -64,7 +64,8 @@ CLI_FLAGS = {
         ("user_mass",): "--user-mass", ("pop_size",): "--pop-size", ("n_gen",): "--generations", ("seed",): "--seed",
         ("crossover_prob",): "--crossover-prob", ("crossover_eta",): "--crossover-eta",
         ("mutation_prob",): "--mutation-prob", ("mutation_eta",): "--mutation-eta",
-        ("termination",): "--termination", ("ftol",): "--ftol", ("model",): "--model", ("parameters",): "--set"},
+        ("termination",): "--termination", ("ftol",): "--ftol", ("model",): "--model", ("parameters",): "--set",
+        ("precision",): "--precision"},
 }
 # Fields the command line has no flag for: a scenario's name (a study file names its scenarios), the
 # list of scenarios itself (a preset or a study file gives it), and `weighted` (the CLI always reports

@@ -49,7 +49,10 @@ depending on its load, and 0.2-0.3 s from the cache (the bench measures both).
 """
 from __future__ import annotations
 
+import ast
 import copy
+import functools
+import inspect
 import math
 import os
 import time
@@ -72,6 +75,7 @@ from .model import L0, Parameters
 from .objectives import _wk_sos  # the W_k filter of weighted_rms, for a sample interval
 from .parameters import PARAMETER_NAMES
 from .road import ActuatorInputs, RoadExcitation
+from .fields import PRECISIONS
 from .simulate import START_OPTIONS
 
 # numba's prange runs on OpenMP (libgomp), whose idle threads spin by default after each parallel loop: on
@@ -182,12 +186,18 @@ class TableSet:
             offset += 2 * len(table.front)
         return cls(np.concatenate(values).astype(float), info)
 
+    @functools.cached_property
+    def single_values(self) -> np.ndarray:
+        """The values in float32, for the single-precision kernels."""
+        return self.values.astype(np.float32)
+
 
 # --------------------------------------------------------------------------- the model, for SIMD lanes
 _TRIG_TERMS = (8, 7)  # of cos and sin in the lanes (`_taylor`)
+_TRIG_TERMS_SINGLE = (6, 5)  # in float32: within an ulp of float32 for |x| <= 1 rad
 
 
-def _taylor(name: str, odd: bool, terms: int):
+def _taylor(name: str, odd: bool, terms: int, single: bool = False):
     """cos or sin as a Taylor polynomial in Horner form.
 
     LLVM vectorises a loop only if every call in it has a vector form; numba's
@@ -197,10 +207,11 @@ def _taylor(name: str, odd: bool, terms: int):
     row is dropped as diverged. 13 and 12 terms (good to 2e-16 at 1.5) cost 16 % more time per stage.
     """
     coefficients = [(-1.0) ** k / math.factorial(2 * k + odd) for k in range(terms)]
-    lines = [f"def {name}(x):", "    x2 = x * x", f"    r = {coefficients[-1]!r}"]
-    lines += [f"    r = r * x2 + {c!r}" for c in reversed(coefficients[:-1])]
+    number = "_float32({!r})" if single else "{!r}"
+    lines = [f"def {name}(x):", "    x2 = x * x", "    r = " + number.format(coefficients[-1])]
+    lines += ["    r = r * x2 + " + number.format(c) for c in reversed(coefficients[:-1])]
     lines.append("    return x * r" if odd else "    return r")
-    namespace: dict = {}
+    namespace: dict = {"_float32": np.float32}
     exec("\n".join(lines), namespace)  # noqa: S102 - generated from the constants above
     return numba.njit(inline="always", fastmath=FASTMATH)(namespace[name])
 
@@ -223,19 +234,35 @@ def _undamped_tyre(stiffness, damping, compression, compression_rate):
     return stiffness * np.maximum(0.0, compression)
 
 
-def _lane_model() -> dict:
+def _lane_numpy(single: bool = False) -> Any:
+    """The numpy the lanes' equations call: cos and sin by `_taylor`."""
+    lane_np: Any = types.ModuleType("lane_np")
+    lane_np.cos = _taylor("cos", False, _TRIG_TERMS_SINGLE[0] if single else _TRIG_TERMS[0], single)
+    lane_np.sin = _taylor("sin", True, _TRIG_TERMS_SINGLE[1] if single else _TRIG_TERMS[1], single)
+    lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
+    return lane_np
+
+
+def _lane_functions(module, names, namespace: dict, single: bool) -> dict:
+    """`module`'s functions `names` compiled for the lanes in `namespace` (inlined), in float32 if `single`."""
+    for name in names:
+        source = getattr(module, name)
+        if single:
+            namespace[name] = _in_single_precision(source, namespace, every_number=True)
+        else:
+            python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
+            namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
+    return namespace
+
+
+def _lane_model(single: bool = False) -> dict:
     """model.py's closed form compiled for the lanes: inlined, numpy's cos and sin replaced by `_taylor`,
     the tyre the paper's (`_undamped_tyre`)."""
-    lane_np: Any = types.ModuleType("lane_np")
-    lane_np.cos, lane_np.sin = _taylor("cos", False, _TRIG_TERMS[0]), _taylor("sin", True, _TRIG_TERMS[1])
-    lane_np.sqrt, lane_np.maximum = np.sqrt, np.maximum
-    tyre = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(_undamped_tyre)
-    namespace = dict(vars(model)) | {"np": lane_np, "tyre_load": tyre}
-    for name in tuple(n for n in compiled._CLOSED_FORM if n != "tyre_load"):
-        source = getattr(model, name)
-        python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
-        namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
-    return namespace
+    namespace = dict(vars(model)) | {"np": _lane_numpy(single), "_float32": np.float32}
+    tyre = _undamped_tyre
+    namespace["tyre_load"] = (_in_single_precision(tyre, namespace) if single else
+                              numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(tyre))
+    return _lane_functions(model, [n for n in compiled._CLOSED_FORM if n != "tyre_load"], namespace, single)
 
 
 _lane = _lane_model()
@@ -244,26 +271,61 @@ _loaded_radii, _sin = _lane["loaded_radii"], _lane["np"].sin
 _params_of = _lane_params()
 
 
-@intrinsic
-def _stack_pointer(typingctx, rows):
-    """Stack memory for `rows` x LANES doubles (rows a literal), in the function's entry block."""
-    if not isinstance(rows, nb_types.IntegerLiteral):
-        raise RequireLiteralValue(rows)
-    size = rows.literal_value * LANES
+def _stack_intrinsic(numba_type, llvm_type):
+    @intrinsic
+    def stack_pointer(typingctx, rows):
+        """Stack memory for `rows` x LANES numbers (rows a literal), in the function's entry block."""
+        if not isinstance(rows, nb_types.IntegerLiteral):
+            raise RequireLiteralValue(rows)
+        size = rows.literal_value * LANES
 
-    def codegen(context, builder, signature, args):
-        pointer = cgutils.alloca_once(builder, llvm_ir.ArrayType(llvm_ir.DoubleType(), size))
-        return builder.bitcast(pointer, llvm_ir.PointerType(llvm_ir.DoubleType()))
-    return nb_types.CPointer(nb_types.float64)(rows), codegen
+        def codegen(context, builder, signature, args):
+            pointer = cgutils.alloca_once(builder, llvm_ir.ArrayType(llvm_type, size))
+            return builder.bitcast(pointer, llvm_ir.PointerType(llvm_type))
+        return nb_types.CPointer(numba_type)(rows), codegen
+    return stack_pointer
+
+
+_stack_pointer = _stack_intrinsic(nb_types.float64, llvm_ir.DoubleType())
+_stack_pointer_single = _stack_intrinsic(nb_types.float32, llvm_ir.FloatType())
+_stack_pointer_index = _stack_intrinsic(nb_types.int32, llvm_ir.IntType(32))
 
 
 @numba.njit(inline="always")
 def _block_array(rows):
-    """A (rows, LANES) array on the stack: LLVM knows it aliases nothing else."""
+    """A (rows, LANES) array of doubles on the stack: LLVM knows it aliases nothing else."""
     return numba.carray(_stack_pointer(rows), (rows, LANES))
 
 
+@numba.njit(inline="always")
+def _single_array(rows):
+    """`_block_array` of float32."""
+    return numba.carray(_stack_pointer_single(rows), (rows, LANES))
+
+
+@numba.njit(inline="always")
+def _index_array(rows):
+    """`_block_array` of int32: in the single-precision twins, a 64-bit load in the stage's loop would halve
+    its vectors (LLVM sizes them by the widest type the loop loads). Tables hold fewer than 2**31 values."""
+    return numba.carray(_stack_pointer_index(rows), (rows, LANES))
+
+
+# The kernel's number type and its stack arrays: float64 here, float32 in the single-precision twin
+# (`_single_precision_kernels`), whose sums (Q, W) stay `_block_array`s of doubles.
+_real, _real_array = np.float64, _block_array
+
+
 # --------------------------------------------------------------------------- the kernel
+@numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
+def _describe_table(row, T, OFF, j):
+    """Lane j's table: its row of TableSet.info into T, its offsets into OFF (exact: a float32 holds integers to
+    2**24 only), its last position rounded down where float32 rounds it up, so the look-ups stay inside."""
+    for i in range(7):
+        T[i, j] = row[i]
+    T[_LAST, j] = T[_LAST, j] if T[_LAST, j] <= row[_LAST] else np.nextafter(T[_LAST, j], _real(0.0))
+    OFF[0, j], OFF[1, j] = np.int32(row[_OFF_F]), np.int32(row[_OFF_R])
+
+
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
 def _lookup(values, offset, last, x0, inv_dx, x):
     """Linear interpolation, branch-free: the position is clamped before it becomes an index."""
@@ -274,7 +336,7 @@ def _lookup(values, offset, last, x0, inv_dx, x):
     # int32, not int64: AVX2 converts four doubles to int32 in one instruction, to int64 one at a time; unsigned
     # indices spare numba's wrap-around of negative ones. Tables hold fewer than 2**31 values.
     i = np.int32(pos)
-    w = pos - i
+    w = pos - _real(i)  # int32 - float32 would be a double
     k = np.uint64(offset) + np.uint64(i)
     return (1.0 - w) * values[k] + w * values[k + np.uint64(1)]
 
@@ -293,7 +355,7 @@ _integrands = _squares_of(mean_squares("paper"))
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A, E):
+def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, OFF, values, A, E):
     """One RK4 stage of every lane, the SIMD loop: the rates k at (t, Y), KS += w k with the stage's RK4
     weight w, then Y = S + h k for the next stage. A gets the stage's value of each SAMPLED channel, E the
     quantities the integrands read (`_accumulate`)."""
@@ -303,8 +365,8 @@ def _stage(stage, t, dt, S, Y, KS, KG, P, R, T, values, A, E):
         z, gam, phi, zd, gd, pd = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j], Y[5, j]
         x_f = T[_SPEED, j] * t
         x_r = x_f - T[_FOLLOW, j] * _wheelbase(gam, p)
-        u_f = _lookup(values, np.int64(T[_OFF_F, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_f)
-        u_r = _lookup(values, np.int64(T[_OFF_R, j]), T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_r)
+        u_f = _lookup(values, OFF[0, j], T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_f)
+        u_r = _lookup(values, OFF[1, j], T[_LAST, j], T[_X0, j], T[_INV_DX, j], x_r)
         _, (zdd, gdd, _, pdd), (F_zf, F_zr, _, _), length, _ = _response(z, gam, 0.0, phi, zd, gd, 0.0, pd, u_f, u_r, p)
         r_sf, r_sr = _loaded_radii(z, _sin(gam), u_f, u_r, p)
         travel = length - R[_L_STATIC, j]
@@ -386,20 +448,20 @@ def _take_sample(index, first, X, gaps, live, h, sos, Z, W, aw, samples):
 def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
     """RK4 for the rows first .. first + LANES - 1 (the last block repeats its last row in the spare lanes)."""
     n = P.shape[0]
-    Pb, T, Rb = _block_array(N_PARAMS), _block_array(7), _block_array(N_REFERENCES)
-    S, Y, KS = _block_array(N_STATE), _block_array(N_STATE), _block_array(N_STATE)
-    KG, Q = _block_array(N_INTEGRALS), _block_array(N_INTEGRALS)
-    Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_SAMPLE_STATISTICS), _block_array(1)
-    acc, mid, gaps = _block_array(_N_SAMPLED), _block_array(_N_SAMPLED), _block_array(2)
-    E = _block_array(_N_INSTANT)
-    steps, good, live = _block_array(1), _block_array(1), _block_array(1)
+    Pb, T, Rb = _real_array(N_PARAMS), _real_array(7), _real_array(N_REFERENCES)
+    OFF = _index_array(2)
+    S, Y, KS = _real_array(N_STATE), _real_array(N_STATE), _real_array(N_STATE)
+    KG, Q = _real_array(N_INTEGRALS), _block_array(N_INTEGRALS)
+    Z, W, aw = _real_array(_FILTER_STATES), _block_array(N_SAMPLE_STATISTICS), _real_array(1)
+    acc, mid, gaps = _real_array(_N_SAMPLED), _real_array(_N_SAMPLED), _real_array(2)
+    E = _real_array(_N_INSTANT)
+    steps, good, live = _real_array(1), _real_array(1), _real_array(1)
     longest = 0
     for j in range(LANES):
         r = min(first + j, n - 1)
         for i in range(N_PARAMS):
             Pb[i, j] = P[r, i]
-        for i in range(7):
-            T[i, j] = info[row_table[r], i]
+        _describe_table(info[row_table[r]], T, OFF, j)
         for i in range(N_REFERENCES):
             Rb[i, j] = R[r, i]
         finite = True
@@ -419,11 +481,11 @@ def _block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok
         longest = max(longest, n_steps[r])
     h = 0.5 * dt
     for k in range(longest):
-        t = k * dt
+        t = _real(k) * dt
         for j in range(LANES):
             live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
-            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc, E)
+            _stage(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, OFF, values, acc, E)
             if stage == 0:  # the channels at t_k
                 _take_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
             elif stage == 1:
@@ -490,14 +552,10 @@ N_PITCH_SAMPLE_STATISTICS = len(PITCH_SAMPLE_STATISTICS)
 _N_VELOCITIES_PITCH = N_STATE_PITCH // 2  # the accelerations a stage passes to its RK4 sums
 
 
-def _pitch_lane_model() -> dict:
+def _pitch_lane_model(single: bool = False) -> dict:
     """pitch_generated's equations compiled for the lanes, as `_lane_model` does model.py's."""
-    namespace = dict(vars(pitch_generated)) | {"np": _lane["np"]}
-    for name in compiled.PITCH_FUNCTIONS:
-        source = getattr(pitch_generated, name)
-        python = types.FunctionType(source.__code__, namespace, name, source.__defaults__)
-        namespace[name] = numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)(python)
-    return namespace
+    namespace = dict(vars(pitch_generated)) | {"np": _lane_numpy(single), "_float32": np.float32}
+    return _lane_functions(pitch_generated, compiled.PITCH_FUNCTIONS, namespace, single)
 
 
 _pitch = _pitch_lane_model()
@@ -520,9 +578,9 @@ def _slope(values, offset, last, x0, inv_dx, x):
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _inputs(T, j, values, t, wheelbase, wheelbase_rate):
+def _inputs(T, OFF, j, values, t, wheelbase, wheelbase_rate):
     """(U_f, U_r, U_f', U_r') of lane j at time t: its table read at the front contact and a wheelbase behind."""
-    offset_f, offset_r = np.int64(T[_OFF_F, j]), np.int64(T[_OFF_R, j])
+    offset_f, offset_r = OFF[0, j], OFF[1, j]
     last, x0, inv_dx, speed, follow = T[_LAST, j], T[_X0, j], T[_INV_DX, j], T[_SPEED, j], T[_FOLLOW, j]
     x_f = speed * t
     x_r = x_f - follow * wheelbase
@@ -533,7 +591,7 @@ def _inputs(T, j, values, t, wheelbase, wheelbase_rate):
 
 
 @numba.njit(inline="always", error_model="numpy", fastmath=FASTMATH)
-def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A, E, K):
+def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, OFF, values, A, E, K):
     """`_stage` for the pitch model: its ten states, z'' of the seat, theta'' integrated, theta sampled; K holds
     the stage's accelerations."""
     w, h, first = _RK4_WEIGHT[stage], _RK4_NEXT[stage] * dt, stage == 0
@@ -542,7 +600,7 @@ def _stage_pitch(stage, t, dt, S, Y, KS, KG, P, R, T, values, A, E, K):
         z, th, gam, beta, phi = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j]
         zd, thd, gd, bd, pd = Y[5, j], Y[6, j], Y[7, j], Y[8, j], Y[9, j]
         wheelbase = _pitch_kinematics(z, th, gam, p)[0]
-        u_f, u_r, ud_f, ud_r = _inputs(T, j, values, t, wheelbase, _pitch_wheelbase_rate(z, th, gam, zd, thd, gd, p))
+        u_f, u_r, ud_f, ud_r = _inputs(T, OFF, j, values, t, wheelbase, _pitch_wheelbase_rate(z, th, gam, zd, thd, gd, p))
         _, acc, (F_zf, F_zr, _, _), length, _, seat = _pitch_response(z, th, gam, beta, phi, zd, thd, gd, bd, pd,
                                                                        u_f, u_r, ud_f, ud_r, p)
         gap_f, gap_r = _pitch_tyre_gaps(z, th, gam, u_f, u_r, p)
@@ -609,20 +667,20 @@ def _inside_pitch(S, j):
 def _pitch_block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples):
     """`_block` of the pitch model: RK4 for the rows first .. first + LANES - 1."""
     n, n_params, n_state = P.shape[0], N_PARAMS_PITCH, N_STATE_PITCH
-    Pb, T, Rb = _block_array(N_PARAMS_PITCH), _block_array(7), _block_array(N_PITCH_REFERENCES)
-    S, Y, KS = _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH), _block_array(N_STATE_PITCH)
-    KG, Q = _block_array(N_PITCH_INTEGRALS), _block_array(N_PITCH_INTEGRALS)
-    Z, W, aw = _block_array(_FILTER_STATES), _block_array(N_PITCH_SAMPLE_STATISTICS), _block_array(1)
-    acc, mid, gaps = _block_array(_N_SAMPLED_PITCH), _block_array(_N_SAMPLED_PITCH), _block_array(2)
-    E, K = _block_array(_N_INSTANT), _block_array(_N_VELOCITIES_PITCH)
-    steps, good, live = _block_array(1), _block_array(1), _block_array(1)
+    Pb, T, Rb = _real_array(N_PARAMS_PITCH), _real_array(7), _real_array(N_PITCH_REFERENCES)
+    OFF = _index_array(2)
+    S, Y, KS = _real_array(N_STATE_PITCH), _real_array(N_STATE_PITCH), _real_array(N_STATE_PITCH)
+    KG, Q = _real_array(N_PITCH_INTEGRALS), _block_array(N_PITCH_INTEGRALS)
+    Z, W, aw = _real_array(_FILTER_STATES), _block_array(N_PITCH_SAMPLE_STATISTICS), _real_array(1)
+    acc, mid, gaps = _real_array(_N_SAMPLED_PITCH), _real_array(_N_SAMPLED_PITCH), _real_array(2)
+    E, K = _real_array(_N_INSTANT), _real_array(_N_VELOCITIES_PITCH)
+    steps, good, live = _real_array(1), _real_array(1), _real_array(1)
     longest = 0
     for j in range(LANES):
         r = min(first + j, n - 1)
         for i in range(n_params):
             Pb[i, j] = P[r, i]
-        for i in range(7):
-            T[i, j] = info[row_table[r], i]
+        _describe_table(info[row_table[r]], T, OFF, j)
         for i in range(N_PITCH_REFERENCES):
             Rb[i, j] = R[r, i]
         finite = True
@@ -642,11 +700,11 @@ def _pitch_block(first, P, R, X0, row_table, n_steps, values, info, dt, sos, sta
         longest = max(longest, n_steps[r])
     h = 0.5 * dt
     for k in range(longest):
-        t = k * dt
+        t = _real(k) * dt
         for j in range(LANES):
             live[0, j] = 1.0 if k < steps[0, j] else 0.0
         for stage in range(4):
-            _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, values, acc, E, K)
+            _stage_pitch(stage, t + _RK4_TIME[stage] * dt, dt, S, Y, KS, KG, Pb, Rb, T, OFF, values, acc, E, K)
             if stage == 0:  # the channels at t_k
                 _take_pitch_sample(2 * k, first, acc, gaps, live, h, sos, Z, W, aw, samples)
             elif stage == 1:
@@ -688,6 +746,81 @@ def _integrate_pitch_rows(P, R, X0, row_table, n_steps, values, info, dt, sos, s
         _pitch_block(b * LANES, P, R, X0, row_table, n_steps, values, info, dt, sos, stats, ok, samples)
 
 
+# --------------------------------------------------------------------------- the single-precision twins
+# Each kernel above compiled again from its own source with every float literal a float32 (and in the
+# models' equations every number), in a namespace where `_real` is np.float32, `_real_array` a float32 stack
+# array and the lanes' equations float32: the state, the stages and the samples in float32, 16 lanes to an
+# AVX-512 vector instead of 8, while the running sums Q and W, the tables' description T and every result
+# stay float64. Within 2e-5 of the double kernel on the metrics (docs/performance.md). Cached by numba like
+# the double kernels: their source is this file's.
+class _SinglePrecision(ast.NodeTransformer):
+    """Float literals as _float32(...); with `every_number` (the models' equations, whose integers are all
+    arithmetic) integers too, but not indices or exponents (x ** 2 keeps x's type)."""
+
+    def __init__(self, every_number: bool):
+        self.every_number = every_number
+
+    def visit_Constant(self, node: ast.Constant) -> ast.AST:
+        value = node.value
+        if isinstance(value, float) or (self.every_number and type(value) is int):
+            call = ast.Call(ast.Name("_float32", ast.Load()), [ast.Constant(float(value))], [])
+            return ast.copy_location(call, node)
+        return node
+
+    def visit_Subscript(self, node: ast.Subscript) -> ast.AST:
+        node.value = self.visit(node.value)
+        return node
+
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        if isinstance(node.op, ast.Pow):
+            node.left = self.visit(node.left)
+            return node
+        return self.generic_visit(node)
+
+
+def _in_single_precision(function, namespace: dict, every_number: bool = False, name: str | None = None,
+                         **options):
+    """`function` (Python or numba's) compiled from its source in float32 into `namespace`, as `name`
+    (default its own), with its jit options and `options`."""
+    python = getattr(function, "py_func", function)
+    jit_options = dict(getattr(function, "targetoptions", {"inline": "always", "error_model": "numpy"})) | options
+    jit_options.pop("nopython", None)
+    lines, first_line = inspect.getsourcelines(python)
+    tree = ast.parse("".join(lines))
+    definition = tree.body[0]
+    assert isinstance(definition, ast.FunctionDef)
+    definition.decorator_list, definition.name = [], name or python.__name__
+    tree = ast.fix_missing_locations(_SinglePrecision(every_number).visit(tree))
+    ast.increment_lineno(tree, first_line - 1)
+    exec(compile(tree, inspect.getsourcefile(python) or "<single>", "exec"), namespace)  # noqa: S102 - our own source
+    namespace[python.__name__] = numba.njit(**jit_options)(namespace[definition.name])
+    return namespace[python.__name__]
+
+
+def _single_precision_kernels() -> tuple[Any, Any]:
+    """The single-precision twins of `_integrate_rows` and `_integrate_pitch_rows`."""
+    lane, pitch = _lane_model(single=True), _pitch_lane_model(single=True)
+    namespace = dict(globals()) | {
+        "_real": np.float32, "_real_array": _single_array, "_float32": np.float32,
+        "_RK4_WEIGHT": tuple(map(np.float32, _RK4_WEIGHT)), "_RK4_TIME": tuple(map(np.float32, _RK4_TIME)),
+        "_RK4_NEXT": tuple(map(np.float32, _RK4_NEXT)),
+        "_response": lane["response"], "_wheelbase": lane["wheelbase"], "_loaded_radii": lane["loaded_radii"],
+        "_sin": lane["np"].sin, "_pitch_response": pitch["response"], "_pitch_kinematics": pitch["kinematics"],
+        "_pitch_wheelbase_rate": pitch["wheelbase_rate"], "_pitch_tyre_gaps": pitch["tyre_gaps"]}
+    for function in (_describe_table, _lookup, _slope, _inputs, _accumulate, _filter, _time_below_zero, _take_sample,
+                     _take_pitch_sample, _inside_pitch, _stage, _stage_pitch):
+        _in_single_precision(function, namespace)
+    for block in (_block, _pitch_block):
+        _in_single_precision(block, namespace, name=block.py_func.__name__ + "_single", cache=True)
+    return tuple(_in_single_precision(rows, namespace, name=rows.py_func.__name__ + "_single", cache=True)
+                 for rows in (_integrate_rows, _integrate_pitch_rows))
+
+
+_integrate_rows_single, _integrate_pitch_rows_single = _single_precision_kernels()
+_KERNELS = {("paper", "double"): _integrate_rows, ("pitch", "double"): _integrate_pitch_rows,
+            ("paper", "single"): _integrate_rows_single, ("pitch", "single"): _integrate_pitch_rows_single}
+
+
 @dataclass
 class RowResult:
     """What the kernel returns per row (NaN where the row diverged, `ok` False).
@@ -727,12 +860,13 @@ class RowResult:
 
 def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_steps, dt: float = DEFAULT_DT,
                   sos: np.ndarray | None = None, samples: bool = False, references: np.ndarray | None = None,
-                  model_name: str = "paper") -> RowResult:
+                  model_name: str = "paper", precision: str = "double") -> RowResult:
     """Run the kernel on rows: parameter vectors P (n, N_PARAMS), start states X0 (n, 6, STATE order),
     (of the pitch model: P (n, N_PARAMS_PITCH) of pitch_model.vector, X0 (n, 10, PITCH_STATE order)),
     the index of each row's table in `tables` and its number of RK4 steps of dt (scalars apply to all).
     `sos`: second-order sections (scipy's layout) for the filtered z'', designed for a sample interval dt / 2.
     `references` (n, N_REFERENCES): each row's static state on level ground (`static_references`, the default).
+    `precision`: "double", or "single" for the float32 twins (PRECISIONS).
 
     Rows are sorted by length before they are cut into blocks, so that a block's
     lanes finish together; results come back in the caller's order.
@@ -755,10 +889,13 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
     trace = np.zeros((2 * int(n_steps.max(initial=0)) if samples else 0, -(-n // LANES) * LANES))
     columns = PITCH_STATISTICS if pitch else STATISTICS
     stats, ok = np.empty((n, len(columns))), np.zeros(n, dtype=np.bool_)
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
+    single = precision == "single"
     if n:
-        integrate = _integrate_pitch_rows if pitch else _integrate_rows
-        integrate(P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
-                  n_steps[order], tables.values, tables.info, float(dt), sos, stats, ok, trace)
+        _KERNELS[model_name, precision](P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
+                                        n_steps[order], tables.single_values if single else tables.values,
+                                        tables.info, np.float32(dt) if single else float(dt), sos, stats, ok, trace)
     back = np.argsort(order)
     stats, ok = stats[back], ok[back]
     stats[~ok] = np.nan
@@ -768,14 +905,15 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
 
 
 def warm_up() -> float:
-    """Compile both models' kernels and static solvers, or load them from numba's cache, by running each once;
-    returns the seconds it took."""
+    """Compile both models' kernels in both precisions and the static solvers, or load them from numba's cache,
+    by running each once; returns the seconds it took."""
     start = time.perf_counter()
     table = InputTable.build(ActuatorInputs(), 0.01)
     tables, P = TableSet.pack([table]), model.vector(Parameters())[None]
-    simulate_rows(tables, P, start_states(P, [table]), 0, 1, samples=True)
     rows, X0 = pitch_start(pitch_model.vector(Parameters())[None], [table], 0)
-    simulate_rows(tables, rows, X0, 0, 1, samples=True, model_name="pitch")
+    for precision in PRECISIONS:
+        simulate_rows(tables, P, start_states(P, [table]), 0, 1, samples=True, precision=precision)
+        simulate_rows(tables, rows, X0, 0, 1, samples=True, model_name="pitch", precision=precision)
     return time.perf_counter() - start
 
 
@@ -849,7 +987,7 @@ class _CaseGroup:
     tables: TableSet
     n_steps: np.ndarray
 
-    def run(self, P: np.ndarray, start: str, weighted: bool, model_name: str = "paper"
+    def run(self, P: np.ndarray, start: str, weighted: bool, model_name: str = "paper", precision: str = "double"
             ) -> tuple[dict[str, Any], np.ndarray]:
         """Every metric of rows P (len(cases), n_designs, N_PARAMS or N_PARAMS_PITCH), flat, and which rows
         ran to the end."""
@@ -860,7 +998,8 @@ class _CaseGroup:
         else:
             R, X0 = static_references(rows), start_states(rows, self.inputs, start, case)
         run = simulate_rows(self.tables, rows, X0, case, self.n_steps[case], self.dt,
-                            sos=_wk_sos(self.dt / 2) if weighted else None, references=R, model_name=model_name)
+                            sos=_wk_sos(self.dt / 2) if weighted else None, references=R, model_name=model_name,
+                            precision=precision)
         theta = R[:, _THETA_STATIC] if model_name == "pitch" else np.zeros(len(rows))
         static = StaticState(R[:, _F0_F], R[:, _F0_R], R[:, _L_STATIC], R[:, _L_STATIC] - rows[:, L0], theta)
         values = metrics(run.statistics(self.n_steps[case] * self.dt), static)
@@ -883,16 +1022,18 @@ class CaseEvaluator:
     duration: their input tables are built once, and every design in every case of the same RK4
     step is one row of a single kernel call. With `weighted` False, f1w, vdv and crest are left
     out (NaN), ~10 % faster. `model_name`: the paper model's rows (model.vector) or the pitch model's
-    (pitch_model.vector)."""
+    (pitch_model.vector); `precision`: the kernel's (PRECISIONS)."""
 
     def __init__(self, cases, dt=DEFAULT_DT, start: str = "equilibrium", max_wheelbase: float = 1.0,
-                 weighted: bool = True, model_name: str = "paper"):
+                 weighted: bool = True, model_name: str = "paper", precision: str = "double"):
         """`dt`: the RK4 step, s, one for every case or one per case (Scenario.time_step).
         `max_wheelbase` (m) bounds d2 + d of every design: the roads are tabulated that far behind the start."""
         if start not in START_OPTIONS:
             raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
         self.start, self.weighted, self.n_cases = start, bool(weighted), len(cases)
-        self.model_name = model_name
+        self.model_name, self.precision = model_name, precision
         self.n_params = N_PARAMS_PITCH if model_name == "pitch" else N_PARAMS
         steps = np.broadcast_to(np.asarray(dt, dtype=float), (len(cases),))
         self.groups: list[_CaseGroup] = []
@@ -924,7 +1065,7 @@ class CaseEvaluator:
         out = {name: np.full(P.shape[:2], np.nan) for name in METRICS}
         ok = np.zeros(P.shape[:2], dtype=bool)
         for group in self.groups:
-            values, good = group.run(P[group.cases], self.start, self.weighted, self.model_name)
+            values, good = group.run(P[group.cases], self.start, self.weighted, self.model_name, self.precision)
             for name, v in values.items():
                 out[name][group.cases] = np.reshape(v, (len(group.cases), -1))
             ok[group.cases] = good.reshape(len(group.cases), -1)
@@ -946,9 +1087,9 @@ class BatchEvaluator:
     """Simulates whole populations on one precomputed excitation: CaseEvaluator with one case."""
 
     def __init__(self, excitation, duration: float, dt: float = DEFAULT_DT, start: str = "equilibrium",
-                 max_wheelbase: float = 1.0, model_name: str = "paper"):
+                 max_wheelbase: float = 1.0, model_name: str = "paper", precision: str = "double"):
         self.cases = CaseEvaluator([(excitation, duration)], dt, start, max_wheelbase, weighted=False,
-                                   model_name=model_name)
+                                   model_name=model_name, precision=precision)
         self.model_name = model_name
         self.duration, self.dt, self.start = float(duration), float(dt), start
         self.n_steps = int(self.cases.groups[0].n_steps[0])

@@ -16,7 +16,8 @@ import argparse
 import json
 from pathlib import Path
 
-from .fields import DESIGN_VARIABLES, EXTRA_VARIABLES, PRESET_NAMES, SIMULATION, START_OPTIONS, STUDY, TERMINATIONS
+from .fields import (DESIGN_VARIABLES, EXTRA_VARIABLES, PRECISIONS, PRESET_NAMES, SIMULATION, START_OPTIONS, STUDY,
+                     TERMINATIONS)
 from .parameters import MODELS, PARAMETER_NAMES
 
 # The scenario kinds' schema as scenarios.write_schema() wrote it (tests/wheelchair/test_scenarios.py
@@ -53,7 +54,7 @@ STUDY_FLAGS = {"user_mass": "--user-mass", "objectives": "--objectives", "constr
                "pop_size": "--pop-size", "n_gen": "--generations", "seed": "--seed",
                "crossover_prob": "--crossover-prob", "crossover_eta": "--crossover-eta",
                "mutation_prob": "--mutation-prob", "mutation_eta": "--mutation-eta", "termination": "--termination",
-               "ftol": "--ftol", "model": "--model"}
+               "ftol": "--ftol", "model": "--model", "precision": "--precision"}
 MAX_ROAD_SEEDS = 100  # simulate --road-seeds: one accurate run per seed
 
 
@@ -200,10 +201,11 @@ def _add_optimise(sub, schema: dict) -> None:
                    help="a constraint, repeatable; the flags replace the preset's or the file's constraints. "
                    + _help(STUDY, "constraints", False))
     for name, flag in STUDY_FLAGS.items():
-        if name not in ("user_mass", "objectives", "constraints", "termination", "model"):
+        if name not in ("user_mass", "objectives", "constraints", "termination", "model", "precision"):
             p.add_argument(flag, help=_help(STUDY, name))
     p.add_argument("--termination", metavar=_choices(TERMINATIONS), help=_help(STUDY, "termination"))
     p.add_argument("--model", metavar=_choices(MODELS), help=_help(STUDY, "model"))
+    p.add_argument("--precision", metavar=_choices(PRECISIONS), help=_help(STUDY, "precision"))
     add_scenario_flags(p, schema)
     p.add_argument("--checkpoint", metavar="FILE", help="write a checkpoint here after every generation")
     p.add_argument("--resume", metavar="FILE", help="continue the run saved in this checkpoint")

@@ -19,6 +19,11 @@ MAX_DURATION = 600.0  # s, a given duration or a road's period
 # ISO 8608 class means of Phi_0 at Omega_0 = 1 rad/m, m^2/(rad/m) (MODEL.md §6).
 ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCDEFGH")}
 
+PRECISIONS = {
+    "double": "float64 throughout, the paper preset's numbers bit for bit",
+    "single": "the state and the RK4 stages in float32, the sums and results in float64: about 1.6x the "
+              "design-seconds per second on AVX-512, within 2e-5 of double on every metric",
+}
 START_OPTIONS = {
     "equilibrium": "static equilibrium in z and gamma with phi = 0 (MODEL.md §5; the rear slip spring is pre-loaded)",
     "rest": "static equilibrium in every coordinate (phi chosen so that the rear slip spring is slack)",
@@ -98,6 +103,8 @@ STUDY: dict[str, dict[str, Any]] = {
     "user_mass": dict(default=False, description=f"the paper's shorthand: the user's {USER_MASS:g} kg on board in "
                       "every scenario"),
     "model": dict(default="paper", description="the chair's model: " + "; ".join(f"{k}: {v}" for k, v in MODELS.items())),
+    "precision": dict(default="double", description="the batched kernel's arithmetic: "
+                      + "; ".join(f"{k}: {v}" for k, v in PRECISIONS.items())),
     "pop_size": dict(default=250, ge=4, le=5000, description="population size (the default is the paper's)"),
     "n_gen": dict(default=400, ge=1, le=10_000, description="generations, the cap with termination=tolerance (the "
                   "default is the paper's)"),

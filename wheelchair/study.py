@@ -18,7 +18,8 @@ import numpy as np
 from pydantic import AfterValidator, Field, field_validator, model_serializer, model_validator
 
 from . import model, pitch_model
-from .fields import DESIGN_VARIABLES, EXTRA_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, STUDY
+from .fields import (DESIGN_VARIABLES, EXTRA_VARIABLES, MAX_CONSTRAINTS, MAX_SCENARIOS, PHYSICAL_LIMITS, PRECISIONS,
+                     STUDY)
 from .ga import GASettings
 from .metrics import AGGREGATES, METRICS, WEIGHTED, aggregate
 from .objectives import OBJECTIVES
@@ -42,6 +43,8 @@ VariableName = Literal[VARIABLE_NAMES]  # type: ignore[valid-type]
 MetricName = Literal[METRIC_NAMES]  # type: ignore[valid-type]
 Aggregate = Literal[AGGREGATES]  # type: ignore[valid-type]
 Operator = Literal[OPERATORS]  # type: ignore[valid-type]
+PRECISION_NAMES = tuple(PRECISIONS)
+Precision = Literal[PRECISION_NAMES]  # type: ignore[valid-type]
 
 
 def _lower_below_upper(bounds: tuple[float, float]) -> tuple[float, float]:
@@ -163,6 +166,7 @@ class StudySpec(GASettings):
                                          **STUDY["scenarios"])
     user_mass: bool = Field(**STUDY["user_mass"])
     model: ModelName = Field(**STUDY["model"])
+    precision: Precision = Field(**STUDY["precision"])
 
     @field_validator("variables")
     @classmethod
@@ -329,11 +333,13 @@ def kernel_time_step(scenario: Scenario, model_name: str = "paper") -> float:
     return scenario.time_step / 2 if model_name == "pitch" and scenario.kind != "random" else scenario.time_step
 
 
-def case_evaluator(cases, time_steps, max_wheelbase: float, weighted: bool = True, model_name: str = "paper"):
+def case_evaluator(cases, time_steps, max_wheelbase: float, weighted: bool = True, model_name: str = "paper",
+                   precision: str = "double"):
     """The kernel's evaluator of every case at once (imported here: start-up time, docs/performance.md "Start-up")."""
     from .batch import CaseEvaluator
 
-    return CaseEvaluator(cases, time_steps, max_wheelbase=max_wheelbase, weighted=weighted, model_name=model_name)
+    return CaseEvaluator(cases, time_steps, max_wheelbase=max_wheelbase, weighted=weighted, model_name=model_name,
+                         precision=precision)
 
 
 def objective_values(spec: StudySpec, metrics: dict[str, np.ndarray]) -> np.ndarray:
@@ -377,7 +383,8 @@ class StudyProblem:
         needed = {o.metric for o in spec.objectives} | {c.metric for c in spec.constraints}
         steps = [kernel_time_step(s, spec.model) for s in spec.scenarios]
         self.evaluator = case_evaluator(self.cases, steps, self.max_wheelbase,
-                                        weighted=bool(needed & set(WEIGHTED)), model_name=spec.model)
+                                        weighted=bool(needed & set(WEIGHTED)), model_name=spec.model,
+                                        precision=spec.precision)
 
     def parameter_rows(self, X: np.ndarray) -> np.ndarray:
         """(n_cases, n_designs, n_vector): each design in each scenario, its user's mass on top of the design's m_s."""

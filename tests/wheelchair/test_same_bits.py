@@ -1,7 +1,8 @@
 """A design's metrics are the same bits whatever the split (issue 21 item 1): whatever batch it is
 evaluated in (its place, the other lanes of its block, the batch's size), on any number of threads,
 in any process: one that compiled the kernel, one that loaded it from numba's cache, one that
-compiled it for another CPU. A study's evaluations can then be spread over workers."""
+compiled it for another CPU. A study's evaluations can then be spread over workers. In either precision of
+the kernel (the single-precision twins are compiled and cached alike)."""
 import json
 import os
 import subprocess
@@ -24,6 +25,7 @@ SPEC = StudySpec.model_validate({
     "objectives": ["f1w:mean", "f2d:max", "travel_rms:mean"],
     "constraints": ["liftoff_f:mean<=0.02", "travel_peak<=0.025"]})
 N_DESIGNS = 2 * LANES + 5  # two whole blocks and a partial one
+SPECS = {"double": SPEC, "single": SPEC.model_copy(update={"precision": "single"})}
 
 
 def designs(n: int = N_DESIGNS, seed: int = 0) -> np.ndarray:
@@ -38,9 +40,14 @@ def every_value(problem: StudyProblem, X: np.ndarray) -> np.ndarray:
     return np.hstack([np.vstack([metrics[name] for name in sorted(metrics)]).T, F, G])
 
 
+@pytest.fixture(scope="module", params=list(SPECS))
+def precision(request):
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def problem():
-    return StudyProblem(SPEC)
+def problem(precision):
+    return StudyProblem(SPECS[precision])
 
 
 @pytest.fixture(scope="module")
@@ -90,15 +97,16 @@ import json, sys
 import numba
 from wheelchair.study import StudyProblem, StudySpec
 sys.path.insert(0, {tests!r})
-from test_same_bits import SPEC, designs, every_value
-values = every_value(StudyProblem(SPEC), designs())
+from test_same_bits import SPECS, designs, every_value
+values = every_value(StudyProblem(SPECS[{precision!r}]), designs())
 json.dump({{"threads": numba.get_num_threads(), "values": values.tobytes().hex()}}, sys.stdout)
 """
 
 
-def start_process(cache, **env) -> tuple[subprocess.Popen, dict]:
-    """A new Python process computing every_value of designs(), numba's cache at `cache`, `env` added."""
-    child = CHILD.format(tests=os.path.dirname(__file__))
+def start_process(cache, precision, **env) -> tuple[subprocess.Popen, dict]:
+    """A new Python process computing every_value of designs() in `precision`, numba's cache at `cache`, `env`
+    added."""
+    child = CHILD.format(tests=os.path.dirname(__file__), precision=precision)
     environment = os.environ | {"NUMBA_CACHE_DIR": str(cache)} | env
     return subprocess.Popen([sys.executable, "-c", child], env=environment, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True), env
@@ -113,14 +121,15 @@ def values_of(started: tuple[subprocess.Popen, dict]) -> np.ndarray:
     return np.frombuffer(bytes.fromhex(result["values"])).reshape(N_DESIGNS, -1)
 
 
-def test_nor_does_the_process_compiled_loaded_from_the_cache_or_for_another_cpu(tmp_path, together):
+def test_nor_does_the_process_compiled_loaded_from_the_cache_or_for_another_cpu(tmp_path, precision, together):
     """Before issue 21 a process that loaded the kernel from numba's cache ran another machine-code copy of
     it than one that compiled it, and they differed at 1e-14 (batch.FASTMATH)."""
     # two compilations at once: for this CPU on one thread (it writes the cache), for x86-64 without AVX or FMA
-    compiling = start_process(tmp_path / "cache", NUMBA_NUM_THREADS="1")
-    generic = start_process(tmp_path / "generic", NUMBA_CPU_NAME="generic")
+    compiling = start_process(tmp_path / "cache", precision, NUMBA_NUM_THREADS="1")
+    generic = start_process(tmp_path / "generic", precision, NUMBA_CPU_NAME="generic")
     compiled = values_of(compiling)
-    assert list((tmp_path / "cache").rglob("*_integrate_rows*.nbc"))
-    cached = values_of(start_process(tmp_path / "cache", NUMBA_NUM_THREADS="2"))
+    kernel = "_integrate_rows_single" if precision == "single" else "_integrate_rows"
+    assert list((tmp_path / "cache").rglob(f"*{kernel}-*.nbc"))
+    cached = values_of(start_process(tmp_path / "cache", precision, NUMBA_NUM_THREADS="2"))
     for values in (compiled, cached, values_of(generic)):
         assert same_bits(values, together)
