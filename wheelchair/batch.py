@@ -892,6 +892,8 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
     if precision not in PRECISIONS:
         raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
     single = precision == "single"
+    if single:  # the W_k filter's sections in float32 too: in float64 they made its loops mixed, 9 % of the kernel
+        sos = sos.astype(np.float32)
     if n:
         _KERNELS[model_name, precision](P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
                                         n_steps[order], tables.single_values if single else tables.values,

@@ -1,6 +1,7 @@
 """Issue 20's model selector in Chromium against a real API and worker: New study and Simulate offer the paper
 and pitch models; the pitch model's parameters and design variables appear, with their units, only when it is
-chosen; the choice reaches the request, and a 422 on a pitch parameter lands at its field.
+chosen; the choice reaches the request, and a 422 on a pitch parameter lands at its field. New study also sends
+the kernel's precision (issue 21).
 """
 
 import re
@@ -74,6 +75,23 @@ def test_new_study_offers_the_pitch_models_variables_and_shows_its_422(page, das
       document.querySelector("form[aria-label='New study'] button[type=submit]").click();
     })""")
     assert body["model"] == "paper" and "k_s" not in body["variables"], body
+    assert body["precision"] == "double", body
+
+
+def test_new_study_sends_the_kernels_precision(page, dashboard):
+    page.goto(f"{dashboard.url}/#/new")
+    page.locator("[data-preset='paper']").click()
+    page.locator("summary", has_text="Advanced settings").click()
+    precision = page.locator("#f-precision")
+    expect(precision).to_have_value("double")
+    expect(precision.locator("option")).to_have_text(["double", "single"])  # from the API's schema
+    precision.select_option("single")
+    page.fill("#f-pop_size", "8")
+    page.fill("#f-n_gen", "2")
+    page.get_by_role("button", name="Start study").click()
+    page.wait_for_url("**/#/study/*", timeout=LONG)
+    spec = dashboard.http.get(f"/optimisations/{page.url.split('/study/')[1]}").json()["spec"]
+    assert spec["precision"] == "single", spec
 
 
 def test_a_pitch_runs_histories_show_theta_and_the_seat_acceleration(page, dashboard):

@@ -55,6 +55,13 @@ export async function mount(root, _params, ctx) {
     mutation_prob: numberField({ path: "mutation_prob", label: "Mutation probability", value: study.mutation_prob, rules: rule("mutation_prob"), placeholder: "pymoo default" }),
     mutation_eta: numberField({ path: "mutation_eta", label: "Mutation η", value: study.mutation_eta, rules: rule("mutation_eta"), placeholder: "pymoo default" }),
   };
+  // the kernel's precision: its choices from the API's schema, so a new one shows up here
+  const precisionSchema = allSchemas.OptimisationCreate?.properties?.precision ?? {};
+  const precision = selectField({
+    path: "precision", label: "Kernel precision", value: study.precision ?? "double",
+    options: (precisionSchema.enum ?? ["double"]).map((value) => ({ value, label: value })),
+    help: "single: the state and RK4 stages in float32, the sums in float64; about 1.5× faster, within 1e-4 of double for chairs that keep their tyres on the road. double: the paper preset's numbers to the bit",
+  });
   const submit = h("button", { type: "submit", class: "primary" }, "Start study");
   const status = h("span", { class: "muted", "aria-live": "polite" });
 
@@ -69,7 +76,7 @@ export async function mount(root, _params, ctx) {
         h("legend", {}, "Genetic algorithm (NSGA-II)"),
         h("div", { class: "fields" }, name.el, model.el, ...Object.values(ga).map((f) => f.el), termination.el),
         userMass.el,
-        h("details", {}, h("summary", {}, "Advanced settings"), h("div", { class: "fields" }, ...Object.values(advanced).map((f) => f.el))))),
+        h("details", {}, h("summary", {}, "Advanced settings"), h("div", { class: "fields" }, ...Object.values(advanced).map((f) => f.el), precision.el)))),
     h("div", { class: "stack" }, variables.el,
       h("fieldset", { dataset: { region: "fixed-parameters" } }, h("legend", {}, "Fixed parameters"), fixed.el)),
     h("div", { class: "form-actions wide" }, submit, status));
@@ -85,6 +92,7 @@ export async function mount(root, _params, ctx) {
       constraints: constraints.read(errors),
       user_mass: userMass.input.checked,
       model: model.select.value,
+      precision: precision.select.value,
       termination: termination.select.value,
     };
     const label = name.input.value.trim();
@@ -126,6 +134,7 @@ export async function mount(root, _params, ctx) {
     model.select.value = preset.model ?? defaults.models[0].name;
     model.select.dispatchEvent(new Event("change")); // its help and the model's variables follow
     termination.select.value = preset.termination ?? "n_gen";
+    precision.select.value = preset.precision ?? "double";
   }
 
   function showErrors() {
