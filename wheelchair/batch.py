@@ -38,6 +38,10 @@ Choices, by measurement (`make bench`, docs/performance.md):
 - a row whose state leaves a physical range (|z| > 1 m, |gamma| > 1.5 rad),
   turns non-finite, or starts from a non-finite state is flagged as diverged
   and gets NaN.
+- **two precisions** (PRECISIONS): every kernel has a float32 twin compiled from its own source
+  (`_single_precision_kernels`), the state, the stages, the samples and the W_k filter in float32, the
+  running sums and the results in float64: twice the lanes per AVX-512 vector. The paper preset's numbers
+  are double's.
 - **the same bits whatever the split**: a row's result depends on that row alone, not on its
   block, its lane, the batch, the thread count, the process or the CPU (`FASTMATH`; tests in
   test_same_bits.py), so a study's evaluations can be spread over workers.

@@ -19,10 +19,11 @@ MAX_DURATION = 600.0  # s, a given duration or a road's period
 # ISO 8608 class means of Phi_0 at Omega_0 = 1 rad/m, m^2/(rad/m) (MODEL.md §6).
 ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCDEFGH")}
 
-PRECISIONS = {
+PRECISIONS = {  # of the batched kernel (docs/performance.md)
     "double": "float64 throughout, the paper preset's numbers bit for bit",
-    "single": "the state and the RK4 stages in float32, the sums and results in float64: about 1.6x the "
-              "design-seconds per second on AVX-512, within 2e-5 of double on every metric",
+    "single": "the state, the RK4 stages and the samples in float32, the sums and results in float64: 1.5x the "
+              "design-seconds per second of double on AVX-512, within 2e-4 of it for chairs that keep their tyres on "
+              "the road",
 }
 START_OPTIONS = {
     "equilibrium": "static equilibrium in z and gamma with phi = 0 (MODEL.md §5; the rear slip spring is pre-loaded)",

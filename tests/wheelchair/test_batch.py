@@ -215,16 +215,18 @@ def test_rows_are_checked():
 
 WARMED = """
 from wheelchair import batch, compiled
-compiled_before = [f.signatures for f in (batch._integrate_rows, batch._integrate_pitch_rows, compiled.rest_forces,
-                                          compiled.pitch_rest_forces, compiled.newton_steps)]
-assert not any(compiled_before)
+kernels = list(batch._KERNELS.values())
+compiled_before = [f.signatures for f in kernels + [compiled.rest_forces, compiled.pitch_rest_forces,
+                                                    compiled.newton_steps]]
+assert not any(compiled_before) and len(kernels) == 4
 assert batch.warm_up() > 0
-print(all(f.signatures for f in (batch._integrate_rows, batch._integrate_pitch_rows, compiled.rest_forces,
-                                  compiled.pitch_rest_forces, compiled.pitch_wheelbases, compiled.newton_steps)))
+print(all(f.signatures for f in kernels + [compiled.rest_forces, compiled.pitch_rest_forces,
+                                           compiled.pitch_wheelbases, compiled.newton_steps]))
 """
 
 
 def test_warm_up_leaves_both_models_kernels_and_solvers_compiled():
-    """So that a worker's first generation compiles nothing, of a paper or a pitch study (a fresh process)."""
+    """So that a worker's first generation compiles nothing, of a paper or a pitch study in either precision (a
+    fresh process)."""
     done = subprocess.run([sys.executable, "-c", WARMED], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0 and done.stdout.strip() == "True", done.stdout + done.stderr

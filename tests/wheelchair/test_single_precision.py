@@ -53,8 +53,8 @@ def every_metric(spec: StudySpec, X: np.ndarray) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize("spec", [StudySpec(), ENGINEERING], ids=["paper preset", "designer's preset"])
 def test_close_to_the_double_kernel_for_random_designs_on_the_road(spec):
     """Every metric in every scenario of both presets, 48 random designs, where the chair keeps its tyres on
-    the road (lift-off under 1 % of the run, as a study's constraints ask): within 1e-4 of double (6e-5 when
-    measured), the lift-off fractions within 1e-4 of the run. A chair that hops (a third of the run off the
+    the road (lift-off under 1 % of the run, as a study's constraints ask): within 2e-4 of double (8e-5 when
+    measured), the lift-off fractions within 2e-4 of the run. A chair that hops (a third of the run off the
     road on class C at 10 km/h) is chaotic: there both kernels differ from the accurate simulator by up to
     10 %, and from each other as much (docs/performance.md)."""
     low, high = spec.bounds
@@ -68,7 +68,7 @@ def test_close_to_the_double_kernel_for_random_designs_on_the_road(spec):
         assert np.array_equal(np.isnan(single[name]), np.isnan(double[name])), name
         d, s = double[name][on_the_road], single[name][on_the_road]
         scale = 1.0 if name in FRACTIONS else np.abs(d) + 1e-12
-        assert np.nanmax(np.abs(s - d) / scale) < 1e-4, name
+        assert np.nanmax(np.abs(s - d) / scale) < 2e-4, name
 
 
 def test_an_unknown_precision_is_refused():
