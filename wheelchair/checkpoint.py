@@ -28,6 +28,10 @@ CHECKPOINT_FORMAT: Literal["wheelchair.optimise"] = "wheelchair.optimise"
 CHECKPOINT_VERSION: Literal[3] = 3  # 3 added n_constr; a version 2 checkpoint reads as n_constr = 0
 
 
+class CheckpointError(ValueError):
+    """A checkpoint that is not one of ours, or not of the run it is resumed into."""
+
+
 class _Plain(BaseModel):
     """Strict plain data: unknown fields are refused, infinities written as strings."""
 

@@ -113,8 +113,20 @@ def run_simulate(parser, args) -> int:
     if args.plot:
         from .plotting import plot_histories
         plot_histories({"design": result}, args.plot, f"{scenario.kind}: {scenario.description()}")
-    print(json.dumps(summary, indent=2) if args.json else _readable(summary))
+    print(strict_json(summary) if args.json else _readable(summary))
     return 0
+
+
+def strict_json(data) -> str:
+    """JSON with null for a NaN or an infinity (json.dumps would write NaN, which JSON does not have): a crest
+    factor of a run that does not move, say. The API stores null too."""
+    def plain(value):
+        if isinstance(value, dict):
+            return {k: plain(v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [plain(v) for v in value]
+        return None if isinstance(value, float) and not np.isfinite(value) else value
+    return json.dumps(plain(data), indent=2, allow_nan=False)
 
 
 def seed_requests(parser, args, request: SimulationRequest) -> list[SimulationRequest]:
@@ -155,7 +167,7 @@ def run_road_seeds(parser, args, request: SimulationRequest) -> int:
     report = {"scenario": request.scenario.as_dict(), "parameters": request.parameters().as_dict(),
               "road_seeds": [r["road_seed"] for r in runs],
               "spread": {name: spread([r["metrics"][name] for r in runs]) for name in names}, "runs": runs}
-    print(json.dumps(report, indent=2) if args.json else _readable_spread(report))
+    print(strict_json(report) if args.json else _readable_spread(report))
     return 0
 
 
@@ -272,6 +284,7 @@ def run_optimise(parser, args) -> int:
             resume = Path(args.resume).read_bytes()
         except OSError as err:
             parser.error(f"--resume: cannot read {args.resume}: {err.strerror}")
+    from .checkpoint import CheckpointError
     from .optimise import Checkpointer, Reporter  # pymoo where a study runs: start-up time (docs/performance.md)
 
     callbacks = [Reporter(_progress_bar)] if sys.stderr.isatty() else []
@@ -279,7 +292,7 @@ def run_optimise(parser, args) -> int:
         callbacks.append(Checkpointer(Path(args.checkpoint).write_bytes))
     try:
         result = run_study(spec, callbacks, resume=resume)
-    except ValueError as err:  # a checkpoint that does not belong to this study
+    except CheckpointError as err:  # not one of ours, or of another study
         parser.error(f"--resume: {err}")
     if sys.stderr.isatty():
         sys.stderr.write("\n")

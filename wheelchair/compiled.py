@@ -61,9 +61,9 @@ def pitch_wheelbases(z, theta, gamma, P):
 def pitch_rest_forces(z, theta, gamma, u_f, u_r, P):
     """(3, n): the pitch model's q_z, q_theta and q_gamma at rest, its slips measured from the pose itself
     (pitch_model.with_start), of the columns of P (pitch_model.N_VECTOR, n)."""
-    q = np.empty((3, z.size))
+    q, p = np.empty((3, z.size)), np.empty(P.shape[0])  # one buffer for every column's p: no allocation per column
     for j in range(z.size):
-        p = P[:, j].copy()
+        p[:] = P[:, j]
         _, p[X_F0], p[X_R0], _, _ = pitch_kinematics(z[j], theta[j], gamma[j], p)
         forces = pitch_response(z[j], theta[j], gamma[j], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, u_f[j], u_r[j], 0.0,
                                 0.0, p)[0]

@@ -110,7 +110,7 @@ from pymoo.operators.mutation.pm import PM
 from pymoo.termination.default import DefaultMultiObjectiveTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
 
-from .checkpoint import Checkpoint
+from .checkpoint import Checkpoint, CheckpointError
 from .ga import GASettings
 from .nsga2 import ArrayNSGA2
 
@@ -223,13 +223,16 @@ def optimise(problem: ScaledProblem, settings: GASettings, callbacks: Sequence[C
 
     With `resume` the run continues from that checkpoint; the settings stored in it win over
     `settings`. A checkpoint that is not one of ours, or was made for other bounds, objectives or
-    constraints, raises ValueError. A run resumed from an older checkpoint repeats the
+    constraints, raises CheckpointError (a ValueError). A run resumed from an older checkpoint repeats the
     generations since then exactly, so nothing but time is lost.
     """
     if resume is None:
         run = _Run(settings, _algorithm(settings, problem), None if ref_point is None else np.asarray(ref_point, float))
     else:
-        run = _Run.load(resume, problem)
+        try:
+            run = _Run.load(resume, problem)
+        except ValueError as err:  # only the checkpoint's: a study's own errors keep their type
+            raise CheckpointError(str(err)) from err
     return run.loop(callbacks, stop)
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wheelchair import model
+from wheelchair import commands, model
 from wheelchair.__main__ import main
 from wheelchair.metrics import METRICS
 from wheelchair.parameters import Parameters
@@ -214,3 +214,9 @@ def test_metrics_lists_the_catalogue(capsys):
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in lines] == list(METRICS)
     assert "ride comfort" in lines[0] and "m/s^2" in lines[0]
+
+
+def test_json_output_writes_null_for_a_nan_or_an_infinity():
+    """json.dumps writes NaN, which is not JSON: a crest factor of a run that does not move came out so."""
+    text = commands.strict_json({"metrics": {"crest": float("nan"), "f1": 0.5}, "peaks": [1.0, float("inf")]})
+    assert json.loads(text) == {"metrics": {"crest": None, "f1": 0.5}, "peaks": [1.0, None]}

@@ -17,6 +17,7 @@ from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
 from pymoo.termination.default import DefaultMultiObjectiveTermination
 
+from wheelchair.checkpoint import CheckpointError
 from wheelchair.ga import GASettings
 from wheelchair.nsga2 import PYMOO_VERSION
 from wheelchair.optimise import Cancel, Checkpointer, OptimisationResult, Progress, Reporter, ScaledProblem, optimise
@@ -266,7 +267,7 @@ class Trap:
 def test_a_pickled_checkpoint_is_refused_and_runs_no_code(tmp_path):
     marker = tmp_path / "pickle-ran"
     payload = pickle.dumps(Trap(marker))
-    with pytest.raises(ValueError, match="not a checkpoint of this optimiser"):
+    with pytest.raises(CheckpointError, match="not a checkpoint of this optimiser"):
         run_zdt1(resume=payload)
     assert not marker.exists()
     pickle.loads(payload)  # the trap is live: unpickling it does create the file
