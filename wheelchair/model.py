@@ -199,7 +199,8 @@ def design_spring_length(params: Parameters) -> float:
 
 def solve_spring_length(params: Parameters) -> float:
     """l_0 solved for the geometry of `params` (`_design_condition` of its one row); ValueError with the reason
-    where none meets the design condition, or where the one that does is longer than MAX_SPRING_LENGTH."""
+    where none meets the design condition, or where the one that does is not positive or longer than
+    MAX_SPRING_LENGTH."""
     l0 = float(_design_condition(vector(params, l0=0.0)[None])[0])
     if not np.isfinite(l0):
         raise ValueError("no static equilibrium: the unladen chair has no rest height at its design arm angle, so "
@@ -208,16 +209,21 @@ def solve_spring_length(params: Parameters) -> float:
         raise ValueError(f"no static equilibrium: the design condition (MODEL.md §3) asks for a spring of natural "
                          f"length {l0:.3g} m, and a wheelchair's is at most {MAX_SPRING_LENGTH:g} m (the spring's "
                          "lever on the arm is too short for the load)")
+    if l0 <= 0.0:
+        raise ValueError(f"no static equilibrium: the design condition (MODEL.md §3) asks for a spring of natural "
+                         f"length {l0:.3g} m, and a spring's is positive (at this geometry the load on the arm needs "
+                         "more tension than the spring can give at any natural length)")
     return l0
 
 
 def spring_lengths(P: np.ndarray) -> np.ndarray:
     """l_0 (n,) of each row of P (n, n_vector), from its geometry alone (`_design_condition`); NaN where none
-    meets the design condition, or where the one that does is no wheelchair's (beyond MAX_SPRING_LENGTH).
+    meets the design condition, or where the one that does is no spring's (not positive) or no wheelchair's
+    (beyond MAX_SPRING_LENGTH).
     Vectorised, so that a study whose variables move the spring's mounts gets each design's own l_0 every
     generation."""
     l0 = _design_condition(P)
-    return np.where(l0 <= MAX_SPRING_LENGTH, l0, np.nan)
+    return np.where((l0 > 0.0) & (l0 <= MAX_SPRING_LENGTH), l0, np.nan)
 
 
 def _design_condition(P: np.ndarray) -> np.ndarray:

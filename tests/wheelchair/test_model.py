@@ -201,6 +201,19 @@ def test_a_spring_no_wheelchair_has_meets_no_design_condition():
         model.solve_spring_length(far)
 
 
+def test_a_spring_of_negative_natural_length_meets_no_design_condition():
+    """A rear wheel twice the paper's (r0_r 0.3 m): the arm's load at gamma_c needs a tension beyond what a spring
+    of positive natural length gives (K_s (L - l_0) > K_s L asks for l_0 < 0). One in ten geometries within 30 % of
+    the paper's did; they were accepted and simulated with a spring shorter than nothing."""
+    big_wheel = Parameters(r0_r=2 * Parameters().r0_r)
+    rows = np.stack([model.vector(big_wheel, l0=0.0), model.vector(Parameters(), l0=0.0)])
+    assert model._design_condition(rows)[0] < 0
+    lengths = model.spring_lengths(rows)
+    assert np.isnan(lengths[0]) and lengths[1] == pytest.approx(model.PAPER_L0, abs=1e-12)
+    with pytest.raises(ValueError, match="natural length -0.246 m, and a spring's is positive"):
+        model.solve_spring_length(big_wheel)
+
+
 def test_design_spring_length():
     P = Parameters()
     assert model.design_spring_length(P) == pytest.approx(0.532286, abs=1e-6)
