@@ -14,6 +14,7 @@ worker build it, and `run()` simulates it.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -46,15 +47,20 @@ class SimulationStopped(RuntimeError):
 STOP_CHECK_CALLS = 500  # right-hand-side calls between two should_stop checks (a fraction of a second)
 
 
-def _stoppable(rhs, should_stop):
-    """`rhs` asking should_stop every STOP_CHECK_CALLS calls; SimulationStopped when it says stop."""
-    calls = 0
+def _stoppable(rhs, should_stop, time_limit: float | None, duration: float):
+    """`rhs` asking should_stop (if any) every STOP_CHECK_CALLS calls, SimulationStopped when it says stop, and
+    SimulationError once the run has taken more than `time_limit` s of wall time (if any)."""
+    calls, deadline = 0, None if time_limit is None else time.monotonic() + time_limit
 
     def checked(t, x):
         nonlocal calls
         calls += 1
-        if calls % STOP_CHECK_CALLS == 0 and should_stop():
-            raise SimulationStopped(f"stopped at t = {t:.4g} s on request")
+        if calls % STOP_CHECK_CALLS == 0:
+            if should_stop is not None and should_stop():
+                raise SimulationStopped(f"stopped at t = {t:.4g} s on request")
+            if deadline is not None and time.monotonic() > deadline:
+                raise SimulationError(f"not finished within its time limit of {time_limit:g} s of wall time: "
+                                      f"stopped at t = {t:.4g} s of {duration:g} s")
         return rhs(t, x)
     return checked
 
@@ -251,12 +257,13 @@ def derived_histories(t, states, excitation, p) -> dict[str, np.ndarray]:
 def simulate(params: Parameters, excitation, duration: float, *, start: str = "equilibrium",
              initial=None, rtol: float = 1e-9, atol: float = 1e-10, method: str = "DOP853",
              sample_rate: float = 1000.0, weighted: bool = True, scenario: Scenario | None = None,
-             model_name: str = "paper", should_stop=None) -> SimulationResult:
+             model_name: str = "paper", should_stop=None, time_limit: float | None = None) -> SimulationResult:
     """Simulate one design of `model_name` (MODELS) over `duration` seconds; `initial` (the model's
     8 or 10 state values) overrides `start`.
 
     `should_stop`, a callable, is asked every STOP_CHECK_CALLS right-hand-side calls: True ends the run
-    with SimulationStopped (a service's cancel).
+    with SimulationStopped (a service's cancel). `time_limit` (s of wall time): a run that takes longer ends
+    with SimulationError (a service's worker is then free again).
     """
     from scipy.integrate import solve_ivp  # here, not at the top: start-up time (docs/performance.md "Start-up")
 
@@ -268,7 +275,8 @@ def simulate(params: Parameters, excitation, duration: float, *, start: str = "e
     static = static_state(params, model_name)
     events = _pitch_events(excitation, p) if pitch else _events(excitation, p)
     rhs = _pitch_rhs(excitation, p, static) if pitch else _rhs(excitation, p, static)
-    rhs = rhs if should_stop is None else _stoppable(rhs, should_stop)
+    if should_stop is not None or time_limit is not None:
+        rhs = _stoppable(rhs, should_stop, time_limit, duration)
     sol = solve_ivp(rhs, (0.0, duration), np.concatenate([x0, np.zeros(len(mean_squares(model_name)))]),
                     method=method, rtol=rtol, atol=atol, dense_output=True, events=events)
     if sol.status != 0 or not np.all(np.isfinite(sol.y[:, -1])):
@@ -421,6 +429,7 @@ class SimulationRequest(Request):
         return scenario_parameters(self.scenario, self.overrides, self.user_mass, self.model)
 
     def run(self, **integrator) -> SimulationResult:
-        """Simulate the request; `integrator` goes to `simulate` (rtol, atol, method, sample_rate, should_stop)."""
+        """Simulate the request; `integrator` goes to `simulate` (rtol, atol, method, sample_rate, should_stop,
+        time_limit)."""
         return simulate_design(self.scenario, self.overrides, self.user_mass, start=self.start,
                                weighted=self.weighted, model_name=self.model, **integrator)

@@ -47,6 +47,9 @@ class Settings(BaseSettings):
     # Time histories stored per simulation are capped at this many samples (downsampled on write);
     # a read may ask for at most as many (max_points, 422 beyond).
     SIMULATION_STORE_MAX_POINTS: int = 20_000
+    # A simulation that takes more wall time than this fails with its reason, so no design holds a worker
+    # forever (the longest accepted request, 600 s of road in the pitch model, takes about 70 s on 2 cores).
+    SIMULATION_TIME_LIMIT: float = 900.0
     # Time-history bodies loaded, encoded and sent at once per API process (the others wait, holding
     # no thread), and the s a client may take to accept each chunk before it is cut off.
     MAX_HISTORY_READS: int = 2

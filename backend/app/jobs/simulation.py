@@ -144,7 +144,8 @@ def read_options(settings: SettingsDep, histories: bool = False, max_points: Max
 def run(sim: Simulation, job: JobRun) -> dict[str, Any]:
     """Simulate the design; a cancel or a delete stops it within about a second (cancelled, no result)."""
     try:
-        result = SimulationRequest.model_validate(sim.request).run(should_stop=job.throttled_stop_check())
+        result = SimulationRequest.model_validate(sim.request).run(should_stop=job.throttled_stop_check(),
+                                                                   time_limit=job.settings.SIMULATION_TIME_LIMIT)
     except SimulationStopped:
         return {"summary": None, "histories": None, "stopped": True}
     return {
