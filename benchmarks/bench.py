@@ -94,11 +94,10 @@ def accuracy(n_designs: int) -> dict:
     runs = [simulate(params, excitation, duration) for params in map(Parameters.from_array, P)]
     accurate_rate = n_designs / (time.perf_counter() - start)
     accurate = np.array([[run.objectives[k] for k in (*OBJECTIVES, "f1w")] for run in runs])
-    old, new = (kernel(excitation, duration).evaluate(P, weighted=True).matrix((*OBJECTIVES, "f1w"))
-                for kernel in (BaselineEvaluator, BatchEvaluator))
-    return {"accurate_rate": accurate_rate,
-            "old": np.max(np.abs(old / accurate - 1), axis=0),
-            "new": np.max(np.abs(new / accurate - 1), axis=0)}
+    kernels = {"old": BaselineEvaluator(excitation, duration), "new": BatchEvaluator(excitation, duration),
+               "single": BatchEvaluator(excitation, duration, precision="single")}
+    fast = {name: k.evaluate(P, weighted=True).matrix((*OBJECTIVES, "f1w")) for name, k in kernels.items()}
+    return {"accurate_rate": accurate_rate} | {name: np.max(np.abs(v / accurate - 1), axis=0) for name, v in fast.items()}
 
 
 def _timed(evaluator, P, weighted: bool) -> tuple[float, float]:
@@ -338,9 +337,9 @@ def kernel(n_designs: int = 50, pop_size: int = 250) -> None:
           f"ratio pitch / paper {_spread(m['pitch'] / m['paper'], digits=2)}")
     a = accuracy(n_designs)
     print(f"accurate simulator (solve_ivp DOP853, rtol 1e-9): {a['accurate_rate']:10.2f} designs/s")
-    for name in ("new", "old"):
+    for name, label in (("new", "SIMD"), ("single", "SIMD single-precision"), ("old", "pre-issue-12")):
         print("largest relative difference from it over {} designs, {} kernel: f1 {:.2e}, f2 {:.2e}, f3 {:.2e}, "
-              "f1w {:.2e}".format(n_designs, "SIMD" if name == "new" else "pre-issue-12", *a[name]))
+              "f1w {:.2e}".format(n_designs, label, *a[name]))
     compiled, vectorised = kernel_choice(pop_size)
     print(f"one population of {pop_size}, one thread: numba RK4 {compiled * 1e3:.0f} ms, "
           f"numpy-vectorised RK4 {vectorised * 1e3:.0f} ms ({vectorised / compiled:.1f}x slower)")
