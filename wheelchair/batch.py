@@ -576,8 +576,10 @@ def _slope(values, offset, last, x0, inv_dx, x):
     inside = (pos > 0.0) & (pos < last)
     pos = pos if pos > 0.0 else 0.0
     pos = pos if pos < last else last
-    i = np.int64(pos)
-    slope = (values[offset + i + 1] - values[offset + i]) * inv_dx
+    # As `_lookup`'s index: int32 and unsigned. The signed int64 one, with numba's wrap-around of negative
+    # indices, kept the single-precision pitch kernel's stage loop scalar (1.7x its time).
+    k = np.uint64(offset) + np.uint64(np.int32(pos))
+    slope = (values[k + np.uint64(1)] - values[k]) * inv_dx
     return slope if inside else 0.0
 
 
