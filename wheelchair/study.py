@@ -251,11 +251,15 @@ class StudySpec(GASettings):
         refuse_together("parameters", geometry, reason)
 
     @model_serializer(mode="wrap")
-    def _without_no_parameters(self, handler: Any) -> Any:
-        """No fixed parameters, no key: a study's record stays as it was before studies had them."""
+    def _without_defaults_of_later_fields(self, handler: Any) -> Any:
+        """No fixed parameters, no key; the default precision, no key: a study's record stays as it was before
+        studies had them (and every stored study reads back as the current code writes it)."""
         data = handler(self)
-        if isinstance(data, dict) and not self.parameters:
-            data.pop("parameters", None)
+        if isinstance(data, dict):
+            if not self.parameters:
+                data.pop("parameters", None)
+            if self.precision == "double":
+                data.pop("precision", None)
         return data
 
     @model_validator(mode="after")
