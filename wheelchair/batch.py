@@ -818,8 +818,11 @@ def _single_precision_kernels() -> tuple[Any, Any]:
         _in_single_precision(function, namespace)
     for block in (_block, _pitch_block):
         _in_single_precision(block, namespace, name=block.py_func.__name__ + "_single", cache=True)
-    return tuple(_in_single_precision(rows, namespace, name=rows.py_func.__name__ + "_single", cache=True)
-                 for rows in (_integrate_rows, _integrate_pitch_rows))
+    # The pitch model's parallel loop is compiled in each process (1.6 s), not cached: cached, it holds the copy of
+    # the block that LLVM optimised again inside it, whose stage loop no longer vectorises in float32 (24 against
+    # 14 ms per population on one thread); compiled here, it calls the block's own cached code.
+    return (_in_single_precision(_integrate_rows, namespace, name="_integrate_rows_single", cache=True),
+            _in_single_precision(_integrate_pitch_rows, namespace, name="_integrate_pitch_rows_single"))
 
 
 _integrate_rows_single, _integrate_pitch_rows_single = _single_precision_kernels()
