@@ -276,6 +276,7 @@ _params_of = _lane_params()
 
 
 def _stack_intrinsic(numba_type, llvm_type):
+    """An intrinsic (rows) -> a pointer to stack memory for rows x LANES numbers of this type."""
     @intrinsic
     def stack_pointer(typingctx, rows):
         """Stack memory for `rows` x LANES numbers (rows a literal), in the function's entry block."""
@@ -755,10 +756,11 @@ def _integrate_pitch_rows(P, R, X0, row_table, n_steps, values, info, dt, sos, s
 # --------------------------------------------------------------------------- the single-precision twins
 # Each kernel above compiled again from its own source with every float literal a float32 (and in the
 # models' equations every number), in a namespace where `_real` is np.float32, `_real_array` a float32 stack
-# array and the lanes' equations float32: the state, the stages and the samples in float32, 16 lanes to an
-# AVX-512 vector instead of 8, while the running sums Q and W, the tables' description T and every result
-# stay float64. Within 2e-5 of the double kernel on the metrics (docs/performance.md). Cached by numba like
-# the double kernels: their source is this file's.
+# array and the lanes' equations float32: the state, the stages, the samples and the W_k filter in float32,
+# 16 lanes to an AVX-512 vector instead of 8, while the running sums Q and W and every result stay float64.
+# Within 2e-4 of the double kernel on every metric where the chair keeps its tyres on the road (8e-5
+# measured; docs/performance.md). Cached by numba like the double kernels (their source is this file's),
+# but for the pitch model's parallel loop (below).
 class _SinglePrecision(ast.NodeTransformer):
     """Float literals as _float32(...); with `every_number` (the models' equations, whose integers are all
     arithmetic) integers too, but not indices or exponents (x ** 2 keeps x's type)."""
