@@ -21,8 +21,8 @@ ROAD_CLASSES: dict[str, float] = {c: 4.0 ** i * 1e-6 for i, c in enumerate("ABCD
 
 PRECISIONS = {  # of the batched kernel (docs/performance.md)
     "double": "float64 throughout, the paper preset's numbers bit for bit",
-    "single": "the state, the RK4 stages and the samples in float32, the sums and results in float64: 1.5x the "
-              "design-seconds per second of double on AVX-512, within 2e-4 of it for chairs that keep their tyres on "
+    "single": "the state, the RK4 stages and the samples in float32, the sums and results in float64: about 1.4x "
+              "the design-seconds per second of double on AVX-512, within 2e-4 of it for chairs that keep their tyres on "
               "the road",
 }
 START_OPTIONS = {

@@ -60,7 +60,7 @@ export async function mount(root, _params, ctx) {
   const precision = selectField({
     path: "precision", label: "Kernel precision", value: study.precision ?? "double",
     options: (precisionSchema.enum ?? ["double"]).map((value) => ({ value, label: value })),
-    help: "single: the state and RK4 stages in float32, the sums in float64; about 1.5× faster, within 2e-4 of double for chairs that keep their tyres on the road. double: the paper preset's numbers to the bit",
+    help: "single: the state and RK4 stages in float32, the sums in float64; about 1.4× faster, within 2e-4 of double for chairs that keep their tyres on the road. double: the paper preset's numbers to the bit",
   });
   const submit = h("button", { type: "submit", class: "primary" }, "Start study");
   const status = h("span", { class: "muted", "aria-live": "polite" });
