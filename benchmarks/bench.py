@@ -438,8 +438,8 @@ def studies(pop_size: int = 250, n_gen: int = 400, repeats: int = REPEATS) -> No
             print(f"  {row['label']:>12}: {f} | {x}")
     designer_cpu = {}
     for name in ("new", "single"):
-        w, designer_cpu[name], summary = cli_study("engineering", name)
-        c = designer_cpu[name]
+        w, c, summary = cli_study("engineering", name)
+        designer_cpu[name] = c
         state = "" if summary["finite"] else "; NOT every objective of its front is finite"
         print(f"  engineering preset (the designer's study, pitch model, at its own scale), {KERNEL_NAMES[name]}: "
               f"{w:.1f} s wall, {c:.1f} s CPU, final hypervolume {summary['hypervolume']:.6g}, {summary['n_front']} "

@@ -805,8 +805,10 @@ def _in_single_precision(function, namespace: dict, every_number: bool = False, 
     return namespace[python.__name__]
 
 
+@functools.cache
 def _single_precision_kernels() -> tuple[Any, Any]:
-    """The single-precision twins of `_integrate_rows` and `_integrate_pitch_rows`."""
+    """The single-precision twins of `_integrate_rows` and `_integrate_pitch_rows`, built at their first use (0.09 s
+    of parsing and transforming that a process of double-precision studies need not pay at import)."""
     lane, pitch = _lane_model(single=True), _pitch_lane_model(single=True)
     namespace = dict(globals()) | {
         "_real": np.float32, "_real_array": _single_array, "_float32": np.float32,
@@ -827,9 +829,10 @@ def _single_precision_kernels() -> tuple[Any, Any]:
             _in_single_precision(_integrate_pitch_rows, namespace, name="_integrate_pitch_rows_single"))
 
 
-_integrate_rows_single, _integrate_pitch_rows_single = _single_precision_kernels()
-_KERNELS = {("paper", "double"): _integrate_rows, ("pitch", "double"): _integrate_pitch_rows,
-            ("paper", "single"): _integrate_rows_single, ("pitch", "single"): _integrate_pitch_rows_single}
+def kernel(model_name: str, precision: str):
+    """The batched kernel of a model (MODELS) in a precision (PRECISIONS)."""
+    rows = (_integrate_rows, _integrate_pitch_rows) if precision == "double" else _single_precision_kernels()
+    return rows[model_name == "pitch"]
 
 
 @dataclass
@@ -906,9 +909,9 @@ def simulate_rows(tables: TableSet, P: np.ndarray, X0: np.ndarray, table, n_step
     if single:  # the W_k filter's sections in float32 too: in float64 they made its loops mixed, 9 % of the kernel
         sos = sos.astype(np.float32)
     if n:
-        _KERNELS[model_name, precision](P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
-                                        n_steps[order], tables.single_values if single else tables.values,
-                                        tables.info, np.float32(dt) if single else float(dt), sos, stats, ok, trace)
+        kernel(model_name, precision)(P[order], R[order], np.ascontiguousarray(X0, dtype=float)[order], table[order],
+                                      n_steps[order], tables.single_values if single else tables.values,
+                                      tables.info, np.float32(dt) if single else float(dt), sos, stats, ok, trace)
     back = np.argsort(order)
     stats, ok = stats[back], ok[back]
     stats[~ok] = np.nan

@@ -215,7 +215,7 @@ def test_rows_are_checked():
 
 WARMED = """
 from wheelchair import batch, compiled
-kernels = list(batch._KERNELS.values())
+kernels = [batch.kernel(model, precision) for model in ("paper", "pitch") for precision in ("double", "single")]
 compiled_before = [f.signatures for f in kernels + [compiled.rest_forces, compiled.pitch_rest_forces,
                                                     compiled.newton_steps]]
 assert not any(compiled_before) and len(kernels) == 4

@@ -46,10 +46,6 @@ def test_as_close_to_the_accurate_simulator_as_the_double_kernel(case, model_nam
         assert error <= max(5e-3, abs(double[name] - accurate[name]) / scale + 1e-4), name
 
 
-def every_metric(spec: StudySpec, X: np.ndarray) -> dict[str, np.ndarray]:
-    return StudyProblem(spec).every_metric(X)
-
-
 @pytest.mark.parametrize("spec", [StudySpec(), ENGINEERING], ids=["paper preset", "designer's preset"])
 def test_close_to_the_double_kernel_for_random_designs_on_the_road(spec):
     """Every metric in every scenario of both presets, 48 random designs, where the chair keeps its tyres on
@@ -59,8 +55,8 @@ def test_close_to_the_double_kernel_for_random_designs_on_the_road(spec):
     10 %, and from each other as much (docs/performance.md)."""
     low, high = spec.bounds
     X = low + np.random.default_rng(3).random((48, len(low))) * (high - low)
-    double = every_metric(spec, X)
-    single = every_metric(spec.model_copy(update={"precision": "single"}), X)
+    double = StudyProblem(spec).every_metric(X)
+    single = StudyProblem(spec.model_copy(update={"precision": "single"})).every_metric(X)
     on_the_road = (double["liftoff_f"] < 0.01) & (double["liftoff_r"] < 0.01)
     assert on_the_road.mean() > 0.1
     assert not np.array_equal(single["f1"], double["f1"], equal_nan=True)  # the float32 kernel ran
