@@ -158,16 +158,15 @@ class InputTable:
     def inputs_at_start(self, wheelbase):
         """(U_f, U_r) at t = 0 for an array of wheelbases, as the kernel reads them (`_lookup`'s arithmetic):
         the road the kernel integrates on, so that its start is at rest on it."""
-        return self._lookup(self.front, 0.0), self._lookup(self.rear, -self.follow * np.asarray(wheelbase, dtype=float))
+        x_r = -self.follow * np.asarray(wheelbase, dtype=float)
+        return self._front_at_start, self._lookup(self.rear, x_r.ravel()).reshape(x_r.shape)
 
-    def _lookup(self, values: np.ndarray, x):
-        last = len(values) - 2.0
-        pos = (x - self.x0) * (1.0 / self.dx)
-        pos = np.where(pos > 0.0, pos, 0.0)
-        pos = np.where(pos < last, pos, last)
-        i = pos.astype(np.int64)
-        w = pos - i
-        return (1.0 - w) * values[i] + w * values[i + 1]
+    @functools.cached_property
+    def _front_at_start(self) -> float:
+        return float(self._lookup(self.front, np.zeros(1))[0])
+
+    def _lookup(self, values: np.ndarray, x: np.ndarray) -> np.ndarray:
+        return compiled.table_heights(values, self.x0, 1.0 / self.dx, x)
 
 
 @dataclass(frozen=True)

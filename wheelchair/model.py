@@ -292,22 +292,16 @@ def newton(residual: Callable, x: np.ndarray, P: np.ndarray, max_step: np.ndarra
     Central-difference Jacobians, each step cut to max_step (k,). A column iterates until its residual is below
     _TOLERANCE and its step stops shrinking, which is round-off: its root to the last bits. A column's root
     depends on that column alone: everything here is per column, and `residual` must be too."""
+    from .compiled import newton_advance, newton_probes  # here: compiled.py compiles this module's functions
+
     x = np.array(x, dtype=float)
     k, n = x.shape
     h = 1e-7
-    probes = np.hstack([np.zeros((k, 1)), h * np.eye(k), -h * np.eye(k)])  # x, then x + h e_j, then x - h e_j
     going, last = np.arange(n), np.full(n, np.inf)
     for _ in range(max_iterations):
-        xs, m = x[:, going], len(going)
         # every probe of every column in one call (numpy's cost here is per call, not per column)
-        R = residual((xs[:, None, :] + probes[:, :, None]).reshape(k, -1), np.tile(P[:, going], len(probes[0])))
-        R = R.reshape(k, -1, m)
-        r, step = R[:, 0], _newton_steps(R, h)
-        size = np.max(np.abs(step) / max_step[:, None], axis=0)
-        moving = (size > 0) & ((size < last[going] / 10) | np.any(np.abs(r) >= _TOLERANCE, axis=0))
-        x[:, going[moving]] = xs[:, moving] + step[:, moving] / np.maximum(size[moving], 1.0)
-        last[going] = size
-        going = going[moving]
+        R = residual(newton_probes(x, going, h), P[:, np.tile(going, 2 * k + 1)]).reshape(k, 2 * k + 1, -1)
+        going = newton_advance(x, going, last, R[:, 0], _newton_steps(R, h), max_step, _TOLERANCE)
         if not len(going):
             break
     return np.where(np.all(np.abs(residual(x, P)) < _TOLERANCE, axis=0), x, np.nan)
@@ -361,9 +355,11 @@ def _rest_states(P: np.ndarray, inputs: Callable, relax_slip: bool, max_iteratio
         return z, gam, phi, u_f, u_r
 
     def residual(x, p):
-        from .compiled import rest_forces  # here: compiled.py compiles this module's functions
+        from . import compiled  # here: compiled.py compiles this module's functions
 
-        return rest_forces(*rest(x, p), p) / (_total_mass(p) * np.maximum(p[G], 1.0))
+        z, gam = x
+        u_f, u_r = heights_under(inputs, compiled.wheelbase(gam, p))
+        return compiled.rest_residuals(z, gam, u_f, u_r, p, relax_slip)
 
     gamma_c = design_arm_angle(P)
     u_f0, _ = heights_under(inputs, wheelbase(gamma_c, P))

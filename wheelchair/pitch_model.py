@@ -23,6 +23,7 @@ from .parameters import INDEX, L0, X_F0, X_R0, ParameterError, Parameters
 
 N_VECTOR = X_R0 + 1
 MASSES = ("m_s", "m_c", "m_ft", "m_rt", "m_u")
+_MASS_INDICES = np.array([INDEX[name] for name in MASSES])
 _MAX_STEP = np.array([0.01, 0.02, 0.02])  # m, rad, rad: a Newton step is cut to keep the chair on its wheels
 _MAX_ITERATIONS = 60
 
@@ -50,7 +51,7 @@ def _residual(x: np.ndarray, P: np.ndarray, inputs: Callable) -> np.ndarray:
     """(q_z, q_theta, q_gamma) / weight at rest at the poses x (3, n), slips zero there."""
     z, theta, gamma = x
     u_f, u_r = heights_under(inputs, compiled.pitch_wheelbases(z, theta, gamma, P))
-    return compiled.pitch_rest_forces(z, theta, gamma, u_f, u_r, P) / (total_mass(P) * np.maximum(P[INDEX["g"]], 1.0))
+    return compiled.pitch_rest_residuals(z, theta, gamma, u_f, u_r, P, _MASS_INDICES)
 
 
 def equilibria(P: np.ndarray, inputs: Callable = level_ground, max_iterations: int = _MAX_ITERATIONS) -> np.ndarray:

@@ -13,7 +13,8 @@ folder = sys.argv[1]
 settings = Settings(_env_file=None, DATABASE_URL=f"sqlite:///{folder}/wheelchair.db", REDIS_URL=None,
                     CELERY_BROKER_URL=None, EMBEDDED_BROKER_URL=f"sqla+sqlite:///{folder}/broker.db",
                     FRONTEND_DIR=f"{folder}/no-frontend")
-solvers = (compiled.rest_forces, compiled.pitch_rest_forces, compiled.pitch_wheelbases, compiled.newton_steps)
+solvers = [getattr(compiled, name) for name in ("rest_residuals", "pitch_rest_residuals", "pitch_wheelbases",
+                                                "newton_steps", "newton_probes", "newton_advance")]
 assert not any(f.signatures for f in solvers)  # nothing loaded before the app starts
 with TestClient(create_app(settings)):
     for _ in range(600):  # no request made

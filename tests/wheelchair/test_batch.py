@@ -216,12 +216,11 @@ def test_rows_are_checked():
 WARMED = """
 from wheelchair import batch, compiled
 kernels = [batch.kernel(model, precision) for model in ("paper", "pitch") for precision in ("double", "single")]
-compiled_before = [f.signatures for f in kernels + [compiled.rest_forces, compiled.pitch_rest_forces,
-                                                    compiled.newton_steps]]
-assert not any(compiled_before) and len(kernels) == 4
+solvers = [getattr(compiled, name) for name in ("rest_residuals", "pitch_rest_residuals", "pitch_wheelbases",
+                                                "newton_steps", "newton_probes", "newton_advance", "table_heights")]
+assert not any(f.signatures for f in kernels + solvers) and len(kernels) == 4
 assert batch.warm_up() > 0
-print(all(f.signatures for f in kernels + [compiled.rest_forces, compiled.pitch_rest_forces,
-                                           compiled.pitch_wheelbases, compiled.newton_steps]))
+print(all(f.signatures for f in kernels + solvers))
 """
 
 
