@@ -4,13 +4,16 @@ Measures, in one run on this machine: designs per second of the accurate
 simulator (solve_ivp, rtol 1e-9); the batched evaluator's throughput in
 design-seconds per second beside the pre-issue-12 kernel's (baseline.py),
 their ratio and the nanoseconds per RK4 stage per design on one core, each as
-the median and spread of three paired runs; the largest relative difference of
+the median and spread of three paired runs; every metric, in both precisions,
+against main before issue 21's kernel work (frozen.py: that commit's own code, in
+a process of its own), on one and on all threads; the largest relative difference of
 both from the accurate simulator over random designs inside the paper's bounds;
 the kernel's first-call compile time and its load time from numba's cache; the
 command line's start (`optimise --help` and a 4 x 1 study, each a fresh process);
 and studies of the paper's scale (population 250, 400 generations) run by the
-command line as a user runs them: the paper preset with the SIMD kernel and with
-the pre-issue-12 one, alternately, and the engineering preset. Figures, not
+command line as a user runs them: the paper preset with the SIMD kernel in both
+precisions, with the pre-issue-12 one and by main before issue 21 (its own command
+line), alternately, and the engineering preset. Figures, not
 assertions: the machines are shared and noisy, so each part prints the load
 average, and ratios come from runs made side by side.
 """
@@ -43,8 +46,9 @@ from wheelchair.parameters import Parameters
 from wheelchair.simulate import simulate
 from wheelchair.study import DESIGN_VARIABLES, StudyProblem, StudySpec
 
-from . import baseline, kernel_before
+from . import baseline
 from .baseline import BaselineEvaluator
+from .frozen import BEFORE, FrozenEvaluator, command
 
 PARTS = ("kernel", "startup", "study")  # --only
 ROOT = Path(__file__).resolve().parents[1]  # the fresh processes import `benchmarks` from here
@@ -53,24 +57,16 @@ OBJECTIVES = ("f1", "f2", "f3")
 REPEATS = 3  # paired runs of old and new kernel; the median and the spread are printed
 STARTUP_RUNS = 7  # fresh processes per start-up figure
 # `python -m wheelchair ARGV` in a fresh process; with "old" first, its studies run the pre-issue-12
-# kernel (the study's evaluator swapped for baseline's), with "before" main's kernel before issue 21's work
-# (kernel_before.py) and OpenMP's default spinning threads, so every kernel runs the same command.
-CLI_WITH_KERNEL = """
-import os, sys
-if sys.argv[1] == "before":
-    os.environ["OMP_WAIT_POLICY"] = ""  # libgomp's default, as before batch.py chose PASSIVE
-from benchmarks import baseline, kernel_before
+# kernel (the study's evaluator swapped for baseline's), so that both kernels run the same command.
+CLI_WITH_OLD_KERNEL = """
+import sys
+from benchmarks import baseline
 from wheelchair import study
 from wheelchair.__main__ import main
-if sys.argv[1] == "old":
-    study.case_evaluator = baseline.BaselineCases
-if sys.argv[1] == "before":
-    study.case_evaluator = lambda cases, steps, max_wheelbase, weighted=True, model_name="paper", precision="double": (
-        kernel_before.CaseEvaluator(cases, steps, max_wheelbase=max_wheelbase, weighted=weighted,
-                                    model_name=model_name))
-sys.exit(main(sys.argv[2:]))
+study.case_evaluator = baseline.BaselineCases
+sys.exit(main(sys.argv[1:]))
 """
-KERNEL_NAMES = {"old": "pre-issue-12", "before": "main before issue 21's kernel work", "single": "SIMD, single precision",
+KERNEL_NAMES = {"old": "pre-issue-12", "before": f"main before issue 21's kernel work ({BEFORE})", "single": "SIMD, single precision",
                 "new": "SIMD"}  # new last: its front is printed
 KERNEL_FLAGS = {"single": ["--precision", "single"]}  # the CLI's flags of a kernel that is an option of today's
 
@@ -107,18 +103,36 @@ def _timed(evaluator, P, weighted: bool) -> tuple[float, float]:
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
+class InProcess:
+    """An evaluator of this process over the rows P, timed as a FrozenEvaluator is."""
+
+    def __init__(self, evaluator, P: np.ndarray):
+        self.evaluator, self.P = evaluator, P
+        evaluator.evaluate(P[:2], weighted=True)  # compile, or load from the cache
+
+    def timed(self, weighted: bool, threads: int) -> tuple[float, float]:
+        numba.set_num_threads(threads)
+        return _timed(self.evaluator, self.P, weighted)
+
+    def close(self) -> None:
+        pass
+
+
 def throughput(pop_size: int = 250, threads: int | None = None, weighted: bool = False, pairs: int = 5,
-               old=BaselineEvaluator, precision: str = "double") -> dict:
+               old: str = "baseline", precision: str = "double") -> dict:
     """Seconds per population of both evaluators on `threads` threads (default all): REPEATS runs,
     each the median of `pairs` evaluations alternating old and new, so that both see the same machine.
-    `old`: the pre-issue-12 kernel, or kernel_before's (main's before issue 21's kernel work); `precision`: the
-    new kernel's."""
+    `old`: "baseline", the pre-issue-12 kernel in this process, or "before", commit frozen.BEFORE in its own
+    (with "before", the result's "difference" is the largest relative one of its metrics from the new kernel's);
+    `precision`: the new kernel's."""
+    X = random_designs(pop_size)
     P, excitation, duration = _paper_population(pop_size)
-    kernels = {"old": old(excitation, duration), "new": BatchEvaluator(excitation, duration, precision=precision)}
-    for evaluator in kernels.values():
-        evaluator.evaluate(P[:2], weighted=weighted)  # compile, or load from the cache
+    new = BatchEvaluator(excitation, duration, precision=precision)
+    frozen = FrozenEvaluator(X) if old == "before" else None
+    kernels = {"old": frozen or InProcess(BaselineEvaluator(excitation, duration), P), "new": InProcess(new, P)}
     before = numba.get_num_threads()
-    numba.set_num_threads(threads or before)
+    n_threads = threads or before
+    result: dict = {"design_seconds": pop_size * duration, "stages": pop_size * new.n_steps * 4}
     try:
         wall: dict[str, list[float]] = {name: [] for name in kernels}
         cpu: dict[str, list[float]] = {name: [] for name in kernels}
@@ -126,14 +140,21 @@ def throughput(pop_size: int = 250, threads: int | None = None, weighted: bool =
             runs: dict[str, list[tuple[float, float]]] = {name: [] for name in kernels}
             for _ in range(pairs):
                 for name, evaluator in kernels.items():
-                    runs[name].append(_timed(evaluator, P, weighted))
+                    runs[name].append(evaluator.timed(weighted, n_threads))
             for name, times in runs.items():
                 wall[name].append(np.median([w for w, _ in times]))
                 cpu[name].append(np.median([c for _, c in times]))
+        if frozen:
+            names = tuple(new.evaluate(P[:1], weighted=True).F)
+            theirs, ours = frozen.metrics(names, n_threads), new.evaluate(P, weighted=True).matrix(names)
+            with np.errstate(invalid="ignore", divide="ignore"):  # 0 / 0 where a metric is zero in both
+                worst = np.nanmax(np.where(theirs == ours, 0.0, np.abs(theirs / ours - 1)), axis=0)
+            result["difference"] = (float(worst.max()), names[int(np.argmax(worst))])
     finally:
         numba.set_num_threads(before)
-    return {"wall": {k: np.array(v) for k, v in wall.items()}, "cpu": {k: np.array(v) for k, v in cpu.items()},
-            "design_seconds": pop_size * duration, "stages": pop_size * kernels["new"].n_steps * 4}
+        for evaluator in kernels.values():
+            evaluator.close()
+    return result | {"wall": {k: np.array(v) for k, v in wall.items()}, "cpu": {k: np.array(v) for k, v in cpu.items()}}
 
 
 def models_throughput(pop_size: int = 250, pairs: int = 5) -> dict[str, np.ndarray]:
@@ -324,13 +345,14 @@ def kernel(n_designs: int = 50, pop_size: int = 250) -> None:
     threads = numba.get_num_threads()
     print_throughput(f"{threads} threads, population {pop_size}", throughput(pop_size))
     print_throughput(f"{threads} threads, population {pop_size}, with f1w", throughput(pop_size, weighted=True))
-    before = "main before issue 21's kernel work (benchmarks/kernel_before.py)"
+    before = f"main before issue 21's kernel work (commit {BEFORE}, its own process)"
     for n_threads in (1, None):
         for precision in PRECISIONS:
+            t = throughput(pop_size, n_threads, weighted=True, old="before", precision=precision)
             print_throughput(f"{n_threads or threads} thread(s), population {pop_size}, every metric, against {before}",
-                             throughput(pop_size, n_threads, weighted=True, old=kernel_before.BatchEvaluator,
-                                        precision=precision),
-                             per_stage=True, old="kernel before", new=f"today's kernel, precision {precision}")
+                             t, per_stage=True, old="kernel before", new=f"today's kernel, precision {precision}")
+            print(f"  largest relative difference of a metric, before from today's: {t['difference'][0]:.1e} "
+                  f"({t['difference'][1]})")
     m = models_throughput(pop_size)
     print(f"{threads} threads, population {pop_size}, every metric: microseconds per design-second, median [min-max] "
           f"of {REPEATS} runs: paper model {_spread(m['paper'], 1e6, 1)}, pitch model {_spread(m['pitch'], 1e6, 1)}, "
@@ -355,13 +377,14 @@ def load() -> str:
     return f"load average {one:.2f} (1 min), {five:.2f} (5 min) on {os.cpu_count()} cores"
 
 
-def command_times(argv: list[str], runs: int) -> tuple[list[float], list[float], str]:
+def command_times(argv: list[str], runs: int, env: dict[str, str] | None = None, cwd: Path = ROOT
+                  ) -> tuple[list[float], list[float], str]:
     """Wall and CPU seconds (user + system) of `argv` in `runs` fresh processes, and the last one's stdout."""
     walls, cpus, out = [], [], ""
     for _ in range(runs):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, check=True)
+        done = subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True, check=True)
         walls.append(time.perf_counter() - start)
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
@@ -393,11 +416,17 @@ def _study_summary(out: str) -> dict:
 def cli_study(preset: str, kernel_name: str, pop_size: int | None = None, n_gen: int | None = None
               ) -> tuple[float, float, dict]:
     """(wall, CPU, summary) of `optimise --preset PRESET --json` at this scale (unset: the preset's) in a fresh
-    process, on a kernel."""
+    process, on a kernel of KERNEL_NAMES ("before": commit frozen.BEFORE's own command line)."""
     scale = [] if pop_size is None else ["--pop-size", str(pop_size), "--generations", str(n_gen)]
-    argv = [sys.executable, "-c", CLI_WITH_KERNEL, kernel_name, "optimise", "--preset", preset, *scale,
-            *KERNEL_FLAGS.get(kernel_name, []), "--json"]
-    wall, cpu, out = command_times(argv, 1)
+    args = ["optimise", "--preset", preset, *scale, *KERNEL_FLAGS.get(kernel_name, []), "--json"]
+    env, cwd = None, ROOT
+    if kernel_name == "before":
+        argv, env, cwd = command(args)
+    elif kernel_name == "old":
+        argv = [sys.executable, "-c", CLI_WITH_OLD_KERNEL, *args]
+    else:
+        argv = [sys.executable, "-m", "wheelchair", *args]
+    wall, cpu, out = command_times(argv, 1, env, cwd)
     return wall[0], cpu[0], _study_summary(out)
 
 
