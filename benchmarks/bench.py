@@ -28,6 +28,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numba
@@ -55,6 +56,10 @@ ROOT = Path(__file__).resolve().parents[1]  # the fresh processes import `benchm
 
 OBJECTIVES = ("f1", "f2", "f3")
 REPEATS = 3  # paired runs of old and new kernel; the median and the spread are printed
+# s before each timed evaluation of a pair: commit BEFORE's idle OpenMP threads spin for some ms after its
+# evaluation (libgomp's default wait), which on two threads took a core from today's next one (10.6 against
+# 7.1 ms alone, 6.7-8.2 after 10-100 ms)
+SETTLE = 0.05
 STARTUP_RUNS = 7  # fresh processes per start-up figure
 # `python -m wheelchair ARGV` in a fresh process; with "old" first, its studies run the pre-issue-12
 # kernel (the study's evaluator swapped for baseline's), so that both kernels run the same command.
@@ -125,13 +130,34 @@ def throughput(pop_size: int = 250, threads: int | None = None, weighted: bool =
     `old`: "baseline", the pre-issue-12 kernel in this process, or "before", commit frozen.BEFORE in its own
     (with "before", the result's "difference" is the largest relative one of its metrics from the new kernel's);
     `precision`: the new kernel's."""
+    n_threads = threads or numba.get_num_threads()
+    with _one_cpu(n_threads == 1):
+        return _throughput(pop_size, n_threads, weighted, pairs, old, precision)
+
+
+@contextmanager
+def _one_cpu(pin: bool):
+    """With `pin`, this thread and the processes it starts run on one CPU: a one-thread pair's two evaluators
+    then share one vCPU. Unpinned, they may run on two whose speeds differ: on a 2-vCPU Zen 5 VM, one run gave
+    17.5 against 12.5 ms (1.4×) where pinned runs on either vCPU gave 1.69-2.00×."""
+    cpus = os.sched_getaffinity(0) if pin and hasattr(os, "sched_setaffinity") else None
+    if cpus:
+        os.sched_setaffinity(0, {min(cpus)})
+    try:
+        yield
+    finally:
+        if cpus:  # every thread: the OpenMP pool's, if started while pinned, are pinned too
+            for task in os.listdir("/proc/self/task"):
+                os.sched_setaffinity(int(task), cpus)
+
+
+def _throughput(pop_size: int, n_threads: int, weighted: bool, pairs: int, old: str, precision: str) -> dict:
     X = random_designs(pop_size)
     P, excitation, duration = _paper_population(pop_size)
     new = BatchEvaluator(excitation, duration, precision=precision)
     frozen = FrozenEvaluator(X) if old == "before" else None
     kernels = {"old": frozen or InProcess(BaselineEvaluator(excitation, duration), P), "new": InProcess(new, P)}
     before = numba.get_num_threads()
-    n_threads = threads or before
     result: dict = {"design_seconds": pop_size * duration, "stages": pop_size * new.n_steps * 4}
     try:
         wall: dict[str, list[float]] = {name: [] for name in kernels}
@@ -140,6 +166,7 @@ def throughput(pop_size: int = 250, threads: int | None = None, weighted: bool =
             runs: dict[str, list[tuple[float, float]]] = {name: [] for name in kernels}
             for _ in range(pairs):
                 for name, evaluator in kernels.items():
+                    time.sleep(SETTLE)
                     runs[name].append(evaluator.timed(weighted, n_threads))
             for name, times in runs.items():
                 wall[name].append(np.median([w for w, _ in times]))
