@@ -28,7 +28,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 import numba
@@ -148,7 +148,8 @@ def _one_cpu(pin: bool):
     finally:
         if cpus:  # every thread: the OpenMP pool's, if started while pinned, are pinned too
             for task in os.listdir("/proc/self/task"):
-                os.sched_setaffinity(int(task), cpus)
+                with suppress(ProcessLookupError):  # a thread that ended since
+                    os.sched_setaffinity(int(task), cpus)
 
 
 def _throughput(pop_size: int, n_threads: int, weighted: bool, pairs: int, old: str, precision: str) -> dict:
