@@ -12,10 +12,10 @@ import numba
 import numpy as np
 
 from . import model, pitch_generated
-from .parameters import INDEX, X_F0, X_R0
+from .parameters import X_F0, X_R0
 
 _CLOSED_FORM = ("positive", "tyre_load", "spring_geometry", "loaded_radii", "tyre_forces", "mass_matrix", "response",
-                "wheelbase", "relaxed_rear_spin")
+                "wheelbase", "relaxed_rear_spin", "_total_mass")
 PITCH_FUNCTIONS = ("positive", "kinematics", "wheelbase_rate", "tyre_gaps", "response")
 
 
@@ -29,12 +29,11 @@ def compile_module(module, names) -> dict:
 
 
 _jit = compile_module(model, _CLOSED_FORM)
-response, relaxed_rear_spin = _jit["response"], _jit["relaxed_rear_spin"]
+response, relaxed_rear_spin, _total_mass = _jit["response"], _jit["relaxed_rear_spin"], _jit["_total_mass"]
 wheelbase = _jit["wheelbase"]
 _pitch = compile_module(pitch_generated, PITCH_FUNCTIONS)
 pitch_response, pitch_kinematics = _pitch["response"], _pitch["kinematics"]
 pitch_wheelbase_rate, pitch_tyre_gaps = _pitch["wheelbase_rate"], _pitch["tyre_gaps"]
-_PITCH_G = INDEX["g"]
 
 
 # The static solvers' residuals (model.equilibria, pitch_model.equilibria), column by column: numpy's cost there
@@ -48,7 +47,7 @@ def rest_residuals(z, gam, u_f, u_r, P, relax_slip):
         p = P[:, j]
         phi = relaxed_rear_spin(z[j], gam[j], u_r[j], p) if relax_slip else 0.0
         forces = response(z[j], gam[j], 0.0, phi, 0.0, 0.0, 0.0, 0.0, u_f[j], u_r[j], p)[0]
-        weight = (p[model.M_S] + p[model.M_C] + p[model.M_FT] + p[model.M_RT]) * max(p[model.G], 1.0)
+        weight = _total_mass(p) * max(p[model.G], 1.0)
         q[0, j], q[1, j] = forces[0] / weight, forces[1] / weight
     return q
 
@@ -91,7 +90,7 @@ def pitch_rest_residuals(z, theta, gamma, u_f, u_r, P, masses):
         mass = 0.0  # pitch_model.total_mass's sum
         for i in masses:
             mass += p[i]
-        weight = mass * max(p[_PITCH_G], 1.0)
+        weight = mass * max(p[model.G], 1.0)  # g has the same index in both models' vectors
         q[0, j], q[1, j], q[2, j] = forces[0] / weight, forces[1] / weight, forces[2] / weight
     return q
 
